@@ -1,0 +1,15 @@
+"""meojax: iterative motion editing with natural language, in JAX."""
+
+from .errors import DSLError as DSLError
+from .errors import EditError as EditError
+from .errors import MeojaxError as MeojaxError
+from .errors import MotionFormatError as MotionFormatError
+from .errors import TranslationError as TranslationError
+from .io import load as load
+from .io import save as save
+from .kinematics import joint_positions as joint_positions
+from .motion import Motion as Motion
+from .skeleton import JOINTS as JOINTS
+from .skeleton import SMPL22 as SMPL22
+
+__version__ = "0.1.0"

@@ -1,0 +1,115 @@
+"""`Motion`: a clip on the canonical skeleton as a frozen pytree (arrays are leaves, fps is static)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import rotations as rot
+from .errors import MeojaxError
+from .skeleton import MIRROR, SMPL22
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Motion:
+    """A motion on SMPL-22: the pelvis trajectory and every joint's local rotation, per frame."""
+
+    root: jax.Array
+    """(num_frames, 3) world position of the pelvis in metres, y up."""
+    rotations: jax.Array
+    """(num_frames, 22, 4) local joint rotations as unit quaternions (w, x, y, z); joint 0 is the
+    pelvis's world orientation. Local frames coincide with the world axes in the rest T-pose."""
+    fps: float = dataclasses.field(default=30.0, metadata=dict(static=True))
+    """Frames per second."""
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.root.shape[-2])
+
+    @property
+    def duration(self) -> float:
+        return self.num_frames / self.fps
+
+    def replace(self, **changes) -> "Motion":
+        return dataclasses.replace(self, **changes)
+
+    def __getitem__(self, frames) -> "Motion":
+        """Frames by index or slice (a slice keeps the frame rate)."""
+        if isinstance(frames, int):
+            frames = slice(frames, frames + 1 if frames != -1 else None)
+        return Motion(self.root[frames], self.rotations[frames], self.fps)
+
+    def __repr__(self) -> str:
+        return f"Motion({self.num_frames} frames at {self.fps:g} fps)"
+
+
+def motion_from_arrays(root, rotations, fps: float) -> Motion:
+    """Build a Motion, normalising the quaternions."""
+    return Motion(jnp.asarray(root, jnp.float32), rot.quat_normalize(jnp.asarray(rotations, jnp.float32)), float(fps))
+
+
+def resample(motion: Motion, fps: float) -> Motion:
+    """The same motion at another frame rate: root by linear interpolation, rotations by slerp."""
+    if fps <= 0:
+        raise MeojaxError(f"the frame rate must be positive, got {fps}")
+    T = motion.num_frames
+    if T < 2 or abs(fps - motion.fps) < 1e-9:
+        return motion.replace(fps=float(fps))
+    n = int(np.floor((T - 1) * fps / motion.fps + 1e-6)) + 1
+    t = jnp.arange(n) * (motion.fps / fps)
+    i0 = jnp.clip(jnp.floor(t).astype(jnp.int32), 0, T - 2)
+    w = (t - i0)[:, None]
+    root = motion.root[i0] * (1 - w) + motion.root[i0 + 1] * w
+    q = rot.quat_slerp(motion.rotations[i0], motion.rotations[i0 + 1], w)
+    return Motion(root, q, float(fps))
+
+
+def concatenate(motions: list[Motion]) -> Motion:
+    """Clips one after another (all at the first clip's frame rate)."""
+    fps = motions[0].fps
+    motions = [m if m.fps == fps else resample(m, fps) for m in motions]
+    return Motion(jnp.concatenate([m.root for m in motions]), jnp.concatenate([m.rotations for m in motions]), fps)
+
+
+# Reflection x -> -x: a rotation R becomes S R S with S = diag(-1, 1, 1); for a quaternion
+# (w, x, y, z) that is (w, x, -y, -z).
+_QUAT_REFLECT = jnp.array([1.0, 1.0, -1.0, -1.0])
+
+
+def mirror(motion: Motion) -> Motion:
+    """The left-right mirror image: the character does the same with the other side."""
+    q = motion.rotations[:, jnp.array(MIRROR)] * _QUAT_REFLECT
+    root = motion.root * jnp.array([-1.0, 1.0, 1.0])
+    return Motion(root, q, motion.fps)
+
+
+def canonicalize(motion: Motion, skeleton=SMPL22) -> Motion:
+    """Floor at y = 0 (the lowest foot over the clip), pelvis over the origin at frame 0, facing +Z
+    at frame 0 (a rotation about the vertical only)."""
+    from .kinematics import forward_kinematics
+
+    _, P = forward_kinematics(skeleton, motion.rotations, motion.root)
+    feet = jnp.array([skeleton.index(n) for n in ("left_ankle", "right_ankle", "left_foot", "right_foot")])
+    floor = jnp.min(P[:, feet, 1])
+    yaw = facing_angle(motion, skeleton)[0]
+    q_turn = rot.axis_angle_to_quat(jnp.array([0.0, -1.0, 0.0]) * yaw)
+    root = rot.quat_rotate(q_turn, motion.root - jnp.array([motion.root[0, 0], 0.0, motion.root[0, 2]]))
+    root = root - jnp.array([0.0, floor, 0.0])
+    pelvis = rot.quat_multiply(jnp.broadcast_to(q_turn, motion.rotations[:, 0].shape), motion.rotations[:, 0])
+    return Motion(root, motion.rotations.at[:, 0].set(pelvis), motion.fps)
+
+
+def facing_angle(motion: Motion, skeleton=SMPL22) -> jax.Array:
+    """Per-frame heading about +Y (radians; 0 = facing +Z), from the hips' left-right axis."""
+    from .kinematics import forward_kinematics
+
+    _, P = forward_kinematics(skeleton, motion.rotations, motion.root)
+    across = P[:, skeleton.index("left_hip")] - P[:, skeleton.index("right_hip")]
+    across = across + P[:, skeleton.index("left_shoulder")] - P[:, skeleton.index("right_shoulder")]
+    # forward = up x across (left is +X when facing +Z: y x x = -z, so use across x up)
+    fwd = jnp.cross(across, jnp.array([0.0, 1.0, 0.0]))
+    return jnp.arctan2(fwd[:, 0], fwd[:, 2])
