@@ -10,7 +10,7 @@ import numpy as np
 
 from . import rotations as rot
 from .errors import MeojaxError
-from .skeleton import MIRROR, SMPL22
+from .skeleton import FOOT_CONTACT_HEIGHT, MIRROR, SMPL22
 
 
 @jax.tree_util.register_dataclass
@@ -88,8 +88,8 @@ def mirror(motion: Motion) -> Motion:
 
 
 def canonicalize(motion: Motion, skeleton=SMPL22) -> Motion:
-    """Floor at y = 0 (the lowest foot over the clip), pelvis over the origin at frame 0, facing +Z
-    at frame 0 (a rotation about the vertical only)."""
+    """Floor at y = 0 (the lowest foot joint over the clip at `FOOT_CONTACT_HEIGHT`), pelvis over
+    the origin at frame 0, facing +Z at frame 0 (a rotation about the vertical only)."""
     from .kinematics import forward_kinematics
 
     _, P = forward_kinematics(skeleton, motion.rotations, motion.root)
@@ -98,7 +98,7 @@ def canonicalize(motion: Motion, skeleton=SMPL22) -> Motion:
     yaw = facing_angle(motion, skeleton)[0]
     q_turn = rot.axis_angle_to_quat(jnp.array([0.0, -1.0, 0.0]) * yaw)
     root = rot.quat_rotate(q_turn, motion.root - jnp.array([motion.root[0, 0], 0.0, motion.root[0, 2]]))
-    root = root - jnp.array([0.0, floor, 0.0])
+    root = root - jnp.array([0.0, floor - FOOT_CONTACT_HEIGHT, 0.0])
     pelvis = rot.quat_multiply(jnp.broadcast_to(q_turn, motion.rotations[:, 0].shape), motion.rotations[:, 0])
     return Motion(root, motion.rotations.at[:, 0].set(pelvis), motion.fps)
 

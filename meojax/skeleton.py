@@ -145,6 +145,11 @@ class Skeleton:
 SMPL22 = Skeleton(JOINTS, PARENTS, tuple(tuple(float(x) for x in row) for row in _rest_offsets()))
 """The canonical skeleton every `Motion` lives on."""
 
+FOOT_CONTACT_HEIGHT = 0.042
+"""Height (m) of the lowest foot joint (ankle or toe base) when the foot stands on the floor: the
+median over Bandai clips of the 5th percentile of that height. Joints are inside the foot, so a
+planted foot's joints are above y = 0 by about this much."""
+
 FOOT_JOINTS = tuple(JOINT_INDEX[n] for n in ("left_ankle", "right_ankle", "left_foot", "right_foot"))
 
 

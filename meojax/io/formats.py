@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import MotionFormatError
 from ..motion import Motion, motion_from_arrays
-from ..skeleton import JOINTS, SMPL22
+from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
 from ._atomic import atomic_write_bytes
 from .bvh import BVHData, bvh_world_transforms, read_bvh, write_bvh
 from .names import detect_map
@@ -60,8 +60,12 @@ def bvh_source(bvh: BVHData) -> SourceMotion:
 
 def load_bvh(path, *, mapping=None, scale=None, text: str | None = None) -> tuple[Motion, RetargetReport]:
     bvh = read_bvh(path, text)
-    _, joint_map = detect_map(path, bvh.names, mapping)
-    return retarget(bvh_source(bvh), joint_map, scale)
+    rig, joint_map = detect_map(path, bvh.names, mapping)
+    # meojax's own files keep their floor, so that saving and loading again changes nothing
+    ours = rig == "smpl" and all(
+        n in bvh.names and np.allclose(bvh.offsets[bvh.names.index(n)], SMPL22.offsets_array[j], atol=1e-6)
+        for j, n in enumerate(JOINTS) if j > 0)
+    return retarget(bvh_source(bvh), joint_map, scale, refloor=not ours)
 
 
 def _load_npz(path: Path) -> Motion:
@@ -126,7 +130,7 @@ def _load_amass(path, data) -> Motion:
     root = (trans + _SMPL_PELVIS_OFFSET) @ _Z_UP_TO_Y_UP.T
     _, P = forward_kinematics(SMPL22, jnp.asarray(q), jnp.asarray(root))
     feet = [SMPL22.index(n) for n in ("left_ankle", "right_ankle", "left_foot", "right_foot")]
-    root[:, 1] -= float(np.percentile(np.asarray(P)[:, feet, 1].min(1), 2))
+    root[:, 1] += FOOT_CONTACT_HEIGHT - float(np.percentile(np.asarray(P)[:, feet, 1].min(1), 5))
     return motion_from_arrays(root, q, fps)
 
 

@@ -6,7 +6,8 @@ is carried over through a fixed calibration (the rotation that takes the source'
 the canonical T-pose), then swung so the bone points where the source bone points. Joints with
 several children (pelvis, chest) take the best fit of all their bones (Wahba's problem). The root
 moves by the source's pelvis path scaled by the ratio of leg lengths, and the lowest foot keeps the
-source's height above the floor on every frame.
+source's height above the floor on every frame (the floor is y = 0, a planted foot's lowest
+joint at `FOOT_CONTACT_HEIGHT`).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 from ..kinematics.reference import forward_kinematics_np
 from ..motion import Motion, motion_from_arrays
-from ..skeleton import JOINTS, SMPL22
+from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,8 +113,10 @@ def _effective_children(j: int, mapped: Sequence[int | None], rest: np.ndarray, 
     return out
 
 
-def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: float | None = None) -> tuple[Motion, RetargetReport]:
-    """Retarget `source` onto SMPL-22. `joint_map`: SMPL joint -> source joint name (or None)."""
+def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: float | None = None,
+             refloor: bool = True) -> tuple[Motion, RetargetReport]:
+    """Retarget `source` onto SMPL-22. `joint_map`: SMPL joint -> source joint name (or None).
+    refloor: move the floor to y = 0 from the feet (off for files already on the canonical skeleton)."""
     sk = SMPL22
     index = {n: i for i, n in enumerate(source.names)}
     mapped = [index[joint_map[n]] if joint_map.get(n) is not None else None for n in JOINTS]
@@ -184,7 +187,11 @@ def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: f
     src_feet = [[mapped[f] for f in pair if mapped[f] is not None] for pair in feet]
     h_src = np.stack([P_src[:, pair, 1].min(1) for pair in src_feet], 1) * scale  # (T, 2) lowest point of each foot
     h_can = np.stack([P_can[:, pair, 1].min(1) for pair in feet], 1)
-    lift = (h_src.min(1) - h_can.min(1))
+    lift = h_src.min(1) - h_can.min(1)
+    # the source's floor may not be at y = 0, nor its foot joints at our height above the floor
+    floor_shift = FOOT_CONTACT_HEIGHT - np.percentile(h_src.min(1), 5) if refloor else 0.0
+    h_src = h_src + floor_shift
+    lift = lift + floor_shift
     root = root + lift[:, None] * np.array([0.0, 1.0, 0.0])
     P_can = P_can + lift[:, None, None] * np.array([0.0, 1.0, 0.0])
     h_can = h_can + lift[:, None]

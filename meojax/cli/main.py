@@ -1,0 +1,104 @@
+"""`meojax`: one subcommand per job. User errors print one line on stderr and exit with status 2
+(``--debug`` shows the traceback)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..errors import MeojaxError, MotionFormatError
+
+
+def _read_mapping(path: str | None):
+    if path is None:
+        return None
+    try:
+        mapping = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise MotionFormatError(path, f"the joint map must be a JSON object of SMPL joint -> source joint ({e})") from None
+    if not isinstance(mapping, dict):
+        raise MotionFormatError(path, "the joint map must be a JSON object of SMPL joint -> source joint")
+    return mapping
+
+
+def _load(source: str, args) -> "Motion":  # noqa: F821
+    from ..io import load
+
+    return load(source, mapping=_read_mapping(getattr(args, "map", None)), scale=getattr(args, "scale", None))
+
+
+def cmd_convert(args) -> None:
+    from ..io import load_with_report, save
+
+    motion, report = load_with_report(args.input, mapping=_read_mapping(args.map), scale=args.scale)
+    save(motion, args.output)
+    msg = f"wrote {args.output}: {motion.num_frames} frames at {motion.fps:g} fps"
+    if report is not None:
+        msg += f" (retargeted: bone directions within {report.bone_angle_mean_deg:.2f} deg on average)"
+    print(msg)
+
+
+def cmd_render(args) -> None:
+    from ..render import render
+
+    motion = _load(args.motion, args)
+    compare = _load(args.compare, args) if args.compare else None
+    render(motion, args.output, compare=compare, layout=args.layout, labels=(Path(args.motion).name, Path(args.compare).name if args.compare else ""))
+    print(f"wrote {args.output}")
+
+
+def cmd_bench(args) -> None:
+    from ..bench import run_bench
+
+    run_bench(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="meojax", description="Edit character animation with words.")
+    ap.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("convert", help="convert between .bvh, .npz and deepmimic:NAME")
+    p.add_argument("input")
+    p.add_argument("output")
+    p.add_argument("--map", help="JSON file: SMPL joint -> source joint name, for rigs not recognised automatically")
+    p.add_argument("--scale", type=float, help="source units -> metres for the root path (default: from leg lengths)")
+    p.set_defaults(func=cmd_convert)
+
+    p = sub.add_parser("render", help="draw a motion (and optionally a second one as a ghost) to .gif or .mp4")
+    p.add_argument("motion")
+    p.add_argument("--compare", help="a second motion, drawn as a ghost")
+    p.add_argument("--layout", choices=("beside", "overlay"), default="beside")
+    p.add_argument("-o", "--output", required=True)
+    p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("bench", help="speed figures as JSON rows")
+    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik)")
+    p.add_argument("--repeats", type=int, default=10)
+    p.add_argument("--warmup", type=int, default=3)
+    p.add_argument("-o", "--output", help="also append the JSON rows to this file")
+    p.set_defaults(func=cmd_bench)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        args.func(args)
+    except MeojaxError as e:
+        if args.debug:
+            raise
+        print(f"meojax: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("meojax: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
