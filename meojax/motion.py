@@ -48,8 +48,11 @@ class Motion:
 
 
 def motion_from_arrays(root, rotations, fps: float) -> Motion:
-    """Build a Motion, normalising the quaternions."""
-    return Motion(jnp.asarray(root, jnp.float32), rot.quat_normalize(jnp.asarray(rotations, jnp.float32)), float(fps))
+    """Build a Motion from array-likes, normalising the quaternions (in NumPy: clips of every
+    length pass through here, and eager JAX would compile once per length)."""
+    q = np.asarray(rotations, np.float64)
+    q = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
+    return Motion(jnp.asarray(np.asarray(root), jnp.float32), jnp.asarray(q, jnp.float32), float(fps))
 
 
 def resample(motion: Motion, fps: float) -> Motion:
