@@ -76,7 +76,38 @@ def bench_fk(cfg: BenchConfig, frames: int = 120, clips: tuple[int, ...] = (1, 6
     return rows
 
 
-BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {"fk": bench_fk}
+def bench_io(cfg: BenchConfig, frames: int = 2000) -> list[dict]:
+    """Load time of a BVH of `frames` frames (the CMU fixture cut to length, retargeted), and the
+    error of saving it as BVH and loading it back."""
+    import tempfile
+
+    from .io import load, save
+    from .kinematics import joint_positions
+
+    src = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "fixtures" / "cmu_01_01.bvh"
+    if not src.exists():
+        return [{"bench": "io", "skipped": f"needs {src}"}]
+    head, _, body = src.read_text().partition("MOTION")
+    lines = body.strip().splitlines()
+    text = f"{head}MOTION\nFrames: {frames}\n{lines[1]}\n" + "\n".join(lines[2 : 2 + frames]) + "\n"
+    with tempfile.TemporaryDirectory() as tmp:
+        cut = Path(tmp) / "cut.bvh"
+        cut.write_text(text)
+        load(cut)  # imports and first-call costs, not part of the figure
+        times = []
+        for _ in range(cfg.repeats):
+            t0 = time.perf_counter()
+            motion = load(cut)
+            times.append(time.perf_counter() - t0)
+        out = Path(tmp) / "round_trip.bvh"
+        save(motion, out)
+        err = float(np.abs(joint_positions(load(out)) - joint_positions(motion)).max())
+    return [{"bench": "bvh_load", "frames": frames, "joints": 31, "median_s": float(np.median(times)),
+             "p95_s": float(np.percentile(times, 95)), "repeats": cfg.repeats},
+            {"bench": "bvh_round_trip", "frames": frames, "max_joint_error_mm": err * 1000}]
+
+
+BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {"fk": bench_fk, "io": bench_io}
 
 
 def register(name: str, fn: Callable[[BenchConfig], list[dict]]) -> None:
