@@ -8,6 +8,8 @@ from .errors import TranslationError as TranslationError
 from .io import load as load
 from .io import save as save
 from .kinematics import joint_positions as joint_positions
+from .language import Program as Program
+from .language import parse as parse
 from .motion import Motion as Motion
 from .skeleton import JOINTS as JOINTS
 from .skeleton import SMPL22 as SMPL22

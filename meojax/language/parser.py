@@ -1,0 +1,292 @@
+"""MEO text -> `Program`: Lark parses with grammar/meo.lark, a Transformer builds the dataclass tree,
+and a parse failure becomes a `DSLError` that says what was expected where."""
+
+from __future__ import annotations
+
+import functools
+import re
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import UnexpectedInput, UnexpectedToken
+from lark.tree import Meta
+
+from meojax.errors import DSLError
+
+from . import ast
+from .checks import check, did_you_mean, join_or
+from .vocabulary import (
+    AMOUNT_LEVELS, JOINT_ALIASES, JOINT_WORDS, KEYWORDS, LIMBS, QUERIES, RELATIONS,
+    ROTATE_DIRECTIONS, STATEMENTS, TEMPOS, TRANSLATE_DIRECTIONS, UNITS,
+)
+
+GRAMMAR_PATH = Path(__file__).resolve().parents[2] / "grammar" / "meo.lark"
+
+
+@functools.cache
+def grammar() -> Lark:
+    """The MEO grammar, compiled once."""
+    return Lark.open(str(GRAMMAR_PATH), parser="lalr", strict=True, propagate_positions=True)
+
+
+def parse(text: str, *, session_names: Sequence[str] | None = None) -> ast.Program:
+    """Parse and check an MEO program.
+
+    session_names: the motions already in the session, so that `load` must name one of them and
+    `save` the next free `motion_N`. None: outside a session, where the only motion is the input,
+    `motion_0`.
+
+    Raises DSLError (line, column, message, suggestion) at the first problem found.
+    """
+    program = parse_syntax(text)
+    check(program, session_names=session_names)
+    return program
+
+
+def parse_syntax(text: str) -> ast.Program:
+    """The syntax tree of `text`, without the checks of `parse` (for tools that inspect programs)."""
+    try:
+        tree = grammar().parse(text)
+    except UnexpectedInput as error:
+        raise _syntax_error(error, text) from None
+    return _ToAst().transform(tree)
+
+
+# Tree -> dataclasses -------------------------------------------------------------------------
+
+
+def _at(item: Meta | Token) -> dict[str, int]:
+    return {"line": item.line, "column": item.column}
+
+
+@v_args(meta=True)
+class _ToAst(Transformer):
+    """One method per rule (or rule alias) of the grammar; keywords are filtered out by then."""
+
+    def start(self, meta, statements):
+        return ast.Program(tuple(statements), line=1, column=1)
+
+    def load(self, meta, children):
+        (name,) = children
+        return ast.Load(str(name), **_at(meta))
+
+    def save(self, meta, children):
+        (name,) = children
+        return ast.Save(str(name), **_at(meta))
+
+    def let(self, meta, children):
+        name, moment = children
+        return ast.Let(str(name), moment, **_at(meta))
+
+    def rotate(self, meta, children):
+        joint, direction, amount, timing = children
+        return ast.Rotate(joint, direction, amount, timing, **_at(meta))
+
+    def translate(self, meta, children):
+        joint, direction, amount, timing = children
+        return ast.Translate(joint, direction, amount, timing, **_at(meta))
+
+    def place(self, meta, children):
+        joint, relation, target, amount, timing = children
+        return ast.Place(joint, str(relation), target, amount, timing, **_at(meta))
+
+    def fix(self, meta, children):
+        joint, timing = children
+        return ast.Fix(joint, timing, **_at(meta))
+
+    def speed(self, meta, children):
+        tempo, amount, timing = children
+        return ast.Speed(str(tempo), amount, timing, **_at(meta))
+
+    def pause(self, meta, children):
+        timing, frames = children
+        return ast.Pause(timing, int(frames), **_at(meta))
+
+    def mirror(self, meta, children):
+        limb, timing = children
+        return ast.Mirror(str(limb), timing, **_at(meta))
+
+    def joint(self, meta, children):
+        (written,) = children
+        return ast.Joint(JOINT_ALIASES.get(written, str(written)), written=str(written), **_at(meta))
+
+    def direction(self, meta, children):
+        (name,) = children
+        return ast.Direction(str(name), **_at(meta))
+
+    def ground(self, meta, children):
+        return ast.Ground(**_at(meta))
+
+    def named_amount(self, meta, children):
+        (level,) = children
+        return ast.NamedAmount(str(level), **_at(meta))
+
+    def exact_amount(self, meta, children):
+        value, unit = children
+        return ast.ExactAmount(float(value), str(unit), **_at(meta))
+
+    def at(self, meta, children):
+        return ast.At(children[0], **_at(meta))
+
+    def starting(self, meta, children):
+        return ast.Starting(children[0], **_at(meta))
+
+    def from_to(self, meta, children):
+        start, end = children
+        return ast.FromTo(start, end, **_at(meta))
+
+    def throughout(self, meta, children):
+        return ast.Throughout(**_at(meta))
+
+    def extremum(self, meta, children):
+        joint, query, restriction = children
+        return ast.Extremum(joint, str(query), restriction, **_at(meta))
+
+    def shifted(self, meta, children):
+        moment, sign, frames = children
+        return ast.Shifted(moment, int(frames) if sign == "+" else -int(frames), **_at(meta))
+
+    def start_moment(self, meta, children):
+        return ast.Start(**_at(meta))
+
+    def middle_moment(self, meta, children):
+        return ast.Middle(**_at(meta))
+
+    def end_moment(self, meta, children):
+        return ast.End(**_at(meta))
+
+    def frame_at(self, meta, children):
+        (frame,) = children
+        return ast.FrameAt(int(frame), **_at(meta))
+
+    def named_moment(self, meta, children):
+        (name,) = children
+        return ast.NamedMoment(str(name), **_at(meta))
+
+    def before(self, meta, children):
+        return ast.Before(children[0], **_at(meta))
+
+    def after(self, meta, children):
+        return ast.After(children[0], **_at(meta))
+
+    def between(self, meta, children):
+        start, end = children
+        return ast.Between(start, end, **_at(meta))
+
+
+# Parse failures -> DSLError ------------------------------------------------------------------
+
+# The grammar's word terminals (see grammar/meo.lark): terminal -> (noun, article + noun, words).
+_CATEGORIES: dict[str, tuple[str, str, tuple[str, ...]]] = {
+    "JOINT": ("joint", "a joint", JOINT_WORDS),
+    "LIMB": ("limb", "a limb", tuple(LIMBS)),
+    "DIRECTION": ("direction", "a direction", ROTATE_DIRECTIONS + TRANSLATE_DIRECTIONS),
+    "RELATION": ("relation", "a relation", RELATIONS),
+    "QUERY": ("query", "a query", QUERIES),
+    "TEMPO": ("tempo", "a tempo", TEMPOS),
+    "AMOUNT": ("amount", "an amount", AMOUNT_LEVELS),
+    "UNIT": ("unit", "a unit", UNITS),
+}
+KEYWORD_TERMINALS: dict[str, str] = {f"_{word.upper()}": word for word in KEYWORDS}
+"""The grammar's keyword terminals, named after their word: `_AT` is "at"."""
+_OTHER_TERMINALS = {
+    "NAME": "a name",
+    "INT": "a whole number",
+    "DECIMAL": "a number",
+    "SIGN": "a shift (+ N or - N)",
+    "EQUAL": "'='",
+}
+_ENDS = frozenset({"_NL", "$END"})
+_SPELLED_OUT_UP_TO = 8  # a word set this small is listed whenever it is expected
+# Sets of terminals that together read better as one phrase.
+_PHRASES: tuple[tuple[frozenset[str], str], ...] = (
+    (frozenset(f"_{s.upper()}" for s in STATEMENTS), f"a statement ({', '.join(STATEMENTS)})"),
+    (frozenset({"AMOUNT", "_BY"}), f"an amount ({', '.join(AMOUNT_LEVELS)}, or by 12cm / 30deg / 1.5x)"),
+    (frozenset({"_AT", "_STARTING", "_FROM", "_THROUGHOUT"}),
+     "a timing (at M, starting M, from M1 to M2, throughout)"),
+    (frozenset({"_START", "_MIDDLE", "_END", "_FRAME", "_WHEN", "NAME"}),
+     "a moment (start, middle, end, frame N, when J ..., or a name from let)"),
+    (frozenset({"_BEFORE", "_AFTER", "_BETWEEN"}), "a restriction (before M, after M, between M1 and M2)"),
+)
+_WORD_OR_CHARACTER = re.compile(r"\w+|\S")
+
+
+def _syntax_error(error: UnexpectedInput, text: str) -> DSLError:
+    # What the parser would accept here. Lark's own `expected` is a superset (LALR merges the
+    # look-aheads of every context that reaches a state), which would send the reader astray.
+    expected = error.interactive_parser.accepts()
+    if isinstance(error, UnexpectedToken):
+        kind, position = error.token.type, error.token.start_pos
+    else:  # UnexpectedCharacters: nothing of the language starts here
+        kind, position = None, error.pos_in_stream
+    line, column = error.line, error.column
+    if kind in ("_NL", "$END"):
+        return DSLError(
+            f"incomplete statement: expected {_describe(expected)}", line, _end_of_code(text, line)
+        )
+    found = _WORD_OR_CHARACTER.match(text, position).group()
+    candidates = [word for terminal in sorted(expected) for word in _words(terminal)]
+    if kind == "SIGN" and "_BEFORE" in expected:  # `when J highest + 5`
+        return DSLError(f"expected {_describe(expected)}, found '{found}'", line, column,
+                        "to shift a search, name it first: let m = when ..., then m + 5")
+    if kind is not None and kind != "NAME":  # a word or sign of the language, out of place
+        message = f"expected {_describe(expected)}, found {_found(kind, found)}"
+        return DSLError(message, line, column, did_you_mean(found, candidates))
+    if not re.fullmatch(r"\w+", found):
+        return DSLError(f"unexpected '{found}'", line, column, f"expected {_describe(expected)}")
+    # Name the kind of word only where nothing else could stand (`ground` can, beside a joint).
+    categories = [t for t in expected if t in _CATEGORIES]
+    noun = _CATEGORIES[categories[0]][0] if len(categories) == 1 and len(expected) <= 2 else "word"
+    if found != found.lower():
+        suggestion = f"the language is lower case: write {found.lower()}"
+    else:
+        suggestion = did_you_mean(found, candidates) or f"expected {_describe(expected)}"
+    return DSLError(f"unknown {noun} '{found}'", line, column, suggestion)
+
+
+def _words(terminal: str) -> tuple[str, ...]:
+    if terminal in _CATEGORIES:
+        return _CATEGORIES[terminal][2]
+    if terminal in KEYWORD_TERMINALS:
+        return (KEYWORD_TERMINALS[terminal],)
+    return ()
+
+
+def _describe(expected: Iterable[str]) -> str:
+    remaining = set(expected)
+    if len(remaining) == 1 and (only := next(iter(remaining))) in _CATEGORIES:
+        _, phrase, words = _CATEGORIES[only]
+        return f"{phrase} ({', '.join(words)})"
+    phrases = []
+    for terminals, phrase in _PHRASES:
+        if terminals <= remaining:
+            phrases.append(phrase)
+            remaining -= terminals
+    phrases += sorted(_terminal_phrase(terminal) for terminal in remaining - _ENDS)
+    if remaining & _ENDS:
+        phrases.append("the end of the line")
+    return join_or(phrases)
+
+
+def _terminal_phrase(terminal: str) -> str:
+    if terminal in _CATEGORIES:
+        _, phrase, words = _CATEGORIES[terminal]
+        return f"{phrase} ({', '.join(words)})" if len(words) <= _SPELLED_OUT_UP_TO else phrase
+    if terminal in KEYWORD_TERMINALS:
+        return KEYWORD_TERMINALS[terminal]
+    return _OTHER_TERMINALS.get(terminal, terminal)
+
+
+def _found(kind: str, text: str) -> str:
+    if kind in _CATEGORIES:
+        return f"the {_CATEGORIES[kind][0]} '{text}'"
+    if kind in ("INT", "DECIMAL"):
+        return f"the number {text}"
+    return f"'{text}'"
+
+
+def _end_of_code(text: str, line: int) -> int:
+    """The column just after the last token on `line`: where a cut-short statement needs more."""
+    code = text.split("\n")[line - 1].split("#", 1)[0]
+    return len(code.rstrip()) + 1
