@@ -1,0 +1,156 @@
+"""Spatial edits: pure functions from a pose (one frame) to an edited pose, batched over frames.
+
+Each works on one pose — `quats (22, 4)`, `root (3,)` — and is `vmap`ped over the frames an edit
+covers. They are what the engine calls to turn a resolved plan into keyframes:
+
+- `rotate_toward_limit`: a joint turned about its anatomical axis (in its local frame) a fraction
+  of the way from its current angle to its limit, or by exact degrees;
+- `move_effector`: a wrist, ankle, foot or head moved to a world target by IK (two-bone for limbs,
+  damped least squares up the spine for the head), or the pelvis translated, with the feet that
+  touch the ground kept planted;
+- `mirror_limb`: a limb takes the mirrored local rotations of the opposite limb.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import rotations as rot
+from ..kinematics import LEFT_ARM, LEFT_LEG, RIGHT_ARM, RIGHT_LEG, forward_kinematics, solve_ik, two_bone_ik
+from ..skeleton import JOINT_INDEX, JOINT_LIMITS, MIRROR, SMPL22, FOOT_CONTACT_HEIGHT
+
+SK = SMPL22
+_J = JOINT_INDEX
+LIMB_CHAINS = {
+    _J["left_wrist"]: LEFT_ARM, _J["right_wrist"]: RIGHT_ARM,
+    _J["left_ankle"]: LEFT_LEG, _J["right_ankle"]: RIGHT_LEG,
+}
+FOOT_TO_ANKLE = {_J["left_foot"]: _J["left_ankle"], _J["right_foot"]: _J["right_ankle"]}
+SPINE_UP = tuple(_J[n] for n in ("spine1", "spine2", "spine3", "neck", "head"))
+CONTACT_MARGIN = 0.03
+"""A foot joint within this of `FOOT_CONTACT_HEIGHT` counts as touching the ground."""
+
+
+# --------------------------------------------------------------------------- rotations
+
+
+def joint_angle(quat: jax.Array, axis: jax.Array) -> jax.Array:
+    """The signed angle (radians) of a local rotation about `axis`: its twist component."""
+    v = quat[1:] @ axis
+    return 2.0 * jnp.arctan2(v, quat[0])
+
+
+def limit_of(joint: str, direction: str) -> tuple[np.ndarray, float]:
+    """The joint's axis for `direction` (local frame) and its limit in radians."""
+    lim = JOINT_LIMITS[(joint, direction)]
+    return np.asarray(lim.axis, np.float32), float(np.deg2rad(lim.limit_deg))
+
+
+def rotation_delta(quat: jax.Array, axis: jax.Array, limit: float, fraction: jax.Array, degrees: jax.Array) -> jax.Array:
+    """How far to turn about `axis`: `fraction` of the way from the current angle to the limit
+    (nothing if already past it) when `fraction` > 0, else exactly `degrees`."""
+    current = joint_angle(quat, axis)
+    toward = jnp.maximum(limit - current, 0.0) * fraction
+    return jnp.where(fraction > 0, toward, jnp.deg2rad(degrees))
+
+
+def rotate_toward_limit(quats: jax.Array, joint: int, axis: jax.Array, limit: float, fraction, degrees) -> jax.Array:
+    """Turn `joint` about its local `axis` (see `rotation_delta`); the rest of the pose unchanged."""
+    q = quats[joint]
+    delta = rotation_delta(q, axis, limit, fraction, degrees)
+    turned = rot.quat_multiply(rot.axis_angle_to_quat(axis * delta), q)
+    return quats.at[joint].set(turned)
+
+
+# --------------------------------------------------------------------------- body frame
+
+
+def body_frame(quats: jax.Array, root: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """(up, forward, left) unit vectors of the body at this pose: up is world +y, forward the
+    horizontal facing direction (from the hips and shoulders), left the character's left."""
+    _, P = forward_kinematics(SK, quats, root)
+    across = P[_J["left_hip"]] - P[_J["right_hip"]] + P[_J["left_shoulder"]] - P[_J["right_shoulder"]]
+    up = jnp.array([0.0, 1.0, 0.0])
+    fwd = jnp.cross(across, up)
+    fwd = fwd.at[1].set(0.0)
+    fwd = fwd / jnp.maximum(jnp.linalg.norm(fwd), 1e-6)
+    return up, fwd, jnp.cross(up, fwd)
+
+
+def direction_vector(quats, root, direction: str, side: float) -> jax.Array:
+    """A translate direction in world coordinates; `side` is +1 for left joints, -1 for right
+    ones and 0 on the midline (outward/inward need a side; on the midline they mean left/right)."""
+    up, fwd, left = body_frame(quats, root)
+    out = left * (side if side != 0 else 1.0)
+    return {
+        "up": up, "down": -up, "forward": fwd, "backward": -fwd, "left": left, "right": -left,
+        "outward": out, "inward": -out,
+    }[direction]
+
+
+def side_of(joint: str) -> float:
+    return 1.0 if joint.startswith("left_") else -1.0 if joint.startswith("right_") else 0.0
+
+
+# --------------------------------------------------------------------------- IK moves
+
+
+def planted_feet(P: jax.Array) -> jax.Array:
+    """(2,) bool: which ankles (left, right) touch the ground in the pose with positions P."""
+    lowest = jnp.stack([jnp.minimum(P[_J["left_ankle"], 1], P[_J["left_foot"], 1]),
+                        jnp.minimum(P[_J["right_ankle"], 1], P[_J["right_foot"], 1])])
+    return lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN
+
+
+def _keep_ankles(quats, root, ankles_world, keep):
+    """Re-solve each leg so its ankle goes back to `ankles_world` where `keep` says so."""
+    for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
+        solved = two_bone_ik(SK, quats, root, chain, ankles_world[k])
+        quats = jnp.where(keep[k], solved, quats)
+    return quats
+
+
+def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array, *, keep_planted: bool = True) -> tuple[jax.Array, jax.Array]:
+    """Put `joint` at the world `target`; returns the new (quats, root).
+
+    Wrists and ankles: two-bone IK on their limb. Feet (toe bases): the ankle moves by the same
+    offset. Head: damped least squares on the spine, neck and head. Pelvis: the root moves, and legs
+    whose feet were on the ground re-solve to keep them there (lowering the pelvis is a crouch);
+    a pelvis moved up takes the feet with it (a jump).
+    """
+    _, P = forward_kinematics(SK, quats, root)
+    if joint in FOOT_TO_ANKLE:
+        ankle = FOOT_TO_ANKLE[joint]
+        joint, target = ankle, P[ankle] + (target - P[joint])
+    if joint in LIMB_CHAINS:
+        return two_bone_ik(SK, quats, root, LIMB_CHAINS[joint], target), root
+    if joint == _J["head"]:
+        free = jnp.zeros(SK.num_joints, bool).at[jnp.array(SPINE_UP)].set(True)
+        return solve_ik(SK, quats, root, {joint: target}, free_joints=free, iterations=15)
+    if joint == _J["pelvis"]:
+        new_root = target
+        ankles = jnp.stack([P[_J["left_ankle"]], P[_J["right_ankle"]]])
+        going_down = target[1] < root[1]
+        keep = planted_feet(P) & going_down & keep_planted
+        return _keep_ankles(quats, new_root, ankles, keep), new_root
+    raise ValueError(f"joint {SK.names[joint]} is not an effector")
+
+
+def pin_effector(quats, root, joint: int, target) -> tuple[jax.Array, jax.Array]:
+    """Hold `joint` at `target` (for `fix`): like `move_effector`, but a pinned pelvis never
+    pulls planted feet along."""
+    return move_effector(quats, root, joint, target, keep_planted=True)
+
+
+# --------------------------------------------------------------------------- mirroring
+
+_REFLECT = jnp.array([1.0, 1.0, -1.0, -1.0])
+
+
+def mirror_limb(quats: jax.Array, joints: tuple[int, ...]) -> jax.Array:
+    """Each of `joints` takes the reflected local rotation of its opposite joint."""
+    idx = jnp.array(joints)
+    src = jnp.array([MIRROR[j] for j in joints])
+    return quats.at[idx].set(quats[src] * _REFLECT)
