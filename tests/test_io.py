@@ -151,3 +151,23 @@ def test_failed_save_leaves_no_file(tmp_path):
         with pytest.raises(mj.MotionFormatError, match="NaN"):
             mj.save(broken, tmp_path / f"out{suffix}")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("source", ["cmu", "bandai"])
+def test_knees_and_elbows_bend_about_their_flexion_axis(source):
+    """Whatever the rig's local-axis convention, a retargeted knee or elbow flexes about the
+    canonical axis of `JOINT_LIMITS[(joint, "flex")]` (positive angles), on both sides."""
+    import jax
+    import jax.numpy as jnp
+
+    from meojax.edits.spatial import joint_angle, limit_of
+
+    if source == "cmu":
+        motion = mj.load(need_data("fixtures", "cmu_01_01.bvh"))
+    else:
+        name, text = next((n, t) for n, t in bandai_clips(152) if "walk_active" in n)
+        motion, _ = load_bvh(name, text=text)
+    for joint in ("left_knee", "right_knee", "left_elbow", "right_elbow"):
+        axis, _ = limit_of(joint, "flex")
+        angle = np.degrees(np.asarray(jax.vmap(lambda q: joint_angle(q, jnp.asarray(axis)))(motion.rotations[:, JOINTS.index(joint)])))
+        assert np.percentile(angle, 90) > 20 and np.percentile(angle, 10) > -10, joint

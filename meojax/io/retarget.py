@@ -113,6 +113,53 @@ def _effective_children(j: int, mapped: Sequence[int | None], rest: np.ndarray, 
     return out
 
 
+_HINGES = (("left_hip", "left_knee", "left_ankle"), ("right_hip", "right_knee", "right_ankle"),
+           ("left_shoulder", "left_elbow", "left_wrist"), ("right_shoulder", "right_elbow", "right_wrist"))
+_MIN_MEAN_BEND = np.deg2rad(10.0)
+
+
+def _rotvec_np(R: np.ndarray) -> np.ndarray:
+    q = matrix_to_quat_np(R)
+    s = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
+    angle = 2 * np.arctan2(s, q[..., :1])
+    return q[..., 1:] * np.where(s > 1e-9, angle / np.maximum(s, 1e-9), 2.0)
+
+
+def _about(axis: np.ndarray, angle: float) -> np.ndarray:
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _align_hinges(W: np.ndarray, rest_can: np.ndarray) -> None:
+    """Fix the twist of each limb so its hinge (knee, elbow) bends about the canonical flexion axis.
+
+    The calibration from the rest pose fixes a bone's twist only up to the source rig's convention
+    (Bandai's right limbs, for one, are turned half a turn from its left ones). A knee or elbow
+    bends about one axis, so the clip itself shows that axis: the mean rotation vector of the hinge.
+    Both bones of the limb turn about their own rest direction by the angle that brings it onto
+    the canonical flexion axis; bone directions and world positions do not change. Clips whose
+    hinge hardly bends (mean under 10 degrees) keep the calibration.
+    """
+    from ..skeleton import JOINT_LIMITS
+
+    idx = JOINTS.index
+    for upper, mid, end in _HINGES:
+        u, m, e = idx(upper), idx(mid), idx(end)
+        rv = _rotvec_np(np.swapaxes(W[:, u], -1, -2) @ W[:, m])
+        r = _unit(rest_can[e] - rest_can[m])
+        a = rv.sum(0)
+        a = a - r * (a @ r)
+        if np.linalg.norm(a) / len(rv) < _MIN_MEAN_BEND:
+            continue
+        flex = np.asarray(JOINT_LIMITS[(mid, "flex")].axis)
+        flex = _unit(flex - r * (flex @ r))
+        a = _unit(a)
+        beta = np.arctan2(np.cross(flex, a) @ r, flex @ a)  # the turn about r taking flex onto a
+        r_upper = _unit(rest_can[m] - rest_can[u])
+        W[:, u] = W[:, u] @ _about(r_upper, beta)
+        W[:, m] = W[:, m] @ _about(r, beta)
+
+
 def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: float | None = None,
              refloor: bool = True) -> tuple[Motion, RetargetReport]:
     """Retarget `source` onto SMPL-22. `joint_map`: SMPL joint -> source joint name (or None).
@@ -175,6 +222,8 @@ def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: f
             W[:, j] = _swing(_unit(np.einsum("tij,j->ti", W_ref, r)), d) @ W_ref
         else:
             W[:, j] = W_ref
+
+    _align_hinges(W, rest_can)
 
     L = np.empty_like(W)
     L[:, 0] = W[:, 0]
