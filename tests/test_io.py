@@ -1,5 +1,6 @@
 """Formats: BVH in any rig (retargeted), BVH and npz out and back, AMASS, and every bad input."""
 
+import functools
 import tarfile
 
 import numpy as np
@@ -14,6 +15,7 @@ from meojax.skeleton import FOOT_CONTACT_HEIGHT, JOINTS
 from _shared import DATA, need_data
 
 
+@functools.lru_cache(maxsize=None)
 def bandai_clips(n: int) -> list[tuple[str, str]]:
     """n clips spread over dataset-1, as (name, text)."""
     with tarfile.open(need_data("bandai", "dataset-1.tar.gz")) as tf:
