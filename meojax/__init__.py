@@ -11,6 +11,7 @@ from .kinematics import joint_positions as joint_positions
 from .language import Program as Program
 from .language import parse as parse
 from .motion import Motion as Motion
+from .render import render as render
 from .skeleton import JOINTS as JOINTS
 from .skeleton import SMPL22 as SMPL22
 

@@ -38,10 +38,13 @@ class Motion:
         return dataclasses.replace(self, **changes)
 
     def __getitem__(self, frames) -> "Motion":
-        """Frames by index or slice (a slice keeps the frame rate)."""
+        """Frames by index or slice; a step of k keeps every k-th frame, so the rate is fps / k."""
         if isinstance(frames, int):
             frames = slice(frames, frames + 1 if frames != -1 else None)
-        return Motion(self.root[frames], self.rotations[frames], self.fps)
+        step = frames.step or 1
+        if step < 1:
+            raise ValueError("a motion cannot be sliced backwards")
+        return Motion(self.root[frames], self.rotations[frames], self.fps / step)
 
     def __repr__(self) -> str:
         return f"Motion({self.num_frames} frames at {self.fps:g} fps)"

@@ -28,6 +28,7 @@ def test_motion_is_a_pytree_with_static_fps():
 def test_slicing():
     m = random_motion()
     assert m[5:15].num_frames == 10 and m[3].num_frames == 1 and m[::2].num_frames == 20
+    assert m[::2].fps == m.fps / 2 and m[5:15].fps == m.fps
 
 
 def test_resample_keeps_endpoints_and_duration():
