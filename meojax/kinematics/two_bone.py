@@ -2,10 +2,11 @@
 
 The solve is two rigid moves, so that bone lengths and the limb's twist are kept:
 
-1. the middle joint (knee, elbow) turns about the normal of its bend plane until the root-to-end
-   distance equals the (clamped) distance to the target (law of cosines);
-2. the whole limb turns about the root joint (hip, shoulder) by the rotation that points the
-   root-to-end axis at the target and keeps the bend plane as close to the original as possible
+1. the middle joint (knee, elbow) turns about the normal of its bend plane until the distance
+   from the upper joint to the end equals the (clamped) distance to the target (law of cosines),
+   so its local rotation changes only about that normal (the hinge, for a hinged knee);
+2. the whole limb turns about the upper joint (hip, shoulder) by the rotation that points the
+   upper-to-end axis at the target and keeps the bend plane as close to the original as possible
    (the old plane's normal projected onto the plane perpendicular to the new axis).
 
 A target inside the plane of the three joints therefore keeps that plane exactly. Distances out of
@@ -22,12 +23,18 @@ import numpy as np
 
 from .. import rotations as rot
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, Skeleton
-from .fk import forward_kinematics
 
-LEFT_LEG: tuple[int, int, int] = (JOINT_INDEX["left_hip"], JOINT_INDEX["left_knee"], JOINT_INDEX["left_ankle"])
-RIGHT_LEG: tuple[int, int, int] = (JOINT_INDEX["right_hip"], JOINT_INDEX["right_knee"], JOINT_INDEX["right_ankle"])
-LEFT_ARM: tuple[int, int, int] = (JOINT_INDEX["left_shoulder"], JOINT_INDEX["left_elbow"], JOINT_INDEX["left_wrist"])
-RIGHT_ARM: tuple[int, int, int] = (JOINT_INDEX["right_shoulder"], JOINT_INDEX["right_elbow"], JOINT_INDEX["right_wrist"])
+
+def _chain(*names: str) -> tuple[int, int, int]:
+    return tuple(JOINT_INDEX[n] for n in names)  # type: ignore[return-value]
+
+
+LEFT_LEG = _chain("left_hip", "left_knee", "left_ankle")
+"""(hip, knee, ankle) on SMPL-22."""
+RIGHT_LEG = _chain("right_hip", "right_knee", "right_ankle")
+LEFT_ARM = _chain("left_shoulder", "left_elbow", "left_wrist")
+"""(shoulder, elbow, wrist) on SMPL-22."""
+RIGHT_ARM = _chain("right_shoulder", "right_elbow", "right_wrist")
 
 _TINY = 1e-12
 _STRAIGHT = 1e-3
@@ -80,6 +87,27 @@ def hinge_axis(skeleton: Skeleton, joint: int) -> np.ndarray:
     return np.asarray(limit.axis if limit is not None else (1.0, 0.0, 0.0), np.float64)
 
 
+def _path_fk(skeleton: Skeleton, quats, root, joint: int):
+    """World rotations and positions of `joint` and its ancestors only: {index: (R (3, 3), p (3,))}.
+
+    A limb needs its own path to the root, not the whole tree (a third of the work for an arm).
+    """
+    path = [joint]
+    while skeleton.parents[path[-1]] >= 0:
+        path.append(skeleton.parents[path[-1]])
+    offsets = skeleton.offsets_array
+    R_local = rot.quat_to_matrix(quats[jnp.asarray(path[::-1])])
+    world = {}
+    for i, j in enumerate(path[::-1]):
+        parent = skeleton.parents[j]
+        if parent < 0:
+            world[j] = (R_local[i], root)
+        else:
+            R_p, p_p = world[parent]
+            world[j] = (R_p @ R_local[i], p_p + R_p @ jnp.asarray(offsets[j], quats.dtype))
+    return world
+
+
 def _check_chain(skeleton: Skeleton, chain) -> tuple[int, int, int]:
     a, b, c = (int(j) for j in chain)
     if skeleton.parents[b] != a or skeleton.parents[c] != b:
@@ -124,12 +152,11 @@ def two_bone_ik(
     """
     a, b, c = _check_chain(skeleton, chain)
     dtype = quats.dtype
-    R_world, P = forward_kinematics(skeleton, quats, root)
+    world = _path_fk(skeleton, quats, jnp.asarray(root, dtype), c)
     target = jnp.asarray(target, dtype)
-    pa, pb, pc = P[a], P[b], P[c]
-    R_a, R_b = R_world[a], R_world[b]
+    (R_a, pa), (R_b, pb), (_, pc) = world[a], world[b], world[c]
     parent = skeleton.parents[a]
-    R_p = R_world[parent] if parent >= 0 else jnp.eye(3, dtype=dtype)
+    R_p = world[parent][0] if parent >= 0 else jnp.eye(3, dtype=dtype)
 
     offsets = skeleton.offsets_array
     l1 = float(np.linalg.norm(offsets[b]))
@@ -174,7 +201,7 @@ def two_bone_ik(
     swing_limb = _frame(axis_new, normal_new) @ _frame(axis_old, normal).T
 
     def conj(R, M):
-        """M (a world rotation) seen from the frame R."""
+        """The world rotation M seen from the frame R: a joint's local L becomes conj(W, M) L."""
         return R.T @ M @ R
 
     mul = lambda M, q: rot.quat_normalize(rot.quat_multiply(rot.matrix_to_quat(M), q))  # noqa: E731
