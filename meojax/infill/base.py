@@ -1,0 +1,107 @@
+"""The infill request every infiller answers, and the transition windows around edited frames.
+
+An edit changes a few keyframes; an infiller rewrites the frames around them (the transition
+windows, paper section 4.3.3) so that the motion passes through the edited poses plausibly, and
+leaves the rest of the clip alone. `InfillProblem` says which frames are pinned to the edit
+(`known`) and which may change (`free`); `enforce_constraints` makes the promise about every other
+frame exact, so each infiller (spline now, diffusion later) ends with it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Protocol
+
+import jax
+import jax.numpy as jnp
+
+from ..motion import Motion
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class InfillProblem:
+    """What to infill: the source clip, the edited poses, and which frames are pinned or free.
+
+    Frames that are neither `known` nor `free` come out bit-identical to `source`; `known` frames
+    come out equal to `target` (known wins where a frame is both, as a keyframe inside its own
+    transition window is). A pytree: vmap over a batch of problems of one length and frame rate.
+    """
+
+    source: Motion
+    """The clip before the edit, (num_frames, ...)."""
+    target: Motion
+    """Same length as `source`; holds the edited poses on the `known` frames (keyframes and frames
+    preserved from earlier edits). Its other frames are ignored and may hold anything."""
+    known: jax.Array
+    """Bool[Array, "num_frames"] frames whose pose is given by `target`."""
+    free: jax.Array
+    """Bool[Array, "num_frames"] frames the infiller may change (the transition windows)."""
+
+    @property
+    def num_frames(self) -> int:
+        return self.source.num_frames
+
+    def replace(self, **changes) -> "InfillProblem":
+        return dataclasses.replace(self, **changes)
+
+
+class Infiller(Protocol):
+    """A strategy that answers an `InfillProblem` with a full motion (the source's frame rate)."""
+
+    def __call__(self, problem: InfillProblem, key: jax.Array) -> Motion:
+        """The infilled motion; `key` is the PRNG key of a stochastic infiller (deterministic
+        ones ignore it)."""
+        ...
+
+
+def check_problem(problem: InfillProblem) -> None:
+    """Shape checks at the seam (static shapes only, so it is safe under jit and vmap)."""
+    T = problem.source.root.shape[0]
+    shapes = {
+        "source.root": (problem.source.root.shape, (T, 3)),
+        "source.rotations": (problem.source.rotations.shape, (T, 22, 4)),
+        "target.root": (problem.target.root.shape, (T, 3)),
+        "target.rotations": (problem.target.rotations.shape, (T, 22, 4)),
+        "known": (problem.known.shape, (T,)),
+        "free": (problem.free.shape, (T,)),
+    }
+    for name, (got, want) in shapes.items():
+        if tuple(got) != want:
+            raise ValueError(f"InfillProblem.{name} has shape {tuple(got)}, expected {want} (num_frames = {T})")
+
+
+def enforce_constraints(problem: InfillProblem, motion: Motion) -> Motion:
+    """`motion` on the free frames, `target` on the known frames, `source` everywhere else, each
+    copied exactly (a select, not arithmetic), so an infiller's rounding never leaks outside its
+    windows."""
+    known, free = problem.known, problem.free
+    src, tgt = problem.source, problem.target
+
+    def pick(out, s, t, k, f):
+        k = k.reshape(k.shape + (1,) * (out.ndim - 1))
+        f = f.reshape(f.shape + (1,) * (out.ndim - 1))
+        return jnp.where(k, t, jnp.where(f, out, s))
+
+    return Motion(
+        pick(motion.root, src.root, tgt.root, known, free),
+        pick(motion.rotations, src.rotations, tgt.rotations, known, free),
+        src.fps,
+    )
+
+
+def transition_windows(edited: jax.Array, margin: int | jax.Array) -> jax.Array:
+    """Bool[Array, "num_frames"]: the edited frames dilated by `margin` frames on each side,
+    clamped to the clip. `margin` may be traced."""
+    T = edited.shape[0]
+    t = jnp.arange(T)
+    last_edit = jax.lax.cummax(jnp.where(edited, t, -T - 1 - margin), axis=0)
+    next_edit = jax.lax.cummin(jnp.where(edited, t, 2 * T + 1 + margin), axis=0, reverse=True)
+    return (t - last_edit <= margin) | (next_edit - t <= margin)
+
+
+def window_margin(fps: float, seconds: float = 0.5) -> int:
+    """Frames in a transition window of `seconds` on each side of an edit, at `fps`."""
+    if seconds < 0:
+        raise ValueError(f"a transition window cannot be negative, got {seconds} s")
+    return int(round(fps * seconds))
