@@ -115,7 +115,7 @@ def _effective_children(j: int, mapped: Sequence[int | None], rest: np.ndarray, 
 
 _HINGES = (("left_hip", "left_knee", "left_ankle"), ("right_hip", "right_knee", "right_ankle"),
            ("left_shoulder", "left_elbow", "left_wrist"), ("right_shoulder", "right_elbow", "right_wrist"))
-_MIN_MEAN_BEND = np.deg2rad(10.0)
+_MIN_HINGE_SPREAD = np.deg2rad(5.0)
 
 
 def _rotvec_np(R: np.ndarray) -> np.ndarray:
@@ -135,10 +135,12 @@ def _align_hinges(W: np.ndarray, rest_can: np.ndarray) -> None:
 
     The calibration from the rest pose fixes a bone's twist only up to the source rig's convention
     (Bandai's right limbs, for one, are turned half a turn from its left ones). A knee or elbow
-    bends about one axis, so the clip itself shows that axis: the mean rotation vector of the hinge.
-    Both bones of the limb turn about their own rest direction by the angle that brings it onto
-    the canonical flexion axis; bone directions and world positions do not change. Clips whose
-    hinge hardly bends (mean under 10 degrees) keep the calibration.
+    bends about one axis, so the clip itself shows that axis: the direction along which the hinge's
+    rotation vector varies most (a constant offset, such as a rest pose bent differently from
+    ours, does not count), signed toward the side it bends furthest. Both bones of the limb turn
+    about their own rest direction by the angle that brings that axis onto the canonical flexion
+    axis; bone directions and world positions do not change. Clips whose hinge hardly moves
+    (spread under 5 degrees) keep the calibration.
     """
     from ..skeleton import JOINT_LIMITS
 
@@ -147,13 +149,16 @@ def _align_hinges(W: np.ndarray, rest_can: np.ndarray) -> None:
         u, m, e = idx(upper), idx(mid), idx(end)
         rv = _rotvec_np(np.swapaxes(W[:, u], -1, -2) @ W[:, m])
         r = _unit(rest_can[e] - rest_can[m])
-        a = rv.sum(0)
-        a = a - r * (a @ r)
-        if np.linalg.norm(a) / len(rv) < _MIN_MEAN_BEND:
+        rv = rv - np.outer(rv @ r, r)
+        centred = rv - rv.mean(0)
+        if len(rv) < 3 or np.sqrt(np.linalg.eigvalsh(centred.T @ centred / len(rv))[-1]) < _MIN_HINGE_SPREAD:
             continue
+        a = np.linalg.eigh(centred.T @ centred)[1][:, -1]
+        p = rv @ a
+        if abs(np.percentile(p, 95)) < abs(np.percentile(p, 5)):
+            a = -a
         flex = np.asarray(JOINT_LIMITS[(mid, "flex")].axis)
         flex = _unit(flex - r * (flex @ r))
-        a = _unit(a)
         beta = np.arctan2(np.cross(flex, a) @ r, flex @ a)  # the turn about r taking flex onto a
         r_upper = _unit(rest_can[m] - rest_can[u])
         W[:, u] = W[:, u] @ _about(r_upper, beta)
