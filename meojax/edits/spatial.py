@@ -112,6 +112,34 @@ def _keep_ankles(quats, root, ankles_world, keep):
     return quats
 
 
+REACH_TOLERANCE_M = 0.01
+"""A limb that ends further than this from its target asks the body to help (see `_reach_with_limb`)."""
+
+
+def _reach_with_limb(quats, root, joint: int, target):
+    """Two-bone IK on the limb; when the target is out of the limb's reach, the pelvis and spine
+    (and, for a leg, both legs, the other foot staying where it is) join in by damped least
+    squares from that pose, as a person leans into a high kick or a far reach."""
+    chain = LIMB_CHAINS[joint]
+    solved = two_bone_ik(SK, quats, root, chain, target)
+    _, P = forward_kinematics(SK, solved, root)
+    miss = jnp.linalg.norm(P[joint] - target)
+    is_leg = joint in (_J["left_ankle"], _J["right_ankle"])
+    free_names = ("pelvis", "spine1", "spine2", "spine3")
+    if is_leg:
+        free_names += ("left_hip", "left_knee", "right_hip", "right_knee", "left_ankle", "right_ankle")
+        other = _J["right_ankle"] if joint == _J["left_ankle"] else _J["left_ankle"]
+        targets = (jnp.array([joint, other]), jnp.stack([target, P[other]]), jnp.array([1.0, 4.0]))
+    else:
+        side = "left" if joint == _J["left_wrist"] else "right"
+        free_names += tuple(f"{side}_{b}" for b in ("collar", "shoulder", "elbow"))
+        feet = jnp.array([_J["left_ankle"], _J["right_ankle"]])
+        targets = (jnp.concatenate([jnp.array([joint]), feet]), jnp.concatenate([target[None], P[feet]]), jnp.array([1.0, 4.0, 4.0]))
+    free = jnp.zeros(SK.num_joints, bool).at[jnp.array([_J[n] for n in free_names])].set(True)
+    helped, _ = solve_ik(SK, solved, root, targets, free_joints=free, iterations=20)
+    return jnp.where(miss > REACH_TOLERANCE_M, helped, solved)
+
+
 def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array, *, keep_planted: bool = True) -> tuple[jax.Array, jax.Array]:
     """Put `joint` at the world `target`; returns the new (quats, root).
 
@@ -125,7 +153,7 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
         ankle = FOOT_TO_ANKLE[joint]
         joint, target = ankle, P[ankle] + (target - P[joint])
     if joint in LIMB_CHAINS:
-        return two_bone_ik(SK, quats, root, LIMB_CHAINS[joint], target), root
+        return _reach_with_limb(quats, root, joint, target), root
     if joint == _J["head"]:
         free = jnp.zeros(SK.num_joints, bool).at[jnp.array(SPINE_UP)].set(True)
         return solve_ik(SK, quats, root, {joint: target}, free_joints=free, iterations=15)
