@@ -49,6 +49,49 @@ def cmd_render(args) -> None:
     print(f"wrote {args.output}")
 
 
+def _read_program(path: str):
+    from ..errors import DSLError
+    from ..language import parse
+
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise MeojaxError(f"{path}: cannot read the program ({e.strerror})") from None
+    try:
+        return parse(text)
+    except DSLError as e:
+        raise MeojaxError(f"{path}, {e}") from None
+
+
+def cmd_edit(args) -> None:
+    from ..engine import apply
+    from ..io import save
+
+    program = _read_program(args.program)
+    motion = _load(args.source, args)
+    result = apply(program, motion, infill=args.infill, seed=args.seed)
+    save(result.motion, args.output)
+    print(f"wrote {args.output}: {result.motion.num_frames} frames; keyframes {_frames_text(result.keyframes)}")
+
+
+def _frames_text(frames: list[int]) -> str:
+    if not frames:
+        return "none"
+    runs, start = [], frames[0]
+    for a, b in zip(frames, frames[1:] + [None]):
+        if b != a + 1:
+            runs.append(f"{start}" if start == a else f"{start}-{a}")
+            start = b
+    return ", ".join(runs)
+
+
+def cmd_explain(args) -> None:
+    from ..constraints import compile_program, resolve
+
+    program = _read_program(args.program)
+    print(resolve(compile_program(program), _load(args.source, args)).explain())
+
+
 def cmd_bench(args) -> None:
     from ..bench import run_bench
 
@@ -66,6 +109,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map", help="JSON file: SMPL joint -> source joint name, for rigs not recognised automatically")
     p.add_argument("--scale", type=float, help="source units -> metres for the root path (default: from leg lengths)")
     p.set_defaults(func=cmd_convert)
+
+    p = sub.add_parser("edit", help="apply an MEO program to a motion")
+    p.add_argument("source", help="a .bvh, .npz or deepmimic:NAME")
+    p.add_argument("-p", "--program", required=True, help="the .meo program")
+    p.add_argument("-o", "--output", required=True, help="the edited motion (.bvh or .npz)")
+    p.add_argument("--infill", default="spline", choices=("spline", "diffusion"))
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.set_defaults(func=cmd_edit)
+
+    p = sub.add_parser("explain", help="what a program will do to a motion: frames, joints, targets")
+    p.add_argument("source")
+    p.add_argument("-p", "--program", required=True)
+    p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.set_defaults(func=cmd_explain)
 
     p = sub.add_parser("render", help="draw a motion (and optionally a second one as a ghost) to .gif or .mp4")
     p.add_argument("motion")

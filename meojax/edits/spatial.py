@@ -119,7 +119,8 @@ REACH_TOLERANCE_M = 0.01
 def _reach_with_limb(quats, root, joint: int, target):
     """Two-bone IK on the limb; when the target is out of the limb's reach, the pelvis and spine
     (and, for a leg, both legs, the other foot staying where it is) join in by damped least
-    squares from that pose, as a person leans into a high kick or a far reach."""
+    squares from that pose, the pelvis free to shift, as a person leans into a high kick or a far
+    reach. Returns (quats, root)."""
     chain = LIMB_CHAINS[joint]
     solved = two_bone_ik(SK, quats, root, chain, target)
     _, P = forward_kinematics(SK, solved, root)
@@ -136,8 +137,9 @@ def _reach_with_limb(quats, root, joint: int, target):
         feet = jnp.array([_J["left_ankle"], _J["right_ankle"]])
         targets = (jnp.concatenate([jnp.array([joint]), feet]), jnp.concatenate([target[None], P[feet]]), jnp.array([1.0, 4.0, 4.0]))
     free = jnp.zeros(SK.num_joints, bool).at[jnp.array([_J[n] for n in free_names])].set(True)
-    helped, _ = solve_ik(SK, solved, root, targets, free_joints=free, iterations=20)
-    return jnp.where(miss > REACH_TOLERANCE_M, helped, solved)
+    helped, helped_root = solve_ik(SK, solved, root, targets, free_joints=free, move_root=True, iterations=20)
+    far = miss > REACH_TOLERANCE_M
+    return jnp.where(far, helped, solved), jnp.where(far, helped_root, root)
 
 
 def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array, *, keep_planted: bool = True) -> tuple[jax.Array, jax.Array]:
@@ -153,7 +155,7 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
         ankle = FOOT_TO_ANKLE[joint]
         joint, target = ankle, P[ankle] + (target - P[joint])
     if joint in LIMB_CHAINS:
-        return _reach_with_limb(quats, root, joint, target), root
+        return _reach_with_limb(quats, root, joint, target)
     if joint == _J["head"]:
         free = jnp.zeros(SK.num_joints, bool).at[jnp.array(SPINE_UP)].set(True)
         return solve_ik(SK, quats, root, {joint: target}, free_joints=free, iterations=15)

@@ -1,0 +1,142 @@
+"""The fidelity tests of docs/meo-dsl.md ("What each statement must achieve"), as reusable checks.
+
+`fidelity_checks(result, source)` measures, on joint positions, whether each statement of an
+applied program did what it says, and whether the frames far from every edit stayed as they were.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..constraints.plan import (
+    FixTarget, MirrorTarget, PauseTarget, PlaceTarget, RetimeTarget, RotateTarget, TranslateTarget,
+    motion_positions,
+)
+from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX
+
+J = JOINT_INDEX
+UNCHANGED_TOLERANCE_M = 0.001
+
+
+@dataclasses.dataclass(frozen=True)
+class Check:
+    """One fidelity test: what was measured, against what bound, and whether it held."""
+
+    statement: str
+    """The statement (or "unchanged frames")."""
+    line: int
+    """Its line in the program (0 for checks of the whole edit)."""
+    passed: bool
+    measured: float
+    """The measured quantity (metres, degrees or frames, as `what` says)."""
+    bound: float
+    """The bound it is held to."""
+    what: str
+    """What `measured` is, in words."""
+
+
+def _angle_about(q: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    return np.degrees(2.0 * np.arctan2(q[..., 1:] @ axis, q[..., 0]))
+
+
+def _axes(P):
+    across = P[:, J["left_hip"]] - P[:, J["right_hip"]] + P[:, J["left_shoulder"]] - P[:, J["right_shoulder"]]
+    fwd = np.cross(across, [0.0, 1.0, 0.0])
+    fwd[:, 1] = 0
+    fwd /= np.maximum(np.linalg.norm(fwd, axis=-1, keepdims=True), 1e-9)
+    return fwd, np.cross([0.0, 1.0, 0.0], fwd)
+
+
+def fidelity_checks(result, source) -> list[Check]:
+    """Every statement's check, plus the unchanged-frames check, for an `ApplyResult`."""
+    plan, fmap = result.plan, np.asarray(result.frame_map)
+    P0, P1 = motion_positions(source), motion_positions(result.motion)
+    q0, q1 = np.asarray(source.rotations, np.float64), np.asarray(result.motion.rotations, np.float64)
+    checks: list[Check] = []
+    for c in plan.constraints:
+        t = c.target
+        line, text = c.line, c.statement
+        if isinstance(t, TranslateTarget):
+            j = J[c.joints[0]]
+            f = np.array(t.frames)
+            err = np.linalg.norm(P1[fmap[f], j] - t.target, axis=-1).max()
+            bound = max(0.3 * t.metres, 0.03)
+            checks.append(Check(text, line, bool(err <= bound), float(err), bound, "m from the target position"))
+        elif isinstance(t, RotateTarget):
+            j = J[c.joints[0]]
+            axis = np.asarray(t.axis, np.float64)
+            frames = np.array([c.frames[-1]]) if c.timing != "range" else np.arange(c.frames[0], c.frames[1] + 1)
+            before = _angle_about(q0[frames, j], axis)
+            after = _angle_about(q1[fmap[frames], j], axis)
+            asked = np.maximum(t.limit_deg - before, 0) * t.fraction if t.fraction is not None else np.full_like(before, t.degrees)
+            err = np.abs((after - before) - asked).max()
+            checks.append(Check(text, line, bool(err <= 5.0), float(err), 5.0, "degrees off the requested turn"))
+        elif isinstance(t, PlaceTarget):
+            j = J[c.joints[0]]
+            f = np.array(t.frames)
+            jp = P1[fmap[f], j]
+            tp = P1[fmap[f], J[t.target]] if t.target != "ground" else jp * [1, 0, 1]
+            fwd, left = _axes(P1[fmap[f]])
+            d = jp - tp
+            side = -1.0 if c.joints[0].startswith("right_") else 1.0
+            horiz = np.linalg.norm(d[:, [0, 2]], axis=-1)
+            tol = 0.02
+            if t.relation == "above":
+                ok, val = (d[:, 1] >= t.clearance_m - tol) & (horiz <= 0.10), float(d[:, 1].min())
+            elif t.relation == "below":
+                ok, val = (-d[:, 1] >= t.clearance_m - tol) & (horiz <= 0.10), float((-d[:, 1]).min())
+            elif t.relation in ("in_front_of", "behind"):
+                s = (d * fwd).sum(-1) * (1 if t.relation == "in_front_of" else -1)
+                ok, val = s >= t.clearance_m - tol, float(s.min())
+            elif t.relation == "beside":
+                s = (d * left).sum(-1) * side
+                ok, val = s >= t.clearance_m - tol, float(s.min())
+            elif t.relation == "on":
+                gap = np.abs(d[:, 1] - FOOT_CONTACT_HEIGHT) if t.target == "ground" else np.linalg.norm(d, axis=-1)
+                ok, val = gap <= 0.03, float(gap.max())
+            else:  # towards / away_from: the distance changed by most of the clearance
+                before = np.linalg.norm(t.joint_position - t.target_position, axis=-1)
+                after = np.linalg.norm(d, axis=-1)
+                change = (before - after) if t.relation == "towards" else (after - before)
+                want = np.minimum(t.clearance_m, before) if t.relation == "towards" else t.clearance_m
+                ok, val = change >= 0.7 * want, float(change.min())
+            checks.append(Check(text, line, bool(np.all(ok)), val, t.clearance_m, f"m ({t.relation}) at the worst frame"))
+        elif isinstance(t, FixTarget):
+            j = J[c.joints[0]]
+            f = fmap[np.arange(c.frames[0], c.frames[1] + 1)]
+            drift = np.linalg.norm(P1[f, j] - P1[f[0], j], axis=-1).max()
+            checks.append(Check(text, line, bool(drift <= 0.02), float(drift), 0.02, "m of drift over the range"))
+        elif isinstance(t, RetimeTarget):
+            first, last = c.frames
+            new = int(fmap[last] - fmap[first])
+            checks.append(Check(text, line, abs(new - t.new_frames) <= 1, float(new), float(t.new_frames), "frames in the segment (requested in bound)"))
+        elif isinstance(t, PauseTarget):
+            f = fmap[c.frames[0]]
+            held = P1[f: f + t.frames + 1]
+            drift = np.abs(held - held[:1]).max()
+            checks.append(Check(text, line, bool(drift <= 0.001 and len(held) == t.frames + 1), float(drift), 0.001, "m of movement while held"))
+        elif isinstance(t, MirrorTarget):
+            frames = fmap[np.arange(c.frames[0], c.frames[1] + 1)]
+            worst = 0.0
+            for name, src in zip(c.joints, t.source_joints):
+                a = q1[frames, J[name]]
+                b = q1[frames, J[src]] * np.array([1.0, 1.0, -1.0, -1.0])
+                dot = np.abs((a * b).sum(-1)) / (np.linalg.norm(a, axis=-1) * np.linalg.norm(b, axis=-1))
+                worst = max(worst, float(np.degrees(2 * np.arccos(np.clip(dot, -1, 1))).max()))
+            checks.append(Check(text, line, worst <= 2.0, worst, 2.0, "degrees between the limb and the mirrored opposite limb"))
+    checks.append(_unchanged(result, P0, P1, fmap))
+    return checks
+
+
+def _unchanged(result, P0, P1, fmap) -> Check:
+    """Frames further than the transition window from every edit stay as they were (1 mm)."""
+    plan = result.plan
+    far = ~plan.window_mask()
+    if not far.any():
+        return Check("unchanged frames", 0, True, 0.0, UNCHANGED_TOLERANCE_M, "m (no frame is far from an edit)")
+    f = np.flatnonzero(far)
+    # a retime moves frames along the timeline, not in space: compare each with the frame it became
+    err = float(np.abs(P1[fmap[f]] - P0[f]).max())
+    return Check("unchanged frames", 0, err <= UNCHANGED_TOLERANCE_M, err, UNCHANGED_TOLERANCE_M, "m, the largest change on a frame far from every edit")
