@@ -107,7 +107,64 @@ def bench_io(cfg: BenchConfig, frames: int = 2000) -> list[dict]:
             {"bench": "bvh_round_trip", "frames": frames, "max_joint_error_mm": err * 1000}]
 
 
-BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {"fk": bench_fk, "io": bench_io}
+def bench_ik(cfg: BenchConfig, frames: int = 120) -> list[dict]:
+    """Two-bone IK (one arm) and the iterative solver (head and both hands, feet pinned), vmapped
+    over a clip of `frames` poses."""
+    from .kinematics import LEFT_ARM, forward_kinematics, pin_targets, solve_ik, two_bone_ik
+    from .skeleton import JOINT_INDEX as J
+    from .skeleton import SMPL22
+
+    q, root = _random_poses((frames,), seed=1)
+    q = q * jnp.array([1.0, 0.3, 0.3, 0.3])  # milder poses: an arm that can reach
+    from .rotations import quat_normalize
+
+    q = quat_normalize(q)
+    P = jax.vmap(lambda a, b: forward_kinematics(SMPL22, a, b)[1])(q, root)
+    goal = P[:, J["left_wrist"]] + jnp.array([0.05, 0.1, 0.1])
+    two = jax.jit(jax.vmap(lambda a, b, g: two_bone_ik(SMPL22, a, b, LEFT_ARM, g)))
+    hands = jnp.array([J["head"], J["left_wrist"], J["right_wrist"]])
+
+    def iterative(a, b, p):
+        feet = pin_targets(SMPL22, a, b, jnp.array([J["left_ankle"], J["right_ankle"]]), weight=4.0)
+        targets = (jnp.concatenate([hands, feet.joints]), jnp.concatenate([p[hands] + 0.1, feet.positions]),
+                   jnp.concatenate([jnp.ones(3), feet.weights]))
+        return solve_ik(SMPL22, a, b, targets, iterations=20)
+
+    it = jax.jit(jax.vmap(iterative))
+    rows = []
+    for name, fn, args in (("ik_two_bone", two, (q, root, goal)), ("ik_iterative_20_steps", it, (q, root, P))):
+        t = time_call(fn, args, cfg)
+        rows.append({"bench": name, "frames": frames, "dtype": "float32", **t, "us_per_frame": t["median_s"] / frames * 1e6})
+    return rows
+
+
+KICK_HIGHER = """load motion_0
+let kick = when right_ankle highest
+translate right_ankle up a_lot at kick
+save motion_1
+"""
+
+
+def bench_edit(cfg: BenchConfig, lengths: tuple[int, ...] = (60, 300, 3000)) -> list[dict]:
+    """One edit end to end (`apply`, spline infill): "kick higher" on deepmimic:kick looped to
+    each length. The first call (compiling the kernels for that length bucket) is timed apart."""
+    from .engine import apply
+    from .io import load
+    from .language import parse
+    from .motion import concatenate
+
+    kick = load("deepmimic:kick")
+    program = parse(KICK_HIGHER)
+    rows = []
+    for n in lengths:
+        motion = concatenate([kick] * (n // kick.num_frames + 1))[:n]
+        t = time_call(lambda: apply(program, motion).motion.root, (), cfg)
+        rows.append({"bench": "edit_spline", "frames": n, "program": "kick higher", **t,
+                     "frames_per_s": n / t["median_s"]})
+    return rows
+
+
+BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {"fk": bench_fk, "ik": bench_ik, "io": bench_io, "edit": bench_edit}
 
 
 def register(name: str, fn: Callable[[BenchConfig], list[dict]]) -> None:

@@ -98,7 +98,7 @@ def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "s
     for c in plan.constraints:
         if isinstance(c.target, (RetimeTarget, PauseTarget)):
             continue
-        frames, q, root = _apply_constraint(c, q, root, P_src, n)
+        frames, q, root = _apply_constraint(c, q, root, P_src)
         if not (np.isfinite(np.asarray(q)).all() and np.isfinite(np.asarray(root)).all()):
             raise EditError(f"line {c.line}: `{c.statement}` gave no valid pose at frames {frames[0]}-{frames[-1]}")
         known[frames] = True
@@ -183,37 +183,38 @@ def _frames_of(c: ResolvedConstraint) -> np.ndarray:
     return np.array([c.frames[-1]])  # `at`: the frame; `starting`: the frame the pose is reached
 
 
-def _mask(T: int, frames: np.ndarray) -> jnp.ndarray:
-    m = np.zeros(T, bool)
-    m[frames] = True
-    return jnp.asarray(m)
+def _gather_index(frames: np.ndarray) -> jnp.ndarray:
+    """The edited frames, padded to a power of two by repeating the last one, so a kernel compiles
+    once per size class, not once per range length."""
+    n = 1 << (len(frames) - 1).bit_length()
+    return jnp.asarray(np.concatenate([frames, np.full(n - len(frames), frames[-1])]))
 
 
-def _apply_constraint(c: ResolvedConstraint, q, root, P_src, T):
+def _apply_constraint(c: ResolvedConstraint, q, root, P_src):
+    """Edit the poses of the frames `c` covers; only those frames are computed."""
     frames = _frames_of(c)
-    mask = _mask(T, frames)
+    idx = _gather_index(frames)
     t = c.target
     joint = J[c.joints[0]] if c.joints else None
     if isinstance(t, RotateTarget):
         axis, limit = limit_of(c.joints[0], c.node.direction)
         fraction = t.fraction if t.fraction is not None else 0.0
         degrees = t.degrees if t.degrees is not None else 0.0
-        q = _rotate_all(q, mask, jnp.asarray(axis), limit, fraction, degrees, joint=joint)
-    elif isinstance(t, MirrorTarget):
-        q = _mirror_all(q, mask, joints=tuple(J[j] for j in c.joints))
+        new_q = _rotate_all(q[idx], jnp.asarray(axis), limit, fraction, degrees, joint=joint)
+        return frames, q.at[idx].set(new_q), root
+    if isinstance(t, MirrorTarget):
+        return frames, q.at[idx].set(_mirror_all(q[idx], joints=tuple(J[j] for j in c.joints))), root
+    goals = np.asarray(P_src[:, joint], np.float32).copy()
+    if isinstance(t, TranslateTarget):
+        goals[list(t.frames)] = t.target
+    elif isinstance(t, PlaceTarget):
+        goals[list(t.frames)] = _place_goals(c, t, P_src)
+    elif isinstance(t, FixTarget):
+        goals[frames] = t.position
     else:
-        goals = np.zeros((T, 3), np.float32)
-        goals[: len(P_src)] = P_src[:, joint]
-        if isinstance(t, TranslateTarget):
-            goals[list(t.frames)] = t.target
-        elif isinstance(t, PlaceTarget):
-            goals[list(t.frames)] = _place_goals(c, t, P_src)
-        elif isinstance(t, FixTarget):
-            goals[frames] = t.position
-        else:
-            raise AssertionError(f"unhandled constraint {c.kind}")
-        q, root = _move_all(q, root, mask, jnp.asarray(goals), joint=joint)
-    return frames, q, root
+        raise AssertionError(f"unhandled constraint {c.kind}")
+    new_q, new_root = _move_all(q[idx], root[idx], jnp.asarray(goals)[idx], joint=joint)
+    return frames, q.at[idx].set(new_q), root.at[idx].set(new_root)
 
 
 def _body_axes(P: np.ndarray):
@@ -254,21 +255,18 @@ def _place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray) -> np
 
 
 @partial(jax.jit, static_argnames=("joint",))
-def _rotate_all(q, mask, axis, limit, fraction, degrees, *, joint):
-    new = jax.vmap(lambda qq: rotate_toward_limit(qq, joint, axis, limit, fraction, degrees))(q)
-    return jnp.where(mask[:, None, None], new, q)
+def _rotate_all(q, axis, limit, fraction, degrees, *, joint):
+    return jax.vmap(lambda qq: rotate_toward_limit(qq, joint, axis, limit, fraction, degrees))(q)
 
 
 @partial(jax.jit, static_argnames=("joints",))
-def _mirror_all(q, mask, *, joints):
-    new = jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
-    return jnp.where(mask[:, None, None], new, q)
+def _mirror_all(q, *, joints):
+    return jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
 
 
 @partial(jax.jit, static_argnames=("joint",))
-def _move_all(q, root, mask, goals, *, joint):
-    nq, nr = jax.vmap(lambda a, b, g: move_effector(a, b, joint, g))(q, root, goals)
-    return jnp.where(mask[:, None, None], nq, q), jnp.where(mask[:, None], nr, root)
+def _move_all(q, root, goals, *, joint):
+    return jax.vmap(lambda a, b, g: move_effector(a, b, joint, g))(q, root, goals)
 
 
 # --------------------------------------------------------------------------- important frames, feet
