@@ -1,5 +1,7 @@
 """meojax: iterative motion editing with natural language, in JAX."""
 
+from .engine import ApplyResult as ApplyResult
+from .engine import apply as apply
 from .errors import DSLError as DSLError
 from .errors import EditError as EditError
 from .errors import MeojaxError as MeojaxError
