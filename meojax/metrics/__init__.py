@@ -2,3 +2,13 @@
 
 from .fidelity import Check as Check
 from .fidelity import fidelity_checks as fidelity_checks
+from .contact import foot_skate as foot_skate
+from .geometric import FEATURE_NAMES as FEATURE_NAMES
+from .geometric import GEOMETRIC_FEATURES as GEOMETRIC_FEATURES
+from .geometric import fid_g as fid_g
+from .geometric import geometric_feature_frames as geometric_feature_frames
+from .geometric import geometric_features as geometric_features
+from .positions import g_mpjpe as g_mpjpe
+from .positions import jerk as jerk
+from .positions import kabsch as kabsch
+from .positions import keyframe_error as keyframe_error
