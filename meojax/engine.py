@@ -81,60 +81,104 @@ def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "s
     an `Infiller`. seed / key: the PRNG key of a stochastic infiller. preserve: frames of `motion`
     to keep as they are inside the windows (e.g. frames edited earlier in a session).
     """
+    return apply_batch(program, [motion], infill=infill, seed=seed, key=key, preserve=[preserve],
+                       window_seconds=window_seconds, session_names=session_names)[0]
+
+
+def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "spline", seed: int = 0,
+                key: jax.Array | None = None, preserve=None, window_seconds: float = 0.5,
+                session_names=None, sharding=None) -> list[ApplyResult]:
+    """Run one program on many motions at once (all at one frame rate): the keyframe solves, the
+    infill and the foot cleanup each run as one jitted, vmapped call over the whole batch.
+
+    sharding: a `jax.sharding.Sharding` for arrays whose leading axis is the batch (for instance
+    `NamedSharding(Mesh(jax.devices(), ("batch",)), PartitionSpec("batch"))`); the batch is then
+    split across devices. preserve: one tuple of frames per motion.
+    """
     if isinstance(program, str):
         program = parse(program, session_names=session_names)
     infiller = _infiller(infill)
-    if motion.num_frames < 2:
-        raise EditError(f"the motion has {motion.num_frames} frame; an edit needs at least 2")
-    plan = resolve(compile_program(program), motion)
-    T = motion.num_frames
-    P_src = motion_positions(motion)
-
-    n = _bucket(T)
-    q = _pad(jnp.asarray(motion.rotations), n)
-    root = _pad(jnp.asarray(motion.root), n)
-    known = np.zeros(T, bool)
+    motions = list(motions)
+    if not motions:
+        return []
+    fps = motions[0].fps
+    if any(m.fps != fps for m in motions):
+        raise MeojaxError("every motion of a batch must have the same frame rate; resample them first")
+    for m in motions:
+        if m.num_frames < 2:
+            raise EditError(f"the motion has {m.num_frames} frame; an edit needs at least 2")
+    graph = compile_program(program)
+    plans = [resolve(graph, m) for m in motions]
+    P_src = [motion_positions(m) for m in motions]
+    lengths = [m.num_frames for m in motions]
+    B, n = len(motions), _bucket(max(lengths))
+    q = jnp.stack([_pad(jnp.asarray(m.rotations), n) for m in motions])
+    root = jnp.stack([_pad(jnp.asarray(m.root), n) for m in motions])
+    known = np.zeros((B, n), bool)
     edited_legs = [False, False]
-    for c in plan.constraints:
-        if isinstance(c.target, (RetimeTarget, PauseTarget)):
+    for k, c0 in enumerate(plans[0].constraints):
+        if isinstance(c0.target, (RetimeTarget, PauseTarget)):
             continue
-        frames, q, root = _apply_constraint(c, q, root, P_src)
-        if not (np.isfinite(np.asarray(q)).all() and np.isfinite(np.asarray(root)).all()):
-            raise EditError(f"line {c.line}: `{c.statement}` gave no valid pose at frames {frames[0]}-{frames[-1]}")
-        known[frames] = True
+        batch_frames, q, root = _apply_constraint([p.constraints[k] for p in plans], q, root, P_src)
+        bad = ~(np.isfinite(np.asarray(q)).all(axis=(1, 2, 3)) & np.isfinite(np.asarray(root)).all(axis=(1, 2)))
+        if bad.any():
+            b = int(np.flatnonzero(bad)[0])
+            fr = batch_frames[b]
+            raise EditError(f"line {c0.line}: `{c0.statement}` gave no valid pose at frames {fr[0]}-{fr[-1]}")
+        for b, fr in enumerate(batch_frames):
+            known[b, fr] = True
         for side in (0, 1):
-            edited_legs[side] |= bool({J[j] for j in c.joints} & _LEG_JOINTS[side])
+            edited_legs[side] |= bool({J[j] for j in c0.joints} & _LEG_JOINTS[side])
 
-    margin = window_margin(motion.fps, window_seconds)
-    window = _dilate(known, margin)
-    important = _important_frames(P_src, window & ~_dilate(known, IMPORTANT_CLEARANCE))
-    preserved = sorted(set(np.flatnonzero(important).tolist()) | {f for f in preserve if 0 <= f < T and window[f] and not known[f]})
-    keep = known.copy()
-    keep[preserved] = True
-    padded_source = Motion(_pad(motion.root, n), _pad(motion.rotations, n), motion.fps)
-    problem = InfillProblem(padded_source, Motion(root, q, motion.fps), _pad_mask(keep, n), _pad_mask(window & ~keep, n))
+    margin = window_margin(fps, window_seconds)
+    preserve = preserve if preserve is not None else [()] * B
+    keep, free, preserved = np.zeros((B, n), bool), np.zeros((B, n), bool), []
+    for b, T in enumerate(lengths):
+        window = _dilate(known[b, :T], margin)
+        important = _important_frames(P_src[b], window & ~_dilate(known[b, :T], IMPORTANT_CLEARANCE))
+        kept = sorted(set(np.flatnonzero(important).tolist()) | {f for f in preserve[b] if 0 <= f < T and window[f] and not known[b, f]})
+        preserved.append(kept)
+        keep[b, :T] = known[b, :T]
+        keep[b, kept] = True
+        free[b, :T] = window & ~keep[b, :T]
+
+    source = Motion(root=jnp.stack([_pad(m.root, n) for m in motions]),
+                    rotations=jnp.stack([_pad(m.rotations, n) for m in motions]), fps=fps)
+    problem = InfillProblem(source, Motion(root, q, fps), jnp.asarray(keep), jnp.asarray(free))
     rng = key if key is not None else jax.random.PRNGKey(seed)
-    out = _run_infill(infiller, problem, rng)
-    out = _clean_feet(motion, out, P_src, window & ~keep, edited_legs)[:T]
+    keys = jax.random.split(rng, B)
+    if sharding is not None:
+        problem, keys = jax.device_put((problem, keys), sharding)
+    out = _run_infill(infiller, problem, keys)
+    out = _clean_feet(source, out, P_src, free, edited_legs, sharding)
 
-    keyframes = np.flatnonzero(known)
-    to_output = np.arange(T)
+    results = []
+    for b, T in enumerate(lengths):
+        motion_b = Motion(out.root[b, :T], out.rotations[b, :T], fps)
+        motion_b, keyframes, to_output = _retime(motion_b, plans[b], np.flatnonzero(known[b, :T]))
+        if not (np.isfinite(np.asarray(motion_b.root)).all() and np.isfinite(np.asarray(motion_b.rotations)).all()):
+            raise EditError("the infilled motion holds NaN values; please report this program and motion")
+        results.append(ApplyResult(motion_b, sorted(int(f) for f in keyframes), plans[b], program, preserved[b], to_output))
+    return results
+
+
+def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
+    """Apply the plan's `speed` and `pause` statements, last segment first so that earlier frame
+    numbers stay valid; returns the motion, its keyframes and the input -> output frame map."""
+    to_output = np.arange(plan.num_frames)
     for c in sorted((c for c in plan.constraints if isinstance(c.target, (RetimeTarget, PauseTarget))), key=lambda c: -c.frames[0]):
-        n = out.num_frames
+        n = motion.num_frames
         if isinstance(c.target, RetimeTarget):
             first, last = c.frames
             factor = c.target.factor if c.target.tempo == "faster" else 1.0 / c.target.factor
             warp = retime(n, first, last, factor)
         else:
             warp = pause(n, c.frames[0], c.target.frames)
-        out = apply_warp(out, warp)
+        motion = apply_warp(motion, warp)
         mapping = np.asarray(frame_map(warp, n))
         to_output = mapping[to_output]
-        keyframes = mapping[keyframes]
-        keyframes = np.union1d(keyframes, mapping[np.arange(c.frames[0], c.frames[-1] + 1)])
-    if not (np.isfinite(np.asarray(out.root)).all() and np.isfinite(np.asarray(out.rotations)).all()):
-        raise EditError("the infilled motion holds NaN values; please report this program and motion")
-    return ApplyResult(out, sorted(int(k) for k in keyframes), plan, program, preserved, to_output)
+        keyframes = np.union1d(mapping[keyframes], mapping[np.arange(c.frames[0], c.frames[-1] + 1)])
+    return motion, keyframes, to_output
 
 
 def _infiller(infill) -> Infiller:
@@ -162,8 +206,8 @@ def _pad_mask(m: np.ndarray, n: int) -> jnp.ndarray:
 
 
 @jax.jit
-def _run_infill(infiller, problem, key):
-    return infiller(problem, key)
+def _run_infill(infiller, problems, keys):
+    return jax.vmap(infiller)(problems, keys)
 
 
 def _dilate(mask: np.ndarray, margin: int) -> np.ndarray:
@@ -183,38 +227,45 @@ def _frames_of(c: ResolvedConstraint) -> np.ndarray:
     return np.array([c.frames[-1]])  # `at`: the frame; `starting`: the frame the pose is reached
 
 
-def _gather_index(frames: np.ndarray) -> jnp.ndarray:
-    """The edited frames, padded to a power of two by repeating the last one, so a kernel compiles
-    once per size class, not once per range length."""
-    n = 1 << (len(frames) - 1).bit_length()
-    return jnp.asarray(np.concatenate([frames, np.full(n - len(frames), frames[-1])]))
+def _gather_index(batch_frames: list[np.ndarray]) -> tuple[jnp.ndarray, jnp.ndarray]:
+    """(motion, frame) index pairs of every edited frame of the batch, padded to a power of two by
+    repeating the last pair, so a kernel compiles once per size class, not once per range length."""
+    b = np.concatenate([np.full(len(f), i) for i, f in enumerate(batch_frames)])
+    f = np.concatenate(batch_frames)
+    size = 1 << (len(f) - 1).bit_length()
+    pad = size - len(f)
+    return jnp.asarray(np.concatenate([b, np.full(pad, b[-1])])), jnp.asarray(np.concatenate([f, np.full(pad, f[-1])]))
 
 
-def _apply_constraint(c: ResolvedConstraint, q, root, P_src):
-    """Edit the poses of the frames `c` covers; only those frames are computed."""
-    frames = _frames_of(c)
-    idx = _gather_index(frames)
-    t = c.target
+def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src):
+    """Edit the poses of the frames each motion's constraint covers (the same statement resolved
+    on each motion of the batch); only those frames are computed."""
+    c = cs[0]
+    batch_frames = [_frames_of(ci) for ci in cs]
+    bi, fi = _gather_index(batch_frames)
     joint = J[c.joints[0]] if c.joints else None
-    if isinstance(t, RotateTarget):
+    if isinstance(c.target, RotateTarget):
         axis, limit = limit_of(c.joints[0], c.node.direction)
-        fraction = t.fraction if t.fraction is not None else 0.0
-        degrees = t.degrees if t.degrees is not None else 0.0
-        new_q = _rotate_all(q[idx], jnp.asarray(axis), limit, fraction, degrees, joint=joint)
-        return frames, q.at[idx].set(new_q), root
-    if isinstance(t, MirrorTarget):
-        return frames, q.at[idx].set(_mirror_all(q[idx], joints=tuple(J[j] for j in c.joints))), root
-    goals = np.asarray(P_src[:, joint], np.float32).copy()
-    if isinstance(t, TranslateTarget):
-        goals[list(t.frames)] = t.target
-    elif isinstance(t, PlaceTarget):
-        goals[list(t.frames)] = _place_goals(c, t, P_src)
-    elif isinstance(t, FixTarget):
-        goals[frames] = t.position
-    else:
-        raise AssertionError(f"unhandled constraint {c.kind}")
-    new_q, new_root = _move_all(q[idx], root[idx], jnp.asarray(goals)[idx], joint=joint)
-    return frames, q.at[idx].set(new_q), root.at[idx].set(new_root)
+        fraction = c.target.fraction if c.target.fraction is not None else 0.0
+        degrees = c.target.degrees if c.target.degrees is not None else 0.0
+        new_q = _rotate_all(q[bi, fi], jnp.asarray(axis), limit, fraction, degrees, joint=joint)
+        return batch_frames, q.at[bi, fi].set(new_q), root
+    if isinstance(c.target, MirrorTarget):
+        return batch_frames, q.at[bi, fi].set(_mirror_all(q[bi, fi], joints=tuple(J[j] for j in c.joints))), root
+    goals = np.zeros(q.shape[:2] + (3,), np.float32)
+    for b, (ci, P) in enumerate(zip(cs, P_src)):
+        goals[b, : len(P)] = P[:, joint]
+        t = ci.target
+        if isinstance(t, TranslateTarget):
+            goals[b, list(t.frames)] = t.target
+        elif isinstance(t, PlaceTarget):
+            goals[b, list(t.frames)] = _place_goals(ci, t, P)
+        elif isinstance(t, FixTarget):
+            goals[b, batch_frames[b]] = t.position
+        else:
+            raise AssertionError(f"unhandled constraint {ci.kind}")
+    new_q, new_root = _move_all(q[bi, fi], root[bi, fi], jnp.asarray(goals)[bi, fi], joint=joint)
+    return batch_frames, q.at[bi, fi].set(new_q), root.at[bi, fi].set(new_root)
 
 
 def _body_axes(P: np.ndarray):
@@ -287,22 +338,27 @@ def _important_frames(P: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     return out
 
 
-def _clean_feet(source: Motion, motion: Motion, P_src: np.ndarray, free: np.ndarray, edited_legs) -> Motion:
+def _clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: np.ndarray, edited_legs, sharding=None) -> Motion:
     """Inside the infilled frames: feet planted in the source stay where they were (legs the
-    program edits are left alone), and no foot goes below the floor."""
+    program edits are left alone), and no foot goes below the floor. Batched: (B, n, ...)."""
     if not free.any():
         return motion
-    T, n = len(P_src), motion.num_frames
-    lowest = np.stack([P_src[:, [J["left_ankle"], J["left_foot"]], 1].min(1), P_src[:, [J["right_ankle"], J["right_foot"]], 1].min(1)], 1)
-    speed = np.zeros((T, 2))
-    for k, a in enumerate((J["left_ankle"], J["right_ankle"])):
-        speed[1:, k] = np.linalg.norm(np.diff(P_src[:, a], axis=0), axis=-1) * source.fps
-    planted = (lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN) & (speed < 0.5) & free[:, None]
-    planted &= ~np.array(edited_legs)[None, :]
-    ankles = np.zeros((n, 2, 3), np.float32)
-    ankles[:T] = P_src[:, [J["left_ankle"], J["right_ankle"]]]
-    planted = np.concatenate([planted, np.zeros((n - T, 2), bool)])
-    q, root = _feet_kernel(motion.rotations, motion.root, jnp.asarray(ankles), jnp.asarray(planted), _pad_mask(free, n))
+    B, n = free.shape
+    ankles = np.zeros((B, n, 2, 3), np.float32)
+    planted = np.zeros((B, n, 2), bool)
+    for b, P in enumerate(P_src):
+        T = len(P)
+        lowest = np.stack([P[:, [J["left_ankle"], J["left_foot"]], 1].min(1), P[:, [J["right_ankle"], J["right_foot"]], 1].min(1)], 1)
+        speed = np.zeros((T, 2))
+        for k, a in enumerate((J["left_ankle"], J["right_ankle"])):
+            speed[1:, k] = np.linalg.norm(np.diff(P[:, a], axis=0), axis=-1) * source.fps
+        planted[b, :T] = (lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN) & (speed < 0.5) & free[b, :T, None]
+        planted[b, :T] &= ~np.array(edited_legs)[None, :]
+        ankles[b, :T] = P[:, [J["left_ankle"], J["right_ankle"]]]
+    args = (motion.rotations, motion.root, jnp.asarray(ankles), jnp.asarray(planted), jnp.asarray(free))
+    if sharding is not None:
+        args = jax.device_put(args, sharding)
+    q, root = _feet_kernel(*args)
     return motion.replace(rotations=q, root=root)
 
 
@@ -318,4 +374,4 @@ def _feet_kernel(q, root, ankles, planted, free):
             qq = jnp.where(is_free & (deficit > 0.01), lifted, qq)
         return qq
 
-    return jax.vmap(one)(q, root, ankles, planted, free), root
+    return jax.vmap(jax.vmap(one))(q, root, ankles, planted, free), root
