@@ -14,6 +14,10 @@ from .language import Program as Program
 from .language import parse as parse
 from .motion import Motion as Motion
 from .render import render as render
+from .session import EditResult as EditResult
+from .session import Session as Session
+from .translate import AnthropicTranslator as AnthropicTranslator
+from .translate import OfflineTranslator as OfflineTranslator
 from .skeleton import JOINTS as JOINTS
 from .skeleton import SMPL22 as SMPL22
 

@@ -164,7 +164,37 @@ def bench_edit(cfg: BenchConfig, lengths: tuple[int, ...] = (60, 300, 3000)) -> 
     return rows
 
 
-BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {"fk": bench_fk, "ik": bench_ik, "io": bench_io, "edit": bench_edit}
+def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120) -> list[dict]:
+    """The same program over a batch of motions in one `apply_batch` call: the DeepMimic clips,
+    looped to `frames` frames and cycled to `batch` motions. With several JAX devices the batch is
+    sharded across them (test on CPU: XLA_FLAGS=--xla_force_host_platform_device_count=4)."""
+    from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+    from .engine import apply_batch
+    from .io import load
+    from .io.deepmimic import available_clips
+    from .language import parse
+    from .motion import concatenate, resample
+
+    clips = []
+    for name in available_clips():
+        m = load(f"deepmimic:{name}")
+        m = resample(m, 30.0) if m.fps != 30.0 else m
+        clips.append(concatenate([m] * (frames // m.num_frames + 1))[:frames])
+    motions = [clips[i % len(clips)] for i in range(batch)]
+    program = parse(KICK_HIGHER)
+    devices = jax.devices()
+    sharding = None
+    if len(devices) > 1 and batch % len(devices) == 0:
+        sharding = NamedSharding(Mesh(np.array(devices), ("batch",)), PartitionSpec("batch"))
+    t = time_call(lambda: apply_batch(program, motions, sharding=sharding)[-1].motion.root, (), cfg)
+    return [{"bench": "edit_batch_spline", "batch": batch, "frames": frames, "sharded_over": len(devices) if sharding else 1,
+             **t, "edits_per_s": batch / t["median_s"]}]
+
+
+BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {
+    "fk": bench_fk, "ik": bench_ik, "io": bench_io, "edit": bench_edit, "edit_batch": bench_edit_batch,
+}
 
 
 def register(name: str, fn: Callable[[BenchConfig], list[dict]]) -> None:

@@ -1,0 +1,362 @@
+"""`Session`: edit a motion by conversation, keeping every motion of the session (paper 4.2.4).
+
+A session holds the undo stack `motion_0 ... motion_N`. Each step adds exactly one motion, always
+the next index:
+
+- `edit(instruction)`: the translator writes an MEO program (it chooses which motion to load;
+  the result is saved as `motion_{N+1}`), the engine runs it;
+- `run(program_text)`: the same path for a program typed by hand;
+- `undo()` / `goto(name)`: no program runs (a program must edit something); the earlier motion is
+  saved again as `motion_{N+1}`, so the newest motion is always the one to continue from and
+  the history stays a straight line. `undo` walks back the chain of edits that made the newest
+  motion: from a motion made by an edit, to the motion that edit loaded; from a motion that
+  `undo`/`goto` brought back, to what came before the motion it brought back. A translator asks
+  for these by raising `NavigationRequest` ("undo that", "go back to the original").
+
+Frames edited earlier in a motion's lineage are passed to the engine as `preserve`, so a later
+edit keeps them; a retime moves them through the engine's `frame_map`.
+
+With a `directory`, every step is persisted whole or not at all: `motion_K.npz`, `motion_K.meo`,
+then `session.json` (the index: context, names, turns, preserved frames), each by temp file and
+rename, the index last. A crash mid-step leaves the previous index, which names only finished
+motions; `Session.open(directory)` resumes exactly. Nothing about the translator is written but
+its class name (never an API key).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .constraints import compile_program, resolve
+from .constraints.plan import Plan
+from .engine import apply
+from .errors import MeojaxError, TranslationError
+from .io import load as load_motion
+from .io import save as save_motion
+from .io._atomic import atomic_write_bytes
+from .language import Program, parse
+from .motion import Motion
+from .translate.base import NavigationRequest, TranslationRequest, Translator, Turn, describe_motion
+
+__all__ = ["EditResult", "Session"]
+
+INDEX = "session.json"
+INDEX_FORMAT = "meojax-session"
+INDEX_VERSION = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class EditResult:
+    """One finished step of a session."""
+
+    instruction: str
+    """What was asked ("" for a program run by hand without a description)."""
+    program: str
+    """The MEO program that ran; for undo / go back, comment lines saying what came back."""
+    loaded: str
+    """The motion the step started from (for undo / go back: the motion brought back)."""
+    saved: str
+    """The name of the new motion: always the next index."""
+    motion: Motion
+    """The new motion, as the session now holds it."""
+    plan: Plan | None
+    """The engine's resolved plan (`plan.explain()`); None for undo / go back."""
+    keyframes: list[int]
+    """Frames of the new motion that the program set directly."""
+    preserved: list[int]
+    """Frames of the loaded motion kept from it inside the transition windows."""
+    seconds: dict[str, float]
+    """Wall-clock seconds: translate, apply, save and total."""
+    frame_map: list[int] = dataclasses.field(default_factory=list)
+    """The frame of the new motion that each frame of the loaded motion became (a retime or
+    pause moves frames; otherwise the identity)."""
+
+    @property
+    def navigation(self) -> bool:
+        """Whether the step was an undo / go back (no program ran)."""
+        return self.plan is None
+
+
+class Session:
+    """An editing session over one motion: the undo stack, the history, and optional persistence."""
+
+    def __init__(self, motion: Motion, context: str = "", translator: Translator | None = None,
+                 directory: str | Path | None = None, infill: Any = "spline", *, seed: int = 0):
+        if translator is None:
+            from .translate.offline import OfflineTranslator
+            translator = OfflineTranslator()
+        self.context = context
+        """The description of the motion that every translation request carries."""
+        self.translator = translator
+        self.infill = infill
+        self.seed = seed
+        self.directory = Path(directory) if directory is not None else None
+        self._motions: dict[str, Motion] = {}
+        self._origin: dict[str, str | None] = {}
+        self._edited: dict[str, tuple[int, ...]] = {}
+        self._turns: list[Turn] = []
+        self._turn_records: list[dict] = []
+        if self.directory is not None:
+            if (self.directory / INDEX).exists():
+                raise MeojaxError(f"{self.directory} already holds a session: resume it with "
+                                  f"Session.open({str(self.directory)!r}) or choose another directory")
+            self.directory.mkdir(parents=True, exist_ok=True)
+        self._commit("motion_0", motion, origin=None, edited=(), turn=None, record=None)
+
+    # ------------------------------------------------------------------ the stack
+
+    @property
+    def names(self) -> list[str]:
+        """["motion_0", ..., "motion_N"], oldest first."""
+        return list(self._motions)
+
+    @property
+    def latest(self) -> str:
+        """The newest motion's name: what the next instruction edits unless it says otherwise."""
+        return next(reversed(self._motions))
+
+    @property
+    def history(self) -> tuple[Turn, ...]:
+        """The finished steps, oldest first."""
+        return tuple(self._turns)
+
+    def __getitem__(self, name: str) -> Motion:
+        try:
+            return self._motions[name]
+        except KeyError:
+            raise KeyError(f"no motion named {name!r}; the session has {', '.join(self._motions)}") from None
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._motions
+
+    def __len__(self) -> int:
+        return len(self._motions)
+
+    def edited_frames(self, name: str) -> tuple[int, ...]:
+        """Frames of motion `name` that edits in its lineage set (what later edits preserve)."""
+        self[name]
+        return self._edited[name]
+
+    def __repr__(self) -> str:
+        where = f", directory={str(self.directory)!r}" if self.directory else ""
+        return f"Session({', '.join(self._motions)}{where})"
+
+    # ------------------------------------------------------------------ steps
+
+    def edit(self, instruction: str) -> EditResult:
+        """Translate `instruction` into a program and run it; the result is the next motion.
+
+        Raises TranslationError, DSLError or EditError (and changes nothing) when it cannot.
+        """
+        started = time.perf_counter()
+        request = TranslationRequest(
+            instruction=instruction, context=self.context, history=self.history,
+            names=tuple(self._motions), motion_context=describe_motion(self[self.latest]))
+        try:
+            text = self.translator.translate(request, self._feedback)
+        except NavigationRequest as nav:
+            return self._navigate(nav.target, instruction, time.perf_counter() - started)
+        if not isinstance(text, str):
+            raise TranslationError(f"the translator returned {type(text).__name__}, not program text")
+        return self._run(text, instruction, time.perf_counter() - started)
+
+    def run(self, program_text: str, instruction: str = "") -> EditResult:
+        """Run a program typed by hand (it must `load` a motion of the session and `save` the next
+        name), exactly as `edit` runs a translated one."""
+        return self._run(program_text, instruction, 0.0)
+
+    def undo(self, instruction: str = "undo") -> EditResult:
+        """Bring back the motion before the newest one in its chain of edits, as the next motion."""
+        return self._navigate(None, instruction, 0.0)
+
+    def goto(self, name: str, instruction: str | None = None) -> EditResult:
+        """Bring back motion `name` as the next motion (later edits continue from it)."""
+        return self._navigate(name, instruction if instruction is not None else f"go back to {name}", 0.0)
+
+    # ------------------------------------------------------------------ internals
+
+    def _feedback(self, text: str) -> str | None:
+        """None if `text` parses, checks and resolves on the motion it loads; else the message."""
+        try:
+            program = parse(text, session_names=tuple(self._motions))
+            resolve(compile_program(program), self._motions[program.loaded])
+        except MeojaxError as error:
+            return str(error)
+        return None
+
+    def _run(self, text: str, instruction: str, translated: float) -> EditResult:
+        started = time.perf_counter()
+        program: Program = parse(text, session_names=tuple(self._motions))
+        source = self._motions[program.loaded]
+        preserve = self._edited[program.loaded]
+        result = apply(program, source, infill=self.infill, seed=self.seed, preserve=preserve)
+        applied = time.perf_counter() - started
+        moved = np.asarray(result.frame_map)[list(preserve)] if preserve else np.zeros(0, int)
+        edited = tuple(int(f) for f in np.union1d(moved, result.keyframes).astype(int))
+        turn = Turn(instruction=instruction, program=text, loaded=program.loaded, saved=program.saved)
+        seconds = {"translate": translated, "apply": applied}
+        motion = self._commit(program.saved, result.motion, origin=program.loaded, edited=edited, turn=turn,
+                              record=dict(seconds=seconds, preserve=list(preserve), keyframes=list(result.keyframes),
+                                          preserved=list(result.preserved)))
+        return EditResult(instruction, text, program.loaded, program.saved, motion, result.plan,
+                          list(result.keyframes), list(result.preserved), self._turn_records[-1]["seconds"],
+                          [int(f) for f in np.asarray(result.frame_map)])
+
+    def _navigate(self, target: str | None, instruction: str, translated: float) -> EditResult:
+        current = self.latest
+        if target is None:
+            target = self._origin[current]
+            if target is None:
+                raise MeojaxError(
+                    f"nothing to undo: {current} is the original motion (or brings it back); "
+                    f"say 'go back to motion_K' for another of {', '.join(self._motions)}")
+            what = f"back to {target}, the motion {current} came from"
+        else:
+            if target not in self._motions:
+                raise MeojaxError(f"no motion named {target!r} to go back to; the session has "
+                                  f"{', '.join(self._motions)}")
+            what = f"go back to {target}"
+        saved = f"motion_{len(self._motions)}"
+        said = " ".join(instruction.split())
+        program = f"# \"{said}\": {what}\n# no program runs: {saved} is {target} again\n"
+        turn = Turn(instruction=instruction, program=program, loaded=target, saved=saved)
+        seconds = {"translate": translated, "apply": 0.0}
+        motion = self._commit(saved, self._motions[target], origin=self._origin[target],
+                              edited=self._edited[target], turn=turn, copy_of=target,
+                              record=dict(seconds=seconds, preserve=[], keyframes=[], preserved=[]))
+        return EditResult(instruction, program, target, saved, motion, None, [], [],
+                          self._turn_records[-1]["seconds"], list(range(motion.num_frames)))
+
+    def _commit(self, name: str, motion: Motion, *, origin: str | None, edited: tuple[int, ...],
+                turn: Turn | None, record: dict | None, copy_of: str | None = None) -> Motion:
+        """Add motion `name`: on disk first (index last), then in memory, so a failure anywhere
+        leaves both as they were. `copy_of`: the motion `name` repeats (undo / go back)."""
+        if self.directory is not None:
+            motion = self._write_step(name, motion, origin, edited, turn, record, copy_of)
+        elif record is not None:
+            _finish_seconds(record, 0.0)
+        self._motions[name] = motion
+        self._origin[name] = origin
+        self._edited[name] = edited
+        if turn is not None:
+            self._turns.append(turn)
+            self._turn_records.append(record)
+        return motion
+
+    def _write_step(self, name, motion, origin, edited, turn, record, copy_of) -> Motion:
+        d = self.directory
+        started = time.perf_counter()
+        written: list[Path] = []
+        try:
+            npz = d / f"{name}.npz"
+            if copy_of is not None:
+                # The same bytes, so that the copy reads back equal to its original, bit for bit
+                # (saving a motion read from disk again can move a quaternion by an ulp).
+                atomic_write_bytes(npz, (d / f"{copy_of}.npz").read_bytes())
+            else:
+                save_motion(motion, npz)
+            written.append(npz)
+            if turn is not None:
+                meo = d / f"{name}.meo"
+                atomic_write_bytes(meo, turn.program.encode())
+                written.append(meo)
+            # The live session continues from exactly what `open` will read back.
+            motion = self._motions[copy_of] if copy_of is not None else load_motion(npz)
+            if record is not None:
+                _finish_seconds(record, time.perf_counter() - started)
+            index = self._index(extra=(name, motion, origin, edited, turn, record))
+            atomic_write_bytes(d / INDEX, (json.dumps(index, indent=1) + "\n").encode())
+        except BaseException:
+            for path in written:  # not named by the index: remove what this step left
+                path.unlink(missing_ok=True)
+            raise
+        return motion
+
+    def _index(self, extra=None) -> dict:
+        names = list(self._motions)
+        motions = {n: self._motion_entry(n, self._motions[n], self._origin[n], self._edited[n]) for n in names}
+        turns = [self._turn_entry(t, r) for t, r in zip(self._turns, self._turn_records)]
+        if extra is not None:
+            name, motion, origin, edited, turn, record = extra
+            names.append(name)
+            motions[name] = self._motion_entry(name, motion, origin, edited)
+            if turn is not None:
+                turns.append(self._turn_entry(turn, record))
+        return {
+            "format": INDEX_FORMAT, "version": INDEX_VERSION, "context": self.context,
+            "infill": self.infill if isinstance(self.infill, str) else type(self.infill).__name__,
+            "seed": self.seed, "translator": type(self.translator).__name__,
+            "names": names, "motions": motions, "turns": turns,
+        }
+
+    @staticmethod
+    def _motion_entry(name, motion, origin, edited) -> dict:
+        return {"file": f"{name}.npz", "num_frames": motion.num_frames, "fps": motion.fps,
+                "origin": origin, "edited_frames": [int(f) for f in edited]}
+
+    @staticmethod
+    def _turn_entry(turn: Turn, record: dict) -> dict:
+        return {"instruction": turn.instruction, "program": turn.program, "loaded": turn.loaded,
+                "saved": turn.saved, "program_file": f"{turn.saved}.meo",
+                "seconds": {k: float(v) for k, v in record["seconds"].items()},
+                "preserve": [int(f) for f in record["preserve"]],
+                "keyframes": [int(f) for f in record["keyframes"]],
+                "preserved": [int(f) for f in record["preserved"]]}
+
+    # ------------------------------------------------------------------ resume
+
+    @classmethod
+    def open(cls, directory: str | Path, translator: Translator | None = None,
+             infill: Any = None) -> "Session":
+        """Resume the session persisted in `directory`: the same names, history and motions.
+
+        translator: as for `Session` (None: the offline translator; an API key is never stored,
+        so pass the translator again to keep using one). infill: None = the one recorded.
+        """
+        d = Path(directory)
+        path = d / INDEX
+        try:
+            index = json.loads(path.read_text())
+        except FileNotFoundError:
+            raise MeojaxError(f"{d} holds no session ({INDEX} is missing): start one with "
+                              f"Session(motion, directory={str(d)!r})") from None
+        except (OSError, ValueError) as error:
+            raise MeojaxError(f"{path}: not a readable session index ({error})") from None
+        if index.get("format") != INDEX_FORMAT:
+            raise MeojaxError(f"{path}: not a meojax session index")
+        if int(index.get("version", 0)) > INDEX_VERSION:
+            raise MeojaxError(f"{path}: written by a newer meojax (session version {index['version']}); upgrade meojax")
+        self = cls.__new__(cls)
+        if translator is None:
+            from .translate.offline import OfflineTranslator
+            translator = OfflineTranslator()
+        recorded = index.get("infill", "spline")
+        self.context = index.get("context", "")
+        self.translator = translator
+        self.infill = infill if infill is not None else (recorded if recorded in ("spline", "diffusion") else "spline")
+        self.seed = int(index.get("seed", 0))
+        self.directory = d
+        self._motions, self._origin, self._edited = {}, {}, {}
+        for name in index["names"]:
+            entry = index["motions"][name]
+            self._motions[name] = load_motion(d / entry["file"])
+            self._origin[name] = entry["origin"]
+            self._edited[name] = tuple(int(f) for f in entry["edited_frames"])
+        self._turns, self._turn_records = [], []
+        for t in index["turns"]:
+            self._turns.append(Turn(t["instruction"], t["program"], t["loaded"], t["saved"]))
+            self._turn_records.append({"seconds": dict(t["seconds"]), "preserve": list(t["preserve"]),
+                                       "keyframes": list(t["keyframes"]), "preserved": list(t["preserved"])})
+        return self
+
+
+def _finish_seconds(record: dict, save: float) -> None:
+    seconds = record["seconds"]
+    seconds["save"] = save
+    seconds["total"] = seconds["translate"] + seconds["apply"] + save

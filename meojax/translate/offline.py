@@ -1,0 +1,1223 @@
+"""`OfflineTranslator`: instructions -> MEO programs by rules over the vocabulary; no network.
+
+It understands the common shapes of an editing instruction (paper 4.2.1-4.2.4):
+
+- a body part, a side and a direction ("raise your left hand", "kick higher", "bend your knees"),
+  with a magnitude ("slightly", "a lot", "by 10 cm") and a time ("when you kick", "after you
+  punch", "at the top of the jump", "at frame 40", "the whole time");
+- placements ("put your right hand above your head", "guard your face with your hands"), planted
+  joints ("keep your left foot planted"), speed ("faster", "twice as fast"), pauses ("stop for a
+  second at frame 50") and mirroring ("do that with your left arm too", "synchronise your arms");
+- follow-ups that refer to the session: "higher" / "even more" (the last edit again on the
+  newest motion, one level more), "less" (the last edit from its source, one level less), "no,
+  the other hand" (the last edit from its source with the other side), "on the original, ...";
+- "undo" and "go back to ...", which are not programs: they raise `NavigationRequest`, which the
+  session turns into `Session.undo()` / `Session.goto()`.
+
+Whatever it cannot read raises `TranslationError`, saying what it understood, what it did not,
+and how to say it. Every statement it writes is preceded by a comment that says why.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections.abc import Callable, Sequence
+
+from ..errors import MeojaxError, TranslationError
+from ..language import ast
+from ..language.parser import parse_syntax
+from ..language.vocabulary import ROTATABLE
+from .base import Feedback, NavigationRequest, TranslationRequest
+
+__all__ = ["OfflineTranslator"]
+
+SIDES = ("left", "right")
+BOTH = ("left", "right")
+
+# Timings scale with the frame rate: the paper's 30 fps figures, in seconds.
+AFTER_SECONDS = 5 / 30
+"""`after you kick` starts this long after the kick (`kick + 5` at 30 fps)."""
+BEFORE_SECONDS = 20 / 30
+"""`before you punch` covers this long before the punch (`punch - 20` at 30 fps)."""
+AROUND_SECONDS = 0.5
+"""A range-only edit said at a moment covers this long either side of it."""
+
+
+# --------------------------------------------------------------------------- the translator
+
+
+@dataclasses.dataclass(frozen=True)
+class OfflineTranslator:
+    """Deterministic rule-based translation (the default translator of a `Session`)."""
+
+    def translate(self, request: TranslationRequest, feedback: Feedback | None = None) -> str:
+        text = _normalise(request.instruction)
+        if not text:
+            raise TranslationError("the instruction is empty: say what to change, e.g. 'kick higher'")
+        _navigation(text, request)
+        ctx = _Context.of(request)
+        program = (_follow_up(text, request, ctx) or _fresh(text, request, ctx)).text()
+        problem = feedback(program) if feedback is not None else None
+        if problem is not None:
+            raise TranslationError(
+                f"I read {request.instruction!r} as the program below, but it does not fit the "
+                f"motion: {problem}. Say it another way (for example name the frame: 'at frame "
+                f"30'), or write the program yourself.\n{program}")
+        return program
+
+
+# --------------------------------------------------------------------------- words
+
+
+def _normalise(instruction: str) -> str:
+    t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
+    t = re.sub(r"\b(\w+)n't\b", lambda m: {"ca": "can", "wo": "will"}.get(m.group(1), m.group(1)) + " not", t)
+    t = re.sub(r"'(s|re|ll|ve|d|m)\b", "", t)
+    t = re.sub(r"(?<=\d)\.(?=\d)", "<dot>", t)
+    t = re.sub(r"[.!?;:]", ",", t)
+    t = t.replace("<dot>", ".")
+    t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)
+    t = re.sub(r"[^a-z0-9_.,% ]", " ", t)
+    t = re.sub(r"\s*,\s*", " , ", t)
+    t = re.sub(r"\s+", " ", t).strip(" ,")
+    return t
+
+
+_NUMBER_WORDS = {"a": 1, "an": 1, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
+                 "seven": 7, "eight": 8, "nine": 9, "ten": 10, "half a": 0.5, "a half": 0.5,
+                 "couple of": 2, "a couple of": 2, "a few": 3, "few": 3}
+_NUMBER = r"(\d+(?:\.\d+)?|a couple of|couple of|half a|a few|one|two|three|four|five|six|seven|eight|nine|ten|an|a)"
+
+
+def _number(word: str) -> float:
+    return float(word) if word[0].isdigit() else float(_NUMBER_WORDS[word])
+
+
+def _words(text: str) -> list[str]:
+    return [w for w in re.split(r"[ ,]+", text) if w]
+
+
+def _cut(text: str, span: tuple[int, int]) -> str:
+    return re.sub(r"\s+", " ", text[: span[0]] + " " + text[span[1]:]).strip(" ,")
+
+
+# --------------------------------------------------------------------------- the motion and context
+
+
+@dataclasses.dataclass(frozen=True)
+class _Context:
+    """What the session says about the motion: its action, sides, rate and length."""
+
+    action: str | None
+    """kick, punch, jump or walk (from the context text), or None."""
+    side: str
+    """The acting side: named in the context, else the side whose limb does the action most
+    (from the motion description), else right."""
+    kick_side: str
+    punch_side: str
+    fps: float
+    num_frames: int | None
+    said_side: bool
+    """Whether the context names the side."""
+
+    @staticmethod
+    def of(request: TranslationRequest) -> "_Context":
+        context = _normalise(request.context)
+        action = next((a for a, pattern in _ACTIONS if re.search(pattern, context)), None)
+        peaks = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in re.finditer(
+            r"(\w+) highest at frame \d+ \(([-\d.]+) m\), furthest from body at frame \d+ \(([-\d.]+) m\)",
+            request.motion_context)}
+
+        def stronger(joint: str, which: int) -> str | None:
+            a, b = peaks.get(f"left_{joint}"), peaks.get(f"right_{joint}")
+            return None if a is None or b is None else ("left" if a[which] > b[which] else "right")
+
+        said = re.findall(r"\b(left|right)\b", context)
+        kick_side = stronger("ankle", 0) or "right"
+        punch_side = stronger("wrist", 1) or "right"
+        if said:
+            side = said[0]
+        elif action == "kick":
+            side = kick_side
+        elif action == "punch":
+            side = punch_side
+        else:
+            side = "right"
+        if said and action == "kick":
+            kick_side = side
+        if said and action == "punch":
+            punch_side = side
+        rate = re.search(r"(\d+) frames at ([\d.]+) fps", request.motion_context)
+        return _Context(action, side, kick_side, punch_side, float(rate.group(2)) if rate else 30.0,
+                        int(rate.group(1)) if rate else None, bool(said))
+
+    def seconds(self, s: float) -> int:
+        return max(1, round(s * self.fps))
+
+
+_ACTIONS = (
+    ("kick", r"\bkick"), ("punch", r"\b(punch|jab|strike|box)"), ("jump", r"\b(jump|hop|leap)"),
+    ("walk", r"\b(walk|stroll|step|run|jog|march)"),
+)
+
+# Events: a word of the instruction -> the moment it names.
+_EVENT_WORDS = {
+    "kick": "kick", "kicks": "kick", "kicking": "kick", "kicked": "kick",
+    "punch": "punch", "punches": "punch", "punching": "punch", "punched": "punch", "jab": "punch",
+    "strike": "punch",
+    "jump": "top", "jumps": "top", "jumping": "top", "jumped": "top", "leap": "top", "hop": "top",
+    "land": "land", "lands": "land", "landing": "land", "landed": "land",
+    "step": "step", "steps": "step", "stepping": "step",
+}
+_EVENT_PATTERN = "(" + "|".join(sorted(_EVENT_WORDS, key=len, reverse=True)) + ")"
+
+
+class _Program:
+    """A program being written: lets and edits, each with the comment that justifies it."""
+
+    def __init__(self, request: TranslationRequest, ctx: _Context, loaded: str | None = None):
+        self.request = request
+        self.ctx = ctx
+        self.loaded = loaded or request.latest
+        self.load_why = f"edit the newest motion of the session, {self.loaded}"
+        self.lets: dict[str, tuple[str, ast.Let]] = {}
+        self.edits: list[tuple[str, ast.Statement]] = []
+
+    def moment(self, event: str) -> ast.NamedMoment:
+        """The named moment of an event, defining it (and what it depends on) on first use."""
+        if event not in self.lets:
+            c = self.ctx
+            if event == "kick":
+                why = f"the kick is the moment the {c.kick_side} ankle is highest"
+                m = _extremum(f"{c.kick_side}_ankle", "highest")
+            elif event == "punch":
+                why = f"the punch is the moment the {c.punch_side} wrist is furthest from the body"
+                m = _extremum(f"{c.punch_side}_wrist", "furthest_from_body")
+            elif event == "top":
+                why = "the top of the jump is the moment the pelvis is highest"
+                m = _extremum("pelvis", "highest")
+            elif event == "land":
+                top = self.moment("top")
+                why = "the landing is the lowest the pelvis gets after the top of the jump"
+                m = _extremum("pelvis", "lowest", ast.After(top))
+            elif event == "step":
+                why = f"the step is the moment the {c.side} ankle is highest"
+                m = _extremum(f"{c.side}_ankle", "highest")
+            else:
+                raise AssertionError(event)
+            self.lets[event] = (why, ast.Let(event, m))
+        return ast.NamedMoment(event)
+
+    def add(self, why: str, statement: ast.Statement) -> None:
+        if all(statement != s for _, s in self.edits):
+            self.edits.append((why, statement))
+
+    def text(self) -> str:
+        context = _oneline(self.request.context)
+        lines = [f"# {context} \"{_oneline(self.request.instruction)}\"" if context else f"# \"{_oneline(self.request.instruction)}\""]
+        lines += [f"# {self.load_why}", ast.Load(self.loaded).to_text()]
+        for why, statement in list(self.lets.values()) + self.edits:
+            lines += [f"# {why}", statement.to_text()]
+        lines += [f"# the result is the next motion of the session", ast.Save(self.request.next_name).to_text()]
+        return "\n".join(lines) + "\n"
+
+
+def _oneline(text: str) -> str:
+    """Words as they can stand in a comment: one line."""
+    return " ".join(text.split())
+
+
+def _extremum(joint: str, query: str, restriction=None) -> ast.Extremum:
+    return ast.Extremum(ast.Joint(joint), query, restriction)
+
+
+# --------------------------------------------------------------------------- undo, go back
+
+
+_UNDO = re.compile(r"^(?:(?:no|oops|hmm|ok|okay|actually|please|can you|could you)\b[ ,]*)*(?:undo|revert|scratch|cancel|take back|go back|step back|back up)(?: (?:that|it|this|the last (?:one|edit|change|step)|last|one step|one|a step|the edit|the change|please))*$")
+_ORIGINAL = re.compile(r"\b(?:go|get|take me|return|revert|start) (?:back )?(?:to |from )?(?:the )?(?:original|beginning|first (?:one|motion|version)|start|scratch)\b|^(?:start over|reset|restart|from scratch)\b")
+_GOTO = re.compile(r"\b(?:go|get|take me|return|revert|jump|switch) (?:back )?(?:to )?(?:motion[ _])(\d+)\b|^(?:back to|load|use) (?:motion[ _])(\d+)(?: again| instead)?$")
+_PREVIOUS = re.compile(r"\b(?:go|get|take me|return|revert|switch)(?: back)?(?: to)?(?: the)? (?:previous|last|earlier|prior) (?:one|motion|version|step|edit)\b|^(?:go )?back(?: one step)?$|^(?:undo|revert) that (?:last )?(?:edit|change)$")
+
+
+def _navigation(text: str, request: TranslationRequest) -> None:
+    """Raise NavigationRequest where the words ask for an earlier motion rather than an edit."""
+    if _UNDO.search(text) or _PREVIOUS.search(text):
+        raise NavigationRequest(None, request.instruction)
+    m = _ORIGINAL.search(text)
+    if m and not _has_edit_words(_cut(text, m.span())):
+        raise NavigationRequest("motion_0", request.instruction)
+    m = _GOTO.search(text)
+    if m and not _has_edit_words(_cut(text, m.span())):
+        name = f"motion_{m.group(1) or m.group(2)}"
+        if name not in request.names:
+            raise TranslationError(
+                f"there is no {name} in this session (it has {', '.join(request.names)}); "
+                f"say 'go back to motion_0' ... 'go back to {request.latest}'")
+        raise NavigationRequest(name, request.instruction)
+
+
+def _has_edit_words(text: str) -> bool:
+    words = set(_words(text))
+    return bool(words & (set(_PARTS) | set(_DIRECTION_WORDS) | {"faster", "slower", "pause", "mirror"}))
+
+
+# --------------------------------------------------------------------------- follow-ups
+
+
+_FILLER = {
+    "even", "still", "a", "bit", "little", "please", "now", "can", "you", "make", "it", "do",
+    "that", "again", "some", "than", "before", "go", "get", "try", "let", "us", "ok", "okay",
+    "yes", "good", "great", "nice", "but", "just", "much", "lot", "way", "the", "more", "and",
+    "could", "this", "time", "one", "no", "not", "enough", "yet", "bring", "keep", "going",
+    "slightly", "tiny", "really", "so", "too", "maybe", "is", "its", "thing", "same", "edit",
+}
+_UP_A_LEVEL = {None: "a_lot", "slightly": "moderate", "moderate": "a_lot", "a_lot": "a_lot"}
+_DOWN_A_LEVEL = {None: "slightly", "moderate": "slightly", "a_lot": "moderate", "slightly": "slightly"}
+_COMPARATIVES = {
+    "higher": "up", "lower": "down", "further": "forward", "farther": "forward", "wider": "outward",
+    "faster": "faster", "slower": "slower", "quicker": "faster", "more": None, "bigger": None,
+    "stronger": None, "harder": None, "less": "less", "smaller": "less", "softer": "less",
+}
+_OPPOSITE = {"up": "down", "down": "up", "forward": "backward", "backward": "forward",
+             "outward": "inward", "inward": "outward", "faster": "slower", "slower": "faster",
+             "flex": "extend", "extend": "flex", "abduct": "adduct", "adduct": "abduct",
+             "left": "right", "right": "left"}
+_OTHER_SIDE = re.compile(r"\b(?:other|wrong|opposite)\b (?:hand|arm|leg|foot|side|one|knee|elbow|shoulder|hip|ankle|wrist)|\b(?:other|opposite) side\b|\bi meant (?:the |your )?(?:left|right|other)\b|^(?:no ,? )?(?:the |your |with (?:the |your )?)?(left|right) (?:one|hand|arm|leg|foot|side)(?: instead)?$|\b(?:left|right) (?:one|hand|arm|leg|foot|side) instead\b")
+_LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a bit much|overdid it|too far|too high|too big)\b")
+
+
+def _last_program(request: TranslationRequest):
+    """The newest turn that ran a program (navigation turns run none), and its syntax tree."""
+    for turn in reversed(request.history):
+        if not turn.navigation:
+            try:
+                return turn, parse_syntax(turn.program)
+            except MeojaxError:
+                return None
+    return None
+
+
+def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
+    """"higher", "even more", "less", "no, the other hand": the last edit again, changed."""
+    words = [w for w in _words(text) if w not in _FILLER]
+    other = _OTHER_SIDE.search(text)
+    if other is not None and re.search(r"\b(?:too|as well|also|same|copy|both)\b", text):
+        other = None  # "do the same with your other arm": a mirror, a new edit
+    less = _LESS.search(text)
+    if other is None and less is None and not set(words) <= set(_COMPARATIVES):
+        return None
+    if other is not None and set(words) - set(_COMPARATIVES) - {"other", "wrong", "opposite", "meant", "i", "instead", "side", "left", "right", "hand", "arm", "leg", "foot", "knee", "elbow", "shoulder", "hip", "ankle", "wrist", "with", "your", "use", "one"}:
+        return None
+    last = _last_program(request)
+    if last is None:
+        if other is not None or less is not None or not words:
+            raise TranslationError(
+                f"{request.instruction!r} refers to an earlier edit, but this session has none yet: "
+                "say the whole edit, e.g. 'kick higher' or 'raise your left hand at the end'")
+        return None  # a bare "higher" with nothing before: read it against the motion's action
+    turn, tree = last
+    edits = tuple(s for s in tree.statements if not isinstance(s, (ast.Load, ast.Save, ast.Let)))
+    lets = [s for s in tree.statements if isinstance(s, ast.Let)]
+
+    if other is not None:
+        side = re.search(r"\b(left|right)\b", other.group(0))
+        new = [_swap_sides(e, to=side.group(1) if side else None) for e in edits]
+        if all(a == b for a, b in zip(new, edits)):
+            raise TranslationError(
+                f"the last edit ({turn.saved}) has no left or right side to swap: "
+                f"{'; '.join(e.to_text() for e in edits)}. Say which joint to edit instead")
+        p = _Program(request, ctx, loaded=turn.loaded)
+        p.load_why = (f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} on the "
+                      f"motion it started from, {turn.loaded}, with the other side")
+        _keep_lets(p, lets)
+        for before, after in zip(edits, new):
+            p.add(f"was `{before.to_text()}`: the same on the other side", after)
+        return p
+
+    comparative = next((_COMPARATIVES[w] for w in words if w in _COMPARATIVES), None)
+    if less is not None:
+        comparative = "less"
+    if comparative == "less":
+        p = _Program(request, ctx, loaded=turn.loaded)
+        p.load_why = (f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from "
+                      f"{turn.loaded}, one level less")
+        _keep_lets(p, lets)
+        for e in edits:
+            p.add(f"was `{e.to_text()}`: one level less", _scale(e, _DOWN_A_LEVEL, 1 / 1.5))
+        return p
+    directions = {_direction_of(e) for e in edits}
+    if comparative is not None and comparative not in directions:
+        if _OPPOSITE.get(comparative) in directions:
+            p = _Program(request, ctx, loaded=turn.loaded)
+            p.load_why = (f"'{_oneline(request.instruction)}' goes back the other way: redo the edit "
+                          f"that made {turn.saved} from {turn.loaded}, one level less")
+            _keep_lets(p, lets)
+            for e in edits:
+                p.add(f"was `{e.to_text()}`: one level less", _scale(e, _DOWN_A_LEVEL, 1 / 1.5))
+            return p
+        return None  # "faster" after "kick higher": a new edit, not a repeat
+    if not any(isinstance(e, (ast.Rotate, ast.Translate, ast.Place, ast.Speed, ast.Pause)) for e in edits):
+        raise TranslationError(
+            f"the last edit ({'; '.join(e.to_text() for e in edits)}) has no amount to increase: "
+            "say what to change, e.g. 'raise your left hand more at the end'")
+    level = _said_amount(text)
+    p = _Program(request, ctx)
+    p.load_why = (f"'{_oneline(request.instruction)}': the edit that made {turn.saved} again, on top of "
+                  f"the newest motion")
+    _keep_lets(p, lets)
+    for e in edits:
+        if level is not None:
+            p.add(f"was `{e.to_text()}`: again, {level.replace('_', ' ')} more",
+                  _scale(e, {k: level for k in _UP_A_LEVEL}, 1.0))
+        else:
+            p.add(f"was `{e.to_text()}`: again, one level more", _scale(e, _UP_A_LEVEL, 1.5))
+    return p
+
+
+def _said_amount(text: str) -> str | None:
+    if re.search(r"\b(?:a (?:little|tiny|wee) (?:bit )?|a bit|slightly|a touch|a tad)\b", text):
+        return "slightly"
+    if re.search(r"\b(?:a lot|much|way|lots|far)\b", text):
+        return "a_lot"
+    return None
+
+
+def _keep_lets(p: _Program, lets: Sequence[ast.Let]) -> None:
+    for let in lets:
+        p.lets[let.name] = (f"as before: {let.name} = {let.moment.to_text()}", let)
+
+
+def _direction_of(edit) -> str | None:
+    if isinstance(edit, (ast.Rotate, ast.Translate)):
+        return edit.direction.name
+    if isinstance(edit, ast.Speed):
+        return edit.tempo
+    if isinstance(edit, ast.Place):
+        return {"above": "up", "below": "down", "in_front_of": "forward", "behind": "backward",
+                "beside": "outward", "away_from": "outward", "towards": "inward"}.get(edit.relation)
+    return None
+
+
+def _scale(edit, levels: dict, factor: float):
+    """`edit` with its amount moved by `levels` (named) or `factor` (exact)."""
+    if isinstance(edit, ast.Pause):
+        return dataclasses.replace(edit, frames=max(1, round(edit.frames * factor)))
+    if not isinstance(edit, (ast.Rotate, ast.Translate, ast.Place, ast.Speed)):
+        return edit
+    if isinstance(edit, ast.Place) and edit.relation == "on":
+        return edit  # contact has no clearance to change
+    amount = edit.amount
+    if isinstance(amount, ast.ExactAmount):
+        value = amount.value * factor if amount.unit != "x" else 1 + (amount.value - 1) * factor
+        new = ast.ExactAmount(round(value, 2), amount.unit)
+    else:
+        level = levels[amount.level if amount else None]
+        new = None if level == "moderate" else ast.NamedAmount(level)
+    return dataclasses.replace(edit, amount=new)
+
+
+def _swap_sides(node, *, to: str | None):
+    """`node` with every left_/right_ joint and limb on the other side (or all on side `to`)."""
+    def side_of(name: str) -> str:
+        for s in SIDES:
+            if name.startswith(s + "_"):
+                new = to or ("right" if s == "left" else "left")
+                return new + name[len(s):]
+        return name
+
+    if isinstance(node, ast.Extremum):
+        return node  # moments stay: "the other hand" still acts at the same moment
+    if isinstance(node, ast.Joint):
+        return ast.Joint(side_of(node.name))
+    if isinstance(node, ast.Mirror):
+        return dataclasses.replace(node, limb=side_of(node.limb))
+    if isinstance(node, ast.Node):
+        changes = {f.name: _swap_sides(getattr(node, f.name), to=to)
+                   for f in dataclasses.fields(node) if f.init and f.name not in ("line", "column")}
+        return dataclasses.replace(node, **changes)
+    return node
+
+
+# --------------------------------------------------------------------------- timing phrases
+
+
+@dataclasses.dataclass
+class _When:
+    timing: ast.Timing
+    said: str
+    """The words that said it."""
+    event: str | None = None
+    """The event the timing is at, for `at EVENT` timings."""
+
+
+def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
+    """The time the instruction names, and the text without those words."""
+    c = p.ctx
+
+    def frame(n: str) -> ast.FrameAt:
+        f = int(n)
+        if c.num_frames is not None and f >= c.num_frames:
+            raise TranslationError(
+                f"frame {f} is past the end of the motion (frames 0 to {c.num_frames - 1}); "
+                f"say a frame from 0 to {c.num_frames - 1} or 'at the end'")
+        return ast.FrameAt(f)
+
+    ev = _EVENT_PATTERN
+    rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None]]]] = [
+        (r"\b(?:from|between) frames? (\d+) (?:to|and|until|till) (?:frame )?(\d+)\b",
+         lambda m: (ast.FromTo(frame(m.group(1)), frame(m.group(2))), None)),
+        (r"\bstarting (?:at |from )?frame (\d+)\b", lambda m: (ast.Starting(frame(m.group(1))), None)),
+        (r"\b(?:after|from) frame (\d+)(?: on| onwards| to the end)?\b",
+         lambda m: (ast.FromTo(frame(m.group(1)), ast.End()), None)),
+        (r"\b(?:before|until|till|up to) frame (\d+)\b", lambda m: (ast.FromTo(ast.Start(), frame(m.group(1))), None)),
+        (r"\b(?:at|on|by|around|in|for) frame (\d+)\b|\bframe (\d+)\b",
+         lambda m: (ast.At(frame(m.group(1) or m.group(2))), None)),
+        (r"\b(?:the whole time|the entire time|all the time|all along|always|the whole way through|the whole way|"
+         r"throughout(?: the (?:whole |entire )?(?:motion|clip|thing|move|movement|animation))?|"
+         r"(?:for|during|over|in) the (?:whole|entire) (?:motion|clip|thing|move|movement|animation)|"
+         r"(?:for|during) all of it|the whole thing|constantly|at all times|all through)\b",
+         lambda m: (ast.Throughout(), None)),
+        (r"\b(?:for|during|in|over) the first half(?: of the (?:motion|clip))?\b",
+         lambda m: (ast.FromTo(ast.Start(), ast.Middle()), None)),
+        (r"\b(?:for|during|in|over) the (?:second|last) half(?: of the (?:motion|clip))?\b",
+         lambda m: (ast.FromTo(ast.Middle(), ast.End()), None)),
+        (rf"\b(?:right |just |soon )?after (?:you |the |your |each |that |he |she |they )?{ev}\b",
+         lambda m: _after(p, _EVENT_WORDS[m.group(1)])),
+        (rf"\b(?:right |just )?before (?:you |the |your |each |that |he |she |they )?{ev}\b",
+         lambda m: _before(p, _EVENT_WORDS[m.group(1)])),
+        (rf"\b(?:until|till|up to) (?:you |the |your |he |she |they )?{ev}\b",
+         lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None)),
+        (r"\b(?:at|on|near) the (?:very )?(?:top|peak|apex|height|highest point)(?: of (?:the |your |that )?(?:jump|leap|hop))?\b|"
+         r"\b(?:in|at) (?:the )?(?:mid )?air\b|\bmid ?air\b|\bwhile (?:you are |in )?(?:the )?air(?:borne)?\b|\bairborne\b",
+         lambda m: (ast.At(p.moment("top")), "top")),
+        (rf"\b(?:at|on|near) the (?:very )?(?:top|peak|height|highest point|tip|end|extension) of (?:the |your |that )?{ev}\b",
+         lambda m: (ast.At(p.moment(_EVENT_WORDS[m.group(1)])), _EVENT_WORDS[m.group(1)])),
+        (rf"\b(?:when|as|while|whenever|once) (?:you |the |your |he |she |they )?(?:are |do |do the |do your |throw |throw the |throw your )?{ev}\b|"
+         rf"\b(?:during|at|on|with|in|for|at the moment of|at the time of) (?:the |your |that |each |every |this )?{ev}\b",
+         lambda m: (ast.At(p.moment(_EVENT_WORDS[m.group(1) or m.group(2)])), _EVENT_WORDS[m.group(1) or m.group(2)])),
+        (r"\b(?:at|in|by|toward|towards|near) the (?:very )?(?:end|finish)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bat the last frame\b|\bin the end\b",
+         lambda m: (ast.At(ast.End()), None)),
+        (r"\b(?:at|in|from) the (?:very )?(?:start|beginning)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bat the first frame\b|\bto begin with\b",
+         lambda m: (ast.At(ast.Start()), None)),
+        (r"\b(?:in|at) the middle(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bhalfway(?: through)?\b|\bmidway\b",
+         lambda m: (ast.At(ast.Middle()), None)),
+        (r"\b(?:land|landing|the landing)\b", lambda m: (ast.At(p.moment("land")), "land")),
+    ]
+    for pattern, build in rules:
+        m = re.search(pattern, text)
+        if m:
+            timing, event = build(m)
+            return _When(timing, m.group(0), event), _cut(text, m.span())
+    return None, text
+
+
+def _after(p: _Program, event: str):
+    moment = p.moment(event)
+    return ast.FromTo(ast.Shifted(moment, p.ctx.seconds(AFTER_SECONDS)), ast.End()), None
+
+
+def _before(p: _Program, event: str):
+    moment = p.moment(event)
+    return ast.FromTo(ast.Shifted(moment, -p.ctx.seconds(BEFORE_SECONDS)), moment), None
+
+
+def _describe_timing(w: _When | None) -> str:
+    if w is None:
+        return ""
+    return {ast.At: "at", ast.FromTo: "over", ast.Throughout: "", ast.Starting: "starting at"}[type(w.timing)] + \
+        f" '{w.said}' (`{w.timing.to_text()}`)"
+
+
+def _as_range(timing: ast.Timing, p: _Program) -> ast.Timing:
+    """A range for a statement that needs one (fix, speed, mirror), from a moment if need be."""
+    if isinstance(timing, (ast.FromTo, ast.Throughout)):
+        return timing
+    m = timing.moment
+    h = p.ctx.seconds(AROUND_SECONDS)
+    if isinstance(m, ast.Start):
+        return ast.FromTo(ast.Start(), ast.Shifted(ast.Start(), h))
+    if isinstance(m, ast.End):
+        return ast.FromTo(ast.Shifted(ast.End(), -h), ast.End())
+    if isinstance(timing, ast.Starting):
+        return ast.FromTo(m, ast.End())
+    if isinstance(m, ast.FrameAt) and p.ctx.num_frames is not None:
+        return ast.FromTo(ast.FrameAt(max(m.frame - h, 0)), ast.FrameAt(min(m.frame + h, p.ctx.num_frames - 1)))
+    return ast.FromTo(ast.Shifted(m, -h), ast.Shifted(m, h))
+
+
+# --------------------------------------------------------------------------- amounts
+
+
+def _extract_amount(text: str) -> tuple[ast.Amount | None, str, str]:
+    """The amount the words give (None: moderate), the text without them, and what was read."""
+    exact = [
+        (r"\bby (\d+(?:\.\d+)?) ?(?:cm|centimet(?:er|re)s?)\b|\b(\d+(?:\.\d+)?) ?(?:cm|centimet(?:er|re)s?)\b",
+         lambda v: ast.ExactAmount(v, "cm")),
+        (r"\bby (\d+(?:\.\d+)?) ?(?:m|met(?:er|re)s?)\b|\b(\d+(?:\.\d+)?) ?(?:met(?:er|re)s?)\b",
+         lambda v: ast.ExactAmount(round(v * 100, 2), "cm")),
+        (r"\bby (\d+(?:\.\d+)?) ?(?:deg|degrees?)\b|\b(\d+(?:\.\d+)?) ?(?:deg|degrees?)\b",
+         lambda v: ast.ExactAmount(v, "deg")),
+    ]
+    for pattern, build in exact:
+        m = re.search(pattern, text)
+        if m:
+            return build(float(m.group(1) or m.group(2))), _cut(text, m.span()), m.group(0)
+    levels = [
+        ("slightly", r"\b(?:ever so )?(?:slightly|a (?:little|tiny|wee|small) (?:bit )?(?:more )?|a (?:bit|touch|tad|smidge|hair|little)(?: more)?|just a bit|"
+                     r"little bit|somewhat|barely|subtly|gently|a small amount|marginally)\b"),
+        ("a_lot", r"\b(?:a lot|a ton|lots|loads|heaps|much|way|far|really|very|significantly|a great deal|massively|hugely|"
+                  r"dramatically|all the way|as (?:high|far|much|low|wide|hard) as (?:you |he |she |they )?can|super|extremely|a whole lot)\b"),
+    ]
+    for level, pattern in levels:
+        m = re.search(pattern, text)
+        if m:
+            return ast.NamedAmount(level), _cut(text, m.span()), m.group(0).strip()
+    return None, text, ""
+
+
+def _amount_words(amount: ast.Amount | None, said: str) -> str:
+    if amount is None:
+        return "by the moderate amount (none was said)"
+    return f"{amount.to_text().replace('_', ' ')} ('{said}')"
+
+
+# --------------------------------------------------------------------------- body parts, directions
+
+
+# word -> (part, plural)
+_PARTS: dict[str, tuple[str, bool]] = {
+    "hand": ("wrist", False), "hands": ("wrist", True), "wrist": ("wrist", False), "wrists": ("wrist", True),
+    "fist": ("wrist", False), "fists": ("wrist", True), "palm": ("wrist", False), "palms": ("wrist", True),
+    "arm": ("arm", False), "arms": ("arm", True),
+    "elbow": ("elbow", False), "elbows": ("elbow", True),
+    "shoulder": ("shoulder", False), "shoulders": ("shoulder", True),
+    "foot": ("ankle", False), "feet": ("ankle", True), "ankle": ("ankle", False), "ankles": ("ankle", True),
+    "toe": ("ankle", False), "toes": ("ankle", True), "heel": ("ankle", False), "heels": ("ankle", True),
+    "leg": ("leg", False), "legs": ("leg", True),
+    "knee": ("knee", False), "knees": ("knee", True), "thigh": ("knee", False), "thighs": ("knee", True),
+    "hip": ("hip", False), "hips": ("pelvis", False),
+    "head": ("head", False), "face": ("head", False), "neck": ("neck", False), "chin": ("neck", False),
+    "look": ("neck", False), "looking": ("neck", False), "gaze": ("neck", False), "eyes": ("neck", False),
+    "chest": ("chest", False), "torso": ("torso", False), "back": ("torso", False), "spine": ("torso", False),
+    "body": ("torso", False), "trunk": ("torso", False),
+    "pelvis": ("pelvis", False), "waist": ("pelvis", False), "butt": ("pelvis", False), "bottom": ("pelvis", False),
+    "kick": ("kick", False), "kicks": ("kick", False), "kicking": ("kick", False), "punch": ("punch", False),
+    "punches": ("punch", False), "punching": ("punch", False), "jab": ("punch", False),
+    "jump": ("jump", False), "jumps": ("jump", False), "jumping": ("jump", False), "leap": ("jump", False),
+    "hop": ("jump", False),
+}
+_SIDED = {"wrist", "arm", "elbow", "shoulder", "ankle", "leg", "knee", "hip"}
+_ARM_PARTS = {"wrist", "arm", "elbow", "shoulder", "punch"}
+_LEG_PARTS = {"ankle", "leg", "knee", "hip", "kick"}
+
+# phrase -> direction; phrases are matched longest first
+_DIRECTION_WORDS: dict[str, str] = {
+    "out to the side": "outward", "out to the sides": "outward", "to the side": "outward", "to the sides": "outward",
+    "out sideways": "outward", "sideways": "outward", "outward": "outward", "outwards": "outward", "wider": "outward",
+    "apart": "outward", "spread": "outward", "out": "outward", "away from the body": "outward", "further apart": "outward",
+    "by your side": "inward", "by your sides": "inward", "at your side": "inward", "at your sides": "inward",
+    "to your side": "inward", "to your sides": "inward", "closer together": "inward", "together": "inward", "inward": "inward", "inwards": "inward", "narrower": "inward",
+    "in": "inward", "closer to your body": "inward", "closer to the body": "inward", "closer": "inward",
+    "to the left": "left", "leftward": "left", "leftwards": "left", "to the right": "right", "rightward": "right",
+    "rightwards": "right",
+    "higher": "up", "high": "up", "up": "up", "upward": "up", "upwards": "up", "lift": "up", "lifts": "up",
+    "raise": "up", "raised": "up", "elevate": "up", "taller": "up", "hoist": "up",
+    "lower": "down", "low": "down", "down": "down", "downward": "down", "downwards": "down", "drop": "down",
+    "crouch": "down", "squat": "down", "duck": "down", "deeper": "down", "sink": "down",
+    "forward": "forward", "forwards": "forward", "further": "forward", "farther": "forward", "ahead": "forward",
+    "in front": "forward", "out in front": "forward", "further out": "forward", "further forward": "forward",
+    "longer": "forward", "harder": "forward", "reach": "forward", "extended": "forward",
+    "backward": "backward", "backwards": "backward", "back": "backward", "behind you": "backward",
+    "bend": "flex", "bent": "flex", "flex": "flex", "curl": "flex", "tuck": "flex", "fold": "flex",
+    "hunch": "flex", "bow": "flex", "lean forward": "flex", "lean": "flex",
+    "straighten": "extend", "straight": "extend", "straighter": "extend", "extend": "extend",
+    "stretch": "extend", "lock": "extend", "arch": "extend", "lean back": "extend", "lean backward": "extend",
+    "point": "extend",
+}
+_DIRECTION_PATTERN = re.compile(
+    r"\b(" + "|".join(re.escape(w) for w in sorted(_DIRECTION_WORDS, key=len, reverse=True)) + r")\b")
+
+_FILLER_WORDS = {
+    "your", "you", "the", "a", "an", "my", "his", "her", "their", "please", "can", "could", "would",
+    "will", "make", "made", "get", "do", "it", "that", "this", "more", "bit", "also", "and", "then",
+    "too", "to", "of", "with", "be", "is", "are", "now", "so", "try", "let", "us", "keep", "bring",
+    "put", "move", "moving", "go", "have", "should", "just", "i", "want", "like", "them", "him", "her",
+    "its", "some", "even", "position", "pose", "side", "both", "left", "right", "other", "far", "while",
+    "way", "motion", "person", "character", "guy", "as", "at", "on", "in", "for", "from", "much",
+    "stay", "stand", "hold", "get", "all", "no", "okay", "ok", "actually", "instead", "little",
+    "each", "every", "one", "time", "there", "here", "up", "when", "how", "than", "before", "after",
+    "well", "really", "very", "kind", "sort", "slightly", "lot", "whole", "bigger", "big", "wide",
+    "need", "needs", "id", "we", "lets", "not", "same", "thing", "quite", "little", "tiny",
+}
+
+
+def _sides_of(clause: str, part: str, plural: bool, ctx: _Context) -> tuple[tuple[str, ...], str]:
+    """Which sides a body part is on, and why."""
+    if part not in _SIDED:
+        return ("",), ""
+    if re.search(r"\b(?:standing|supporting|support)\b", clause) and part in _LEG_PARTS and not re.search(r"\b(?:left|right)\b", clause):
+        standing = "left" if ctx.kick_side == "right" else "right"
+        return (standing,), f"the standing leg is the {standing} one (the {ctx.kick_side} leg kicks)"
+    if re.search(r"\bkicking\b", clause) and part in _LEG_PARTS:
+        return (ctx.kick_side,), f"the kicking leg is the {ctx.kick_side} one"
+    if re.search(r"\bpunching\b", clause) and part in _ARM_PARTS:
+        return (ctx.punch_side,), f"the punching arm is the {ctx.punch_side} one"
+    said = re.findall(r"\b(left|right)\b", re.sub(r"\bto the (?:left|right)\b", "", clause))
+    if re.search(r"\bboth\b", clause) or (plural and not said):
+        return BOTH, "both sides"
+    if said:
+        return (said[0],), f"the {said[0]} side, as said"
+    if re.search(r"\bother\b", clause):
+        other = "left" if ctx.side == "right" else "right"
+        return (other,), f"the other side than the {ctx.side} one of the context"
+    if ctx.said_side:
+        return (ctx.side,), f"the {ctx.side} side, from the context"
+    if ctx.action in ("kick", "punch"):
+        return (ctx.side,), f"the {ctx.side} side, the one that {ctx.action}s most in the motion"
+    return (ctx.side,), f"no side was said: the {ctx.side}"
+
+
+# --------------------------------------------------------------------------- a fresh instruction
+
+
+def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
+    p = _Program(request, ctx)
+    understood: list[str] = []
+    m = re.search(r"^(?:(?:now )?(?:on|from|to|starting from|go back to|using|take) (?:the )?(original|first (?:motion|one|version)|motion[ _](\d+))(?: motion)?\b ,?)", text)
+    if m:
+        name = "motion_0" if m.group(2) is None else f"motion_{m.group(2)}"
+        if name not in request.names:
+            raise TranslationError(f"there is no {name} in this session (it has {', '.join(request.names)})")
+        p.loaded = name
+        p.load_why = f"'{m.group(0).strip(' ,')}': edit {name}, not the newest motion"
+        understood.append(f"edit {name}")
+        text = _cut(text, m.span())
+
+    when, text = _extract_timing(text, p)
+    if when is None and re.search(r"^(?:keep|stay|remain|always|continue)\b", text):
+        when = _When(ast.Throughout(), "keep ... (no time said: the whole motion)")
+    if when is not None:
+        understood.append(f"the time {_describe_timing(when)}")
+    for handler in (_pause, _speed, _mirror, _fix, _guard, _place, _knee_to_chest):
+        if handler(text, p, when, understood):
+            return p
+    _directional(text, p, when, understood)
+    return p
+
+
+def _fail(request_text: str, understood: list[str], not_understood: str, how: str) -> TranslationError:
+    got = "; ".join(understood) if understood else "nothing I can edit"
+    return TranslationError(
+        f"I could not turn {request_text!r} into an edit. I understood: {got}. "
+        f"I did not understand: {not_understood}. {how}")
+
+
+_HOW = ("Say a body part (hand, arm, elbow, shoulder, foot, leg, knee, hip, head, chest, waist) with a "
+        "side and a direction (higher, lower, forward, back, out to the side, in, bend, straighten), "
+        "and when ('when you kick', 'at the end', 'at frame 40', 'the whole time'), e.g. 'raise your "
+        "right hand at the end'; or say 'faster', 'stop for a second at frame 50', 'keep your left "
+        "foot planted', 'do that with your left arm too'; or write the MEO program yourself.")
+
+
+# ----- pause
+
+
+def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    if not re.search(r"\b(?:stop|stops|pause|pauses|freeze|freezes|wait|halt|hang|hold (?:it|still|that|the pose|the position|there|for)|hold$|hold ,|linger|stay still|stand still)\b", text):
+        held = re.search(rf"\bhold (?:the |that |your )?{_EVENT_PATTERN}\b", text)
+        if held is None:
+            return False
+        event = _EVENT_WORDS[held.group(1)]
+        when = _When(ast.At(p.moment(event)), held.group(0), event)
+    if re.search(r"\b(?:foot|feet|hand|hands|ankle|ankles|wrist|wrists|head|hip|hips|pelvis|waist)\b", text) and \
+            re.search(r"\b(?:planted|still|in place|steady|fixed|where)\b", text) and not re.search(r"\b(?:stop|pause|freeze)\b", text):
+        return False  # "hold your foot still": a fix
+    c = p.ctx
+    m = re.search(rf"\bfor {_NUMBER} (second|seconds|sec|secs|frame|frames|moment|moments|beat|beats)\b|"
+                  r"\bfor (?:a )?(second|moment|beat|while|bit|split second|half second)\b|\bfor (half a second)\b", text)
+    if m and m.group(1):
+        n, unit = _number(m.group(1)), m.group(2)
+        frames = round(n) if unit.startswith("frame") else c.seconds(n * (0.5 if unit.startswith(("moment", "beat")) else 1))
+        said = m.group(0)
+    elif m:
+        unit = m.group(3) or m.group(4)
+        frames = c.seconds({"second": 1, "moment": 0.5, "beat": 0.5, "while": 2, "bit": 0.5,
+                            "split second": 0.2, "half second": 0.5, "half a second": 0.5}[unit])
+        said = m.group(0)
+    else:
+        brief = re.search(r"\b(?:briefly|a little|a bit|shortly|quickly|for a moment)\b", text)
+        frames, said = (c.seconds(0.5), brief.group(0)) if brief else (c.seconds(1), "")
+    if when is None:
+        event = {"kick": "kick", "punch": "punch", "jump": "top"}.get(c.action or "")
+        if event is not None:
+            timing, where = ast.At(p.moment(event)), f"no time was said: at the {event if event != 'top' else 'top of the jump'}, the height of the motion"
+        else:
+            timing, where = ast.At(ast.Middle()), "no time was said: the middle of the motion"
+    elif isinstance(when.timing, ast.At):
+        timing, where = when.timing, f"'{when.said}'"
+    elif isinstance(when.timing, ast.Starting):
+        timing, where = ast.At(when.timing.moment), f"'{when.said}'"
+    elif isinstance(when.timing, ast.FromTo):
+        timing, where = ast.At(when.timing.start), f"'{when.said}': where it starts"
+    else:
+        raise _fail(p.request.instruction, understood, "a pause 'the whole time'",
+                    "A pause holds one moment: say where, e.g. 'stop for a second at frame 50'.")
+    length = f"'{said}' at {c.fps:g} fps" if said else f"no length was said: a second at {c.fps:g} fps"
+    p.add(f"hold the pose at {where}, for {frames} frames ({length}); the motion gets longer",
+          ast.Pause(timing, frames))
+    return True
+
+
+# ----- speed
+
+
+_FASTER = r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|quick|rapidly|double speed|double time|snappier|brisker|briskly)\b"
+_SLOWER = r"\b(?:slower|slow (?:it |this |that |things )?down|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|sluggish)\b"
+
+
+def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    fast, slow = re.search(_FASTER, text), re.search(_SLOWER, text)
+    if not fast and not slow:
+        return False
+    tempo = "faster" if fast and not (slow and slow.start() < fast.start()) else "slower"
+    said = (fast if tempo == "faster" else slow).group(0)
+    amount, amount_said = None, ""
+    m = re.search(rf"\b(twice|two times|2 times|three times|3 times|{_NUMBER} ?(?:x|times)) (?:as )?(?:fast|faster|quick|quicker|slow|slower|the speed|speed)\b|"
+                  r"\b(\d+(?:\.\d+)?) ?% (?:faster|slower|quicker)\b|\b(half (?:as fast|as quick|speed|the speed))\b|\b(double (?:speed|time|the speed))\b|"
+                  r"\b(?:by|at) (\d+(?:\.\d+)?) ?x\b", text)
+    if m:
+        if m.group(1):
+            word = m.group(1)
+            factor = 2.0 if word in ("twice", "two times", "2 times") else 3.0 if word in ("three times", "3 times") else _number(m.group(2))
+        elif m.group(3):
+            factor = 1 + float(m.group(3)) / 100
+        elif m.group(4):
+            factor, tempo = 2.0, "slower"
+        elif m.group(5):
+            factor, tempo = 2.0, "faster"
+        else:
+            factor = float(m.group(6))
+        if factor <= 1:
+            raise _fail(p.request.instruction, understood, f"a speed factor of {factor:g}",
+                        "Say how much faster or slower as a factor above 1, e.g. 'twice as fast' or '1.5x slower'.")
+        amount, amount_said = ast.ExactAmount(factor, "x"), m.group(0)
+    elif re.search(r"\bslow motion\b", text):
+        amount, amount_said = ast.NamedAmount("a_lot"), "slow motion"
+    else:
+        amount, _, amount_said = _extract_amount(text)
+    c = p.ctx
+    if when is not None:
+        if isinstance(when.timing, ast.At) and when.event is not None:
+            timing = ast.FromTo(ast.Start(), when.timing.moment)
+            where = f"'{when.said}': the lead-up, from the start to the {when.event}"
+        else:
+            timing = _as_range(when.timing, p)
+            where = f"'{when.said}'"
+    else:
+        action = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in ("kick", "punch", "jump")), None)
+        if action is not None:
+            event = {"kick": "kick", "punch": "punch", "jump": "top"}[action]
+            timing = ast.FromTo(ast.Start(), p.moment(event))
+            where = f"'{action} {tempo}': the {action} itself, from the start to its height"
+        else:
+            timing, where = ast.Throughout(), "no part of the motion was named: all of it"
+    p.add(f"'{said}': retime {where}, {_amount_words(amount, amount_said)}",
+          ast.Speed(tempo, amount, timing))
+    return True
+
+
+# ----- mirror
+
+
+def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    sync = re.search(r"\b(?:synchroni[sz]e|sync|in sync|in unison|mirror|mirrored|symmetric|symmetrical|symmetrically)\b", text)
+    also = re.search(r"\b(?:too|as well|also|the same|same thing|likewise|copy)\b", text)
+    if also and (not re.search(r"\b(?:arm|arms|hand|hands|leg|legs|foot|feet|side)\b", text)
+                 or _DIRECTION_PATTERN.search(re.sub(r"\b(?:do|same|too|as well|also|copy)\b", "", text))):
+        also = None
+    if not sync and not also:
+        return False
+    c = p.ctx
+    if re.search(r"\b(?:leg|legs|foot|feet|knee|knees)\b", text):
+        kind = "leg"
+    elif re.search(r"\b(?:arm|arms|hand|hands|elbow|elbows)\b", text):
+        kind = "arm"
+    else:
+        kind = "leg" if c.action in ("kick", "walk") else "arm"
+    acting = c.kick_side if kind == "leg" and not c.said_side else c.punch_side if kind == "arm" and not c.said_side else c.side
+    said = re.findall(r"\b(left|right)\b", text)
+    if said:
+        follower = said[0]
+        why = f"the {follower} {kind} as said"
+    else:  # "the other arm", "synchronise your arms": the limb that does not lead follows
+        follower = "left" if acting == "right" else "right"
+        why = f"the {follower} {kind}, the one that does not lead (the {acting} {kind} does the action)"
+    limb = f"{follower}_{kind}"
+    if when is None:
+        timing, where = ast.Throughout(), "the whole motion"
+    else:
+        timing, where = _as_range(when.timing, p), f"'{when.said}'"
+    p.add(f"'{(sync or also).group(0)}': {why} copies the mirrored movement of the opposite {kind}, over {where}",
+          ast.Mirror(limb, timing))
+    return True
+
+
+# ----- fix
+
+
+def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    m = re.search(r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|stuck|where (?:it is|they are)|on the (?:ground|floor) the whole|do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding))\b", text)
+    if not m:
+        return False
+    joints, why_side = _effectors(text, p, default="ankle")
+    if not joints:
+        return False
+    if when is None:
+        timing, where = ast.Throughout(), "the whole motion (no time was said)"
+    else:
+        timing, where = _as_range(when.timing, p), f"'{when.said}'"
+    for j in joints:
+        p.add(f"'{m.group(0)}': keep {j} where it is in the world over {where}; {why_side}", ast.Fix(ast.Joint(j), timing))
+    return True
+
+
+def _effectors(clause: str, p: _Program, *, default: str | None) -> tuple[list[str], str]:
+    """The effector joints a clause names (hands, feet, head, pelvis), with the sides."""
+    for word in _words(clause):
+        if word in _PARTS:
+            part, plural = _PARTS[word]
+            if part in ("wrist", "ankle", "arm", "leg"):
+                part = {"arm": "wrist", "leg": "ankle"}.get(part, part)
+                sides, why = _sides_of(clause, part, plural, p.ctx)
+                return [f"{s}_{part}" for s in sides], why
+            if part in ("head", "pelvis"):
+                return [part], ""
+    if default is None:
+        return [], ""
+    sides, why = _sides_of(clause, default, re.search(r"\bfeet\b", clause) is not None, p.ctx)
+    return [f"{s}_{default}" for s in sides], why
+
+
+# ----- guard the face
+
+
+def _guard(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    m = re.search(r"\b(?:guard|cover|protect|shield|block)(?:s|ing)? (?:your |the |his |her )?(?:face|head|chin)\b|\b(?:keep |get |put )?(?:your )?guard up\b|\b(?:(?:left|right|both) )?(?:hand|hands|fist|fists)(?: up)? (?:to|by|near|at|beside|next to|in front of) (?:your |the )?(?:face|chin)\b", text)
+    if not m:
+        return False
+    rest = text if re.search(r"\b(?:hand|hands|fist|fists)\b", m.group(0)) else _cut(text, m.span())
+    said = re.findall(r"\b(left|right)\b", rest)
+    if said and not re.search(r"\bhands\b", rest):
+        joints, why = [f"{said[0]}_wrist"], f"with the {said[0]} hand, as said"
+    elif re.search(r"\b(?:other|one) hand\b", rest):
+        other = "left" if p.ctx.side == "right" else "right"
+        joints, why = [f"{other}_wrist"], f"with the {other} hand (the other one)"
+    else:
+        joints, why = ["left_wrist", "right_wrist"], "with both hands"
+    amount, _, amount_said = _extract_amount(rest)
+    if when is None:
+        timing, where = ast.Throughout(), "the whole motion (no time was said)"
+    else:
+        timing, where = when.timing, f"'{when.said}'"
+    for j in joints:
+        p.add(f"'{m.group(0)}' {why}: the hand in front of the head, over {where}",
+              ast.Place(ast.Joint(j), "in_front_of", ast.Joint("head"), amount, timing))
+    return True
+
+
+# ----- place one joint relative to another
+
+
+_RELATIONS = [
+    (r"\b(?:above|over the top of|over|on top of|higher than)\b", "above"),
+    (r"\b(?:below|under|underneath|beneath|lower than)\b", "below"),
+    (r"\b(?:in front of|ahead of|before)\b", "in_front_of"),
+    (r"\b(?:behind|in back of)\b", "behind"),
+    (r"\b(?:beside|next to|by the side of|alongside|at the side of)\b", "beside"),
+    (r"\b(?:towards|toward)\b", "towards"),
+    (r"\b(?:away from)\b", "away_from"),
+    (r"\b(?:onto|on|touching|touches|touch|against|to)\b", "on"),
+]
+_TARGETS = {
+    "head": "head", "face": "head", "chin": "head", "forehead": "head", "neck": "neck", "chest": "spine3",
+    "belly": "spine1", "back": "spine2", "stomach": "spine1", "waist": "pelvis", "pelvis": "pelvis", "hip": "hip",
+    "hips": "hip", "knee": "knee", "knees": "knee", "shoulder": "shoulder", "shoulders": "shoulder",
+    "elbow": "elbow", "foot": "foot", "feet": "foot", "toes": "foot", "toe": "foot", "ankle": "ankle",
+    "ankles": "ankle", "hand": "wrist", "hands": "wrist", "wrist": "wrist", "ground": "ground", "floor": "ground",
+}
+
+
+def _place(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    touch = re.search(r"\btouch(?:es|ing)? (?:your |the )?(?:(left|right) )?(\w+)(?: with (?:your |the )?(.+))?$", text)
+    if touch and touch.group(2) in _TARGETS:
+        target_side, target_word = touch.group(1), touch.group(2)
+        if touch.group(3) is not None:
+            mover_text = touch.group(3)
+        else:  # "touch your toes": with the hands, both where the target is a pair or the ground
+            pair = target_side is None and target_word in ("toes", "feet", "knees", "ground", "floor", "head", "shoulders", "hips")
+            mover_text = "both hands" if pair else "hand"
+        relation, said_relation = "on", "touch"
+    else:
+        for pattern, relation in _RELATIONS:
+            m = re.search(pattern + r" (?:your |the |my |his |her )?(?:(left|right|other) )?(\w+)\b", text)
+            if m and m.group(2) in _TARGETS:
+                if relation == "on" and m.group(0).startswith("to ") and m.group(2) not in ("chest", "head", "face", "knee", "knees", "ground", "floor", "chin"):
+                    continue
+                break
+        else:
+            return False
+        mover_text = text[: m.start()]
+        target_side, target_word = m.group(1), m.group(2)
+        said_relation = m.group(0)
+        if not any(w in _PARTS for w in _words(mover_text)):
+            mover_text = text[m.end():]  # "with your hand above your head" ... mover after
+    if re.search(r"\b(?:knee|knees)\b", mover_text) and _TARGETS[target_word] == "spine3":
+        return False  # knee to chest: a hip and knee flexion
+    movers, why_side = _effectors(mover_text, p, default=None)
+    if not movers:
+        if re.search(r"\b(?:arm|arms)\b", text):
+            movers, why_side = _effectors(text.replace("arm", "hand"), p, default=None)
+        if not movers:
+            return False
+    target_name = _TARGETS[target_word]
+    amount, _, amount_said = _extract_amount(text)
+    if relation == "on":
+        amount = None
+    c = p.ctx
+    default_event = {"kick": "kick", "punch": "punch", "jump": "top"}.get(c.action or "")
+    for mover in movers:
+        side = mover.split("_")[0] if "_" in mover else c.side
+        if target_name == "ground":
+            target = ast.Ground()
+        elif target_name in ("hip", "knee", "shoulder", "elbow", "foot", "ankle", "wrist"):
+            if target_side in SIDES:
+                tside = target_side
+            elif target_side == "other" or target_name == "wrist":
+                tside = "left" if side == "right" else "right"
+            else:
+                tside = side
+            target = ast.Joint(f"{tside}_{target_name}")
+        else:
+            target = ast.Joint(target_name)
+        if target == ast.Joint(mover):
+            raise _fail(p.request.instruction, understood, f"placing {mover} relative to itself",
+                        "Name another body part as the target, e.g. 'put your left hand on your right knee'.")
+        if when is not None:
+            timing, where = when.timing, f"'{when.said}'"
+        elif default_event is not None:
+            timing = ast.At(p.moment(default_event))
+            where = f"no time was said: at the {'top of the jump' if default_event == 'top' else default_event}"
+        else:
+            timing, where = ast.Throughout(), "no time was said: the whole motion"
+        p.add(f"'{said_relation}': {mover} {relation.replace('_', ' ')} {target.to_text()}, {where}"
+              + (f"; {why_side}" if why_side else "") + (f"; clearance {_amount_words(amount, amount_said)}" if relation != "on" else ""),
+              ast.Place(ast.Joint(mover), relation, target, amount, timing))
+    return True
+
+
+# ----- knee to chest, tuck
+
+
+def _knee_to_chest(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    m = re.search(r"\b(?:knee|knees|leg|legs)\b(?: up)? (?:to|towards|toward|into|up to) (?:your |the )?chest\b|\btuck(?:s|ed)?\b(?: (?:your |the )?(?:(?:left|right) )?(?:knee|knees|legs|leg))?( up)?", text)
+    if not m:
+        return False
+    plural = bool(re.search(r"\b(?:knees|legs)\b", text)) or m.group(0).startswith("tuck") and not re.search(r"\b(?:knee|leg)\b", text)
+    sides, why_side = _sides_of(text, "knee", plural, p.ctx)
+    amount, _, amount_said = _extract_amount(text)
+    if amount is None:
+        amount, amount_said = ast.NamedAmount("a_lot"), "to the chest: all the way"
+    timing, where = _default_moment(p, when)
+    for s in sides:
+        p.add(f"'{m.group(0)}': bring the {s} thigh up toward the chest ({why_side}), {where}; "
+              f"{_amount_words(amount, amount_said)}", ast.Rotate(ast.Joint(f"{s}_hip"), ast.Direction("flex"), amount, timing))
+        p.add(f"and fold the {s} knee so the shin comes along", ast.Rotate(ast.Joint(f"{s}_knee"), ast.Direction("flex"), amount, timing))
+    return True
+
+
+def _default_moment(p: _Program, when: _When | None, *, posture: bool = False) -> tuple[ast.Timing, str]:
+    if when is not None:
+        return when.timing, f"'{when.said}'"
+    event = {"kick": "kick", "punch": "punch", "jump": "top"}.get(p.ctx.action or "")
+    if event is None or posture:
+        return ast.Throughout(), "no time was said: the whole motion"
+    return ast.At(p.moment(event)), f"no time was said: at the {'top of the jump' if event == 'top' else event}, the height of the motion"
+
+
+# ----- a body part and a direction
+
+
+def _directional(text: str, p: _Program, when: _When | None, understood: list[str]) -> None:
+    clauses = [c.strip(" ,") for c in re.split(r"\s*(?:,|\band then\b|\bthen\b|\band also\b|\bwhile also\b|\band\b|\bplus\b)\s*", text)]
+    clauses = [c for c in clauses if c]
+    last_part: tuple[str, bool, str] | None = None
+    last_direction: str | None = None
+    made = 0
+    for clause in clauses:
+        amount, clause_wo_amount, amount_said = _extract_amount(clause)
+        part_hit = next(((w, _PARTS[w]) for w in _words(clause_wo_amount) if w in _PARTS), None)
+        direction_hit = _DIRECTION_PATTERN.search(_strip_part_words(clause_wo_amount))
+        if part_hit is None and direction_hit is None:
+            if all(w in _FILLER_WORDS for w in _words(clause)):
+                continue
+            unknown = [w for w in _words(clause) if w not in _FILLER_WORDS]
+            raise _fail(p.request.instruction, understood, f"'{' '.join(unknown)}' (no body part or direction I know)", _HOW)
+        if part_hit is not None:
+            word, (part, plural) = part_hit
+            last_part = (part, plural, clause_wo_amount)
+        elif last_part is not None:
+            part, plural, _ = last_part
+            word = part
+        else:
+            part, plural, word = _implied_part(clause_wo_amount, direction_hit.group(1), p)
+        found = [d.group(1) for d in _DIRECTION_PATTERN.finditer(_strip_part_words(clause_wo_amount))]
+        if len(found) > 1:  # "reach higher": the way to go, not the word for going
+            found = [w for w in found if w not in ("reach", "longer", "harder", "extended", "lift", "raise")] or found
+        directions = [_DIRECTION_WORDS[w] for w in found]
+        if not directions:
+            if last_direction is None:
+                raise _fail(p.request.instruction, understood, f"which way to move the {word} in '{clause}'",
+                            "Say a direction: higher, lower, forward, back, out to the side, in, bend or straighten.")
+            directions = [last_direction]
+        last_direction = directions[0]
+        understood.append(f"the {word}")
+        _part_edit(p, part, plural, directions, clause_wo_amount, amount, amount_said, when, word, understood)
+        made += 1
+    if not made:
+        raise _fail(p.request.instruction, understood, "what to change", _HOW)
+
+
+def _strip_part_words(clause: str) -> str:
+    # "back" names the torso in "arch your back" but a direction in "move your arm back"; body
+    # words are removed before directions are read, except that one when it follows a limb.
+    return re.sub(r"\b(?:your|my|the) back\b", " ", clause)
+
+
+def _implied_part(clause: str, direction_word: str, p: _Program) -> tuple[str, bool, str]:
+    """No body part named: "get lower" moves the body; "higher" alone the action's limb."""
+    if re.search(r"\b(?:stand|sit|straighten) (?:up )?(?:straight|straighter|tall|taller|up)\b", clause):
+        return "torso", False, "upper body"
+    if re.search(r"\b(?:get|go|stay|be|crouch|squat|duck|sink|stand|deeper|body)\b", clause) or \
+            _DIRECTION_WORDS[direction_word] in ("down",) and p.ctx.action in (None, "walk"):
+        return "pelvis", False, "body"
+    if _DIRECTION_WORDS[direction_word] in ("flex", "extend") and re.search(r"\b(?:lean|bend|bow|hunch|arch|forward|over)\b", clause):
+        return "torso", False, "upper body"
+    action = {"kick": "kick", "punch": "punch", "jump": "jump"}.get(p.ctx.action or "")
+    if action is None:
+        raise _fail(p.request.instruction, [], f"which body part to move {direction_word}",
+                    "Name the body part, e.g. 'raise your left hand' or 'lift your right foot'.")
+    return action, False, action
+
+
+_ROTATION_FOR: dict[tuple[str, str], tuple[str, str]] = {
+    # (part, direction) -> (joint, rotate direction); joint "" = the part's own sided joint
+    ("arm", "up"): ("shoulder", "flex"), ("arm", "forward"): ("shoulder", "flex"),
+    ("arm", "backward"): ("shoulder", "extend"), ("arm", "outward"): ("shoulder", "abduct"),
+    ("arm", "inward"): ("shoulder", "adduct"), ("arm", "down"): ("shoulder", "adduct"),
+    ("arm", "flex"): ("elbow", "flex"), ("arm", "extend"): ("elbow", "extend"),
+    ("elbow", "flex"): ("elbow", "flex"), ("elbow", "extend"): ("elbow", "extend"),
+    ("elbow", "up"): ("shoulder", "abduct"), ("elbow", "outward"): ("shoulder", "abduct"),
+    ("elbow", "inward"): ("shoulder", "adduct"), ("elbow", "down"): ("shoulder", "adduct"),
+    ("shoulder", "flex"): ("shoulder", "flex"), ("shoulder", "extend"): ("shoulder", "extend"),
+    ("shoulder", "up"): ("collar", "abduct"), ("shoulder", "down"): ("collar", "adduct"), ("shoulder", "backward"): ("collar", "extend"),
+    ("shoulder", "forward"): ("collar", "flex"), ("shoulder", "outward"): ("shoulder", "abduct"),
+    ("leg", "outward"): ("hip", "abduct"), ("leg", "inward"): ("hip", "adduct"),
+    ("leg", "forward"): ("hip", "flex"), ("leg", "backward"): ("hip", "extend"),
+    ("leg", "flex"): ("knee", "flex"), ("leg", "extend"): ("knee", "extend"),
+    ("knee", "up"): ("hip", "flex"), ("knee", "forward"): ("hip", "flex"), ("knee", "backward"): ("hip", "extend"),
+    ("knee", "outward"): ("hip", "abduct"), ("knee", "inward"): ("hip", "adduct"), ("knee", "down"): ("hip", "extend"),
+    ("knee", "flex"): ("knee", "flex"), ("knee", "extend"): ("knee", "extend"),
+    ("hip", "flex"): ("hip", "flex"), ("hip", "extend"): ("hip", "extend"), ("hip", "up"): ("hip", "flex"),
+    ("hip", "outward"): ("hip", "abduct"), ("hip", "inward"): ("hip", "adduct"),
+    ("ankle", "flex"): ("ankle", "flex"), ("ankle", "extend"): ("ankle", "extend"),
+    ("wrist", "flex"): ("wrist", "flex"), ("wrist", "extend"): ("wrist", "extend"),
+    ("neck", "flex"): ("neck", "flex"), ("neck", "extend"): ("neck", "extend"),
+    ("neck", "up"): ("neck", "extend"), ("neck", "down"): ("neck", "flex"),
+    ("neck", "forward"): ("neck", "flex"), ("neck", "backward"): ("neck", "extend"),
+    ("head", "flex"): ("neck", "flex"), ("head", "extend"): ("neck", "extend"),
+    ("torso", "flex"): ("spine1", "flex"), ("torso", "extend"): ("spine1", "extend"),
+    ("torso", "forward"): ("spine1", "flex"), ("torso", "backward"): ("spine1", "extend"),
+    ("torso", "up"): ("spine1", "extend"), ("torso", "down"): ("spine1", "flex"),
+    ("chest", "up"): ("spine3", "extend"), ("chest", "outward"): ("spine3", "extend"),
+    ("chest", "forward"): ("spine3", "extend"), ("chest", "extend"): ("spine3", "extend"),
+    ("chest", "flex"): ("spine3", "flex"), ("chest", "down"): ("spine3", "flex"),
+    ("chest", "backward"): ("spine3", "flex"),
+}
+_TRANSLATED = {"wrist": "wrist", "ankle": "ankle", "leg": "ankle", "head": "head", "pelvis": "pelvis",
+               "kick": "ankle", "punch": "wrist", "jump": "pelvis"}
+_TRANSLATE_DIRS = {"up", "down", "forward", "backward", "left", "right", "outward", "inward"}
+_POSTURE = {"pelvis", "torso", "chest", "neck", "head"}
+
+
+def _part_edit(p: _Program, part: str, plural: bool, directions: list[str], clause: str,
+               amount, amount_said: str, when: _When | None, word: str, understood: list[str]) -> None:
+    c = p.ctx
+    if part in ("arm", "elbow") and "up" in directions and "outward" in directions:
+        directions = ["outward"]  # "arms up and out to the side": raise them sideways
+    if part == "head" and re.search(r"\blook\b", clause):
+        part = "neck"
+    spatial = [d for d in directions if d in _TRANSLATE_DIRS]
+    if spatial and (part in ("kick", "punch", "jump", "arm", "leg", "wrist", "ankle", "pelvis")):
+        directions = spatial  # "stretch your arms out to the side": where to, not how
+    direction = directions[0]
+    if part in ("kick", "punch", "jump"):
+        said = re.findall(r"\b(left|right)\b", re.sub(r"\bto the (?:left|right)\b", "", clause))
+        side = said[0] if said else c.kick_side if part == "kick" else c.punch_side
+        joint = {"kick": f"{side}_ankle", "punch": f"{side}_wrist", "jump": "pelvis"}[part]
+        event = {"kick": "kick", "punch": "punch", "jump": "top"}[part]
+        if direction not in _TRANSLATE_DIRS:
+            raise _fail(p.request.instruction, understood, f"'{direction}' for the {part}",
+                        f"Say how the {part} should change: higher, lower, further, wider.")
+        if when is None:
+            timing, where = ast.At(p.moment(event)), f"at the {'top of the jump' if part == 'jump' else part}"
+        else:
+            timing, where = when.timing, f"'{when.said}'"
+        p.add(f"'{word} {_direction_said(direction)}': move the {joint.replace('_', ' ')} "
+              f"({'the leg that kicks' if part == 'kick' else 'the hand that punches' if part == 'punch' else 'the whole body'}) "
+              f"{direction} {where}, {_amount_words(amount, amount_said)}",
+              ast.Translate(ast.Joint(joint), ast.Direction(direction), amount, timing))
+        return
+    sides, why_side = _sides_of(clause, part, plural, c)
+    posture = part in _POSTURE and not (part == "head" and direction in _TRANSLATE_DIRS)
+    timing, where = _default_moment(p, when, posture=posture)
+    rotation = _ROTATION_FOR.get((part, direction))
+    if part in _TRANSLATED and direction in _TRANSLATE_DIRS and not (part == "leg" and direction in ("outward", "inward", "forward", "backward")):
+        base = _TRANSLATED[part]
+        for s in sides:
+            joint = f"{s}_{base}" if base in _SIDED or base in ("wrist", "ankle") else base
+            p.add(f"'{word}' {_direction_said(direction)}: move the {joint.replace('_', ' ')} {direction} "
+                  f"by inverse kinematics{'; ' + why_side if why_side else ''}; {where}; {_amount_words(amount, amount_said)}",
+                  ast.Translate(ast.Joint(joint), ast.Direction(direction), _translate_amount(amount), timing))
+        return
+    if rotation is None:
+        raise _fail(p.request.instruction, understood, f"moving the {word} '{direction}'",
+                    f"The {word} can go: " + ", ".join(sorted({d for (pt, d) in _ROTATION_FOR if pt == part} | (_TRANSLATE_DIRS if part in _TRANSLATED else set()))) + ".")
+    joint_base, rot = rotation
+    for s in sides:
+        joint = f"{s}_{joint_base}" if s else joint_base
+        if rot not in ROTATABLE.get(joint, ()):
+            raise _fail(p.request.instruction, understood, f"rotating {joint} {rot}",
+                        f"{joint} rotates: {', '.join(ROTATABLE.get(joint, ()))}.")
+        p.add(f"'{word}' {_direction_said(direction)}: rotate the {joint.replace('_', ' ')} ({rot}) toward its limit"
+              f"{'; ' + why_side if why_side else ''}; {where}; {_amount_words(amount, amount_said)}",
+              ast.Rotate(ast.Joint(joint), ast.Direction(rot), _rotate_amount(amount), timing))
+
+
+def _translate_amount(amount):
+    if isinstance(amount, ast.ExactAmount) and amount.unit != "cm":
+        raise TranslationError(f"a move is measured in centimetres, not '{amount.to_text()}': say e.g. 'by 10 cm'")
+    return amount
+
+
+def _rotate_amount(amount):
+    if isinstance(amount, ast.ExactAmount) and amount.unit != "deg":
+        raise TranslationError(f"a rotation is measured in degrees, not '{amount.to_text()}': say e.g. 'by 30 degrees'")
+    return amount
+
+
+def _direction_said(direction: str) -> str:
+    return {"up": "higher", "down": "lower", "forward": "forward", "backward": "back",
+            "outward": "out to the side", "inward": "in", "flex": "bent", "extend": "straightened",
+            "left": "to the left", "right": "to the right", "abduct": "out", "adduct": "in"}.get(direction, direction)

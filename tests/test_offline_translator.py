@@ -1,0 +1,476 @@
+"""The offline translator: instructions -> MEO programs, compared by meaning (not text).
+
+Two programs mean the same when they load and save the same motions and their edits, with every
+named moment replaced by its definition and unwritten amounts read as `moderate`, are the same
+multiset. The cases run on the DeepMimic kick, punch, jump and walk clips, with the feedback a
+session gives (parse, check, resolve on the motion), so every program written must also fit its
+motion.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+from _shared import need_data
+
+import meojax as mj
+from meojax.constraints import compile_program, resolve
+from meojax.errors import MeojaxError, TranslationError
+from meojax.language import ast, parse
+from meojax.translate import NavigationRequest, OfflineTranslator, TranslationRequest, Turn, describe_motion
+
+CONTEXTS = {
+    "kick": "A person does a side kick with the right leg.",
+    "punch": "A person punches with the right hand.",
+    "jump": "A person jumps.",
+    "walk": "A person walks forward.",
+}
+
+
+@pytest.fixture(scope="module")
+def clips():
+    need_data("deepmimic")
+    return {name: mj.load(f"deepmimic:{name}") for name in CONTEXTS}
+
+
+def feedback_on(motion, names):
+    def feedback(text: str) -> str | None:
+        try:
+            program = parse(text, session_names=list(names))
+            resolve(compile_program(program), motion)
+        except MeojaxError as error:
+            return str(error)
+        return None
+    return feedback
+
+
+def translate(clips, clip, instruction, history=(), names=("motion_0",)):
+    motion = clips[clip]
+    request = TranslationRequest(instruction, CONTEXTS[clip], tuple(history), tuple(names), describe_motion(motion))
+    return OfflineTranslator().translate(request, feedback_on(motion, names))
+
+
+# --------------------------------------------------------------------------- meaning
+
+
+def _substitute(node, lets):
+    if isinstance(node, ast.NamedMoment):
+        return lets[node.name]
+    if isinstance(node, ast.Node):
+        return dataclasses.replace(node, **{
+            f.name: _substitute(getattr(node, f.name), lets)
+            for f in dataclasses.fields(node) if f.init and f.name not in ("line", "column")})
+    return node
+
+
+def _canonical(edit):
+    if isinstance(edit, (ast.Rotate, ast.Translate, ast.Place, ast.Speed)) and edit.amount is None:
+        edit = dataclasses.replace(edit, amount=ast.NamedAmount("moderate"))
+    if isinstance(edit, ast.Mirror) and edit.timing is None:
+        edit = dataclasses.replace(edit, timing=ast.Throughout())
+    return edit
+
+
+def meaning(text: str, names=("motion_0",)):
+    """(loaded, saved, sorted edit texts with moments inlined): what a program does."""
+    program = parse(text, session_names=list(names))
+    lets: dict[str, ast.Node] = {}
+    for statement in program.statements:
+        if isinstance(statement, ast.Let):
+            lets[statement.name] = _substitute(statement.moment, lets)
+    edits = sorted(_canonical(_substitute(e, lets)).to_text() for e in program.edits)
+    return program.loaded, program.saved, tuple(edits)
+
+
+def expected(body: str, load="motion_0", save="motion_1") -> str:
+    return f"load {load}\n" + "\n".join(s.strip() for s in body.split(";")) + f"\nsave {save}\n"
+
+
+KICK = "let kick = when right_ankle highest; "
+PUNCH = "let punch = when right_wrist furthest_from_body; "
+TOP = "let top = when pelvis highest; "
+LAND = "let top = when pelvis highest; let land = when pelvis lowest after top; "
+
+CASES = [
+    # --- kick (30 fps, right leg)
+    ("kick", "Kick higher", KICK + "translate right_ankle up at kick"),
+    ("kick", "Can you get that kick higher?", KICK + "translate right_ankle up at kick"),
+    ("kick", "kick a little higher", KICK + "translate right_ankle up slightly at kick"),
+    ("kick", "kick way higher", KICK + "translate right_ankle up a_lot at kick"),
+    ("kick", "Could you lift the kicking leg a bit higher?", KICK + "translate right_ankle up slightly at kick"),
+    ("kick", "make the kick go way higher please", KICK + "translate right_ankle up a_lot at kick"),
+    ("kick", "kick 10 cm higher", KICK + "translate right_ankle up by 10cm at kick"),
+    ("kick", "lower your kick slightly", KICK + "translate right_ankle down slightly at kick"),
+    ("kick", "kick further", KICK + "translate right_ankle forward at kick"),
+    ("kick", "kick wider", KICK + "translate right_ankle outward at kick"),
+    ("kick", "kick higher with your left leg", KICK + "translate left_ankle up at kick"),
+    ("kick", "lift your right foot higher", KICK + "translate right_ankle up at kick"),
+    ("kick", "Kick faster!", KICK + "speed faster from start to kick"),
+    ("kick", "kick slower", KICK + "speed slower from start to kick"),
+    ("kick", "speed up the kick a lot", KICK + "speed faster a_lot from start to kick"),
+    ("kick", "slow down after you kick", KICK + "speed slower from kick + 5 to end"),
+    ("kick", "three times as fast", "speed faster by 3x throughout"),
+    ("kick", "slow the whole thing down", "speed slower throughout"),
+    ("kick", "After you kick, guard your face with your hands.",
+     KICK + "place left_wrist in_front_of head from kick + 5 to end; place right_wrist in_front_of head from kick + 5 to end"),
+    ("kick", "keep your hands up by your face the whole time",
+     "place left_wrist in_front_of head throughout; place right_wrist in_front_of head throughout"),
+    ("kick", "Get your right hand above your head at the end.", "place right_wrist above head at end"),
+    ("kick", "put both hands on your head at the end", "place left_wrist on head at end; place right_wrist on head at end"),
+    ("kick", "put your left hand on your hip", KICK + "place left_wrist on left_hip at kick"),
+    ("kick", "touch the ground with your left hand at the end", "place left_wrist on ground at end"),
+    ("kick", "raise your arms when you kick", KICK + "rotate left_shoulder flex at kick; rotate right_shoulder flex at kick"),
+    ("kick", "while kicking, stretch your arms out to the sides",
+     KICK + "rotate left_shoulder abduct at kick; rotate right_shoulder abduct at kick"),
+    ("kick", "raise your left arm out to the side at frame 10", "rotate left_shoulder abduct at frame 10"),
+    ("kick", "move your right hand forward from frame 5 to frame 15", "translate right_wrist forward from frame 5 to frame 15"),
+    ("kick", "raise your right hand at the end and bend your left knee",
+     "translate right_wrist up at end; rotate left_knee flex at end"),
+    ("kick", "bend your left knee when you kick", KICK + "rotate left_knee flex at kick"),
+    ("kick", "bend your knees at the start", "rotate left_knee flex at start; rotate right_knee flex at start"),
+    ("kick", "straighten your arms the whole time", "rotate left_elbow extend throughout; rotate right_elbow extend throughout"),
+    ("kick", "lean back when you kick", KICK + "rotate spine1 extend at kick"),
+    ("kick", "look down at the end", "rotate neck flex at end"),
+    ("kick", "point your right toes when you kick", KICK + "rotate right_ankle extend at kick"),
+    ("kick", "keep your left foot planted", "fix left_ankle throughout"),
+    ("kick", "your left foot should stay planted during the whole motion", "fix left_ankle throughout"),
+    ("kick", "pause when you kick", KICK + "pause at kick for 30 frames"),
+    ("kick", "hold the kick for two seconds", KICK + "pause at kick for 60 frames"),
+    ("kick", "freeze for 10 frames at frame 20", "pause at frame 20 for 10 frames"),
+    ("kick", "hold still for half a second at frame 10", "pause at frame 10 for 15 frames"),
+    ("kick", "after the kick, drop your hands",
+     KICK + "translate left_wrist down from kick + 5 to end; translate right_wrist down from kick + 5 to end"),
+    ("kick", "do that with your left leg as well", "mirror left_leg throughout"),
+    # --- punch (30 fps, right hand)
+    ("punch", "punch further", PUNCH + "translate right_wrist forward at punch"),
+    ("punch", "punch harder", PUNCH + "translate right_wrist forward at punch"),
+    ("punch", "punch a lot further", PUNCH + "translate right_wrist forward a_lot at punch"),
+    ("punch", "punch higher", PUNCH + "translate right_wrist up at punch"),
+    ("punch", "Throw the punch higher", PUNCH + "translate right_wrist up at punch"),
+    ("punch", "extend your punch further forward", PUNCH + "translate right_wrist forward at punch"),
+    ("punch", "Before you punch, cover your face with your left hand.",
+     PUNCH + "place left_wrist in_front_of head from punch - 20 to punch"),
+    ("punch", "guard your face with your left hand the whole time", "place left_wrist in_front_of head throughout"),
+    ("punch", "keep your left hand by your face", "place left_wrist in_front_of head throughout"),
+    ("punch", "move your left fist in front of your chin", "place left_wrist in_front_of head throughout"),
+    ("punch", "put your left hand behind your back", PUNCH + "place left_wrist behind spine2 at punch"),
+    ("punch", "raise your left elbow when you punch", PUNCH + "rotate left_shoulder abduct at punch"),
+    ("punch", "straighten your right arm when you punch", PUNCH + "rotate right_elbow extend at punch"),
+    ("punch", "raise your left knee as you punch", PUNCH + "rotate left_hip flex at punch"),
+    ("punch", "bend your knees more the whole time", "rotate left_knee flex throughout; rotate right_knee flex throughout"),
+    ("punch", "lean forward slightly when you punch", PUNCH + "rotate spine1 flex slightly at punch"),
+    ("punch", "before you punch, lean back a little", PUNCH + "rotate spine1 extend slightly from punch - 20 to punch"),
+    ("punch", "lift your left foot after you punch", PUNCH + "translate left_ankle up from punch + 5 to end"),
+    ("punch", "punch faster", PUNCH + "speed faster from start to punch"),
+    ("punch", "punch twice as fast", PUNCH + "speed faster by 2x from start to punch"),
+    ("punch", "do the punch faster", PUNCH + "speed faster from start to punch"),
+    ("punch", "do it at half speed", "speed slower by 2x throughout"),
+    ("punch", "keep your right foot planted the whole time", "fix right_ankle throughout"),
+    ("punch", "Do that punch with your left arm too.", "mirror left_arm throughout"),
+    ("punch", "synchronise your arms", "mirror left_arm throughout"),
+    # --- jump (60 fps, no side)
+    ("jump", "jump higher", TOP + "translate pelvis up at top"),
+    ("jump", "jump a lot higher", TOP + "translate pelvis up a_lot at top"),
+    ("jump", "jump way higher", TOP + "translate pelvis up a_lot at top"),
+    ("jump", "Bring your right knee to your chest at the top of the jump.",
+     TOP + "rotate right_hip flex a_lot at top; rotate right_knee flex a_lot at top"),
+    ("jump", "bring both knees to your chest at the top of the jump",
+     TOP + "rotate left_hip flex a_lot at top; rotate left_knee flex a_lot at top; "
+           "rotate right_hip flex a_lot at top; rotate right_knee flex a_lot at top"),
+    ("jump", "tuck your knees at the top of the jump",
+     TOP + "rotate left_hip flex a_lot at top; rotate left_knee flex a_lot at top; "
+           "rotate right_hip flex a_lot at top; rotate right_knee flex a_lot at top"),
+    ("jump", "As you jump, raise your arms out to the side.",
+     TOP + "rotate left_shoulder abduct at top; rotate right_shoulder abduct at top"),
+    ("jump", "raise your arms as you jump", TOP + "rotate left_shoulder flex at top; rotate right_shoulder flex at top"),
+    ("jump", "spread your arms wide at the peak", TOP + "rotate left_shoulder abduct at top; rotate right_shoulder abduct at top"),
+    ("jump", "raise your arms above your head in the air",
+     TOP + "place left_wrist above head at top; place right_wrist above head at top"),
+    ("jump", "spread your legs at the top of the jump", TOP + "rotate left_hip abduct at top; rotate right_hip abduct at top"),
+    ("jump", "keep your arms by your side", "rotate left_shoulder adduct throughout; rotate right_shoulder adduct throughout"),
+    ("jump", "touch your toes at the top of the jump",
+     TOP + "place left_wrist on left_foot at top; place right_wrist on right_foot at top"),
+    ("jump", "look up at the top of the jump", TOP + "rotate neck extend at top"),
+    ("jump", "bend your knees more when you land", LAND + "rotate left_knee flex at land; rotate right_knee flex at land"),
+    ("jump", "land lower", LAND + "translate pelvis down at land"),
+    ("jump", "after you land, raise your hands above your head",
+     LAND + "place left_wrist above head from land + 10 to end; place right_wrist above head from land + 10 to end"),
+    ("jump", "before you jump, bend your knees",
+     TOP + "rotate left_knee flex from top - 40 to top; rotate right_knee flex from top - 40 to top"),
+    ("jump", "put your hands on your hips the whole time",
+     "place left_wrist on left_hip throughout; place right_wrist on right_hip throughout"),
+    ("jump", "jump slower", TOP + "speed slower from start to top"),
+    ("jump", "jump twice as fast", TOP + "speed faster by 2x from start to top"),
+    ("jump", "pause in mid-air for a moment", TOP + "pause at top for 30 frames"),
+    ("jump", "pause at the top of the jump for half a second", TOP + "pause at top for 30 frames"),
+    # --- walk (30 fps, no side said)
+    ("walk", "walk faster", "speed faster throughout"),
+    ("walk", "walk a little quicker", "speed faster slightly throughout"),
+    ("walk", "walk slower", "speed slower throughout"),
+    ("walk", "walk in slow motion", "speed slower a_lot throughout"),
+    ("walk", "walk twice as slow", "speed slower by 2x throughout"),
+    ("walk", "Keep your left foot planted the whole time.", "fix left_ankle throughout"),
+    ("walk", "keep your head still", "fix head throughout"),
+    ("walk", "Get lower the whole time.", "translate pelvis down throughout"),
+    ("walk", "crouch the whole time", "translate pelvis down throughout"),
+    ("walk", "get lower in the second half", "translate pelvis down from middle to end"),
+    ("walk", "Stop for a second at frame 30.", "pause at frame 30 for 30 frames"),
+    ("walk", "stop for two seconds at the middle", "pause at middle for 60 frames"),
+    ("walk", "raise your left hand at the end", "translate left_wrist up at end"),
+    ("walk", "raise your right hand 20 cm at frame 10", "translate right_wrist up by 20cm at frame 10"),
+    ("walk", "bend your right elbow by 45 degrees at the end", "rotate right_elbow flex by 45deg at end"),
+    ("walk", "lift your right foot higher at frame 25", "translate right_ankle up at frame 25"),
+    ("walk", "lift your knees higher", "rotate left_hip flex throughout; rotate right_hip flex throughout"),
+    ("walk", "lean forward", "rotate spine1 flex throughout"),
+    ("walk", "lean forward a lot the whole time", "rotate spine1 flex a_lot throughout"),
+    ("walk", "bend forward slightly the whole time", "rotate spine1 flex slightly throughout"),
+    ("walk", "straighten your back", "rotate spine1 extend throughout"),
+    ("walk", "look up the whole time", "rotate neck extend throughout"),
+    ("walk", "hold your arms out to the side", "rotate left_shoulder abduct throughout; rotate right_shoulder abduct throughout"),
+    ("walk", "raise your hands above your head", "place left_wrist above head throughout; place right_wrist above head throughout"),
+    ("walk", "keep your hands on your hips", "place left_wrist on left_hip throughout; place right_wrist on right_hip throughout"),
+    ("walk", "keep your hands in front of your chest",
+     "place left_wrist in_front_of spine3 throughout; place right_wrist in_front_of spine3 throughout"),
+    ("walk", "put your right hand on your head", "place right_wrist on head throughout"),
+    ("walk", "move your pelvis to the left at the middle", "translate pelvis left at middle"),
+    ("walk", "synchronize your arms", "mirror left_arm throughout"),
+    ("walk", "synchronise your legs for the first half", "mirror left_leg from start to middle"),
+    ("walk", "do the same with your left arm", "mirror left_arm throughout"),
+    # --- more phrasings
+    ("kick", "Make the kick reach higher", KICK + "translate right_ankle up at kick"),
+    ("kick", "raise both arms above your head when you kick",
+     KICK + "place left_wrist above head at kick; place right_wrist above head at kick"),
+    ("kick", "lower your arms after the kick",
+     KICK + "rotate left_shoulder adduct from kick + 5 to end; rotate right_shoulder adduct from kick + 5 to end"),
+    ("kick", "Put your left hand in front of your face during the kick", KICK + "place left_wrist in_front_of head at kick"),
+    ("kick", "kick it 2x faster", KICK + "speed faster by 2x from start to kick"),
+    ("kick", "bend your standing knee a bit when you kick", KICK + "rotate left_knee flex slightly at kick"),
+    ("kick", "keep your right hand on your hip the whole time", "place right_wrist on right_hip throughout"),
+    ("kick", "at frame 30, raise your left foot", "translate left_ankle up at frame 30"),
+    ("punch", "punch with more reach", PUNCH + "translate right_wrist forward at punch"),
+    ("punch", "drop your right shoulder when you punch", PUNCH + "rotate right_collar adduct at punch"),
+    ("punch", "crouch slightly when you punch", PUNCH + "translate pelvis down slightly at punch"),
+    ("punch", "pause briefly after the punch", PUNCH + "pause at punch + 5 for 15 frames"),
+    ("jump", "raise your knees higher at the top of the jump", TOP + "rotate left_hip flex at top; rotate right_hip flex at top"),
+    ("jump", "keep your arms straight the whole time", "rotate left_elbow extend throughout; rotate right_elbow extend throughout"),
+    ("jump", "look down when you land", LAND + "rotate neck flex at land"),
+    ("walk", "put your arms out in front of you", "rotate left_shoulder flex throughout; rotate right_shoulder flex throughout"),
+    ("walk", "walk with your hands above your head", "place left_wrist above head throughout; place right_wrist above head throughout"),
+    ("walk", "stand up straighter", "rotate spine1 extend throughout"),
+    ("walk", "hunch over a little", "rotate spine1 flex slightly throughout"),
+]
+
+
+def test_there_are_enough_cases():
+    assert len(CASES) >= 80
+    assert {clip for clip, _, _ in CASES} == set(CONTEXTS)
+
+
+@pytest.mark.parametrize("clip, instruction, body", CASES, ids=[f"{c}: {i}" for c, i, _ in CASES])
+def test_instruction(clips, clip, instruction, body):
+    got = translate(clips, clip, instruction)
+    assert meaning(got) == meaning(expected(body)), got
+
+
+def test_every_statement_has_a_comment_saying_why(clips):
+    text = translate(clips, "kick", "After you kick, guard your face with your hands.")
+    lines = text.splitlines()
+    assert lines[0].startswith("#") and "guard your face" in lines[0]
+    for i, line in enumerate(lines):
+        if line and not line.startswith("#"):
+            assert lines[i - 1].startswith("#") and len(lines[i - 1]) > 10, f"{line!r} has no comment before it"
+
+
+def test_side_comes_from_the_context(clips):
+    motion = clips["kick"]
+    request = TranslationRequest("kick higher", "A person kicks with the left leg.", (), ("motion_0",), describe_motion(motion))
+    got = OfflineTranslator().translate(request, feedback_on(motion, ("motion_0",)))
+    assert meaning(got) == meaning(expected("let k = when left_ankle highest; translate left_ankle up at k"))
+
+
+def test_side_comes_from_the_motion_when_the_context_has_none(clips):
+    motion = clips["kick"]  # the DeepMimic kick is with the right leg
+    request = TranslationRequest("kick higher", "A person kicks.", (), ("motion_0",), describe_motion(motion))
+    got = OfflineTranslator().translate(request, feedback_on(motion, ("motion_0",)))
+    assert meaning(got) == meaning(expected(KICK + "translate right_ankle up at kick"))
+
+
+# --------------------------------------------------------------------------- follow-ups (history)
+
+
+def turn(instruction, body, load, save):
+    return Turn(instruction, expected(body, load, save), load, save)
+
+
+def names(n):
+    return tuple(f"motion_{i}" for i in range(n))
+
+
+def test_higher_repeats_the_last_edit_on_the_newest_motion_one_level_more(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),)
+    got = translate(clips, "kick", "higher", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(KICK + "translate right_ankle up a_lot at kick", "motion_1", "motion_2"), names(2))
+    got = translate(clips, "kick", "Even more!", history, names(2))
+    assert meaning(got, names(2))[2] == meaning(expected(KICK + "translate right_ankle up a_lot at kick"))[2]
+
+
+def test_a_bit_more_repeats_with_a_small_amount(clips):
+    history = (turn("Raise your left hand at the end", "translate left_wrist up a_lot at end", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "a bit more", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("translate left_wrist up slightly at end", "motion_1", "motion_2"), names(2))
+
+
+def test_even_faster_repeats_a_speed_edit(clips):
+    history = (turn("walk faster", "speed faster throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "even faster", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("speed faster a_lot throughout", "motion_1", "motion_2"), names(2))
+
+
+def test_faster_after_a_spatial_edit_is_a_new_edit(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "faster", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("speed faster throughout", "motion_1", "motion_2"), names(2))
+
+
+def test_less_redoes_the_last_edit_from_its_source_one_level_less(clips):
+    history = (turn("Kick way higher", KICK + "translate right_ankle up a_lot at kick", "motion_0", "motion_1"),)
+    for words in ("too much", "a bit less", "lower"):
+        got = translate(clips, "kick", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected(KICK + "translate right_ankle up at kick", "motion_0", "motion_2"), names(2)), words
+
+
+def test_the_other_hand_redoes_the_last_edit_from_its_source_with_the_other_side(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),
+               turn("Before you kick, cover your face with your right hand",
+                    KICK + "place right_wrist in_front_of head from kick - 20 to kick", "motion_1", "motion_2"))
+    for words in ("No, the other hand", "wrong hand", "I meant the left hand", "use your left hand instead"):
+        got = translate(clips, "kick", words, history, names(3))
+        assert meaning(got, names(3)) == meaning(
+            expected(KICK + "place left_wrist in_front_of head from kick - 20 to kick", "motion_1", "motion_3"), names(3)), words
+
+
+def test_the_other_leg_keeps_the_moment(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),)
+    got = translate(clips, "kick", "no, the other leg", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(KICK + "translate left_ankle up at kick", "motion_0", "motion_2"), names(2))
+
+
+def test_follow_ups_skip_navigation_turns(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),
+               Turn("undo", "", "motion_0", "motion_2"),
+               turn("raise your left hand at the end", "translate left_wrist up at end", "motion_2", "motion_3"),
+               Turn("undo", "# undo: motion_4 is motion_2 again\n", "motion_2", "motion_4"))
+    got = translate(clips, "kick", "no, the other hand", history, names(5))
+    assert meaning(got, names(5)) == meaning(expected("translate right_wrist up at end", "motion_2", "motion_5"), names(5))
+
+
+def test_on_the_original_loads_motion_0(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),)
+    got = translate(clips, "kick", "on the original, raise your left hand at the end", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("translate left_wrist up at end", "motion_0", "motion_2"), names(2))
+
+
+@pytest.mark.parametrize("words, target", [
+    ("undo", None), ("Undo that", None), ("undo the last edit", None), ("go back", None),
+    ("revert to the previous version", None), ("go back to the original", "motion_0"),
+    ("start over", "motion_0"), ("Go back to motion_1", "motion_1"), ("back to motion 1", "motion_1"),
+])
+def test_navigation_is_a_request_not_a_program(clips, words, target):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),
+               turn("higher", KICK + "translate right_ankle up a_lot at kick", "motion_1", "motion_2"))
+    with pytest.raises(NavigationRequest) as caught:
+        translate(clips, "kick", words, history, names(3))
+    assert caught.value.target == target
+
+
+def test_go_back_with_an_edit_is_an_edit_on_that_motion(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),)
+    got = translate(clips, "kick", "go back to the original and kick faster", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(KICK + "speed faster from start to kick", "motion_0", "motion_2"), names(2))
+
+
+# --------------------------------------------------------------------------- what it cannot do
+
+
+@pytest.mark.parametrize("words, says", [
+    ("wiggle your fingers", ["did not understand", "wiggle fingers", "body part"]),
+    ("cross your arms", ["which way", "arms", "higher, lower"]),
+    ("swing your arms more", ["which way", "arms"]),
+    ("take bigger steps", ["did not understand", "take steps"]),
+    ("turn your head", ["which way", "head"]),
+    ("do a backflip", ["did not understand", "backflip"]),
+    ("raise your hand at frame 400", ["frame 400", "frames 0 to 46"]),
+    ("higher", ["earlier edit", "kick higher"]),  # said with nothing before: read against the kick
+    ("no, the other hand", ["earlier edit", "none yet"]),
+    ("go back to motion_7", ["no motion_7", "motion_0"]),
+    ("", ["empty"]),
+])
+def test_what_it_cannot_do_says_what_and_how(clips, words, says):
+    if words == "higher":  # a bare comparative with no history is the action's: not an error
+        got = translate(clips, "kick", words)
+        assert meaning(got) == meaning(expected(KICK + "translate right_ankle up at kick"))
+        return
+    with pytest.raises(TranslationError) as caught:
+        translate(clips, "kick", words)
+    message = str(caught.value)
+    for fragment in says:
+        assert fragment in message, message
+
+
+def test_a_program_that_does_not_fit_the_motion_is_a_translation_error(clips):
+    motion = clips["kick"]
+    request = TranslationRequest("kick higher", CONTEXTS["kick"], (), ("motion_0",), describe_motion(motion))
+    with pytest.raises(TranslationError, match="does not fit the motion: nope"):
+        OfflineTranslator().translate(request, lambda text: "nope")
+
+
+def test_the_translator_is_deterministic(clips):
+    a = [translate(clips, c, i) for c, i, _ in CASES[:20]]
+    b = [translate(clips, c, i) for c, i, _ in CASES[:20]]
+    assert a == b
+
+
+def test_describe_motion_names_frames_rate_and_peaks(clips):
+    text = describe_motion(clips["kick"])
+    assert re.search(r"\b47 frames at 30 fps", text)
+    assert "right_ankle highest at frame" in text and "pelvis highest at frame" in text
+
+
+# --------------------------------------------------------------------------- a whole session
+
+
+def test_a_whole_session_on_the_kick(clips, tmp_path):
+    from meojax.session import Session
+
+    s = Session(clips["kick"], context=CONTEXTS["kick"], directory=tmp_path / "s")
+    # the engine compiles once per edited joint: two joints keep this test short
+    steps = [
+        ("Kick higher", "motion_0", KICK + "translate right_ankle up at kick"),
+        ("higher", "motion_1", KICK + "translate right_ankle up a_lot at kick"),
+        ("no, the other leg", "motion_1", KICK + "translate left_ankle up a_lot at kick"),
+        ("undo", None, None),
+        ("go back to the original", None, None),
+        ("kick higher", "motion_5", KICK + "translate right_ankle up at kick"),
+    ]
+    for k, (words, loaded, body) in enumerate(steps, start=1):
+        r = s.edit(words)
+        assert r.saved == f"motion_{k}"
+        if body is None:
+            assert r.navigation and r.plan is None
+            continue
+        assert r.loaded == loaded
+        assert meaning(r.program, s.names[:-1]) == meaning(expected(body, loaded, r.saved), s.names[:-1])
+    # undo of motion_3 (the other leg, made from motion_1) brings motion_1 back as motion_4
+    assert s.history[3].loaded == "motion_1"
+    np.testing.assert_array_equal(np.asarray(s["motion_4"].rotations), np.asarray(s["motion_1"].rotations))
+    # "go back to the original" brings motion_0 back as motion_5, and the next edit continues from it
+    np.testing.assert_array_equal(np.asarray(s["motion_5"].root), np.asarray(s["motion_0"].root))
+    np.testing.assert_allclose(np.asarray(s["motion_6"].rotations), np.asarray(s["motion_1"].rotations), atol=1e-5)
+    assert s.names == [f"motion_{k}" for k in range(7)]
+    resumed = Session.open(tmp_path / "s")
+    assert resumed.history == s.history and resumed.names == s.names
+    for name in s.names:
+        np.testing.assert_array_equal(np.asarray(resumed[name].rotations), np.asarray(s[name].rotations))
