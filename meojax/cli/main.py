@@ -67,11 +67,29 @@ def cmd_edit(args) -> None:
     from ..engine import apply
     from ..io import save
 
-    program = _read_program(args.program)
+    if (args.program is None) == (args.say is None):
+        raise MeojaxError("give either -p PROGRAM.meo or --say \"instruction\"")
     motion = _load(args.source, args)
-    result = apply(program, motion, infill=args.infill, seed=args.seed)
-    save(result.motion, args.output)
-    print(f"wrote {args.output}: {result.motion.num_frames} frames; keyframes {_frames_text(result.keyframes)}")
+    if args.say is not None:
+        from ..session import Session
+        from .chat import make_translator
+
+        session = Session(motion, context=args.context or "", translator=make_translator(args.llm), infill=args.infill, seed=args.seed)
+        edit = session.edit(args.say)
+        print(edit.program.rstrip())
+        result_motion, keyframes = edit.motion, edit.keyframes
+    else:
+        result = apply(_read_program(args.program), motion, infill=args.infill, seed=args.seed)
+        result_motion, keyframes = result.motion, result.keyframes
+    save(result_motion, args.output)
+    print(f"wrote {args.output}: {result_motion.num_frames} frames; keyframes {_frames_text(keyframes)}")
+
+
+def cmd_chat(args) -> None:
+    from .chat import chat, make_translator, open_session
+
+    session = open_session(args.source, args.context or "", args.session, make_translator(args.llm), lambda s: _load(s, args))
+    chat(session)
 
 
 def _frames_text(frames: list[int]) -> str:
@@ -112,12 +130,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("edit", help="apply an MEO program to a motion")
     p.add_argument("source", help="a .bvh, .npz or deepmimic:NAME")
-    p.add_argument("-p", "--program", required=True, help="the .meo program")
+    p.add_argument("-p", "--program", help="the .meo program")
+    p.add_argument("--say", help="the edit in words, translated into a program")
+    p.add_argument("--context", help="what the motion shows, for --say (e.g. \"a person kicks with the right leg\")")
+    p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="the translator for --say")
     p.add_argument("-o", "--output", required=True, help="the edited motion (.bvh or .npz)")
     p.add_argument("--infill", default="spline", choices=("spline", "diffusion"))
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--map", help="JSON joint map for BVH inputs")
     p.set_defaults(func=cmd_edit)
+
+    p = sub.add_parser("chat", help="edit a motion by conversation")
+    p.add_argument("source", nargs="?", help="the motion to start from (not needed to resume a --session)")
+    p.add_argument("--context", help="what the motion shows")
+    p.add_argument("--session", help="a directory that keeps every step (resumed if it holds a session)")
+    p.add_argument("--llm", choices=("offline", "anthropic"), default="offline")
+    p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.set_defaults(func=cmd_chat)
 
     p = sub.add_parser("explain", help="what a program will do to a motion: frames, joints, targets")
     p.add_argument("source")
