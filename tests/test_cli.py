@@ -1,0 +1,75 @@
+"""The command line: each subcommand's happy path, and user errors as one line with exit status 2."""
+
+import json
+
+import numpy as np
+import pytest
+
+import meojax as mj
+from meojax.cli.chat import chat
+from meojax.cli.main import main
+from meojax.session import Session
+
+from _shared import need_data
+
+
+def test_convert_bvh_to_npz_and_back(tmp_path, capsys):
+    src = need_data("fixtures", "cmu_01_01.bvh")
+    assert main(["convert", str(src), str(tmp_path / "a.npz")]) == 0
+    assert "retargeted" in capsys.readouterr().out
+    assert main(["convert", str(tmp_path / "a.npz"), str(tmp_path / "a.bvh")]) == 0
+    a, b = mj.load(tmp_path / "a.npz"), mj.load(tmp_path / "a.bvh")
+    assert np.abs(mj.joint_positions(a) - mj.joint_positions(b)).max() < 1e-4
+
+
+def test_convert_with_a_mapping_file(tmp_path):
+    src = need_data("fixtures", "cmu_01_01.bvh")
+    text = src.read_text().replace("LeftHand", "Lhand_custom")
+    (tmp_path / "custom.bvh").write_text(text)
+    (tmp_path / "map.json").write_text(json.dumps({"left_wrist": "Lhand_custom"} | {j: n for j, n in [
+        ("pelvis", "Hips"), ("left_hip", "LeftUpLeg"), ("right_hip", "RightUpLeg"), ("left_knee", "LeftLeg"),
+        ("right_knee", "RightLeg"), ("left_ankle", "LeftFoot"), ("right_ankle", "RightFoot"), ("head", "Head"),
+        ("left_shoulder", "LeftArm"), ("right_shoulder", "RightArm"), ("left_elbow", "LeftForeArm"),
+        ("right_elbow", "RightForeArm"), ("right_wrist", "RightHand")]}))
+    assert main(["convert", str(tmp_path / "custom.bvh"), str(tmp_path / "out.npz"), "--map", str(tmp_path / "map.json")]) == 0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["convert", "missing.bvh", "out.npz"], "no such file"),
+    (["convert", "deepmimic:nosuchclip", "out.npz"], "nosuchclip"),
+    (["render", "missing.bvh", "-o", "out.gif"], "no such file"),
+])
+def test_user_errors_are_one_line_with_status_2(tmp_path, capsys, argv, message, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("meojax: error:") and message in err and "\n" not in err
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_render(tmp_path):
+    need_data("deepmimic")
+    assert main(["render", "deepmimic:punch", "--compare", "deepmimic:kick", "-o", str(tmp_path / "p.gif")]) == 0
+    assert (tmp_path / "p.gif").stat().st_size > 10_000
+
+
+def test_edit_say(tmp_path, capsys):
+    need_data("deepmimic")
+    out = tmp_path / "k.npz"
+    assert main(["edit", "deepmimic:kick", "--say", "kick higher", "--context", "a person kicks with the right leg", "-o", str(out)]) == 0
+    assert "translate right_ankle up" in capsys.readouterr().out
+    assert mj.load(out).num_frames == mj.load("deepmimic:kick").num_frames
+
+
+def test_chat_session_with_commands(tmp_path):
+    need_data("deepmimic")
+    session = Session(mj.load("deepmimic:kick"), context="A person does a side kick with the right leg.", directory=tmp_path / "s")
+    lines = iter(["kick higher", ":program", "no such thing at all", ":undo", ":list",
+                  f":export motion_1 {tmp_path / 'one.bvh'}", ":show motion_9", ":quit"])
+    said: list[str] = []
+    chat(session, read=lambda prompt: next(lines), write=said.append)
+    text = "\n".join(said)
+    assert "save motion_1" in text and "motion_2 <- motion_0" in text
+    assert "error:" in text  # the instruction it could not understand, and the unknown motion
+    assert (tmp_path / "one.bvh").exists()
+    assert Session.open(tmp_path / "s").names == ["motion_0", "motion_1", "motion_2"]
