@@ -162,6 +162,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--map", help="JSON joint map for BVH inputs")
     p.set_defaults(func=cmd_render)
 
+    from .eval import add_eval_parser
+
+    add_eval_parser(sub)
+
     p = sub.add_parser("bench", help="speed figures as JSON rows")
     p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik)")
     p.add_argument("--repeats", type=int, default=10)

@@ -1,0 +1,412 @@
+"""The engine end to end: every example program of docs/meo-dsl.md on real clips, held to the
+fidelity tests of "What each statement must achieve"; properties of IK, retimes, pauses and the
+frames an edit leaves alone; bad input; and the `edit` / `explain` commands.
+
+Compile time dominates: `apply` compiles its infill and foot kernels once per padded length bucket
+(64, 128, 256, ...) and its IK kernels once per joint and power-of-two count of edited frames. So
+the clips here fall in two buckets (64 and 128: the Bandai clips are cut to 128 frames), the clips
+and edited motions are cached per module, and the property tests reuse the joints, frame counts
+and buckets that the matrix compiles.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import tarfile
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import meojax as mj
+from meojax import engine
+from meojax.constraints.plan import FixTarget, TranslateTarget, motion_positions
+from meojax.engine import apply
+from meojax.io.formats import load_bvh
+from meojax.metrics.fidelity import Check, fidelity_checks
+from meojax.motion import concatenate
+from meojax.skeleton import JOINT_INDEX as J
+
+from _shared import DATA, need_data
+
+DOC = DATA.parent / "docs" / "meo-dsl.md"
+BANDAI_FRAMES = 128  # the long Bandai clips are cut to this (the 128 bucket, shared with punch and jump)
+MIN_PASS_RATE = 0.95
+
+
+# --------------------------------------------------------------------------- the example programs
+
+
+def _examples() -> list[str]:
+    """The fenced blocks of the language reference that hold a program, as programs on a fresh
+    session: `load motion_N` -> `load motion_0`, `save motion_N` -> `save motion_1`."""
+    if not DOC.exists():
+        return []
+    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", DOC.read_text(), re.M | re.S)
+    programs = [b for b in blocks if re.search(r"^\s*load motion", b, re.M)]
+    programs = [re.sub(r"\bload motion_\d+", "load motion_0", p) for p in programs]
+    return [re.sub(r"\bsave motion_\d+", "save motion_1", p) for p in programs]
+
+
+def _example_id(i: int, program: str) -> str:
+    """ex08-fix-left_ankle-throughout: the index and the first edit statement's first words."""
+    for line in program.splitlines():
+        words = line.split("#")[0].split()
+        if words and words[0] not in ("load", "save", "let"):
+            return f"ex{i:02d}-" + "-".join(words[:3])
+    return f"ex{i:02d}"
+
+
+EXAMPLES = _examples()
+EXAMPLE_IDS = [_example_id(i, p) for i, p in enumerate(EXAMPLES)]
+
+DEEPMIMIC = ("kick", "punch", "jump", "walk")
+BANDAI = ("kick_normal_001", "punch_normal_001", "walk_normal_001", "dance-short_normal_001")
+CLIPS = tuple(f"deepmimic:{n}" for n in DEEPMIMIC) + tuple(f"bandai:{n}" for n in BANDAI)
+
+
+@functools.lru_cache(maxsize=None)
+def _bandai_texts() -> dict[str, tuple[str, str]]:
+    """The chosen Bandai clips' BVH text by short name, from one pass over the tarball."""
+    out = {}
+    with tarfile.open(need_data("bandai", "dataset-1.tar.gz")) as tf:
+        for member in tf:
+            for name in BANDAI:
+                if member.name.endswith(f"dataset-1_{name}.bvh"):
+                    out[name] = (member.name, tf.extractfile(member).read().decode())
+    missing = set(BANDAI) - set(out)
+    assert not missing, f"dataset-1 has no clip named {sorted(missing)}"
+    return out
+
+
+@functools.lru_cache(maxsize=None)
+def clip(name: str) -> mj.Motion:
+    """A test clip by name: deepmimic:NAME as shipped, bandai:NAME's first BANDAI_FRAMES frames."""
+    kind, short = name.split(":")
+    if kind == "deepmimic":
+        need_data("deepmimic")
+        return mj.load(name)
+    path, text = _bandai_texts()[short]
+    motion, _ = load_bvh(path, text=text)
+    return motion[:BANDAI_FRAMES]
+
+
+@functools.lru_cache(maxsize=None)
+def _positions(name: str) -> np.ndarray:
+    return motion_positions(clip(name))
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """One example program run on one clip: a refusal, or the result and its checks."""
+
+    refusal: str | None
+    result: engine.ApplyResult | None = None
+    checks: tuple[Check, ...] = ()
+
+
+@functools.lru_cache(maxsize=None)
+def outcome(example: int, clip_name: str) -> Outcome:
+    """Cached, so that the matrix tests and the summary share one run per pair."""
+    motion = clip(clip_name)
+    try:
+        result = apply(EXAMPLES[example], motion)
+    except mj.EditError as e:
+        return Outcome(str(e))
+    return Outcome(None, result, tuple(fidelity_checks(result, motion)))
+
+
+def _leg_length(P: np.ndarray, side: str) -> float:
+    hip, knee, ankle = (P[0, J[f"{side}_{n}"]] for n in ("hip", "knee", "ankle"))
+    return float(np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee))
+
+
+def _out_of_reach(check: Check, result: engine.ApplyResult, clip_name: str) -> str | None:
+    """Why a failed check asks for the physically impossible, or None where it does not.
+
+    The one known case: `fix` on an ankle of a clip that walks. The engine keeps the other foot on
+    its source path (its steps are the motion), so the fix can hold only while the two ankles are
+    at most the legs' span apart (both legs straight plus the hips' width). A walk takes the other
+    foot further from the planted one than that, and from then on the planted foot is dragged
+    along (the body walks away from the planted foot). Anything else that fails is a real failure.
+    """
+    c = next(c for c in result.plan.constraints if c.line == check.line)
+    name = c.joints[0]
+    if not isinstance(c.target, FixTarget) or name not in ("left_ankle", "right_ankle"):
+        return None
+    P = _positions(clip_name)
+    other = "right" if name.startswith("left") else "left"
+    first, last = c.frames
+    apart = np.linalg.norm(P[first:last + 1, J[f"{other}_ankle"]] - c.target.position, axis=-1)
+    span = _leg_length(P, "left") + _leg_length(P, "right") + float(np.linalg.norm(P[0, J["left_hip"]] - P[0, J["right_hip"]]))
+    if apart.max() <= span:
+        return None
+    beyond = first + int(np.argmax(apart > span))
+    return (f"`{check.statement}` drifts {check.measured * 100:.1f} cm (bound {check.bound * 100:.0f} cm): from frame "
+            f"{beyond} of {P.shape[0]} the source puts the {other} ankle more than the legs' span "
+            f"({span:.2f} m) from the planted {name}, up to {apart.max():.2f} m: the body walks away from the planted foot")
+
+
+def _assert_refusal_is_right(message: str, program: str, motion: mj.Motion) -> None:
+    """A refusal must name the frames, and (for these programs, whose only moments that can fall
+    outside a clip are written frame numbers) the program must name a frame the clip lacks."""
+    assert re.search(r"\bframes? \d+", message), message
+    written = [int(f) for f in re.findall(r"\bframe (\d+)", program)]
+    assert written and max(written) >= motion.num_frames, (
+        f"refused, though every frame it names is inside the {motion.num_frames}-frame motion: {message}")
+    assert f"0-{motion.num_frames - 1}" in message, message
+
+
+def _assert_finite(motion: mj.Motion) -> None:
+    assert np.isfinite(np.asarray(motion.root)).all() and np.isfinite(np.asarray(motion.rotations)).all()
+    assert np.isfinite(motion_positions(motion)).all()
+
+
+def test_the_reference_has_its_examples():
+    if not DOC.exists():
+        pytest.skip(f"needs {DOC} (the language reference is not on this machine)")
+    assert len(EXAMPLES) >= 13, f"found {len(EXAMPLES)} example programs in {DOC}"
+    for program in EXAMPLES:
+        mj.parse(program)  # each example parses after the renaming
+
+
+@pytest.mark.parametrize("clip_name", CLIPS)
+@pytest.mark.parametrize("example", range(len(EXAMPLES)), ids=EXAMPLE_IDS)
+def test_example_on_clip(example, clip_name):
+    out = outcome(example, clip_name)
+    motion = clip(clip_name)
+    if out.refusal is not None:  # a correct refusal: the pair is not applicable
+        _assert_refusal_is_right(out.refusal, EXAMPLES[example], motion)
+        return
+    result = out.result
+    _assert_finite(result.motion)
+    assert result.motion.num_frames == result.plan.result_num_frames
+    assert out.checks[-1].statement == "unchanged frames"
+    failed = [c for c in out.checks if not c.passed]
+    reasons = [_out_of_reach(c, result, clip_name) for c in failed]
+    if failed and all(reasons):
+        pytest.xfail("; ".join(reasons))
+    assert not failed, "\n".join(
+        f"line {c.line} `{c.statement}`: {c.measured:.4g} {c.what} (bound {c.bound:.4g})" for c in failed)
+
+
+def test_pass_rate_summary():
+    """Over the whole matrix: applicable checks passed / total, at least MIN_PASS_RATE."""
+    if not EXAMPLES:
+        pytest.skip(f"needs {DOC} (the language reference is not on this machine)")
+    passed = total = refused = pairs = 0
+    failures = []
+    for example in range(len(EXAMPLES)):
+        for clip_name in CLIPS:
+            try:
+                out = outcome(example, clip_name)
+            except pytest.skip.Exception:  # that clip's data is not on this machine
+                continue
+            pairs += 1
+            if out.refusal is not None:
+                refused += 1
+                continue
+            total += len(out.checks)
+            passed += sum(c.passed for c in out.checks)
+            failures += [f"  {EXAMPLE_IDS[example]} on {clip_name}: `{c.statement}` {c.measured:.4g} {c.what} "
+                         f"(bound {c.bound:.4g})" for c in out.checks if not c.passed]
+    if not total:
+        pytest.skip("none of the clips is on this machine")
+    rate = passed / total
+    summary = (f"fidelity: {passed}/{total} applicable checks passed ({rate:.1%}) over {pairs - refused} "
+               f"pairs; {refused} of {pairs} pairs refused with EditError (a frame outside the clip)")
+    print("\n" + "\n".join([summary, *failures]))
+    assert rate >= MIN_PASS_RATE, "\n".join([summary, *failures])
+
+
+# --------------------------------------------------------------------------- properties
+
+
+def _limb(joint: str) -> tuple[str, str, str]:
+    side, part = joint.split("_")
+    return tuple(f"{side}_{n}" for n in (("shoulder", "elbow", "wrist") if part == "wrist" else ("hip", "knee", "ankle")))
+
+
+# Kernels the matrix compiles already: one-frame IK on right_wrist and right_ankle, buckets 64 and 128.
+IK_CASES = [
+    ("deepmimic:kick", "right_wrist", ("up", "forward", "left")),
+    ("deepmimic:kick", "right_ankle", ("forward", "up", "outward")),
+    ("bandai:punch_normal_001", "right_wrist", ("up", "forward", "outward")),
+    ("bandai:walk_normal_001", "right_ankle", ("up", "backward", "right")),
+]
+
+
+@pytest.mark.parametrize("clip_name, joint, directions", IK_CASES, ids=[f"{c}-{j}" for c, j, _ in IK_CASES])
+def test_fk_after_an_edit_reaches_the_ik_target(clip_name, joint, directions):
+    """FK of the edited motion puts the joint within 1 cm of the plan's target at the keyframe,
+    wherever the target is within the limb's reach from its source pose."""
+    motion = clip(clip_name)
+    P = _positions(clip_name)
+    root_j, mid_j, end_j = (J[n] for n in _limb(joint))
+    length = np.linalg.norm(P[0, mid_j] - P[0, root_j]) + np.linalg.norm(P[0, end_j] - P[0, mid_j])
+    reached = 0
+    for k, direction in enumerate(directions):
+        frame = (k + 1) * motion.num_frames // (len(directions) + 1)
+        result = apply(f"load motion_0\ntranslate {joint} {direction} by 8cm at frame {frame}\nsave motion_1\n", motion)
+        (c,) = result.plan.constraints
+        assert isinstance(c.target, TranslateTarget) and c.target.frames == (frame,)
+        target = c.target.target[0]
+        assert result.keyframes == [frame]
+        fk = np.asarray(mj.joint_positions(result.motion[frame]))[0, J[joint]]  # the JAX FK
+        if np.linalg.norm(target - P[frame, root_j]) < length - 0.005:
+            reached += 1
+            assert np.linalg.norm(fk - target) < 0.01, (direction, frame, np.linalg.norm(fk - target))
+    assert reached >= 2, "the cases should hold reachable targets"
+
+
+RETIMES = [("deepmimic:punch", 10, 41), ("bandai:walk_normal_001", 20, 60)]
+
+
+@pytest.mark.parametrize("clip_name, first, last", RETIMES)
+def test_faster_then_slower_is_a_round_trip(clip_name, first, last):
+    motion = clip(clip_name)
+    T = motion.num_frames
+    fast = apply(f"load motion_0\nspeed faster by 2x from frame {first} to frame {last}\nsave motion_1\n", motion)
+    fm1 = fast.frame_map
+    a, b = int(fm1[first]), int(fm1[last])
+    assert abs((b - a) - (last - first) / 2) <= 1
+    slow = apply(f"load motion_0\nspeed slower by 2x from frame {a} to frame {b}\nsave motion_1\n", fast.motion)
+    assert abs(slow.motion.num_frames - T) <= 1
+    for r, src in ((fast, motion), (slow, fast.motion)):
+        assert all(c.passed for c in fidelity_checks(r, src))
+    fm = slow.frame_map[fm1]  # input frame -> frame of the round trip
+    outside = np.r_[0:first, last + 1:T]
+    assert np.array_equal(fm[:first], np.arange(first))
+    assert np.array_equal(fm[last + 1:], np.arange(last + 1, T) + slow.motion.num_frames - T)
+    for field in ("root", "rotations"):
+        back, orig = np.asarray(getattr(slow.motion, field)), np.asarray(getattr(motion, field))
+        assert np.array_equal(back[fm[outside]], orig[outside]), field
+
+
+PAUSES = [("deepmimic:kick", 10, 5), ("deepmimic:kick", 0, 12), ("deepmimic:kick", 46, 7), ("bandai:walk_normal_001", 50, 30)]
+
+
+@pytest.mark.parametrize("clip_name, frame, hold", PAUSES)
+def test_pause_adds_exactly_its_frames(clip_name, frame, hold):
+    motion = clip(clip_name)
+    T = motion.num_frames
+    result = apply(f"load motion_0\npause at frame {frame} for {hold} frames\nsave motion_1\n", motion)
+    assert result.motion.num_frames == T + hold
+    q, q0 = np.asarray(result.motion.rotations), np.asarray(motion.rotations)
+    root, root0 = np.asarray(result.motion.root), np.asarray(motion.root)
+    assert np.array_equal(q[frame:frame + hold + 1], np.broadcast_to(q0[frame], (hold + 1, *q0.shape[1:])))
+    assert np.array_equal(root[frame:frame + hold + 1], np.broadcast_to(root0[frame], (hold + 1, 3)))
+    ease = 4  # timewarp.pause's default ease
+    before, after = np.arange(0, max(frame - ease, 0)), np.arange(frame + ease + 1, T)
+    assert np.array_equal(q[before], q0[before]) and np.array_equal(q[after + hold], q0[after])
+    assert np.array_equal(root[before], root0[before]) and np.array_equal(root[after + hold], root0[after])
+    assert all(c.passed for c in fidelity_checks(result, motion))
+
+
+@functools.lru_cache(maxsize=None)
+def _long_motion() -> mj.Motion:
+    parts = [clip(f"bandai:{n}") for n in BANDAI] + [clip("deepmimic:kick"), clip("deepmimic:walk")]
+    motion = concatenate(parts * (3000 // sum(m.num_frames for m in parts) + 1))[:3000]
+    assert motion.num_frames == 3000
+    return motion
+
+
+@pytest.mark.parametrize("statement", ["translate right_wrist up at frame 1500", "rotate right_knee flex a_lot at frame 1620"])
+def test_frames_far_from_the_edit_are_bit_identical(statement):
+    motion = _long_motion()
+    result = apply(f"load motion_0\n{statement}\nsave motion_1\n", motion)
+    assert result.motion.num_frames == 3000
+    (first, last), = result.plan.window()
+    assert last - first < 40
+    q, q0 = np.asarray(result.motion.rotations), np.asarray(motion.rotations)
+    root, root0 = np.asarray(result.motion.root), np.asarray(motion.root)
+    far = ~result.plan.window_mask()
+    assert np.array_equal(q[far], q0[far]) and np.array_equal(root[far], root0[far])
+    changed = np.flatnonzero((q != q0).any(axis=(1, 2)) | (root != root0).any(axis=1))
+    assert changed.size and first <= changed.min() and changed.max() <= last
+
+
+# --------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize("bad, line", [
+    ("load motion_0\ntranslat right_wrist up at frame 3\nsave motion_1\n", 2),
+    ("load motion_0\nrotate right_wrist up at frame 3\nsave motion_1\n", 2),
+    ("load motion_0\ntranslate right_wrist up at frame 3\n", 0),
+    ("load motion_0\ntranslate right_wrist up at kick\nsave motion_1\n", 2),
+    ("load motion_0\ntranslate right_wrist up at frame\nsave motion_1\n", 2),
+])
+def test_a_program_that_does_not_parse_runs_nothing(monkeypatch, bad, line):
+    ran = []
+    for name in ("compile_program", "resolve", "_apply_constraint", "_run_infill"):
+        monkeypatch.setattr(engine, name, lambda *a, _n=name, **k: ran.append(_n))
+    with pytest.raises(mj.DSLError) as e:
+        apply(bad, clip("deepmimic:kick"))
+    assert ran == []
+    if line:
+        assert e.value.line == line and str(e.value).startswith(f"line {line}, column ")
+    with pytest.raises(Exception):  # the control: a good program does reach the spies (which break it)
+        apply("load motion_0\ntranslate right_wrist up at frame 3\nsave motion_1\n", clip("deepmimic:kick"))
+    assert ran and ran[0] == "compile_program"
+
+
+@pytest.mark.parametrize("statement, frames", [
+    ("translate right_wrist up at frame 47", ["frame 47", "0-46"]),
+    ("pause at frame 99 for 3 frames", ["frame 99", "0-46"]),
+    ("fix left_ankle from frame 3 to frame 60", ["frame 60", "0-46"]),
+    ("speed faster from frame 40 to frame 10", ["frame 40", "frame 10"]),
+])
+def test_a_moment_outside_the_motion_is_an_edit_error(statement, frames):
+    with pytest.raises(mj.EditError) as e:
+        apply(f"load motion_0\n{statement}\nsave motion_1\n", clip("deepmimic:kick"))
+    for text in frames:
+        assert text in str(e.value)
+    assert str(e.value).startswith("line 2")
+
+
+def test_a_one_frame_motion_is_an_edit_error():
+    with pytest.raises(mj.EditError, match=r"1 frame"):
+        apply("load motion_0\ntranslate right_wrist up at start\nsave motion_1\n", clip("deepmimic:kick")[:1])
+
+
+# --------------------------------------------------------------------------- the command line
+
+KICK_HIGHER = """# "Can you get that kick higher?"
+load motion_0
+let kick = when right_ankle highest
+translate right_ankle up a_lot at kick
+save motion_1
+"""
+
+
+def test_cli_edit_and_explain(tmp_path, capsys):
+    from meojax.cli.main import main
+
+    need_data("deepmimic")
+    program = tmp_path / "kick.meo"
+    program.write_text(KICK_HIGHER)
+    out = tmp_path / "edited.npz"
+    assert main(["edit", "deepmimic:kick", "-p", str(program), "-o", str(out)]) == 0
+    assert out.exists()
+    edited = mj.load(out)
+    assert edited.num_frames == 47
+    _assert_finite(edited)
+    assert main(["explain", "deepmimic:kick", "-p", str(program)]) == 0
+    text = capsys.readouterr().out
+    assert "wrote" in text and "Motion: 47 frames" in text and "line 4: translate right_ankle up a_lot at kick" in text
+
+
+def test_cli_malformed_program(tmp_path, capsys):
+    from meojax.cli.main import main
+
+    program = tmp_path / "bad.meo"
+    program.write_text("load motion_0\ntranslate right_ankle upp at start\nsave motion_1\n")
+    out = tmp_path / "edited.npz"
+    for argv in (["edit", "deepmimic:kick", "-p", str(program), "-o", str(out)], ["explain", "deepmimic:kick", "-p", str(program)]):
+        assert main(argv) == 2
+        captured = capsys.readouterr()
+        lines = captured.err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("meojax: error: ") and "line 2" in lines[0], captured.err
+        assert captured.out == ""
+    assert not out.exists() and list(tmp_path.iterdir()) == [program]
