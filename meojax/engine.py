@@ -41,6 +41,7 @@ from .motion import Motion
 from .skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, SMPL22
 
 J = JOINT_INDEX
+_GOAL_TARGETS = (TranslateTarget, PlaceTarget, FixTarget)
 _LEG_JOINTS = ({J[n] for n in ("left_hip", "left_knee", "left_ankle", "left_foot")},
                {J[n] for n in ("right_hip", "right_knee", "right_ankle", "right_foot")})
 _IMPORTANT_JOINTS = tuple(J[n] for n in ("left_wrist", "right_wrist", "left_ankle", "right_ankle"))
@@ -49,6 +50,8 @@ IMPORTANT_RANGE_M = 0.4
 its extremes kept as important frames."""
 IMPORTANT_CLEARANCE = 4
 """Important frames this close to an edited frame are not kept (the edit decides them)."""
+GOAL_SWEEPS = 3
+"""Passes over the statements with world goals when a program has several (see `apply_batch`)."""
 PLACE_MARGIN_M = 0.02
 """Placements aim this far past the clearance, so that "at least the clearance" holds."""
 
@@ -116,19 +119,25 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "sp
     root = jnp.stack([_pad(jnp.asarray(m.root), n) for m in motions])
     known = np.zeros((B, n), bool)
     edited_legs = [False, False]
-    for k, c0 in enumerate(plans[0].constraints):
-        if isinstance(c0.target, (RetimeTarget, PauseTarget)):
-            continue
-        batch_frames, q, root = _apply_constraint([p.constraints[k] for p in plans], q, root, P_src)
-        bad = ~(np.isfinite(np.asarray(q)).all(axis=(1, 2, 3)) & np.isfinite(np.asarray(root)).all(axis=(1, 2)))
-        if bad.any():
-            b = int(np.flatnonzero(bad)[0])
-            fr = batch_frames[b]
-            raise EditError(f"line {c0.line}: `{c0.statement}` gave no valid pose at frames {fr[0]}-{fr[-1]}")
-        for b, fr in enumerate(batch_frames):
-            known[b, fr] = True
-        for side in (0, 1):
-            edited_legs[side] |= bool({J[j] for j in c0.joints} & _LEG_JOINTS[side])
+    pose_steps = [k for k, c in enumerate(plans[0].constraints) if not isinstance(c.target, (RetimeTarget, PauseTarget))]
+    # Statements apply in program order. Statements with a goal in the world (translate, place,
+    # fix) then run again, so that one whose IK moved the body (a far reach shifts the pelvis and
+    # spine) does not undo another's goal at the same frame; relative ones (rotate, mirror) run once.
+    goal_steps = [k for k in pose_steps if isinstance(plans[0].constraints[k].target, _GOAL_TARGETS)]
+    for sweep, steps in enumerate([pose_steps] + [goal_steps] * (GOAL_SWEEPS - 1 if len(goal_steps) > 1 else 0)):
+        for k in steps:
+            c0 = plans[0].constraints[k]
+            current = _positions_now(q, root, lengths)
+            batch_frames, q, root = _apply_constraint([p.constraints[k] for p in plans], q, root, P_src, current)
+            bad = ~(np.isfinite(np.asarray(q)).all(axis=(1, 2, 3)) & np.isfinite(np.asarray(root)).all(axis=(1, 2)))
+            if bad.any():
+                b = int(np.flatnonzero(bad)[0])
+                fr = batch_frames[b]
+                raise EditError(f"line {c0.line}: `{c0.statement}` gave no valid pose at frames {fr[0]}-{fr[-1]}")
+            for b, fr in enumerate(batch_frames):
+                known[b, fr] = True
+            for side in (0, 1):
+                edited_legs[side] |= bool({J[j] for j in c0.joints} & _LEG_JOINTS[side])
 
     margin = window_margin(fps, window_seconds)
     preserve = preserve if preserve is not None else [()] * B
@@ -237,9 +246,22 @@ def _gather_index(batch_frames: list[np.ndarray]) -> tuple[jnp.ndarray, jnp.ndar
     return jnp.asarray(np.concatenate([b, np.full(pad, b[-1])])), jnp.asarray(np.concatenate([f, np.full(pad, f[-1])]))
 
 
-def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src):
+def _positions_now(q, root, lengths) -> list[np.ndarray]:
+    """Joint positions of the poses edited so far, per motion (to re-aim placements at joints
+    that other statements moved)."""
+    P = np.asarray(_fk_batch(q, root), np.float64)
+    return [P[b, :T] for b, T in enumerate(lengths)]
+
+
+@jax.jit
+def _fk_batch(q, root):
+    return forward_kinematics(SMPL22, q, root)[1]
+
+
+def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src, P_now):
     """Edit the poses of the frames each motion's constraint covers (the same statement resolved
-    on each motion of the batch); only those frames are computed."""
+    on each motion of the batch); only those frames are computed. A placement aims at its target
+    joint where it is now (`P_now`), after the statements before it."""
     c = cs[0]
     batch_frames = [_frames_of(ci) for ci in cs]
     bi, fi = _gather_index(batch_frames)
@@ -259,7 +281,7 @@ def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src):
         if isinstance(t, TranslateTarget):
             goals[b, list(t.frames)] = t.target
         elif isinstance(t, PlaceTarget):
-            goals[b, list(t.frames)] = _place_goals(ci, t, P)
+            goals[b, list(t.frames)] = place_goals(ci, t, P, P_now[b])
         elif isinstance(t, FixTarget):
             goals[b, batch_frames[b]] = t.position
         else:
@@ -277,7 +299,10 @@ def _body_axes(P: np.ndarray):
     return fwd, np.cross([0.0, 1.0, 0.0], fwd)
 
 
-def _place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray) -> np.ndarray:
+def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now: np.ndarray | None = None) -> np.ndarray:
+    """The world positions a `place` statement sends its joint to, per frame of `t.frames`: the
+    relation's offset from the target joint as it is in `P_now` (default: the source), the body
+    axes of the source."""
     frames = list(t.frames)
     jp = t.joint_position
     up = np.array([0.0, 1.0, 0.0])
@@ -286,7 +311,7 @@ def _place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray) -> np
         floor = np.array([0.0, FOOT_CONTACT_HEIGHT, 0.0])
         tp = jp * [1, 0, 1] + floor
     else:
-        tp = t.target_position
+        tp = (P_now if P_now is not None else P_src)[frames][:, J[t.target]]
     fwd, left = _body_axes(P_src[frames])
     name = c.joints[0]
     side = 1.0 if name.startswith("left_") else -1.0 if name.startswith("right_") else 1.0

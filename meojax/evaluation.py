@@ -473,7 +473,7 @@ def _run_pair(item: BenchmarkItem, src: _SourceFigures, engine: Engine, seed: in
 def _keyframe_error(result, P_src: np.ndarray, P: np.ndarray, fmap: np.ndarray) -> tuple[float | None, int]:
     """Mean distance of each pinned joint to its target: translate targets and place goals at their
     frames, fix positions over their range (the targets the engine hands to IK)."""
-    from .engine import _place_goals  # the engine's own placement goals: the targets IK was given
+    from .engine import place_goals  # the engine's own placement goals: the targets IK was given
 
     distances = []
     for c in result.plan.constraints:
@@ -481,7 +481,9 @@ def _keyframe_error(result, P_src: np.ndarray, P: np.ndarray, fmap: np.ndarray) 
         if isinstance(t, TranslateTarget):
             frames, goals = np.asarray(t.frames), np.asarray(t.target)
         elif isinstance(t, PlaceTarget):
-            frames, goals = np.asarray(t.frames), np.asarray(_place_goals(c, t, P_src))
+            frames = np.asarray(t.frames)
+            # aimed at the target joint where it ends up (other statements may move it)
+            goals = np.asarray(place_goals(c, t, P_src, P[fmap[np.arange(len(P_src))]]))
         elif isinstance(t, FixTarget):
             frames = np.arange(c.frames[0], c.frames[1] + 1)
             goals = np.broadcast_to(np.asarray(t.position), (len(frames), 3))

@@ -55,7 +55,15 @@ def motion_from_arrays(root, rotations, fps: float) -> Motion:
     length pass through here, and eager JAX would compile once per length)."""
     q = np.asarray(rotations, np.float64)
     q = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
-    return Motion(jnp.asarray(np.asarray(root), jnp.float32), jnp.asarray(q, jnp.float32), float(fps))
+    return Motion(jnp.asarray(np.asarray(root), jnp.float32), jnp.asarray(q, jnp.float32), snap_fps(fps))
+
+
+def snap_fps(fps: float) -> float:
+    """A frame rate within 0.01% of a whole number is that number: files store frame times with a
+    few digits (0.0333333 s is 30.00003 fps), and the rate is a static field, so 30.00003 and
+    30.0 would otherwise compile separate kernels."""
+    fps = float(fps)
+    return float(round(fps)) if abs(fps - round(fps)) < 1e-4 * fps else fps
 
 
 def resample(motion: Motion, fps: float) -> Motion:

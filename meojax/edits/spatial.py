@@ -132,10 +132,12 @@ def _reach_with_limb(quats, root, joint: int, target):
         other = _J["right_ankle"] if joint == _J["left_ankle"] else _J["left_ankle"]
         targets = (jnp.array([joint, other]), jnp.stack([target, P[other]]), jnp.array([1.0, 4.0]))
     else:
-        side = "left" if joint == _J["left_wrist"] else "right"
-        free_names += tuple(f"{side}_{b}" for b in ("collar", "shoulder", "elbow"))
-        feet = jnp.array([_J["left_ankle"], _J["right_ankle"]])
-        targets = (jnp.concatenate([jnp.array([joint]), feet]), jnp.concatenate([target[None], P[feet]]), jnp.array([1.0, 4.0, 4.0]))
+        # both arms are free and the other hand is held where it is, so leaning toward one target
+        # does not carry the other hand off its own (two hands edited at one frame)
+        free_names += tuple(f"{side}_{b}" for side in ("left", "right") for b in ("collar", "shoulder", "elbow"))
+        other = _J["right_wrist"] if joint == _J["left_wrist"] else _J["left_wrist"]
+        held = jnp.array([other, _J["left_ankle"], _J["right_ankle"]])
+        targets = (jnp.concatenate([jnp.array([joint]), held]), jnp.concatenate([target[None], P[held]]), jnp.array([1.0, 1.0, 4.0, 4.0]))
     free = jnp.zeros(SK.num_joints, bool).at[jnp.array([_J[n] for n in free_names])].set(True)
     helped, helped_root = solve_ik(SK, solved, root, targets, free_joints=free, move_root=True, iterations=20)
     far = miss > REACH_TOLERANCE_M
