@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import meojax as mj
+from meojax.motion import snap_fps
 from meojax.errors import MotionFormatError
 from meojax.io import deepmimic as dm
 from meojax.kinematics.reference import forward_kinematics_np
@@ -82,7 +83,7 @@ def test_every_clip_loads(folder, clips):
         frames = _frames(folder, name)
         assert m.num_frames == len(frames), name
         durations = [f[0] for f in frames if f[0] > 0]
-        assert m.fps == pytest.approx(1 / np.median(durations)), name
+        assert m.fps == pytest.approx(snap_fps(1 / np.median(durations))), name
         assert 15 < m.fps < 61, name
         assert np.isfinite(np.asarray(m.rotations)).all() and np.isfinite(P).all(), name
         # the limb bones follow the source exactly; what is left is the rigid pelvis and chest,
