@@ -104,9 +104,16 @@ def test_bad_arguments_are_meojax_errors(tmp_path):
         render(np.zeros((3, 22, 3)), tmp_path / "a.gif")
     with pytest.raises(mj.MeojaxError, match="fps"):
         render(t_pose(), tmp_path / "a.gif", fps=0)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
     with pytest.raises(mj.MeojaxError, match="folder"):
-        render(t_pose(), tmp_path / "missing" / "a.gif")
-    assert list(tmp_path.iterdir()) == []
+        render(t_pose(), blocker / "a.gif")  # its folder cannot be created: a file is in the way
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_a_missing_folder_is_created(tmp_path):
+    render(t_pose(), tmp_path / "new" / "a.gif")
+    assert (tmp_path / "new" / "a.gif").exists()
 
 
 def test_a_failure_mid_render_leaves_no_file_and_keeps_the_old_one(tmp_path, monkeypatch):

@@ -8,7 +8,15 @@ from pathlib import Path
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write `data` to `path` (creating its folder), so that `path` holds either the old file or
+    the whole new one."""
     path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        from ..errors import MotionFormatError
+
+        raise MotionFormatError(path, f"cannot create the folder ({e.strerror})") from None
     fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
     try:
         umask = os.umask(0)

@@ -268,8 +268,10 @@ def render(
     labels = labels[:2] + DEFAULT_LABELS[len(labels):]
     imageio = _mp4_writer_module() if ext == ".mp4" else None
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise MeojaxError(f"render: the folder {str(parent)!r} does not exist")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise MeojaxError(f"render: cannot create the folder {str(parent)!r} ({e.strerror})") from None
 
     P, nose = _positions_and_nose(motion)
     Q, qnose = _positions_and_nose(compare) if compare is not None else (None, None)
