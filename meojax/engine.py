@@ -37,7 +37,7 @@ from .errors import EditError, MeojaxError
 from .infill import InfillProblem, Infiller, SplineInfill, window_margin
 from .kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
 from .language import Program, parse
-from .motion import Motion
+from .motion import Motion, body_axes_from_positions
 from .skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, SMPL22
 
 J = JOINT_INDEX
@@ -290,15 +290,6 @@ def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src, P_now):
     return batch_frames, q.at[bi, fi].set(new_q), root.at[bi, fi].set(new_root)
 
 
-def _body_axes(P: np.ndarray):
-    """(forward, left) horizontal unit vectors per frame, from hips and shoulders."""
-    across = P[:, J["left_hip"]] - P[:, J["right_hip"]] + P[:, J["left_shoulder"]] - P[:, J["right_shoulder"]]
-    fwd = np.cross(across, [0.0, 1.0, 0.0])
-    fwd[:, 1] = 0
-    fwd /= np.maximum(np.linalg.norm(fwd, axis=-1, keepdims=True), 1e-9)
-    return fwd, np.cross([0.0, 1.0, 0.0], fwd)
-
-
 def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now: np.ndarray | None = None) -> np.ndarray:
     """The world positions a `place` statement sends its joint to, per frame of `t.frames`: the
     relation's offset from the target joint as it is in `P_now` (default: the source), the body
@@ -312,7 +303,7 @@ def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now:
         tp = jp * [1, 0, 1] + floor
     else:
         tp = (P_now if P_now is not None else P_src)[frames][:, J[t.target]]
-    fwd, left = _body_axes(P_src[frames])
+    fwd, left = body_axes_from_positions(P_src[frames])
     name = c.joints[0]
     side = 1.0 if name.startswith("left_") else -1.0 if name.startswith("right_") else 1.0
     to_target = tp - jp

@@ -117,6 +117,25 @@ def canonicalize(motion: Motion, skeleton=SMPL22) -> Motion:
     return Motion(root, motion.rotations.at[:, 0].set(pelvis), motion.fps)
 
 
+def body_axes_from_positions(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(forward, left) horizontal unit vectors per frame, from joint positions (..., 22, 3): the
+    hips' plus the shoulders' right-to-left axis, crossed with up, gives forward; left is up x
+    forward. The one rule meojax uses for the body's frame (facing, body-frame directions)."""
+    P = np.asarray(positions, np.float64)
+    i = SMPL22.index
+    across = P[..., i("left_hip"), :] - P[..., i("right_hip"), :] + P[..., i("left_shoulder"), :] - P[..., i("right_shoulder"), :]
+    forward = np.cross(across, [0.0, 1.0, 0.0])
+    forward[..., 1] = 0.0
+    forward /= np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-9)
+    return forward, np.cross([0.0, 1.0, 0.0], forward)
+
+
+def facing_from_positions(positions: np.ndarray) -> np.ndarray:
+    """(num_frames,) heading about +y in radians (0 = facing +z), from joint positions."""
+    forward, _ = body_axes_from_positions(positions)
+    return np.arctan2(forward[..., 0], forward[..., 2])
+
+
 def facing_angle(motion: Motion, skeleton=SMPL22) -> jax.Array:
     """Per-frame heading about +Y (radians; 0 = facing +Z), from the hips' left-right axis."""
     from .kinematics import forward_kinematics

@@ -22,6 +22,7 @@ import numpy as np
 
 from meojax.errors import EditError
 from meojax.kinematics.reference import forward_kinematics_np
+from meojax.motion import facing_from_positions
 from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS, SMPL22
 
 from .graph import (
@@ -331,18 +332,6 @@ def motion_positions(motion) -> np.ndarray:
         2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
     ], -1).reshape(q.shape[:-1] + (3, 3))
     return forward_kinematics_np(SMPL22, R, np.asarray(motion.root, np.float64))[1]
-
-
-def facing_from_positions(positions: np.ndarray) -> np.ndarray:
-    """(num_frames,) heading about +y in radians, 0 = facing +z: `meojax.motion.facing_angle`'s
-    rule (forward is across x up, across = the hips' plus the shoulders' left-right axis), on
-    positions already computed."""
-    P = np.asarray(positions, np.float64)
-    i = JOINT_INDEX
-    across = (P[:, i["left_hip"]] - P[:, i["right_hip"]]
-              + P[:, i["left_shoulder"]] - P[:, i["right_shoulder"]])
-    forward = np.cross(across, np.array([0.0, 1.0, 0.0]))
-    return np.arctan2(forward[:, 0], forward[:, 2])
 
 
 def resolve_positions(

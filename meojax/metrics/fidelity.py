@@ -14,6 +14,7 @@ from ..constraints.plan import (
     FixTarget, MirrorTarget, PauseTarget, PlaceTarget, RetimeTarget, RotateTarget, TranslateTarget,
     motion_positions,
 )
+from ..motion import body_axes_from_positions
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX
 
 J = JOINT_INDEX
@@ -39,14 +40,6 @@ class Check:
 
 def _angle_about(q: np.ndarray, axis: np.ndarray) -> np.ndarray:
     return np.degrees(2.0 * np.arctan2(q[..., 1:] @ axis, q[..., 0]))
-
-
-def _axes(P):
-    across = P[:, J["left_hip"]] - P[:, J["right_hip"]] + P[:, J["left_shoulder"]] - P[:, J["right_shoulder"]]
-    fwd = np.cross(across, [0.0, 1.0, 0.0])
-    fwd[:, 1] = 0
-    fwd /= np.maximum(np.linalg.norm(fwd, axis=-1, keepdims=True), 1e-9)
-    return fwd, np.cross([0.0, 1.0, 0.0], fwd)
 
 
 def fidelity_checks(result, source) -> list[Check]:
@@ -78,7 +71,7 @@ def fidelity_checks(result, source) -> list[Check]:
             f = np.array(t.frames)
             jp = P1[fmap[f], j]
             tp = P1[fmap[f], J[t.target]] if t.target != "ground" else jp * [1, 0, 1]
-            fwd, left = _axes(P1[fmap[f]])
+            fwd, left = body_axes_from_positions(P1[fmap[f]])
             d = jp - tp
             side = -1.0 if c.joints[0].startswith("right_") else 1.0
             horiz = np.linalg.norm(d[:, [0, 2]], axis=-1)

@@ -12,13 +12,12 @@ character's left and right on screen).
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import MeojaxError
+from ..io._atomic import atomic_target
 from ..skeleton import FOOT_JOINTS, JOINTS, PARENTS, SMPL22
 
 SUPPORTED_FORMATS = (".gif", ".mp4")
@@ -267,11 +266,6 @@ def render(
     labels = (labels,) if isinstance(labels, str) else tuple(str(s) for s in labels)
     labels = labels[:2] + DEFAULT_LABELS[len(labels):]
     imageio = _mp4_writer_module() if ext == ".mp4" else None
-    parent = path.parent if str(path.parent) else Path(".")
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise MeojaxError(f"render: cannot create the folder {str(parent)!r} ({e.strerror})") from None
 
     P, nose = _positions_and_nose(motion)
     Q, qnose = _positions_and_nose(compare) if compare is not None else (None, None)
@@ -290,30 +284,14 @@ def render(
         width, height, layout, labels, show_main_label=compare is not None or labels[0] != DEFAULT_LABELS[0],
     )
     try:
-        fd, tmp = tempfile.mkstemp(dir=parent, prefix=f".{path.name}.", suffix=ext)
-        os.close(fd)
-        try:
+        with atomic_target(path, suffix=ext) as tmp:
             frames = (scene.draw(k) for k in range(n_out))
             if ext == ".gif":
-                _write_gif(tmp, frames, n_out, out_fps, scene)
+                _write_gif(str(tmp), frames, n_out, out_fps, scene)
             else:
-                _write_mp4(tmp, frames, out_fps, imageio)
-            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes it private; give it a normal file's mode
-            os.replace(tmp, path)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except FileNotFoundError:
-                pass
-            raise
+                _write_mp4(str(tmp), frames, out_fps, imageio)
     finally:
         scene.close()
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def _gif_durations(n: int, fps: float) -> list[int]:
