@@ -186,7 +186,9 @@ def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
         motion = apply_warp(motion, warp)
         mapping = np.asarray(frame_map(warp, n))
         to_output = mapping[to_output]
-        keyframes = np.union1d(mapping[keyframes], mapping[np.arange(c.frames[0], c.frames[-1] + 1)])
+        # a retime sets no pose: the keyframes stay the frames whose poses statements set (a
+        # session keeps those in later edits; pinning a whole retimed segment would stiffen them)
+        keyframes = mapping[keyframes]
     return motion, keyframes, to_output
 
 
