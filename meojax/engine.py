@@ -212,10 +212,6 @@ def _pad(a: jax.Array, n: int) -> jax.Array:
     return jnp.concatenate([a, jnp.repeat(a[-1:], n - a.shape[0], axis=0)]) if n > a.shape[0] else a
 
 
-def _pad_mask(m: np.ndarray, n: int) -> jnp.ndarray:
-    return jnp.asarray(np.concatenate([m, np.zeros(n - len(m), bool)]))
-
-
 @jax.jit
 def _run_infill(infiller, problems, keys):
     return jax.vmap(infiller)(problems, keys)

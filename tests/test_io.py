@@ -12,7 +12,7 @@ from meojax.io.bvh import read_bvh
 from meojax.io.formats import load_bvh
 from meojax.skeleton import FOOT_CONTACT_HEIGHT, JOINTS
 
-from _shared import DATA, need_data
+from _shared import need_data
 
 
 @functools.lru_cache(maxsize=None)

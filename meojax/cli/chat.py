@@ -8,7 +8,6 @@ as it finishes, and running chat again on the same DIR resumes it.
 from __future__ import annotations
 
 import shlex
-import sys
 from pathlib import Path
 
 from ..errors import MeojaxError

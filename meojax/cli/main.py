@@ -23,7 +23,7 @@ def _read_mapping(path: str | None):
     return mapping
 
 
-def _load(source: str, args) -> "Motion":  # noqa: F821
+def _load(source: str, args):
     from ..io import load
 
     return load(source, mapping=_read_mapping(getattr(args, "map", None)), scale=getattr(args, "scale", None))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .. import rotations as rot
 from ..skeleton import SMPL22, Skeleton
@@ -37,8 +38,6 @@ def _positions_smpl(quats, root):
     return forward_kinematics(SMPL22, quats, root)[1]
 
 
-def joint_positions(motion) -> "np.ndarray":
+def joint_positions(motion) -> np.ndarray:
     """World joint positions (num_frames, 22, 3) in metres, y up, as a NumPy array."""
-    import numpy as np
-
     return np.asarray(_positions_smpl(motion.rotations, motion.root))

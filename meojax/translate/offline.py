@@ -219,7 +219,7 @@ class _Program:
         lines += [f"# {self.load_why}", ast.Load(self.loaded).to_text()]
         for why, statement in list(self.lets.values()) + self.edits:
             lines += [f"# {why}", statement.to_text()]
-        lines += [f"# the result is the next motion of the session", ast.Save(self.request.next_name).to_text()]
+        lines += ["# the result is the next motion of the session", ast.Save(self.request.next_name).to_text()]
         return "\n".join(lines) + "\n"
 
 
@@ -807,7 +807,6 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         amount, amount_said = ast.NamedAmount("a_lot"), "slow motion"
     else:
         amount, _, amount_said = _extract_amount(text)
-    c = p.ctx
     if when is not None:
         if isinstance(when.timing, ast.At) and when.event is not None:
             timing = ast.FromTo(ast.Start(), when.timing.moment)
