@@ -1,0 +1,205 @@
+"""The diffusion infiller's motion representation: a (frames, FEATURE_DIM) array per window.
+
+A window is `WINDOW` frames at `FEATURE_FPS`. Everything is expressed relative to the window's
+first frame (its pelvis over the origin, its heading along +Z), so the model never sees where a
+clip happens to be in the world; `decode` puts the window back given where and which way frame 0
+stands. Per frame, in this order (see `SLICES`):
+
+- root height (1): the pelvis's y in metres;
+- root velocity (2): the pelvis's planar displacement from the previous frame (dx, dz, metres per
+  frame) in frame 0's heading frame; frame 0 holds zeros, so decoding is a cumulative sum;
+- heading (2): (sin, cos) of the heading relative to frame 0's (absolute within the window rather
+  than a per-frame delta, so errors in one frame do not accumulate into every later one);
+- pelvis (6): the pelvis's orientation with the heading taken out, 6D;
+- joints (126): the 21 non-root local joint rotations, 6D;
+- contacts (4): left ankle, right ankle, left toe base, right toe base below
+  `FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M` and slower than `CONTACT_SPEED_MPS` (0 or 1; not
+  used by `decode`, which reads the pose alone).
+
+Heading is `facing_angle` (hips' and shoulders' left-right axis). `decode` recombines the heading
+with the pelvis feature, so the round trip is exact whatever the heading rule, up to float32.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Iterable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import rotations as rot
+from ..kinematics import forward_kinematics
+from ..motion import Motion, facing_angle
+from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_JOINTS, SMPL22
+
+FEATURE_FPS = 30.0
+"""The model's internal frame rate; clips at another rate are resampled (`motion.resample`)."""
+WINDOW = 64
+"""Frames per window (about 2.1 s at `FEATURE_FPS`)."""
+CONTACT_MARGIN_M = 0.03
+"""A foot joint this far above its planted height still counts as touching the ground."""
+CONTACT_SPEED_MPS = 0.5
+"""...if it also moves slower than this (metres per second; the engine's foot-cleaning rule)."""
+
+NUM_JOINTS = 22
+SLICES = {
+    "root_height": slice(0, 1),
+    "root_velocity": slice(1, 3),
+    "heading": slice(3, 5),
+    "pelvis": slice(5, 11),
+    "joints": slice(11, 11 + 6 * (NUM_JOINTS - 1)),
+    "contacts": slice(11 + 6 * (NUM_JOINTS - 1), 15 + 6 * (NUM_JOINTS - 1)),
+}
+"""Where each feature group lives along the last axis."""
+FEATURE_DIM = 15 + 6 * (NUM_JOINTS - 1)
+"""141 features per frame."""
+ROOT_FEATURES = np.zeros(FEATURE_DIM, bool)
+"""Mask of the root-trajectory features (height, velocity, heading, pelvis): the channels a root
+model (paper 4.3.6) infills and the body model then takes as known."""
+for _name in ("root_height", "root_velocity", "heading", "pelvis"):
+    ROOT_FEATURES[SLICES[_name]] = True
+
+_UP = jnp.array([0.0, 1.0, 0.0])
+
+
+def _yaw_quat(yaw: jax.Array) -> jax.Array:
+    """Rotation by `yaw` about +Y, (..., 4); maps +Z to (sin yaw, 0, cos yaw)."""
+    return rot.axis_angle_to_quat(yaw[..., None] * _UP)
+
+
+def _rotate_planar(yaw: jax.Array, xz: jax.Array) -> jax.Array:
+    """(x, z) rotated by `yaw` about +Y (the same sense as `_yaw_quat`)."""
+    c, s = jnp.cos(yaw), jnp.sin(yaw)
+    x, z = xz[..., 0], xz[..., 1]
+    return jnp.stack([c * x + s * z, -s * x + c * z], axis=-1)
+
+
+def foot_contacts(motion: Motion) -> jax.Array:
+    """Float[Array, "frames 4"] 1 where an ankle / toe base (`FOOT_JOINTS` order) is planted."""
+    _, P = forward_kinematics(SMPL22, motion.rotations, motion.root)
+    feet = P[:, jnp.array(FOOT_JOINTS)]
+    step = jnp.linalg.norm(feet[1:] - feet[:-1], axis=-1) * motion.fps
+    speed = jnp.concatenate([step[:1], step], axis=0) if motion.num_frames > 1 else jnp.zeros(feet.shape[:2])
+    low = feet[..., 1] < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M
+    return (low & (speed < CONTACT_SPEED_MPS)).astype(motion.root.dtype)
+
+
+def encode(motion: Motion) -> jax.Array:
+    """Float[Array, "frames FEATURE_DIM"] features of a window (any length; the model uses
+    `WINDOW`). The motion must be at `FEATURE_FPS` (a static check: resample first)."""
+    if abs(motion.fps - FEATURE_FPS) > 1e-6:
+        raise ValueError(f"features are at {FEATURE_FPS:g} fps, got a motion at {motion.fps:g}: resample it first")
+    root, q = motion.root, motion.rotations
+    yaw = facing_angle(motion)
+    rel_yaw = yaw - yaw[0]
+    step_xz = root[1:, jnp.array([0, 2])] - root[:-1, jnp.array([0, 2])]
+    step_xz = jnp.concatenate([jnp.zeros_like(step_xz[:1]), step_xz], axis=0)
+    velocity = _rotate_planar(-yaw[0], step_xz)
+    pelvis = rot.quat_multiply(_yaw_quat(-yaw), q[:, 0])
+    T = root.shape[0]
+    return jnp.concatenate(
+        [
+            root[:, 1:2],
+            velocity,
+            jnp.stack([jnp.sin(rel_yaw), jnp.cos(rel_yaw)], axis=-1),
+            rot.quat_to_sixd(pelvis),
+            rot.quat_to_sixd(q[:, 1:]).reshape(T, -1),
+            foot_contacts(motion),
+        ],
+        axis=-1,
+    )
+
+
+def start_of(motion: Motion) -> tuple[jax.Array, jax.Array]:
+    """(start_root_xz (2,), start_heading ()) of a motion's first frame: what `decode` needs to
+    put an encoded window back where it was."""
+    return motion.root[0, jnp.array([0, 2])], facing_angle(motion[:1])[0]
+
+
+def decode(features: jax.Array, start_root_xz: jax.Array, start_heading: jax.Array) -> Motion:
+    """The motion (at `FEATURE_FPS`) whose features these are, its first frame's pelvis at
+    `start_root_xz` (world x, z) and heading `start_heading` (radians about +Y, 0 = facing +Z).
+
+    Inverts `encode` (contacts are ignored). Features need not be exactly consistent (a model's
+    output): headings are read with atan2 and 6D rotations are Gram-Schmidt orthonormalised."""
+    T = features.shape[0]
+    f = {name: features[:, s] for name, s in SLICES.items()}
+    rel_yaw = jnp.arctan2(f["heading"][:, 0], f["heading"][:, 1])
+    yaw = start_heading + rel_yaw
+    xz = start_root_xz + jnp.cumsum(_rotate_planar(start_heading, f["root_velocity"]), axis=0)
+    root = jnp.stack([xz[:, 0], f["root_height"][:, 0], xz[:, 1]], axis=-1)
+    pelvis = rot.quat_multiply(_yaw_quat(yaw), rot.sixd_to_quat(f["pelvis"]))
+    joints = rot.sixd_to_quat(f["joints"].reshape(T, NUM_JOINTS - 1, 6))
+    return Motion(root, jnp.concatenate([pelvis[:, None], joints], axis=1), FEATURE_FPS)
+
+
+# --------------------------------------------------------------------------- normalisation
+
+
+@jax.tree_util.register_dataclass
+@dataclasses.dataclass(frozen=True)
+class Normalizer:
+    """Per-feature mean and standard deviation; the model works on normalised features."""
+
+    mean: jax.Array
+    """Float[Array, "FEATURE_DIM"]."""
+    std: jax.Array
+    """Float[Array, "FEATURE_DIM"], floored at `fit`'s `min_std` so near-constant channels
+    (a 6D entry that barely moves, a contact flag never set) do not blow up."""
+
+    def normalize(self, features: jax.Array) -> jax.Array:
+        return (features - self.mean) / self.std
+
+    def denormalize(self, features: jax.Array) -> jax.Array:
+        return features * self.std + self.mean
+
+    @staticmethod
+    def fit(windows: Iterable, *, min_std: float = 1e-2) -> "Normalizer":
+        """From an iterator of feature arrays (..., FEATURE_DIM), accumulated in float64 over
+        every frame (one pass; the iterator may be a generator over a whole dataset)."""
+        n, total, total_sq = 0, 0.0, 0.0
+        for w in windows:
+            w = np.asarray(w, np.float64).reshape(-1, np.shape(w)[-1])
+            n += len(w)
+            total = total + w.sum(0)
+            total_sq = total_sq + (w * w).sum(0)
+        if n == 0:
+            raise ValueError("cannot fit a normalizer to no frames")
+        mean = total / n
+        std = np.sqrt(np.maximum(total_sq / n - mean * mean, 0.0))
+        return Normalizer(jnp.asarray(mean, jnp.float32), jnp.asarray(np.maximum(std, min_std), jnp.float32))
+
+    def save(self, path) -> None:
+        np.savez(path, mean=np.asarray(self.mean), std=np.asarray(self.std))
+
+    @staticmethod
+    def load(path) -> "Normalizer":
+        d = np.load(path)
+        return Normalizer(jnp.asarray(d["mean"]), jnp.asarray(d["std"]))
+
+
+_encode_batch = jax.jit(jax.vmap(lambda root, q: encode(Motion(root, q, FEATURE_FPS))))
+
+
+def dataset_windows(dataset, *, window: int = WINDOW, stride: int = WINDOW, validation: bool = False, batch: int = 256):
+    """Yield (n, window, FEATURE_DIM) encoded windows of a `MotionDataset` (training or validation
+    clips), cut every `stride` frames from clips at least `window` long; for `Normalizer.fit` and
+    for building a training set. The dataset must be at `FEATURE_FPS`."""
+    if abs(dataset.fps - FEATURE_FPS) > 1e-6:
+        raise ValueError(f"features are at {FEATURE_FPS:g} fps, the dataset is at {dataset.fps:g}")
+    starts = []
+    for c in range(dataset.num_clips):
+        if bool(dataset.validation[c]) != validation:
+            continue
+        a, b = int(dataset.offsets[c]), int(dataset.offsets[c + 1])
+        starts.extend(range(a, b - window + 1, stride))
+    idx = np.asarray(starts, np.int64)[:, None] + np.arange(window)
+    for i in range(0, len(idx), batch):
+        rows = idx[i : i + batch]
+        # pad the last batch to a fixed size so the encoder compiles once
+        pad = batch - len(rows)
+        rows = np.concatenate([rows, np.repeat(rows[:1], pad, 0)]) if pad else rows
+        out = _encode_batch(jnp.asarray(dataset.root[rows]), jnp.asarray(dataset.rotations[rows]))
+        yield np.asarray(out[: batch - pad])

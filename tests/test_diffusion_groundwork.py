@@ -1,0 +1,91 @@
+"""Groundwork for the diffusion infiller: features round trip, denoiser shapes, one training step."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import meojax as mj
+from meojax.infill import features as F
+from meojax.infill import model as M
+from meojax.infill import training as TR
+from meojax.kinematics import joint_positions
+from meojax.motion import resample
+
+from _shared import need_data
+
+TINY = M.ModelConfig(window=16, width=32, depth=2, heads=2, num_steps=50)
+
+
+def _walk():
+    need_data("deepmimic")
+    m = mj.load("deepmimic:walk")
+    return resample(m, F.FEATURE_FPS) if m.fps != F.FEATURE_FPS else m
+
+
+def test_round_trip_reproduces_joint_positions():
+    m = _walk()
+    f = jax.jit(F.encode)(m)
+    assert f.shape == (m.num_frames, F.FEATURE_DIM) and bool(jnp.isfinite(f).all())
+    back = jax.jit(F.decode)(f, *F.start_of(m))
+    assert np.abs(joint_positions(back) - joint_positions(m)).max() < 1e-3
+    # the window frame: frame 0 over the origin facing +Z carries no world position or heading
+    np.testing.assert_allclose(f[0, F.SLICES["root_velocity"]], 0.0)
+    np.testing.assert_allclose(f[0, F.SLICES["heading"]], [0.0, 1.0], atol=1e-6)
+
+
+def test_decode_places_window_where_asked_and_vmaps():
+    m = _walk()[:16]
+    f = F.encode(m)
+    moved = F.decode(f, jnp.array([1.0, -2.0]), jnp.float32(0.7))
+    np.testing.assert_allclose(moved.root[0, [0, 2]], [1.0, -2.0], atol=1e-6)
+    np.testing.assert_allclose(mj.motion.facing_angle(moved)[0], 0.7, atol=1e-4)
+    batch = jax.tree.map(lambda a: jnp.stack([a, a]), m)
+    assert jax.vmap(F.encode)(batch).shape == (2, 16, F.FEATURE_DIM)
+
+
+def test_normalizer_standardises():
+    x = np.random.default_rng(0).normal(3.0, 2.0, (50, 8, F.FEATURE_DIM))
+    n = F.Normalizer.fit(iter(x))
+    z = n.normalize(jnp.asarray(x, jnp.float32))
+    np.testing.assert_allclose(z.reshape(-1, F.FEATURE_DIM).mean(0), 0.0, atol=1e-3)
+    np.testing.assert_allclose(z.reshape(-1, F.FEATURE_DIM).std(0), 1.0, atol=1e-3)
+    np.testing.assert_allclose(n.denormalize(z), x, atol=1e-4)
+
+
+def test_cosine_schedule_decreases():
+    a = M.cosine_schedule(100)
+    assert a.shape == (100,) and bool((jnp.diff(a) < 0).all()) and 0 < float(a[-1]) < 1e-3 < float(a[0]) <= 1
+
+
+def test_denoiser_shapes_jit_vmap():
+    params = M.init_params(TINY, jax.random.key(0))
+    assert M.parameter_count(params) > 0
+    net = M.Denoiser(TINY)
+    x = jnp.ones((TINY.window, F.FEATURE_DIM))
+    apply = jax.jit(lambda p, x, t: net.apply({"params": p}, x, t, x, jnp.ones((TINY.window, 1))))
+    assert apply(params, x, jnp.int32(3)).shape == x.shape
+    out = jax.vmap(lambda x, t: net.apply({"params": params}, x, t, x, jnp.zeros_like(x)))(jnp.stack([x, -x]), jnp.array([1, 7]))
+    assert out.shape == (2,) + x.shape and bool(jnp.isfinite(out).all())
+
+
+def test_random_mask_keeps_edges_and_masks_something():
+    cfg = TR.TrainConfig(min_margin=2, max_margin=4, edge_context=2)
+    masks = jax.vmap(lambda k: TR.random_mask(k, cfg, 16, F.FEATURE_DIM))(jax.random.split(jax.random.key(1), 32))
+    assert masks.shape == (32, 16, F.FEATURE_DIM)
+    assert bool(masks[:, :2].all()) and bool(masks[:, -2:].all())
+    assert bool((~masks).any(axis=(1, 2)).all())
+
+
+def test_one_training_step_runs():
+    cfg = TR.TrainConfig(batch_size=4, warmup_steps=1, total_steps=10, min_margin=2, max_margin=4, edge_context=2)
+    state = TR.init_state(cfg, TINY, jax.random.key(0))
+    step = jax.jit(TR.make_train_step(cfg, TINY))
+    batch = jax.random.normal(jax.random.key(1), (cfg.batch_size, TINY.window, F.FEATURE_DIM))
+    new, metrics = step(state, batch, jax.random.key(2))
+    new, metrics = step(new, batch, jax.random.key(3))  # the first step has learning rate 0 (warm-up)
+    assert np.isfinite(float(metrics["loss"])) and int(new.step) == 2
+    changed = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), state.params, new.params)
+    assert any(jax.tree_util.tree_leaves(changed))
+    ema_changed = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), state.ema_params, new.ema_params)
+    assert any(jax.tree_util.tree_leaves(ema_changed))
