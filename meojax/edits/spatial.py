@@ -148,9 +148,9 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     """Put `joint` at the world `target`; returns the new (quats, root).
 
     Wrists and ankles: two-bone IK on their limb. Feet (toe bases): the ankle moves by the same
-    offset. Head: damped least squares on the spine, neck and head. Pelvis: the root moves, and legs
-    whose feet were on the ground re-solve to keep them there (lowering the pelvis is a crouch);
-    a pelvis moved up takes the feet with it (a jump).
+    offset. Head: damped least squares on the spine, neck and head. Pelvis: the root moves; moved
+    down, both legs re-solve so the feet keep their world positions (a crouch); moved up, it takes
+    the feet with it (a jump).
     """
     _, P = forward_kinematics(SK, quats, root)
     if joint in FOOT_TO_ANKLE:
@@ -164,8 +164,10 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     if joint == _J["pelvis"]:
         new_root = target
         ankles = jnp.stack([P[_J["left_ankle"]], P[_J["right_ankle"]]])
+        # lowering the pelvis bends the legs: both feet keep their paths over the floor (a
+        # crouch, a crouching walk); raising it takes the feet along (a jump)
         going_down = target[1] < root[1]
-        keep = planted_feet(P) & going_down & keep_planted
+        keep = jnp.array([True, True]) & going_down & keep_planted
         return _keep_ankles(quats, new_root, ankles, keep), new_root
     raise ValueError(f"joint {SK.names[joint]} is not an effector")
 
