@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import meojax as mj
+from meojax.kinematics.reference import quat_to_matrix_np
 from meojax.motion import snap_fps
 from meojax.errors import MotionFormatError
 from meojax.io import deepmimic as dm
@@ -54,7 +55,7 @@ def clips(folder):
 
 def _positions(m):
     """Joint positions (T, 22, 3) in float64 NumPy (no JAX compile per clip length)."""
-    R = dm._quat_to_matrix(np.asarray(m.rotations, np.float64))
+    R = quat_to_matrix_np(np.asarray(m.rotations, np.float64))
     return forward_kinematics_np(SMPL22, R, np.asarray(m.root, np.float64))[1]
 
 

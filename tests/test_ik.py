@@ -28,7 +28,7 @@ from meojax.kinematics import (
     two_bone_ik,
 )
 from meojax.kinematics.iterative import _linearize
-from meojax.kinematics.reference import forward_kinematics_np
+from meojax.kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from meojax.skeleton import JOINT_INDEX, SMPL22
 
 CMU = "/work/shared/data/fixtures/cmu_01_01.bvh"
@@ -70,20 +70,9 @@ ALL_FREE = jnp.ones(22, bool)
 # --------------------------------------------------------------------------- helpers (NumPy oracle)
 
 
-def _quat_to_matrix_np(q):
-    q = np.asarray(q, np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
 def fk(quats, root):
     """(R_world, positions) in float64."""
-    return forward_kinematics_np(SMPL22, _quat_to_matrix_np(quats), np.asarray(root, np.float64))
+    return forward_kinematics_np(SMPL22, quat_to_matrix_np(quats), np.asarray(root, np.float64))
 
 
 def _bone_lengths(chain):
@@ -303,7 +292,7 @@ def test_two_bone_changes_only_the_chain_and_keeps_end_orientation(keep):
         np.testing.assert_allclose(R_out[:, c], R[:, c], atol=1e-5)
     else:
         # the hand turns with the forearm
-        np.testing.assert_allclose(R_out[:, c], R_out[:, b] @ _quat_to_matrix_np(quats[:, c]), atol=1e-5)
+        np.testing.assert_allclose(R_out[:, c], R_out[:, b] @ quat_to_matrix_np(quats[:, c]), atol=1e-5)
     # every joint outside the arm below the shoulder stays where it was
     _, P_out = fk(out, root)
     outside = [j for j in range(22) if j not in (b, c)]

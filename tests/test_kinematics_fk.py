@@ -7,7 +7,7 @@ import pytest
 
 from meojax import rotations as r
 from meojax.kinematics import forward_kinematics
-from meojax.kinematics.reference import forward_kinematics_np
+from meojax.kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from meojax.skeleton import JOINTS, MIRROR, PARENTS, SMPL22
 
 fk = jax.jit(forward_kinematics, static_argnums=0)
@@ -20,18 +20,9 @@ def test_fk_matches_float64_reference(batch):
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
     root = rng.normal(size=batch + (3,))
     R, P = fk(SMPL22, jnp.asarray(q, jnp.float32), jnp.asarray(root, jnp.float32))
-    R_ref, P_ref = forward_kinematics_np(SMPL22, np.asarray(r.quat_to_matrix(jnp.asarray(q, jnp.float64)) if jax.config.jax_enable_x64 else _quat_to_matrix_np(q)), root)
+    R_ref, P_ref = forward_kinematics_np(SMPL22, quat_to_matrix_np(q), root)
     np.testing.assert_allclose(np.asarray(P), P_ref, atol=2e-5)
     np.testing.assert_allclose(np.asarray(R), R_ref, atol=2e-5)
-
-
-def _quat_to_matrix_np(q):
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
 
 
 def test_fk_is_vmap_consistent():

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meojax.errors import EditError
-from meojax.kinematics.reference import forward_kinematics_np
+from meojax.kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from meojax.motion import facing_from_positions
 from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS, SMPL22
 
@@ -324,13 +324,7 @@ def motion_positions(motion) -> np.ndarray:
     the same as `meojax.joint_positions` to float32 rounding, without a compile per clip length
     (a plan is made once per edit, for clips of every length)."""
     q = np.asarray(motion.rotations, np.float64)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    R = np.stack([
-        1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
-        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
-        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y),
-    ], -1).reshape(q.shape[:-1] + (3, 3))
+    R = quat_to_matrix_np(q / np.linalg.norm(q, axis=-1, keepdims=True))
     return forward_kinematics_np(SMPL22, R, np.asarray(motion.root, np.float64))[1]
 
 

@@ -36,6 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import MotionFormatError
+from ..kinematics.reference import quat_to_matrix_np
 from ..motion import Motion
 from ..skeleton import FOOT_CONTACT_HEIGHT
 from .retarget import RetargetReport, SourceMotion, retarget
@@ -238,16 +239,6 @@ def _skeleton(urdf: Path):
 # reading a clip
 
 
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Unit quaternions (..., 4) w, x, y, z -> rotation matrices (..., 3, 3), float64."""
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
 def _axis_angle_matrix(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """Rotations (T, 3, 3) by `angle` (T,) about the unit `axis` (3,)."""
     K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
@@ -314,7 +305,7 @@ def _source_motion(F: np.ndarray, fps: float, urdf: Path, path) -> SourceMotion:
         j = names.index(name)
         if n == 4:
             q = F[:, col:col + 4]
-            local[:, j] = _quat_to_matrix(q / np.linalg.norm(q, axis=-1, keepdims=True))
+            local[:, j] = quat_to_matrix_np(q / np.linalg.norm(q, axis=-1, keepdims=True))
         else:
             if kinds[j] not in ("revolute", "continuous"):
                 raise MotionFormatError(urdf, f"joint {name} must be revolute (the clip gives it one angle), found {kinds[j]}")

@@ -17,7 +17,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..kinematics.reference import forward_kinematics_np
+from ..kinematics.reference import forward_kinematics_np, matrix_to_quat_np
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
 
@@ -78,22 +78,6 @@ def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     # Rodrigues with (1 - c) / s^2 = 1 / (1 + c); antiparallel bones (c = -1) do not occur after calibration
     f = 1.0 / np.maximum(1.0 + c, 1e-9)
     return np.eye(3) + K + (K @ K) * f[..., None, None]
-
-
-def matrix_to_quat_np(R: np.ndarray) -> np.ndarray:
-    """Rotation matrices -> unit quaternions (w, x, y, z), w >= 0, float64 (Shepperd's method)."""
-    R = np.asarray(R, np.float64)
-    t = np.trace(R, axis1=-2, axis2=-1)
-    cand = np.stack([
-        np.stack([1 + t, R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1),
-        np.stack([R[..., 2, 1] - R[..., 1, 2], 1 + 2 * R[..., 0, 0] - t, R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0]], -1),
-        np.stack([R[..., 0, 2] - R[..., 2, 0], R[..., 0, 1] + R[..., 1, 0], 1 + 2 * R[..., 1, 1] - t, R[..., 1, 2] + R[..., 2, 1]], -1),
-        np.stack([R[..., 1, 0] - R[..., 0, 1], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1], 1 + 2 * R[..., 2, 2] - t], -1),
-    ], -2)
-    best = np.argmax(np.stack([t, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], -1), -1)
-    q = np.take_along_axis(cand, best[..., None, None], -2)[..., 0, :]
-    q /= np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(q[..., :1] < 0, -q, q)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

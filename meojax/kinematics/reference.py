@@ -8,6 +8,32 @@ import numpy as np
 from ..skeleton import Skeleton
 
 
+def quat_to_matrix_np(q: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) w, x, y, z -> rotation matrices (..., 3, 3), float64."""
+    w, x, y, z = np.moveaxis(np.asarray(q, np.float64), -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def matrix_to_quat_np(R: np.ndarray) -> np.ndarray:
+    """Rotation matrices -> unit quaternions (w, x, y, z), w >= 0, float64 (Shepperd's method)."""
+    R = np.asarray(R, np.float64)
+    t = np.trace(R, axis1=-2, axis2=-1)
+    cand = np.stack([
+        np.stack([1 + t, R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1),
+        np.stack([R[..., 2, 1] - R[..., 1, 2], 1 + 2 * R[..., 0, 0] - t, R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0]], -1),
+        np.stack([R[..., 0, 2] - R[..., 2, 0], R[..., 0, 1] + R[..., 1, 0], 1 + 2 * R[..., 1, 1] - t, R[..., 1, 2] + R[..., 2, 1]], -1),
+        np.stack([R[..., 1, 0] - R[..., 0, 1], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1], 1 + 2 * R[..., 2, 2] - t], -1),
+    ], -2)
+    best = np.argmax(np.stack([t, R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]], -1), -1)
+    q = np.take_along_axis(cand, best[..., None, None], -2)[..., 0, :]
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0, -q, q)
+
+
 def forward_kinematics_np(skeleton: Skeleton, R_local: np.ndarray, root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """R_local (..., J, 3, 3), root (..., 3) -> (R_world (..., J, 3, 3), positions (..., J, 3))."""
     R_local = np.asarray(R_local, np.float64)
