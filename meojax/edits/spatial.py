@@ -6,8 +6,8 @@ covers. They are what the engine calls to turn a resolved plan into keyframes:
 - `rotate_toward_limit`: a joint turned about its anatomical axis (in its local frame) a fraction
   of the way from its current angle to its limit, or by exact degrees;
 - `move_effector`: a wrist, ankle, foot or head moved to a world target by IK (two-bone for limbs,
-  damped least squares up the spine for the head), or the pelvis translated, with the feet that
-  touch the ground kept planted;
+  damped least squares up the spine for the head), or the pelvis translated (moved down, the
+  feet stay where they are: a crouch);
 - `mirror_limb`: a limb takes the mirrored local rotations of the opposite limb.
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 
 from .. import rotations as rot
 from ..kinematics import LEFT_ARM, LEFT_LEG, RIGHT_ARM, RIGHT_LEG, forward_kinematics, solve_ik, two_bone_ik
-from ..skeleton import JOINT_INDEX, JOINT_LIMITS, MIRROR, SMPL22, FOOT_CONTACT_HEIGHT
+from ..skeleton import JOINT_INDEX, JOINT_LIMITS, MIRROR, SMPL22
 
 SK = SMPL22
 _J = JOINT_INDEX
@@ -64,51 +64,13 @@ def rotate_toward_limit(quats: jax.Array, joint: int, axis: jax.Array, limit: fl
     return quats.at[joint].set(turned)
 
 
-# --------------------------------------------------------------------------- body frame
-
-
-def body_frame(quats: jax.Array, root: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """(up, forward, left) unit vectors of the body at this pose: up is world +y, forward the
-    horizontal facing direction (from the hips and shoulders), left the character's left."""
-    _, P = forward_kinematics(SK, quats, root)
-    across = P[_J["left_hip"]] - P[_J["right_hip"]] + P[_J["left_shoulder"]] - P[_J["right_shoulder"]]
-    up = jnp.array([0.0, 1.0, 0.0])
-    fwd = jnp.cross(across, up)
-    fwd = fwd.at[1].set(0.0)
-    fwd = fwd / jnp.maximum(jnp.linalg.norm(fwd), 1e-6)
-    return up, fwd, jnp.cross(up, fwd)
-
-
-def direction_vector(quats, root, direction: str, side: float) -> jax.Array:
-    """A translate direction in world coordinates; `side` is +1 for left joints, -1 for right
-    ones and 0 on the midline (outward/inward need a side; on the midline they mean left/right)."""
-    up, fwd, left = body_frame(quats, root)
-    out = left * (side if side != 0 else 1.0)
-    return {
-        "up": up, "down": -up, "forward": fwd, "backward": -fwd, "left": left, "right": -left,
-        "outward": out, "inward": -out,
-    }[direction]
-
-
-def side_of(joint: str) -> float:
-    return 1.0 if joint.startswith("left_") else -1.0 if joint.startswith("right_") else 0.0
-
-
 # --------------------------------------------------------------------------- IK moves
 
 
-def planted_feet(P: jax.Array) -> jax.Array:
-    """(2,) bool: which ankles (left, right) touch the ground in the pose with positions P."""
-    lowest = jnp.stack([jnp.minimum(P[_J["left_ankle"], 1], P[_J["left_foot"], 1]),
-                        jnp.minimum(P[_J["right_ankle"], 1], P[_J["right_foot"], 1])])
-    return lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN
-
-
-def _keep_ankles(quats, root, ankles_world, keep):
-    """Re-solve each leg so its ankle goes back to `ankles_world` where `keep` says so."""
+def _keep_ankles(quats, root, ankles_world):
+    """Re-solve both legs so the ankles go back to `ankles_world` (2, 3)."""
     for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-        solved = two_bone_ik(SK, quats, root, chain, ankles_world[k])
-        quats = jnp.where(keep[k], solved, quats)
+        quats = two_bone_ik(SK, quats, root, chain, ankles_world[k])
     return quats
 
 
@@ -144,7 +106,7 @@ def _reach_with_limb(quats, root, joint: int, target):
     return jnp.where(far, helped, solved), jnp.where(far, helped_root, root)
 
 
-def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array, *, keep_planted: bool = True) -> tuple[jax.Array, jax.Array]:
+def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Put `joint` at the world `target`; returns the new (quats, root).
 
     Wrists and ankles: two-bone IK on their limb. Feet (toe bases): the ankle moves by the same
@@ -162,20 +124,12 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
         free = jnp.zeros(SK.num_joints, bool).at[jnp.array(SPINE_UP)].set(True)
         return solve_ik(SK, quats, root, {joint: target}, free_joints=free, iterations=15)
     if joint == _J["pelvis"]:
-        new_root = target
-        ankles = jnp.stack([P[_J["left_ankle"]], P[_J["right_ankle"]]])
         # lowering the pelvis bends the legs: both feet keep their paths over the floor (a
         # crouch, a crouching walk); raising it takes the feet along (a jump)
-        going_down = target[1] < root[1]
-        keep = jnp.array([True, True]) & going_down & keep_planted
-        return _keep_ankles(quats, new_root, ankles, keep), new_root
+        ankles = jnp.stack([P[_J["left_ankle"]], P[_J["right_ankle"]]])
+        crouched = _keep_ankles(quats, target, ankles)
+        return jnp.where(target[1] < root[1], crouched, quats), target
     raise ValueError(f"joint {SK.names[joint]} is not an effector")
-
-
-def pin_effector(quats, root, joint: int, target) -> tuple[jax.Array, jax.Array]:
-    """Hold `joint` at `target` (for `fix`): like `move_effector`, but a pinned pelvis never
-    pulls planted feet along."""
-    return move_effector(quats, root, joint, target, keep_planted=True)
 
 
 # --------------------------------------------------------------------------- mirroring
