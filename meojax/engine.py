@@ -20,6 +20,7 @@ The path, each step a function of its inputs:
 from __future__ import annotations
 
 import dataclasses
+import inspect
 from functools import partial
 
 import jax
@@ -35,6 +36,7 @@ from .edits import apply_warp, frame_map, pause, retime
 from .edits.spatial import CONTACT_MARGIN, limit_of, mirror_limb, move_effector, rotate_toward_limit
 from .errors import EditError, MeojaxError
 from .infill import InfillProblem, Infiller, SplineInfill, window_margin
+from .infill.diffusion import from_name
 from .kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
 from .language import Program, parse
 from .motion import Motion, body_axes_from_positions
@@ -195,11 +197,12 @@ def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
 def _infiller(infill) -> Infiller:
     if infill == "spline":
         return SplineInfill()
-    if infill == "diffusion":
-        raise MeojaxError("the diffusion infiller is not shipped yet; use infill='spline'")
+    if isinstance(infill, str) and infill.startswith("diffusion"):
+        return from_name(infill)
     if callable(infill):
-        return infill
-    raise MeojaxError(f"unknown infill {infill!r}: use 'spline' or an Infiller")
+        # a plain function is not a pytree: Partial carries it through jit as static data
+        return jax.tree_util.Partial(infill) if inspect.isfunction(infill) else infill
+    raise MeojaxError(f"unknown infill {infill!r}: use 'diffusion', 'spline' or an Infiller")
 
 
 def _bucket(T: int) -> int:

@@ -12,9 +12,9 @@ stands. Per frame, in this order (see `SLICES`):
   than a per-frame delta, so errors in one frame do not accumulate into every later one);
 - pelvis (6): the pelvis's orientation with the heading taken out, 6D;
 - joints (126): the 21 non-root local joint rotations, 6D;
-- contacts (4): left ankle, right ankle, left toe base, right toe base below
-  `FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M` and slower than `CONTACT_SPEED_MPS` (0 or 1; not
-  used by `decode`, which reads the pose alone).
+- contacts (4): left ankle, right ankle, left toe base, right toe base planted: the leg's lowest
+  of the two below `FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M` and the joint slower than
+  `CONTACT_SPEED_MPS` (0 or 1; not used by `decode`, which reads the pose alone).
 
 Heading is `facing_angle` (hips' and shoulders' left-right axis). `decode` recombines the heading
 with the pelvis feature, so the round trip is exact whatever the heading rule, up to float32.
@@ -77,12 +77,15 @@ def _rotate_planar(yaw: jax.Array, xz: jax.Array) -> jax.Array:
 
 
 def foot_contacts(motion: Motion) -> jax.Array:
-    """Float[Array, "frames 4"] 1 where an ankle / toe base (`FOOT_JOINTS` order) is planted."""
+    """Float[Array, "frames 4"] 1 where an ankle / toe base (`FOOT_JOINTS` order) is planted: its
+    leg's lowest joint (ankle or toe base) is on the ground and the joint itself barely moves.
+    (The ankle sits about 8 cm up even when the heel is down, so its own height says nothing.)"""
     _, P = forward_kinematics(SMPL22, motion.rotations, motion.root)
     feet = P[:, jnp.array(FOOT_JOINTS)]
     step = jnp.linalg.norm(feet[1:] - feet[:-1], axis=-1) * motion.fps
     speed = jnp.concatenate([step[:1], step], axis=0) if motion.num_frames > 1 else jnp.zeros(feet.shape[:2])
-    low = feet[..., 1] < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M
+    lowest = jnp.minimum(feet[:, :2, 1], feet[:, 2:, 1])  # per leg (left, right)
+    low = jnp.tile(lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M, (1, 2))
     return (low & (speed < CONTACT_SPEED_MPS)).astype(motion.root.dtype)
 
 

@@ -28,7 +28,7 @@ class ModelConfig:
     """Features per frame (input and output)."""
     window: int = WINDOW
     """Frames per window (the position code is sinusoidal, so other lengths also run)."""
-    width: int = 256
+    width: int = 128
     """Token width."""
     depth: int = 4
     """Transformer layers."""

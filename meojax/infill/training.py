@@ -1,16 +1,23 @@
-"""Training the infill denoiser: random keyframe masks, the masked x_0 loss, one pure step.
+"""Training the two infill models: random keyframe masks, the masked losses, one pure step.
 
 Per sample (paper 4.3.3, the prototype's `keyframe_dataset`): 1 to `max_keyframes` keyframes,
 each with a transition window of `min_margin`..`max_margin` frames on either side that is masked
 (unknown); everything else, the keyframes themselves and `edge_context` frames at each end of the
-window, is known context. With probability `root_known_prob` the root-trajectory channels
-(`features.ROOT_FEATURES`) are known everywhere, as the body model gets them from the root model
-at inference (paper 4.3.6).
+window, is known context. With probability `important_prob` a window also keeps one random frame
+of its own known, as the engine keeps a source's important frames (large hand and foot extrema)
+inside transition windows. Half the windows are mirrored left-right (`mirror_prob`).
 
-The loss is the x_0 MSE of paper eq. 2 over every frame and feature, with known entries weighted
-by `known_weight` and unknown ones by 1, normalised by the total weight. `known_weight = 1`
-(the default) is the prototype's plain MSE over all frames; the known entries are replaced by
-their clean values at inference, so a smaller weight spends the capacity on the infilled ones.
+The two models (paper 4.3.6):
+
+- the body denoiser G (`denoising_loss`): the x_0 MSE of paper eq. 2. With probability
+  `root_known_prob` the root-trajectory channels (`features.ROOT_FEATURES`) are known on every
+  frame, as G gets them from the root model at inference;
+- the root model R (`root_loss`): one regression pass, x_t = 0 and t = 0, predicting the root
+  channels of every frame from the same masked window; the loss is over the root channels only.
+
+Known entries are weighted by `known_weight` and unknown ones by 1, normalised by the total
+weight: known entries are replaced by their clean values at inference, so a small weight spends
+the capacity on the infilled ones.
 """
 
 from __future__ import annotations
@@ -22,25 +29,26 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from .features import ROOT_FEATURES
+from ..motion import Motion, mirror
+from .features import FEATURE_FPS, ROOT_FEATURES, Normalizer, encode
 from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample
 
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
-    """Optimisation and masking settings (the model's shape is `ModelConfig`)."""
+    """Optimisation and masking settings (the models' shapes are `ModelConfig`s)."""
 
     batch_size: int = 64
-    learning_rate: float = 2e-4
+    learning_rate: float = 5e-4
     """Peak learning rate, after warm-up."""
-    warmup_steps: int = 1_000
-    total_steps: int = 100_000
+    warmup_steps: int = 500
+    total_steps: int = 12_000
     """Length of the cosine decay (warm-up included)."""
     end_learning_rate_fraction: float = 0.05
     """Learning rate at `total_steps`, as a fraction of the peak."""
     weight_decay: float = 0.01
     clip_norm: float = 1.0
-    """Global gradient-norm clip."""
+    """Global gradient-norm clip (per model)."""
     ema_decay: float = 0.999
     """EMA of the parameters (the ones to sample with)."""
     max_keyframes: int = 3
@@ -50,9 +58,13 @@ class TrainConfig:
     """...and at most (inclusive)."""
     edge_context: int = 4
     """Frames kept known at each end of the window."""
+    important_prob: float = 0.3
+    """Chance that a keyframe's window keeps one more frame known (an important frame)."""
     root_known_prob: float = 0.5
-    known_weight: float = 1.0
+    """Chance that the body model sees the root channels known everywhere."""
+    known_weight: float = 0.25
     """Loss weight of known entries relative to unknown ones (see the module docstring)."""
+    mirror_prob: float = 0.5
 
 
 @jax.tree_util.register_dataclass
@@ -61,11 +73,15 @@ class TrainState:
     step: jax.Array
     """Int[Array, ""] optimiser steps taken."""
     params: dict
+    """{"body": ..., "root": ...}."""
     ema_params: dict
-    opt_state: optax.OptState
+    opt_state: dict
 
     def replace(self, **changes) -> "TrainState":
         return dataclasses.replace(self, **changes)
+
+
+MODELS = ("body", "root")
 
 
 def make_optimizer(config: TrainConfig) -> optax.GradientTransformation:
@@ -79,14 +95,17 @@ def make_optimizer(config: TrainConfig) -> optax.GradientTransformation:
     return optax.chain(optax.clip_by_global_norm(config.clip_norm), optax.adamw(schedule, weight_decay=config.weight_decay))
 
 
-def init_state(config: TrainConfig, model_config: ModelConfig, key: jax.Array) -> TrainState:
-    params = init_params(model_config, key)
-    return TrainState(jnp.zeros((), jnp.int32), params, params, make_optimizer(config).init(params))
+def init_state(config: TrainConfig, body: ModelConfig, root: ModelConfig, key: jax.Array) -> TrainState:
+    kb, kr = jax.random.split(key)
+    params = {"body": init_params(body, kb), "root": init_params(root, kr)}
+    optimizer = make_optimizer(config)
+    ema = jax.tree.map(jnp.copy, params)  # its own buffers, so a jitted step may donate the state
+    return TrainState(jnp.zeros((), jnp.int32), params, ema, {m: optimizer.init(params[m]) for m in MODELS})
 
 
-def random_mask(key: jax.Array, config: TrainConfig, num_frames: int, feature_dim: int) -> jax.Array:
-    """Bool[Array, "num_frames feature_dim"] True where known, for one training window."""
-    k_num, k_pos, k_margin, k_root = jax.random.split(key, 4)
+def random_known_frames(key: jax.Array, config: TrainConfig, num_frames: int) -> jax.Array:
+    """Bool[Array, "num_frames"] True on the known frames of one training window."""
+    k_num, k_pos, k_margin, k_imp, k_imp_pos = jax.random.split(key, 5)
     K = config.max_keyframes
     num = jax.random.randint(k_num, (), 1, K + 1)
     lo, hi = config.edge_context, max(num_frames - config.edge_context, config.edge_context + 1)
@@ -96,44 +115,115 @@ def random_mask(key: jax.Array, config: TrainConfig, num_frames: int, feature_di
     active = jnp.arange(K) < num
     in_window = active[:, None] & (jnp.abs(t[None, :] - pos[:, None]) <= margin[:, None])
     is_key = active[:, None] & (t[None, :] == pos[:, None])
+    important = pos + jnp.round(jax.random.uniform(k_imp_pos, (K,), minval=-1, maxval=1) * margin).astype(pos.dtype)
+    keep_important = active & jax.random.bernoulli(k_imp, config.important_prob, (K,))
+    is_important = keep_important[:, None] & (t[None, :] == important[:, None])
     edge = (t < config.edge_context) | (t >= num_frames - config.edge_context)
-    known_frame = ~in_window.any(0) | is_key.any(0) | edge
+    return ~in_window.any(0) | is_key.any(0) | is_important.any(0) | edge
+
+
+def random_mask(key: jax.Array, config: TrainConfig, num_frames: int, feature_dim: int) -> jax.Array:
+    """Bool[Array, "num_frames feature_dim"] True where known, for one body-model window: the
+    known frames, and with probability `root_known_prob` the root channels everywhere."""
+    k_frames, k_root = jax.random.split(key)
+    known_frame = random_known_frames(k_frames, config, num_frames)
     root_known = jax.random.bernoulli(k_root, config.root_known_prob)
-    channels = jnp.asarray(ROOT_FEATURES[:feature_dim]) if feature_dim == ROOT_FEATURES.shape[0] else jnp.zeros(feature_dim, bool)
+    channels = jnp.asarray(ROOT_FEATURES) if feature_dim == ROOT_FEATURES.shape[0] else jnp.zeros(feature_dim, bool)
     return known_frame[:, None] | (root_known & channels)[None, :]
 
 
-def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alphas_cumprod: jax.Array, config: TrainConfig):
-    """The masked x_0 loss for one window x0 (T, D) of normalised features."""
+def _weighted_mse(pred, x0, mask, weight_known, channels=None):
+    w = jnp.where(mask, weight_known, 1.0)
+    if channels is not None:
+        w = w * channels
+    return jnp.sum(w * (pred - x0) ** 2) / jnp.sum(w)
+
+
+def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alphas_cumprod: jax.Array, config: TrainConfig,
+                   train: bool = True):
+    """The body model's masked x_0 loss for one window x0 (T, D) of normalised features."""
     k_mask, k_t, k_noise, k_drop = jax.random.split(key, 4)
     T, D = x0.shape
     mask = random_mask(k_mask, config, T, D)
     t = jax.random.randint(k_t, (), 0, alphas_cumprod.shape[0])
     x_t = q_sample(x0, t, jax.random.normal(k_noise, x0.shape), alphas_cumprod)
     x_in, cond = impute(x_t, x0, mask)
-    pred = model.apply({"params": params}, x_in, t, cond, mask, train=True, rngs={"dropout": k_drop})
-    w = jnp.where(mask, config.known_weight, 1.0)
-    return jnp.sum(w * (pred - x0) ** 2) / jnp.sum(w)
+    pred = model.apply({"params": params}, x_in, t, cond, mask, train=train, rngs={"dropout": k_drop})
+    return _weighted_mse(pred, x0, mask, config.known_weight)
 
 
-def make_train_step(config: TrainConfig, model_config: ModelConfig) -> Callable:
-    """`train_step(state, batch, key) -> (state, metrics)`: pure and jittable; batch is
-    (batch, T, D) normalised clean windows."""
-    model = Denoiser(model_config)
+def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.Array, *, train: bool = False, rngs=None):
+    """The root model's one regression pass: (T, D) features whose root channels are predicted
+    (the others are whatever the network wrote; use only `ROOT_FEATURES`). `cond` holds the known
+    frames' features (zero elsewhere), `known_frames` (T,) marks them."""
+    mask = known_frames[:, None].astype(cond.dtype)
+    return model.apply({"params": params}, jnp.zeros_like(cond), jnp.zeros((), jnp.int32), cond * mask, mask, train=train, rngs=rngs)
+
+
+def root_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, config: TrainConfig, train: bool = True):
+    """The root model's regression loss on the root channels of one window x0 (T, D)."""
+    k_mask, k_drop = jax.random.split(key)
+    known_frames = random_known_frames(k_mask, config, x0.shape[0])
+    pred = root_prediction(params, model, x0, known_frames, train=train, rngs={"dropout": k_drop})
+    return _weighted_mse(pred, x0, known_frames[:, None], config.known_weight, jnp.asarray(ROOT_FEATURES, x0.dtype))
+
+
+def raw_features(root: jax.Array, rotations: jax.Array, flip: jax.Array) -> jax.Array:
+    """Features of one raw window (T, 3), (T, 22, 4) at `FEATURE_FPS`, mirrored when `flip` (a
+    traced bool)."""
+    m = Motion(root, rotations, FEATURE_FPS)
+    m = jax.tree.map(lambda a, b: jnp.where(flip, b, a), m, mirror(m))
+    return encode(m)
+
+
+def window_features(root: jax.Array, rotations: jax.Array, flip: jax.Array, normalizer: Normalizer) -> jax.Array:
+    """`raw_features`, normalised."""
+    return normalizer.normalize(raw_features(root, rotations, flip))
+
+
+def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, normalizer: Normalizer) -> Callable:
+    """`train_step(state, root, rotations, key) -> (state, metrics)`: pure and jittable; root and
+    rotations are a batch of raw windows (batch, T, 3), (batch, T, 22, 4) at `FEATURE_FPS`, encoded
+    (and half of them mirrored) inside the step."""
+    models = {"body": Denoiser(body), "root": Denoiser(root)}
     optimizer = make_optimizer(config)
-    alphas_cumprod = cosine_schedule(model_config.num_steps)
+    alphas_cumprod = cosine_schedule(body.num_steps)
 
-    def batch_loss(params, batch, key):
-        keys = jax.random.split(key, batch.shape[0])
-        losses = jax.vmap(lambda x0, k: denoising_loss(params, model, x0, k, alphas_cumprod, config))(batch, keys)
-        return jnp.mean(losses)
+    def losses(params, x0, key):
+        keys = jax.random.split(key, (x0.shape[0], 2))
+        body_l = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config))(x0, keys[:, 0])
+        root_l = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config))(x0, keys[:, 1])
+        return {"body": jnp.mean(body_l), "root": jnp.mean(root_l)}
 
-    def train_step(state: TrainState, batch: jax.Array, key: jax.Array):
-        loss, grads = jax.value_and_grad(batch_loss)(state.params, batch, key)
-        updates, opt_state = optimizer.update(grads, state.opt_state, state.params)
-        params = optax.apply_updates(state.params, updates)
-        ema = optax.incremental_update(params, state.ema_params, 1.0 - config.ema_decay)
-        metrics = {"loss": loss, "grad_norm": optax.tree.norm(grads)}
+    def total(params, x0, key):
+        l = losses(params, x0, key)
+        return l["body"] + l["root"], l
+
+    def encode_batch(root_w, rot_w, key):
+        flip = jax.random.bernoulli(key, config.mirror_prob, (root_w.shape[0],))
+        return jax.vmap(lambda r, q, f: window_features(r, q, f, normalizer))(root_w, rot_w, flip)
+
+    def train_step(state: TrainState, root_w: jax.Array, rot_w: jax.Array, key: jax.Array):
+        k_flip, k_loss = jax.random.split(key)
+        x0 = encode_batch(root_w, rot_w, k_flip)
+        grads, l = jax.grad(total, has_aux=True)(state.params, x0, k_loss)
+        params, ema, opt_state, metrics = {}, {}, {}, {}
+        for m in MODELS:
+            updates, opt_state[m] = optimizer.update(grads[m], state.opt_state[m], state.params[m])
+            params[m] = optax.apply_updates(state.params[m], updates)
+            ema[m] = optax.incremental_update(params[m], state.ema_params[m], 1.0 - config.ema_decay)
+            metrics[f"{m}_loss"] = l[m]
+            metrics[f"{m}_grad_norm"] = optax.tree.norm(grads[m])
         return TrainState(state.step + 1, params, ema, opt_state), metrics
 
+    def eval_losses(params, root_w, rot_w, key):
+        """The losses of `params` on a batch of raw windows, unmirrored, with the masks, steps and
+        noise drawn from `key` (fix it to compare checkpoints)."""
+        x0 = jax.vmap(lambda r, q: window_features(r, q, jnp.bool_(False), normalizer))(root_w, rot_w)
+        keys = jax.random.split(key, (x0.shape[0], 2))
+        body_l = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, False))(x0, keys[:, 0])
+        root_l = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, False))(x0, keys[:, 1])
+        return {"body_loss": jnp.mean(body_l), "root_loss": jnp.mean(root_l)}
+
+    train_step.eval_losses = eval_losses
     return train_step

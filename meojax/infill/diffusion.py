@@ -1,0 +1,168 @@
+"""The diffusion infiller: the trained root and body models behind the `Infiller` interface.
+
+An edit's transition windows sit anywhere in a clip of any length and frame rate, while the models
+see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
+
+1. the spline infill (`spline`) fills the free frames first: it is the seed that sampling is
+   blended toward (paper 4.3.5), and the fallback wherever no window reaches;
+2. a clip at another frame rate is resampled to `FEATURE_FPS` (a frame there is free when either
+   neighbouring source frame is);
+3. windows are placed one after another, each `context` frames before the first free frame not
+   yet infilled: the window is encoded relative to its first frame, its known frames (the edit's
+   keyframes, the untouched source, and frames infilled by earlier windows) given, the rest
+   sampled (`sampling.infill_window`); the free frames up to `end_margin` before its end are
+   kept (the rest wait for the next window, which sees these as context). It is a
+   `lax.while_loop`, so a clip costs as many windows as its edits need;
+4. decoding integrates the root's planar velocity from the window's first frame; the drift this
+   leaves at the known frames after a run of free frames is spread back over the run (a Hermite
+   displacement, `spline.hermite_displacement`), so the root meets the known frames exactly;
+5. what sampling changed is resampled back onto the seed, and `enforce_constraints` copies the known and untouched frames
+   exactly.
+
+All of it is one pure function of the problem and a key: it jits, vmaps over a batch of
+problems, and is reproducible from the seed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import jax
+import jax.numpy as jnp
+
+from .. import rotations as rot
+from ..errors import MeojaxError
+from ..motion import Motion, resample
+from . import checkpoint
+from .base import InfillProblem, check_problem, enforce_constraints
+from .features import FEATURE_FPS, WINDOW, Normalizer, decode, encode, start_of
+from .model import ModelConfig
+from .sampling import infill_window
+from .spline import hermite_displacement, spline_infill
+
+DEFAULT_STEPS = 10
+"""DDIM steps by default (chosen by measurement: see the model card)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class DiffusionInfill:
+    """The `Infiller` with the trained models. `DiffusionInfill.load()` gives the shipped one."""
+
+    params: dict
+    normalizer: Normalizer
+    body: ModelConfig = ModelConfig()
+    root: ModelConfig = ModelConfig()
+    steps: int = DEFAULT_STEPS
+    """DDIM steps (1000 with eta = 1 is the paper's sampler)."""
+    eta: float = 0.0
+    blend: float = 0.1
+    """Weight of the spline seed at the first step (falls linearly to 0)."""
+    two_stage: bool = True
+    """Root model first, then the body (paper 4.3.6); False infills both with the body model."""
+    context: int = 16
+    """Known frames a window starts with before its first free frame."""
+    end_margin: int = 8
+    """Free frames this close to a window's end are left to the next window."""
+
+    @staticmethod
+    def load(directory=None, **settings) -> "DiffusionInfill":
+        """The weights in `directory` (default: the ones shipped in the package), with sampler
+        `settings` (steps, eta, blend, two_stage, context, end_margin)."""
+        w = checkpoint.load(directory) if directory is not None else checkpoint.load()
+        return DiffusionInfill(w.params, w.normalizer, w.body, w.root, **settings)
+
+    def replace(self, **changes) -> "DiffusionInfill":
+        return dataclasses.replace(self, **changes)
+
+    def __call__(self, problem: InfillProblem, key: jax.Array) -> Motion:
+        check_problem(problem)
+        seed = spline_infill(problem)
+        fps = problem.source.fps
+        free = problem.free & ~problem.known
+        if abs(fps - FEATURE_FPS) > 1e-6:
+            motion = resample(seed, FEATURE_FPS)
+            n = motion.num_frames
+            src_t = jnp.arange(n) * (fps / FEATURE_FPS)
+            lo = jnp.clip(jnp.floor(src_t).astype(jnp.int32), 0, free.shape[0] - 1)
+            hi = jnp.clip(lo + 1, 0, free.shape[0] - 1)
+            free30 = free[lo] | free[hi]
+        else:
+            motion, free30 = seed, free
+        out = self._infill_30(motion, free30, key)
+        if abs(fps - FEATURE_FPS) > 1e-6:
+            # bring back what sampling changed, not the resampled motion, so that resampling
+            # there and back does not smooth the seed itself
+            change = Motion(out.root - motion.root, rot.quat_multiply(out.rotations, rot.quat_conjugate(motion.rotations)), FEATURE_FPS)
+            change = resample(change, fps)
+            idx = jnp.minimum(jnp.arange(problem.num_frames), change.num_frames - 1)
+            out = Motion(seed.root + change.root[idx], rot.quat_multiply(change.rotations[idx], seed.rotations), fps)
+        return enforce_constraints(problem, out)
+
+    def _infill_30(self, motion: Motion, free: jax.Array, key: jax.Array) -> Motion:
+        """Infill the `free` frames of a clip at `FEATURE_FPS` window by window."""
+        n = motion.num_frames
+        pad = max(WINDOW - n, 0)
+        if pad:  # a clip shorter than a window: hold its last frame, known
+            motion = Motion(jnp.concatenate([motion.root, jnp.repeat(motion.root[-1:], pad, 0)]),
+                            jnp.concatenate([motion.rotations, jnp.repeat(motion.rotations[-1:], pad, 0)]), FEATURE_FPS)
+            free = jnp.concatenate([free, jnp.zeros(pad, bool)])
+        N = n + pad
+        keep = WINDOW - self.context - self.end_margin
+        max_windows = math.ceil(N / keep) + 1
+
+        def cond(carry):
+            i, _, _, done = carry
+            return (i < max_windows) & ~done.all()
+
+        def body(carry):
+            i, root, q, done = carry
+            first = jnp.argmin(done)  # the first frame not yet infilled
+            s = jnp.clip(first - self.context, 0, N - WINDOW)
+            win = Motion(jax.lax.dynamic_slice_in_dim(root, s, WINDOW), jax.lax.dynamic_slice_in_dim(q, s, WINDOW), FEATURE_FPS)
+            known_frames = jax.lax.dynamic_slice_in_dim(done, s, WINDOW)
+            new = self._window(win, known_frames, jax.random.fold_in(key, i))
+            t = s + jnp.arange(WINDOW)
+            take = ~known_frames & ((t < s + WINDOW - self.end_margin) | (s + WINDOW >= N))
+            root_w = jnp.where(take[:, None], new.root, win.root)
+            q_w = jnp.where(take[:, None, None], new.rotations, win.rotations)
+            root = jax.lax.dynamic_update_slice_in_dim(root, root_w, s, 0)
+            q = jax.lax.dynamic_update_slice_in_dim(q, q_w, s, 0)
+            done = jax.lax.dynamic_update_slice_in_dim(done, known_frames | take, s, 0)
+            return i + 1, root, q, done
+
+        _, root, q, _ = jax.lax.while_loop(cond, body, (jnp.int32(0), motion.root, motion.rotations, ~free))
+        return Motion(root[:n], q[:n], FEATURE_FPS)
+
+    def _window(self, win: Motion, known_frames: jax.Array, key: jax.Array) -> Motion:
+        """One window infilled: `win` holds the known frames and the seed elsewhere."""
+        x = self.normalizer.normalize(encode(win))
+        x = infill_window(self.params, self.body, self.root, x, known_frames, key,
+                          steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage)
+        out = decode(self.normalizer.denormalize(x), *start_of(win))
+        # the integrated root drifts from the known frames after a free run: spread it back
+        drift = hermite_displacement(jnp.where(known_frames[:, None], win.root - out.root, 0.0), known_frames, known_frames)
+        return out.replace(root=out.root + drift)
+
+
+jax.tree_util.register_dataclass(
+    DiffusionInfill, data_fields=["params", "normalizer"],
+    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin"],
+)
+
+
+def from_name(name: str) -> DiffusionInfill:
+    """The infill names `apply` accepts for the diffusion engine: "diffusion" (two-stage, default
+    steps), "diffusion-single" (the single-stage ablation), each optionally with ":STEPS"
+    ("diffusion:1000" runs the paper's 1000-step ancestral sampler, eta = 1)."""
+    base, _, steps = name.partition(":")
+    if base not in ("diffusion", "diffusion-single"):
+        raise MeojaxError(f"unknown infill {name!r}: use 'spline', 'diffusion', 'diffusion-single' (each diffusion name may end in :STEPS)")
+    settings = {"two_stage": base == "diffusion"}
+    if steps:
+        if not steps.isdigit() or not 1 <= int(steps) <= 1000:
+            raise MeojaxError(f"infill {name!r}: the step count after ':' must be a whole number from 1 to 1000")
+        settings["steps"] = int(steps)
+        if int(steps) == 1000:
+            settings["eta"] = 1.0
+    return DiffusionInfill.load(**settings)

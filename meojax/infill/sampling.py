@@ -1,0 +1,89 @@
+"""Sampling one window: the root model's regression pass, then DDIM on the body (paper 4.3.4-4.3.6).
+
+Everything here works on normalised features of one `WINDOW` (see `features`) with a mask of the
+known entries, and is a pure function of its inputs and a PRNG key: jittable, `vmap`-able.
+
+DDIM (Song et al. 2021) on the x_0-predicting denoiser: with `steps` timesteps spaced evenly from
+the last to the first, each step predicts x_0 from x_t (the known entries imputed clean into the
+input, paper eq. 3), then moves to the previous timestep
+
+    eps = (x_t - sqrt(a_t) x0) / sqrt(1 - a_t)
+    x_prev = sqrt(a_prev) x0 + sqrt(1 - a_prev - sigma^2) eps + sigma z,
+    sigma = eta sqrt((1 - a_prev) / (1 - a_t) (1 - a_t / a_prev)).
+
+`eta = 0` is deterministic DDIM; `eta = 1` with all 1000 steps is the paper's ancestral DDPM
+sampler (the same posterior, for a fixed-small variance).
+
+Spline-seeded blending (paper 4.3.5): after each step the unknown entries are pulled toward the
+seed (the spline infill) noised to the new level, x_prev <- (1 - w) x_prev + w q(seed, t_prev),
+with w = blend * t / (num_steps - 1) falling to zero; the prototype's weight (0.1 t / 999).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from .features import ROOT_FEATURES
+from .model import Denoiser, ModelConfig, cosine_schedule, impute
+from .training import root_prediction
+
+
+def ddim_timesteps(num_steps: int, steps: int) -> jax.Array:
+    """Int[Array, "steps"] the timesteps visited, from num_steps - 1 down to 0."""
+    if not 1 <= steps <= num_steps:
+        raise ValueError(f"steps must be in 1..{num_steps}, got {steps}")
+    return jnp.round(jnp.linspace(num_steps - 1, 0, steps)).astype(jnp.int32)
+
+
+def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array) -> jax.Array:
+    """Stage 1: `known` (T, D) with its root channels filled in on the unknown frames by the root
+    model's one regression pass; known frames, and every body channel, are kept."""
+    pred = root_prediction(params, Denoiser(config), known, known_frames)
+    fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
+    return jnp.where(fill, pred, known)
+
+
+def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, seed: jax.Array, key: jax.Array,
+                *, steps: int, eta: float = 0.0, blend: float = 0.1) -> jax.Array:
+    """Stage 2: a window (T, D) that equals `known` where `mask` (T, D) is set and is sampled by
+    DDIM elsewhere, blended toward `seed` (T, D; the spline infill) as in the module docstring."""
+    model = Denoiser(config)
+    alphas = cosine_schedule(config.num_steps)
+    ts = ddim_timesteps(config.num_steps, steps)
+    t_prev = jnp.concatenate([ts[1:], jnp.array([-1], jnp.int32)])
+    k_init, k_steps = jax.random.split(key)
+    mask = mask.astype(bool)
+
+    def step(x, inputs):
+        t, tp, k = inputs
+        k_z, k_seed = jax.random.split(k)
+        x_in, cond = impute(x, known, mask)
+        x0 = jnp.where(mask, known, model.apply({"params": params}, x_in, t, cond, mask))
+        a_t = alphas[t]
+        a_p = jnp.where(tp >= 0, alphas[jnp.maximum(tp, 0)], 1.0)
+        eps = (x - jnp.sqrt(a_t) * x0) / jnp.sqrt(1.0 - a_t)
+        sigma = eta * jnp.sqrt((1.0 - a_p) / (1.0 - a_t) * (1.0 - a_t / a_p))
+        x_p = jnp.sqrt(a_p) * x0 + jnp.sqrt(jnp.maximum(1.0 - a_p - sigma**2, 0.0)) * eps
+        x_p = x_p + sigma * jax.random.normal(k_z, x.shape)
+        seed_t = jnp.sqrt(a_p) * seed + jnp.sqrt(1.0 - a_p) * jax.random.normal(k_seed, x.shape)
+        w = blend * t.astype(x.dtype) / (config.num_steps - 1)
+        return jnp.where(mask, x_p, (1.0 - w) * x_p + w * seed_t), None
+
+    x_T = jax.random.normal(k_init, known.shape)
+    x, _ = jax.lax.scan(step, x_T, (ts, t_prev, jax.random.split(k_steps, steps)))
+    return jnp.where(mask, known, x)
+
+
+def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
+                  key: jax.Array, *, steps: int, eta: float = 0.0, blend: float = 0.1, two_stage: bool = True) -> jax.Array:
+    """One window, both stages: `known` (T, D) normalised features whose rows on `known_frames`
+    (T,) are given and whose other rows hold the seed (the spline infill). Two-stage: the root
+    model fills the root channels, then the body is sampled with them known. Single-stage (the
+    ablation): the body model samples root and body together."""
+    mask = jnp.broadcast_to(known_frames[:, None], known.shape)
+    x = known
+    if two_stage:
+        x = infill_root(params["root"], root, known, known_frames)
+        mask = mask | jnp.asarray(ROOT_FEATURES)[None, :]
+    return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend)
