@@ -145,26 +145,51 @@ save motion_1
 """
 
 
-def bench_edit(cfg: BenchConfig, lengths: tuple[int, ...] = (60, 300, 3000)) -> list[dict]:
-    """One edit end to end (`apply`, spline infill): "kick higher" on deepmimic:kick looped to
-    each length. The first call (compiling the kernels for that length bucket) is timed apart."""
+def _kick_program():
+    from .language import parse
+
+    return parse(KICK_HIGHER)
+
+
+def bench_edit(cfg: BenchConfig, lengths: tuple[int, ...] = (60, 300, 3000), infills=("diffusion", "spline")) -> list[dict]:
+    """One edit end to end (`apply`): "kick higher" on deepmimic:kick looped to each length, with
+    each infill. The first call (compiling the kernels for that length bucket) is timed apart."""
     from .engine import apply
     from .io import load
-    from .language import parse
     from .motion import concatenate
 
     kick = load("deepmimic:kick")
-    program = parse(KICK_HIGHER)
+    program = _kick_program()
     rows = []
-    for n in lengths:
-        motion = concatenate([kick] * (n // kick.num_frames + 1))[:n]
-        t = time_call(lambda: apply(program, motion).motion.root, (), cfg)
-        rows.append({"bench": "edit_spline", "frames": n, "program": "kick higher", **t,
-                     "frames_per_s": n / t["median_s"]})
+    for infill in infills:
+        for n in lengths:
+            motion = concatenate([kick] * (n // kick.num_frames + 1))[:n]
+            t = time_call(lambda: apply(program, motion, infill=infill).motion.root, (), cfg)
+            rows.append({"bench": f"edit_{infill}", "frames": n, "program": "kick higher", **t,
+                         "frames_per_s": n / t["median_s"]})
     return rows
 
 
-def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120) -> list[dict]:
+def bench_sampler(cfg: BenchConfig, steps: tuple[int, ...] = (5, 10, 20, 50, 1000)) -> list[dict]:
+    """One edit ("kick higher" on deepmimic:kick) with the diffusion infiller at several DDIM step
+    counts (1000: the paper's ancestral sampler), and each one's time against the default's."""
+    from .engine import apply
+    from .infill.diffusion import DEFAULT_STEPS
+    from .io import load
+
+    kick = load("deepmimic:kick")
+    program = _kick_program()
+    rows = []
+    for k in sorted(set(steps) | {DEFAULT_STEPS}):
+        t = time_call(lambda: apply(program, kick, infill=f"diffusion:{k}").motion.root, (), cfg)
+        rows.append({"bench": "edit_diffusion_steps", "steps": k, "frames": kick.num_frames, **t})
+    base = next(r["median_s"] for r in rows if r["steps"] == DEFAULT_STEPS)
+    for r in rows:
+        r["time_vs_default"] = r["median_s"] / base
+    return rows
+
+
+def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120, infills=("diffusion", "spline")) -> list[dict]:
     """The same program over a batch of motions in one `apply_batch` call: the DeepMimic clips,
     looped to `frames` frames and cycled to `batch` motions. With several JAX devices the batch is
     sharded across them (test on CPU: XLA_FLAGS=--xla_force_host_platform_device_count=4)."""
@@ -173,7 +198,6 @@ def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120) -> li
     from .engine import apply_batch
     from .io import load
     from .io.deepmimic import available_clips
-    from .language import parse
     from .motion import concatenate, resample
 
     clips = []
@@ -182,18 +206,22 @@ def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120) -> li
         m = resample(m, 30.0) if m.fps != 30.0 else m
         clips.append(concatenate([m] * (frames // m.num_frames + 1))[:frames])
     motions = [clips[i % len(clips)] for i in range(batch)]
-    program = parse(KICK_HIGHER)
+    program = _kick_program()
     devices = jax.devices()
     sharding = None
     if len(devices) > 1 and batch % len(devices) == 0:
         sharding = NamedSharding(Mesh(np.array(devices), ("batch",)), PartitionSpec("batch"))
-    t = time_call(lambda: apply_batch(program, motions, sharding=sharding)[-1].motion.root, (), cfg)
-    return [{"bench": "edit_batch_spline", "batch": batch, "frames": frames, "sharded_over": len(devices) if sharding else 1,
-             **t, "edits_per_s": batch / t["median_s"]}]
+    rows = []
+    for infill in infills:
+        t = time_call(lambda: apply_batch(program, motions, infill=infill, sharding=sharding)[-1].motion.root, (), cfg)
+        rows.append({"bench": f"edit_batch_{infill}", "batch": batch, "frames": frames,
+                     "sharded_over": len(devices) if sharding else 1, **t, "edits_per_s": batch / t["median_s"]})
+    return rows
 
 
 BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {
     "fk": bench_fk, "ik": bench_ik, "io": bench_io, "edit": bench_edit, "edit_batch": bench_edit_batch,
+    "sampler": bench_sampler,
 }
 
 

@@ -10,7 +10,7 @@ The path, each step a function of its inputs:
 3. mark the transition windows around the edited frames (about half a second each side) and keep
    the source's important frames inside them (large extrema of the hands and feet, and frames
    the caller asks to preserve, such as frames edited earlier in a session);
-4. infill the windows (`infill`: spline now; the diffusion model later, behind the same
+4. infill the windows (`infill`: the diffusion models by default, or the spline, behind one
    interface); every frame outside them is copied exactly;
 5. clean up foot contact inside the windows: a foot planted in the source stays planted (unless
    the program moves that leg), and no foot goes below the floor;
@@ -77,20 +77,21 @@ class ApplyResult:
     pauses move frames; without them this is the identity)."""
 
 
-def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "spline", seed: int = 0,
+def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "diffusion", seed: int = 0,
           key: jax.Array | None = None, preserve: tuple[int, ...] = (), window_seconds: float = 0.5,
           session_names=None) -> ApplyResult:
     """Run an MEO `program` on `motion`.
 
-    infill: "spline" (cubic Hermite displacement; the default until the diffusion model ships) or
-    an `Infiller`. seed / key: the PRNG key of a stochastic infiller. preserve: frames of `motion`
+    infill: "diffusion" (the shipped models, two stages, `infill.diffusion.DEFAULT_STEPS` DDIM
+    steps), "diffusion-single" (the single-stage ablation), either with ":STEPS" ("diffusion:1000"
+    is the paper's ancestral sampler), "spline" (cubic Hermite displacement), or an `Infiller`. seed / key: the PRNG key of a stochastic infiller. preserve: frames of `motion`
     to keep as they are inside the windows (e.g. frames edited earlier in a session).
     """
     return apply_batch(program, [motion], infill=infill, seed=seed, key=key, preserve=[preserve],
                        window_seconds=window_seconds, session_names=session_names)[0]
 
 
-def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "spline", seed: int = 0,
+def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "diffusion", seed: int = 0,
                 key: jax.Array | None = None, preserve=None, window_seconds: float = 0.5,
                 session_names=None, sharding=None) -> list[ApplyResult]:
     """Run one program on many motions at once (all at one frame rate): the keyframe solves, the

@@ -11,8 +11,8 @@ and say the edit in words:
     save motion_1
 
 `evaluate(items, engines, reference_features=...)` runs every pair through every engine (an infill
-strategy: "spline" now, the diffusion infiller and its ablations later, each an `Infiller` or a
-name `apply` knows) and measures, on joint positions:
+strategy: "diffusion", its ablations "diffusion-single" and "diffusion:STEPS", "spline", each an
+`Infiller` or a name `apply` knows) and measures, on joint positions:
 
 * Fidelity-Auto: the fraction of the statements' fidelity checks (`metrics.fidelity_checks`,
   docs/meo-dsl.md "What each statement must achieve") that pass, pooled over all statements of the
@@ -387,7 +387,7 @@ def _json_default(x):
 # ------------------------------------------------------------------------------------------ evaluation
 
 
-def evaluate(items: Sequence[BenchmarkItem], infill=("spline",), *, reference_features: np.ndarray, seed: int = 0,
+def evaluate(items: Sequence[BenchmarkItem], infill=("diffusion", "spline"), *, reference_features: np.ndarray, seed: int = 0,
              progress: Callable[[PairResult], None] | None = None) -> EvalResult:
     """Run every pair through every engine and measure it (see the module docstring).
 

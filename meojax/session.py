@@ -87,7 +87,7 @@ class Session:
     """An editing session over one motion: the undo stack, the history, and optional persistence."""
 
     def __init__(self, motion: Motion, context: str = "", translator: Translator | None = None,
-                 directory: str | Path | None = None, infill: Any = "spline", *, seed: int = 0):
+                 directory: str | Path | None = None, infill: Any = "diffusion", *, seed: int = 0):
         if translator is None:
             from .translate.offline import OfflineTranslator
             translator = OfflineTranslator()
@@ -336,10 +336,10 @@ class Session:
         if translator is None:
             from .translate.offline import OfflineTranslator
             translator = OfflineTranslator()
-        recorded = index.get("infill", "spline")
+        recorded = index.get("infill", "diffusion")
         self.context = index.get("context", "")
         self.translator = translator
-        self.infill = infill if infill is not None else (recorded if recorded in ("spline", "diffusion") else "spline")
+        self.infill = infill if infill is not None else (recorded if isinstance(recorded, str) and recorded.startswith(("spline", "diffusion")) else "diffusion")
         self.seed = int(index.get("seed", 0))
         self.directory = d
         self._motions, self._origin, self._edited = {}, {}, {}

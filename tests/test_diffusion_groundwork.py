@@ -78,14 +78,30 @@ def test_random_mask_keeps_edges_and_masks_something():
 
 
 def test_one_training_step_runs():
+    """Both models learn: one step changes their parameters and EMAs, and the losses are finite."""
     cfg = TR.TrainConfig(batch_size=4, warmup_steps=1, total_steps=10, min_margin=2, max_margin=4, edge_context=2)
-    state = TR.init_state(cfg, TINY, jax.random.key(0))
-    step = jax.jit(TR.make_train_step(cfg, TINY))
-    batch = jax.random.normal(jax.random.key(1), (cfg.batch_size, TINY.window, F.FEATURE_DIM))
-    new, metrics = step(state, batch, jax.random.key(2))
-    new, metrics = step(new, batch, jax.random.key(3))  # the first step has learning rate 0 (warm-up)
-    assert np.isfinite(float(metrics["loss"])) and int(new.step) == 2
-    changed = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), state.params, new.params)
-    assert any(jax.tree_util.tree_leaves(changed))
-    ema_changed = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), state.ema_params, new.ema_params)
-    assert any(jax.tree_util.tree_leaves(ema_changed))
+    state = TR.init_state(cfg, TINY, TINY, jax.random.key(0))
+    norm = F.Normalizer(jnp.zeros(F.FEATURE_DIM), jnp.ones(F.FEATURE_DIM))
+    step = jax.jit(TR.make_train_step(cfg, TINY, TINY, norm))
+    m = _walk()[: TINY.window]
+    root, rotations = jnp.stack([m.root] * cfg.batch_size), jnp.stack([m.rotations] * cfg.batch_size)
+    new, metrics = step(state, root, rotations, jax.random.key(2))
+    new, metrics = step(new, root, rotations, jax.random.key(3))  # the first step has learning rate 0 (warm-up)
+    assert np.isfinite(float(metrics["body_loss"])) and np.isfinite(float(metrics["root_loss"])) and int(new.step) == 2
+    for tree in ("params", "ema_params"):
+        changed = jax.tree.map(lambda a, b: bool(jnp.any(a != b)), getattr(state, tree), getattr(new, tree))
+        assert all(any(jax.tree_util.tree_leaves(changed[m])) for m in TR.MODELS)
+
+
+def test_mirror_augmentation_mirrors():
+    m = _walk()[:16]
+    plain = TR.raw_features(m.root, m.rotations, jnp.bool_(False))
+    flipped = TR.raw_features(m.root, m.rotations, jnp.bool_(True))
+    np.testing.assert_allclose(flipped, F.encode(mj.motion.mirror(m)), atol=1e-5)
+    assert not np.allclose(plain, flipped)
+
+
+def test_contacts_see_planted_feet():
+    """A walk plants each foot on some frames and lifts it on others (ankles included)."""
+    c = np.asarray(F.foot_contacts(_walk()))
+    assert ((c > 0).mean(axis=0) > 0.1).all() and ((c == 0).mean(axis=0) > 0.1).all()

@@ -1,6 +1,6 @@
 """`meojax eval`: the quality figures of the engine on an edit benchmark (`meojax.evaluation`).
 
-    meojax eval [--benchmark experiments/benchmark] [--infill spline [diffusion ...]]
+    meojax eval [--benchmark experiments/benchmark] [--infill diffusion spline [diffusion-single ...]]
                 [--json out.json] [--plot out.png] [--limit N]
 
 Prints one table (a column per engine, the sources' own figures and the paper's beside them) and
@@ -19,8 +19,8 @@ def add_eval_parser(subparsers):
     """Add the `eval` subcommand to an `argparse` subparsers object; returns its parser."""
     p = subparsers.add_parser("eval", help="quality figures (fidelity, G-MPJPE, FID_g, foot skate) on an edit benchmark")
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
-    p.add_argument("--infill", nargs="+", default=["spline"], metavar="ENGINE",
-                   help="engines to compare, each an infill name apply() accepts (spline; diffusion once shipped)")
+    p.add_argument("--infill", nargs="+", default=["diffusion", "spline"], metavar="ENGINE",
+                   help="engines to compare, each an infill name apply() accepts (diffusion, diffusion-single, diffusion:STEPS, spline)")
     p.add_argument("--json", help="write every figure and every pair's checks to this JSON file")
     p.add_argument("--plot", help="write a PNG of the figures, with the paper's anchors")
     p.add_argument("--limit", type=int, help="only the first N pairs (by file name)")

@@ -116,6 +116,12 @@ def cmd_bench(args) -> None:
     run_bench(args)
 
 
+def cmd_train(args) -> None:
+    from ..infill.trainer import config_from_args, run
+
+    run(config_from_args(args))
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="meojax", description="Edit character animation with words.")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
@@ -135,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--context", help="what the motion shows, for --say (e.g. \"a person kicks with the right leg\")")
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="the translator for --say")
     p.add_argument("-o", "--output", required=True, help="the edited motion (.bvh or .npz)")
-    p.add_argument("--infill", default="spline", choices=("spline", "diffusion"))
+    p.add_argument("--infill", default="diffusion", help="diffusion (default), diffusion-single, diffusion:STEPS or spline")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--map", help="JSON joint map for BVH inputs")
     p.set_defaults(func=cmd_edit)
@@ -167,11 +173,17 @@ def build_parser() -> argparse.ArgumentParser:
     add_eval_parser(sub)
 
     p = sub.add_parser("bench", help="speed figures as JSON rows")
-    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik)")
+    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, edit, edit_batch, sampler)")
     p.add_argument("--repeats", type=int, default=10)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("-o", "--output", help="also append the JSON rows to this file")
     p.set_defaults(func=cmd_bench)
+
+    from ..infill.trainer import add_arguments
+
+    p = sub.add_parser("train", help="train the infilling models (resumes from the last checkpoint)")
+    add_arguments(p)
+    p.set_defaults(func=cmd_train)
     return ap
 
 

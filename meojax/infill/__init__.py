@@ -1,5 +1,6 @@
 """Infilling: rewrite the transition windows around edited keyframes so the motion passes through
-them (the spline infiller now; a diffusion infiller implements the same `Infiller` protocol)."""
+them. Two `Infiller`s: the diffusion models (`diffusion.DiffusionInfill`, the default; trained by
+`trainer`, shipped in `weights/`) and the spline (`spline.SplineInfill`, also their seed)."""
 
 from .base import InfillProblem as InfillProblem
 from .base import Infiller as Infiller

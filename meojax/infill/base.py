@@ -4,7 +4,7 @@ An edit changes a few keyframes; an infiller rewrites the frames around them (th
 windows, paper section 4.3.3) so that the motion passes through the edited poses plausibly, and
 leaves the rest of the clip alone. `InfillProblem` says which frames are pinned to the edit
 (`known`) and which may change (`free`); `enforce_constraints` makes the promise about every other
-frame exact, so each infiller (spline now, diffusion later) ends with it.
+frame exact, so each infiller (spline, diffusion) ends with it.
 """
 
 from __future__ import annotations

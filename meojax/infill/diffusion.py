@@ -45,7 +45,7 @@ DEFAULT_STEPS = 10
 """DDIM steps by default (chosen by measurement: see the model card)."""
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)  # eq=False: hashed by identity, so jax.jit(infiller) works
 class DiffusionInfill:
     """The `Infiller` with the trained models. `DiffusionInfill.load()` gives the shipped one."""
 

@@ -1,0 +1,230 @@
+"""The training run of the infill models: data windows, the normaliser, the loop, checkpoints.
+
+    meojax train [--steps 12000] [--out cache/infill]      (or python experiments/train_infill.py)
+
+Resumes from `<out>/checkpoint.msgpack` when it exists, so it can run in several parts (stop it
+with Ctrl-C; the last checkpoint is at most `eval_every` steps old; the step count may be raised
+between parts). Every `eval_every` steps it measures the EMA weights on a fixed set of
+validation windows and writes the checkpoint, `history.json` and `loss_curves.png`. When the
+last step is reached (or with `--export-only`) it writes the shipped weights into the package
+(`meojax/infill/weights/`). The same code runs unchanged on a GPU.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import serialization
+from tqdm import tqdm
+
+from ..errors import MeojaxError
+from ..io._atomic import atomic_write_bytes
+from ..io.dataset import MotionDataset
+from . import checkpoint as W
+from .features import FEATURE_FPS, WINDOW, Normalizer
+from .model import ModelConfig, parameter_count
+from .training import TrainConfig, init_state, make_train_step, raw_features
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """A training run (`meojax train`, `experiments/train_infill.py`); paths are relative to the
+    working directory."""
+
+    dataset: Path = Path("cache/bandai.npz")
+    """Built by `experiments/build_dataset.py`."""
+    out: Path = Path("cache/infill")
+    """Checkpoint, history and curves go here."""
+    export_to: Path = W.WEIGHTS_DIR
+    """Where the shipped weights are written at the end."""
+    export_only: bool = False
+    """Write the shipped weights from the last checkpoint and stop."""
+    steps: int = 12_000
+    """Optimiser steps in all (also the learning-rate decay length)."""
+    batch_size: int = 64
+    learning_rate: float = 5e-4
+    body_width: int = 128
+    body_depth: int = 4
+    root_width: int = 128
+    root_depth: int = 2
+    eval_every: int = 250
+    """Validation, checkpoint and curves every this many steps."""
+    validation_windows: int = 512
+    seed: int = 0
+
+
+def _window_starts(ds: MotionDataset, validation: bool) -> np.ndarray:
+    starts = [np.arange(ds.offsets[c], ds.offsets[c + 1] - WINDOW + 1) for c in range(ds.num_clips)
+              if bool(ds.validation[c]) == validation and ds.offsets[c + 1] - ds.offsets[c] >= WINDOW]
+    return np.concatenate(starts)
+
+
+def _gather(ds: MotionDataset, starts: np.ndarray):
+    idx = starts[:, None] + np.arange(WINDOW)
+    return jnp.asarray(ds.root[idx]), jnp.asarray(ds.rotations[idx])
+
+
+def fit_normalizer(ds: MotionDataset, starts: np.ndarray) -> Normalizer:
+    """Statistics over non-overlapping training windows and their mirror images."""
+    encode = jax.jit(jax.vmap(raw_features))
+    chosen = starts[:: WINDOW // 2]
+
+    def batches():
+        for i in range(0, len(chosen), 256):
+            r, q = _gather(ds, chosen[i : i + 256])
+            for flip in (False, True):
+                yield np.asarray(encode(r, q, jnp.full(len(r), flip)))
+
+    return Normalizer.fit(batches())
+
+
+def plot_curves(history: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    steps = [h["step"] for h in history]
+    for ax, model in zip(axes, ("body", "root")):
+        ax.plot(steps, [h[f"train_{model}_loss"] for h in history], label="train (mean since last point)")
+        ax.plot(steps, [h[f"val_{model}_loss"] for h in history], label="validation (EMA weights)")
+        ax.set_yscale("log")
+        ax.set_xlabel("step")
+        ax.set_title(f"{model} model loss")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    tmp = path.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def run(cfg: RunConfig) -> None:
+    ds = MotionDataset.open(cfg.dataset)
+    if abs(ds.fps - FEATURE_FPS) > 1e-6:
+        raise MeojaxError(f"the dataset is at {ds.fps:g} fps; the infiller trains at {FEATURE_FPS:g}")
+    train_cfg = TrainConfig(batch_size=cfg.batch_size, learning_rate=cfg.learning_rate, total_steps=cfg.steps)
+    body = ModelConfig(width=cfg.body_width, depth=cfg.body_depth)
+    root = ModelConfig(width=cfg.root_width, depth=cfg.root_depth)
+    train_starts, val_starts = _window_starts(ds, False), _window_starts(ds, True)
+    ckpt, hist_path = cfg.out / "checkpoint.msgpack", cfg.out / "history.json"
+    if cfg.export_only and not ckpt.exists():
+        raise MeojaxError(f"nothing to export: no checkpoint at {ckpt} (train first, or pass --out)")
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    # what a checkpoint must match to resume (the step count may grow between parts)
+    settings = {"train": {k: v for k, v in dataclasses.asdict(train_cfg).items() if k != "total_steps"}, "body": dataclasses.asdict(body), "root": dataclasses.asdict(root),
+                "seed": cfg.seed, "dataset": str(cfg.dataset.name)}
+
+    state = init_state(train_cfg, body, root, jax.random.key(cfg.seed))
+    if ckpt.exists():
+        saved = serialization.msgpack_restore(ckpt.read_bytes())
+        if saved["settings"] != json.dumps(settings, sort_keys=True):
+            raise MeojaxError(f"{ckpt} was trained with other settings; use another --out or delete it")
+        leaves = [jnp.asarray(saved["state"][str(i)]) for i in range(len(saved["state"]))]
+        state = jax.tree.unflatten(jax.tree.structure(state), leaves)
+        normalizer = Normalizer(jnp.asarray(saved["normalizer"]["mean"]), jnp.asarray(saved["normalizer"]["std"]))
+        history = json.loads(hist_path.read_text()) if hist_path.exists() else []
+        print(f"resumed at step {int(state.step)}")
+    else:
+        t0 = time.perf_counter()
+        normalizer = fit_normalizer(ds, train_starts)
+        history = []
+        print(f"normaliser fitted in {time.perf_counter() - t0:.1f} s")
+
+    def save():
+        blob = serialization.msgpack_serialize({
+            "settings": json.dumps(settings, sort_keys=True),
+            "state": {str(i): np.asarray(a) for i, a in enumerate(jax.tree.leaves(state))},
+            "normalizer": {"mean": np.asarray(normalizer.mean), "std": np.asarray(normalizer.std)},
+        })
+        atomic_write_bytes(ckpt, blob)
+        atomic_write_bytes(hist_path, json.dumps(history, indent=1).encode())
+        if history:
+            plot_curves(history, cfg.out / "loss_curves.png")
+
+    def export():
+        W.save(cfg.export_to, state.ema_params, normalizer, body, root, {
+            "steps": int(state.step), "batch_size": train_cfg.batch_size, "train": dataclasses.asdict(train_cfg),
+            "train_windows": int(len(train_starts)), "validation_windows": cfg.validation_windows,
+            "last": history[-1] if history else None,
+        })
+        if history:
+            plot_curves(history, cfg.export_to / "loss_curves.png")
+        print(f"exported step {int(state.step)} to {cfg.export_to}")
+
+    if cfg.export_only:
+        export()
+        return
+
+    step_fn = make_train_step(train_cfg, body, root, normalizer)
+    train_step = jax.jit(step_fn, donate_argnums=0)
+    eval_fn = jax.jit(step_fn.eval_losses)
+    val_rng = np.random.default_rng(cfg.seed + 1)
+    val_windows = np.sort(val_rng.choice(val_starts, cfg.validation_windows, replace=False))
+    val_key = jax.random.key(cfg.seed + 2)
+
+    def validate():
+        out = {"body_loss": 0.0, "root_loss": 0.0}
+        for i in range(0, len(val_windows), cfg.batch_size):
+            r, q = _gather(ds, val_windows[i : i + cfg.batch_size])
+            l = eval_fn(state.ema_params, r, q, jax.random.fold_in(val_key, i))
+            for k in out:
+                out[k] += float(l[k]) * len(r) / len(val_windows)
+        return out
+
+    print(json.dumps({"body_parameters": parameter_count(state.params["body"]),
+                      "root_parameters": parameter_count(state.params["root"]),
+                      "train_windows": int(len(train_starts)), "validation_windows": int(len(val_starts))}))
+    running: dict[str, list[float]] = {"body_loss": [], "root_loss": []}
+    start = int(state.step)
+    t_start = time.perf_counter()
+    t_before = history[-1]["seconds"] if history else 0.0  # training time of earlier parts
+    bar = tqdm(total=cfg.steps, initial=start, desc="training", unit="step", mininterval=5.0)
+    try:
+        for step in range(start, cfg.steps):
+            rng = np.random.default_rng([cfg.seed, step])
+            r, q = _gather(ds, rng.choice(train_starts, cfg.batch_size))
+            state, metrics = train_step(state, r, q, jax.random.fold_in(jax.random.key(cfg.seed), step))
+            for k in running:
+                running[k].append(metrics[k])
+            bar.update(1)
+            done = step + 1
+            if done % cfg.eval_every == 0 or done == cfg.steps:
+                val = validate()
+                row = {"step": done, "seconds": round(t_before + time.perf_counter() - t_start, 1)}
+                row.update({f"train_{k}": float(np.mean(jax.device_get(v))) for k, v in running.items()})
+                row.update({f"val_{k}": v for k, v in val.items()})
+                history.append(row)
+                running = {k: [] for k in running}
+                bar.set_postfix(body=f"{row['val_body_loss']:.4f}", root=f"{row['val_root_loss']:.4f}")
+                save()
+    except KeyboardInterrupt:
+        save()  # keep the steps since the last checkpoint
+        raise
+    finally:
+        bar.close()
+    export()
+
+
+
+
+def add_arguments(parser) -> None:
+    """One command-line option per `RunConfig` field."""
+    for f in dataclasses.fields(RunConfig):
+        flag = f"--{f.name.replace('_', '-')}"
+        if isinstance(f.default, bool):
+            parser.add_argument(flag, action="store_true")
+        else:
+            parser.add_argument(flag, type=type(f.default) if not isinstance(f.default, Path) else Path, default=f.default)
+
+
+def config_from_args(args) -> RunConfig:
+    return RunConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(RunConfig)})

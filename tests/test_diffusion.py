@@ -1,0 +1,220 @@
+"""The diffusion infiller: its window machinery against the spline seed as an oracle (a sampler
+that changes nothing must give back the seed, at any frame rate), the root-drift law, the
+sampler's promises (known entries exact, seeded, vmap = loop), the shipped weights, the names
+`apply` accepts, checkpoints and a short resumable training run."""
+
+from __future__ import annotations
+
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import meojax as mj
+import meojax.infill.diffusion as D
+from meojax import rotations as rot
+from meojax.errors import MeojaxError
+from meojax.infill import InfillProblem, spline_infill
+from meojax.infill import checkpoint
+from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, SLICES, WINDOW, Normalizer
+from meojax.infill.model import ModelConfig, init_params
+from meojax.infill.sampling import ddim_timesteps, sample_body
+from meojax.kinematics import joint_positions
+from meojax.motion import Motion, resample
+from meojax.skeleton import JOINT_INDEX
+
+from _shared import need_data
+
+TINY = ModelConfig(width=32, depth=1, heads=2, num_steps=50)
+
+
+def _walk(fps: float = 30.0, frames: int = 120) -> Motion:
+    need_data("deepmimic")
+    m = mj.load("deepmimic:walk")
+    m = resample(m, 30.0) if m.fps != 30.0 else m
+    copies, root = [], np.asarray(m.root)
+    for _ in range(frames // m.num_frames + 1):  # walk on: each copy starts where the last ended
+        start = copies[-1][-1] + (root[1] - root[0]) - root[0] if copies else np.zeros(3)
+        copies.append(root + start * [1, 0, 1])
+    m = Motion(jnp.asarray(np.concatenate(copies)[:frames]), jnp.tile(m.rotations, (len(copies), 1, 1))[:frames], 30.0)
+    return resample(m, fps) if fps != 30.0 else m
+
+
+def _problem(m: Motion, keys=(40,), margin=12) -> InfillProblem:
+    """Bend the left elbow 60 degrees at the key frames; free +-margin frames around them."""
+    T = m.num_frames
+    known = np.zeros(T, bool)
+    known[list(keys)] = True
+    free = np.zeros(T, bool)
+    for k in keys:
+        free[max(k - margin, 0): k + margin + 1] = True
+    bend = rot.axis_angle_to_quat(jnp.array([0.0, 0.0, 1.05]))
+    e = JOINT_INDEX["left_elbow"]
+    q = m.rotations.at[jnp.asarray(keys), e].set(rot.quat_multiply(bend, m.rotations[jnp.asarray(keys), e]))
+    return InfillProblem(m, m.replace(rotations=q), jnp.asarray(known), jnp.asarray(free))
+
+
+def _tiny_infiller(**settings) -> D.DiffusionInfill:
+    params = {"body": init_params(TINY, jax.random.key(0)), "root": init_params(TINY, jax.random.key(1))}
+    norm = Normalizer(jnp.zeros(FEATURE_DIM), jnp.ones(FEATURE_DIM))
+    return D.DiffusionInfill(params, norm, TINY, TINY, **settings)
+
+
+# --------------------------------------------------------------------------- windows, oracle
+
+
+@pytest.mark.parametrize("fps", [30.0, 24.0, 60.0])
+@pytest.mark.parametrize("keys", [(40,), (5,), (20, 70, 110)])
+def test_a_sampler_that_changes_nothing_gives_back_the_spline_seed(monkeypatch, fps, keys):
+    """Encoding, windows (one, at the clip's start, several), decoding, drift correction and the
+    resampling round trip add nothing of their own."""
+    monkeypatch.setattr(D, "infill_window", lambda params, body, root, x, kf, key, **kw: x)
+    m = _walk(fps)
+    keys = tuple(min(int(k * fps / 30), m.num_frames - 1) for k in keys)
+    p = _problem(m, keys, margin=int(12 * fps / 30))
+    out = jax.jit(_tiny_infiller())(p, jax.random.key(0))
+    np.testing.assert_allclose(joint_positions(out), joint_positions(spline_infill(p)), atol=2e-5)
+
+
+def test_root_drift_is_spread_over_the_free_run(monkeypatch):
+    """A sampler that makes the pelvis run off (4 cm a frame more on every unknown frame: a metre
+    over the run) still meets the known frames after the run: no jump at the seam."""
+    def runaway(params, body, root, x, known_frames, key, **kw):
+        v = SLICES["root_velocity"]  # the tiny infiller's normaliser is the identity: metres
+        return x.at[:, v].add(jnp.where(known_frames[:, None], 0.0, 0.04))
+
+    monkeypatch.setattr(D, "infill_window", runaway)
+    m = _walk()
+    p = _problem(m, (40,))
+    out = _tiny_infiller()(p, jax.random.key(0))
+    near = slice(20, 61)  # the window and a little around it
+    steps = np.linalg.norm(np.diff(np.asarray(out.root[near]), axis=0), axis=-1)
+    src_steps = np.linalg.norm(np.diff(np.asarray(m.root[near]), axis=0), axis=-1)
+    assert np.abs(np.asarray(out.root) - np.asarray(m.root)).max() > 0.02  # it moved inside the run
+    assert steps.max() < src_steps.max() + 0.07  # ...but the seams are continuous
+
+
+def test_frames_outside_windows_are_bit_identical_and_known_frames_exact():
+    m = _walk()
+    p = _problem(m, (40, 90))
+    out = jax.jit(_tiny_infiller(steps=3))(p, jax.random.key(0))
+    outside = ~np.asarray(p.free | p.known)
+    np.testing.assert_array_equal(np.asarray(out.rotations)[outside], np.asarray(m.rotations)[outside])
+    np.testing.assert_array_equal(np.asarray(out.root)[outside], np.asarray(m.root)[outside])
+    known = np.asarray(p.known)
+    np.testing.assert_array_equal(np.asarray(out.rotations)[known], np.asarray(p.target.rotations)[known])
+    assert np.isfinite(np.asarray(out.rotations)).all()
+
+
+def test_seeded_and_vmap_equals_loop():
+    m = _walk()
+    inf = _tiny_infiller(steps=3, blend=0.0)
+    problems = [_problem(m, (30,)), _problem(m, (80,))]
+    batch = jax.tree.map(lambda *a: jnp.stack(a), *problems)
+    keys = jax.random.split(jax.random.key(3), 2)
+    many = jax.jit(jax.vmap(inf))(batch, keys)
+    for b, p in enumerate(problems):
+        one = jax.jit(inf)(p, keys[b])
+        np.testing.assert_allclose(many.rotations[b], one.rotations, atol=2e-5)
+    again = jax.jit(jax.vmap(inf))(batch, keys)
+    np.testing.assert_array_equal(np.asarray(again.root), np.asarray(many.root))
+    other = jax.jit(jax.vmap(inf))(batch, jax.random.split(jax.random.key(4), 2))
+    assert not np.array_equal(np.asarray(other.rotations), np.asarray(many.rotations))
+
+
+def test_a_clip_shorter_than_a_window():
+    m = _walk(frames=40)
+    assert m.num_frames < WINDOW
+    out = _tiny_infiller(steps=2)(_problem(m, (20,), margin=8), jax.random.key(0))
+    assert out.num_frames == 40 and np.isfinite(np.asarray(out.root)).all()
+
+
+# --------------------------------------------------------------------------- sampler
+
+
+def test_ddim_timesteps():
+    np.testing.assert_array_equal(ddim_timesteps(1000, 1), [999])
+    ts = np.asarray(ddim_timesteps(1000, 10))
+    assert ts[0] == 999 and ts[-1] == 0 and (np.diff(ts) < 0).all()
+    assert len(np.unique(ddim_timesteps(1000, 1000))) == 1000
+    with pytest.raises(ValueError):
+        ddim_timesteps(1000, 0)
+
+
+@pytest.mark.parametrize("steps,eta", [(4, 0.0), (50, 1.0)])
+def test_sample_body_keeps_known_entries(steps, eta):
+    params = init_params(TINY, jax.random.key(0))
+    known = jax.random.normal(jax.random.key(1), (WINDOW, FEATURE_DIM))
+    mask = jnp.zeros((WINDOW, FEATURE_DIM), bool).at[:10].set(True).at[:, jnp.asarray(ROOT_FEATURES)].set(True)
+    out = jax.jit(lambda k: sample_body(params, TINY, known, mask, known, k, steps=steps, eta=eta))(jax.random.key(2))
+    np.testing.assert_array_equal(np.asarray(out)[np.asarray(mask)], np.asarray(known)[np.asarray(mask)])
+    assert np.isfinite(np.asarray(out)).all() and not np.allclose(np.asarray(out)[~np.asarray(mask)], np.asarray(known)[~np.asarray(mask)])
+
+
+# --------------------------------------------------------------------------- names, weights, training
+
+
+def test_infill_names():
+    inf = D.from_name("diffusion")
+    assert inf.two_stage and inf.steps == D.DEFAULT_STEPS and inf.eta == 0.0
+    assert not D.from_name("diffusion-single").two_stage
+    paper = D.from_name("diffusion:1000")
+    assert paper.steps == 1000 and paper.eta == 1.0
+    for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion"):
+        with pytest.raises(MeojaxError):
+            D.from_name(bad)
+
+
+def test_shipped_weights_are_small_and_documented():
+    files = list(checkpoint.WEIGHTS_DIR.iterdir())
+    assert sum(f.stat().st_size for f in files) <= 25 * 2**20
+    assert (checkpoint.WEIGHTS_DIR / "MODEL_CARD.md").exists()
+    w = checkpoint.load()
+    assert w.meta["steps"] > 0 and np.isfinite(np.asarray(w.normalizer.std)).all()
+
+
+def test_default_apply_uses_the_shipped_model():
+    m = _walk()
+    prog = "let k = when left_wrist highest\nrotate left_elbow flex a_lot at k\n"
+    d = mj.apply(prog, m, seed=0)
+    s = mj.apply(prog, m, infill="spline")
+    assert d.keyframes == s.keyframes
+    k = d.keyframes[0]
+    np.testing.assert_allclose(d.motion.rotations[k], s.motion.rotations[k], atol=1e-6)  # same keyframe
+    assert not np.allclose(np.asarray(d.motion.rotations), np.asarray(s.motion.rotations))  # other infill
+    again = mj.apply(prog, m, seed=0)
+    np.testing.assert_array_equal(np.asarray(again.motion.rotations), np.asarray(d.motion.rotations))
+
+
+def test_missing_weights_say_what_to_do(tmp_path):
+    with pytest.raises(MeojaxError, match="train_infill"):
+        checkpoint.load(tmp_path)
+
+
+def test_training_runs_resumes_and_exports(tmp_path):
+    from meojax.infill.trainer import RunConfig, run
+    from meojax.io.dataset import MotionDataset
+
+    m = _walk(frames=200)
+    n = m.num_frames
+    ds = MotionDataset(np.concatenate([np.asarray(m.root)] * 3), np.concatenate([np.asarray(m.rotations)] * 3),
+                       np.arange(4) * n, ("a", "b", "c"), ("", "", ""), np.array([False, False, True]), 30.0)
+    ds.save(tmp_path / "ds.npz")
+    cfg = RunConfig(dataset=tmp_path / "ds.npz", out=tmp_path / "run", export_to=tmp_path / "weights", steps=4,
+                    batch_size=4, body_width=32, body_depth=1, root_width=32, root_depth=1, eval_every=2,
+                    validation_windows=8)
+    run(cfg)
+    history = json.loads((tmp_path / "run" / "history.json").read_text())
+    assert [h["step"] for h in history] == [2, 4]
+    assert (tmp_path / "run" / "loss_curves.png").stat().st_size > 0
+    run(RunConfig(**{**cfg.__dict__, "steps": 6}))  # resumes at step 4
+    history = json.loads((tmp_path / "run" / "history.json").read_text())
+    assert [h["step"] for h in history] == [2, 4, 6]
+    inf = D.DiffusionInfill.load(tmp_path / "weights", steps=2)
+    assert inf.body.width == 32
+    out = inf(_problem(_walk(), (40,)), jax.random.key(0))
+    assert np.isfinite(np.asarray(out.root)).all()
+    with pytest.raises(MeojaxError, match="other settings"):
+        run(RunConfig(**{**cfg.__dict__, "body_width": 64, "steps": 8}))
