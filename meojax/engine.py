@@ -39,6 +39,7 @@ from .infill import InfillProblem, Infiller, SplineInfill, window_margin
 from .infill.diffusion import from_name
 from .kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
 from .language import Program, parse
+from . import rotations as rot
 from .motion import Motion, body_axes_from_positions
 from .skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, SMPL22
 
@@ -54,6 +55,8 @@ IMPORTANT_CLEARANCE = 4
 """Important frames this close to an edited frame are not kept (the edit decides them)."""
 GOAL_SWEEPS = 3
 """Passes over the statements with world goals when a program has several (see `apply_batch`)."""
+FOOT_EASE_SECONDS = 0.15
+"""A foot kept planted is eased onto and off the plant over this long (see `_ease`)."""
 PLACE_MARGIN_M = 0.02
 """Placements aim this far past the clearance, so that "at least the clearance" holds."""
 
@@ -373,18 +376,31 @@ def _clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: n
         planted[b, :T] = (lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN) & (speed < 0.5) & free[b, :T, None]
         planted[b, :T] &= ~np.array(edited_legs)[None, :]
         ankles[b, :T] = P[:, [J["left_ankle"], J["right_ankle"]]]
-    args = (motion.rotations, motion.root, jnp.asarray(ankles), jnp.asarray(planted), jnp.asarray(free))
+    weight = _ease(planted, max(int(round(FOOT_EASE_SECONDS * source.fps)), 1)) * free[..., None]
+    args = (motion.rotations, motion.root, jnp.asarray(ankles), jnp.asarray(weight, np.float32), jnp.asarray(free))
     if sharding is not None:
         args = jax.device_put(args, sharding)
     q, root = _feet_kernel(*args)
     return motion.replace(rotations=q, root=root)
 
 
+def _ease(planted: np.ndarray, frames: int) -> np.ndarray:
+    """(B, n, 2) weights: 1 on planted frames, falling linearly to 0 over `frames` frames on
+    either side, so a foot the infill moved is eased onto and off its plant instead of popping."""
+    w = planted.astype(np.float32)
+    for r in range(1, frames + 1):
+        ramp = 1.0 - r / (frames + 1)
+        w[:, r:] = np.maximum(w[:, r:], planted[:, :-r] * ramp)
+        w[:, :-r] = np.maximum(w[:, :-r], planted[:, r:] * ramp)
+    return w
+
+
 @jax.jit
-def _feet_kernel(q, root, ankles, planted, free):
-    def one(qq, rr, ank, plant, is_free):
+def _feet_kernel(q, root, ankles, weight, free):
+    def one(qq, rr, ank, w, is_free):
         for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-            qq = jnp.where(plant[k], two_bone_ik(SMPL22, qq, rr, chain, ank[k]), qq)
+            eased = rot.quat_slerp(qq, two_bone_ik(SMPL22, qq, rr, chain, ank[k]), w[k])
+            qq = jnp.where(w[k] > 0, eased, qq)  # frames left alone stay bit-identical
         _, P = forward_kinematics(SMPL22, qq, rr)
         for k, (a, f) in enumerate(((J["left_ankle"], J["left_foot"]), (J["right_ankle"], J["right_foot"]))):
             deficit = FOOT_CONTACT_HEIGHT - jnp.minimum(P[a, 1], P[f, 1])
@@ -392,4 +408,4 @@ def _feet_kernel(q, root, ankles, planted, free):
             qq = jnp.where(is_free & (deficit > 0.01), lifted, qq)
         return qq
 
-    return jax.vmap(jax.vmap(one))(q, root, ankles, planted, free), root
+    return jax.vmap(jax.vmap(one))(q, root, ankles, weight, free), root

@@ -5,17 +5,20 @@ see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
 
 1. the spline infill (`spline`) fills the free frames first: it is the seed that sampling is
    blended toward (paper 4.3.5), and the fallback wherever no window reaches;
-2. a clip at another frame rate is resampled to `FEATURE_FPS` (a frame there is free when either
-   neighbouring source frame is);
+2. a clip at another frame rate is resampled to `FEATURE_FPS` (a frame there is free when both
+   neighbouring source frames are and neither is known: the change tapers to zero at the edges);
 3. windows are placed one after another, each `context` frames before the first free frame not
    yet infilled: the window is encoded relative to its first frame, its known frames (the edit's
    keyframes, the untouched source, and frames infilled by earlier windows) given, the rest
    sampled (`sampling.infill_window`); the free frames up to `end_margin` before its end are
    kept (the rest wait for the next window, which sees these as context). It is a
    `lax.while_loop`, so a clip costs as many windows as its edits need;
-4. decoding integrates the root's planar velocity from the window's first frame; the drift this
-   leaves at the known frames after a run of free frames is spread back over the run (a Hermite
-   displacement, `spline.hermite_displacement`), so the root meets the known frames exactly;
+4. the decoded window is warped through its known frames: whatever it misses there is spread
+   over the free runs as a smooth displacement (`spline.spline_infill` with the decoded window
+   as the source). Decoding integrates the root's planar velocity from the window's first frame,
+   so after a free run the root has drifted from the known frames; and where a clip is unlike
+   the training data (a pelvis far higher or lower than Bandai's), the sample may not meet its
+   context. The warp makes every seam continuous; for a sample that meets it, it changes nothing;
 5. what sampling changed is resampled back onto the seed, and `enforce_constraints` copies the known and untouched frames
    exactly.
 
@@ -39,7 +42,7 @@ from .base import InfillProblem, check_problem, enforce_constraints
 from .features import FEATURE_FPS, WINDOW, Normalizer, decode, encode, start_of
 from .model import ModelConfig
 from .sampling import infill_window
-from .spline import hermite_displacement, spline_infill
+from .spline import spline_infill
 
 DEFAULT_STEPS = 10
 """DDIM steps by default (chosen by measurement: see the model card)."""
@@ -86,7 +89,12 @@ class DiffusionInfill:
             src_t = jnp.arange(n) * (fps / FEATURE_FPS)
             lo = jnp.clip(jnp.floor(src_t).astype(jnp.int32), 0, free.shape[0] - 1)
             hi = jnp.clip(lo + 1, 0, free.shape[0] - 1)
-            free30 = free[lo] | free[hi]
+            # a known frame between two frames here pins both (the seed passes through it there)
+            u = jnp.arange(free.shape[0]) * (FEATURE_FPS / fps)
+            pinned = jnp.zeros(n, bool)
+            for idx in (jnp.floor(u), jnp.ceil(u)):
+                pinned = pinned.at[jnp.clip(idx.astype(jnp.int32), 0, n - 1)].max(problem.known)
+            free30 = free[lo] & free[hi] & ~pinned
         else:
             motion, free30 = seed, free
         out = self._infill_30(motion, free30, key)
@@ -140,9 +148,8 @@ class DiffusionInfill:
         x = infill_window(self.params, self.body, self.root, x, known_frames, key,
                           steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage)
         out = decode(self.normalizer.denormalize(x), *start_of(win))
-        # the integrated root drifts from the known frames after a free run: spread it back
-        drift = hermite_displacement(jnp.where(known_frames[:, None], win.root - out.root, 0.0), known_frames, known_frames)
-        return out.replace(root=out.root + drift)
+        # warp the decoded window through its known frames (step 4 of the module docstring)
+        return spline_infill(InfillProblem(out, win, known_frames, ~known_frames))
 
 
 jax.tree_util.register_dataclass(

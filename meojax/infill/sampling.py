@@ -17,6 +17,8 @@ sampler (the same posterior, for a fixed-small variance).
 Spline-seeded blending (paper 4.3.5): after each step the unknown entries are pulled toward the
 seed (the spline infill) noised to the new level, x_prev <- (1 - w) x_prev + w q(seed, t_prev),
 with w = blend * t / (num_steps - 1) falling to zero; the prototype's weight (0.1 t / 999).
+
+Both stages end by warping the model's prediction through the known frames (`warp_to_known`).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import jax.numpy as jnp
 
 from .features import ROOT_FEATURES
 from .model import Denoiser, ModelConfig, cosine_schedule, impute
+from .spline import hermite_displacement
 from .training import root_prediction
 
 
@@ -39,9 +42,20 @@ def ddim_timesteps(num_steps: int, steps: int) -> jax.Array:
 def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array) -> jax.Array:
     """Stage 1: `known` (T, D) with its root channels filled in on the unknown frames by the root
     model's one regression pass; known frames, and every body channel, are kept."""
-    pred = root_prediction(params, Denoiser(config), known, known_frames)
+    pred = warp_to_known(root_prediction(params, Denoiser(config), known, known_frames), known, known_frames)
     fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
     return jnp.where(fill, pred, known)
+
+
+def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) -> jax.Array:
+    """A model's prediction (T, D) for every frame, displaced so that it passes through `known` on
+    `known_frames` (T,): the misses there are spread over the frames between by the spline's cubic
+    Hermite (`spline.hermite_displacement`). The prediction's own known frames say how far it is
+    from its context: where a window is unlike anything in the training data (a pelvis far lower
+    than any in Bandai), the model's free frames drift toward its mean; this keeps the shape it
+    predicts but meets the context."""
+    miss = jnp.where(known_frames[:, None], known - pred, 0.0)
+    return pred + hermite_displacement(miss, known_frames, known_frames)
 
 
 def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, seed: jax.Array, key: jax.Array,
@@ -55,11 +69,13 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
     k_init, k_steps = jax.random.split(key)
     mask = mask.astype(bool)
 
-    def step(x, inputs):
+    def step(carry, inputs):
+        x, _ = carry
         t, tp, k = inputs
         k_z, k_seed = jax.random.split(k)
         x_in, cond = impute(x, known, mask)
-        x0 = jnp.where(mask, known, model.apply({"params": params}, x_in, t, cond, mask))
+        raw = model.apply({"params": params}, x_in, t, cond, mask)
+        x0 = jnp.where(mask, known, raw)
         a_t = alphas[t]
         a_p = jnp.where(tp >= 0, alphas[jnp.maximum(tp, 0)], 1.0)
         eps = (x - jnp.sqrt(a_t) * x0) / jnp.sqrt(1.0 - a_t)
@@ -68,11 +84,12 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
         x_p = x_p + sigma * jax.random.normal(k_z, x.shape)
         seed_t = jnp.sqrt(a_p) * seed + jnp.sqrt(1.0 - a_p) * jax.random.normal(k_seed, x.shape)
         w = blend * t.astype(x.dtype) / (config.num_steps - 1)
-        return jnp.where(mask, x_p, (1.0 - w) * x_p + w * seed_t), None
+        return (jnp.where(mask, x_p, (1.0 - w) * x_p + w * seed_t), raw), None
 
     x_T = jax.random.normal(k_init, known.shape)
-    x, _ = jax.lax.scan(step, x_T, (ts, t_prev, jax.random.split(k_steps, steps)))
-    return jnp.where(mask, known, x)
+    (x, raw), _ = jax.lax.scan(step, (x_T, x_T), (ts, t_prev, jax.random.split(k_steps, steps)))
+    # the last step's x is its prediction on the unknown entries; warp it through the known frames
+    return jnp.where(mask, known, warp_to_known(raw, known, mask.all(axis=-1)))
 
 
 def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
