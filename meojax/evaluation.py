@@ -115,8 +115,10 @@ def read_header(text: str) -> dict[str, str]:
     return header
 
 
-def load_benchmark(folder: str | Path, *, dataset: str | Path = DEFAULT_DATASET, limit: int | None = None) -> list[BenchmarkItem]:
-    """Every `.meo` file of `folder` (sorted by name; the first `limit` of them) with its source motion.
+def load_benchmark(folder: str | Path, *, dataset: str | Path = DEFAULT_DATASET, limit: int | None = None,
+                   pattern: str = "*.meo") -> list[BenchmarkItem]:
+    """Every `.meo` file of `folder` matching `pattern` (sorted by name; the first `limit` of them)
+    with its source motion.
 
     A `bandai:<clip name>` source (with or without `.bvh`) is read from the dataset cache
     `dataset`, opened once and only if some pair needs it; `deepmimic:NAME` and paths go through
@@ -126,9 +128,9 @@ def load_benchmark(folder: str | Path, *, dataset: str | Path = DEFAULT_DATASET,
     from .io import load
 
     folder = Path(folder)
-    files = sorted(folder.glob("*.meo"))
+    files = sorted(f for f in folder.glob(pattern) if f.suffix == ".meo")
     if not files:
-        raise MeojaxError(f"{folder}: no .meo files here (a benchmark is a folder of programs with a `# source:` header)")
+        raise MeojaxError(f"{folder}: no .meo files matching {pattern!r} here (a benchmark is a folder of programs with a `# source:` header)")
     if limit is not None:
         files = files[: max(int(limit), 0)]
     bandai = _BandaiClips(Path(dataset))

@@ -1,7 +1,7 @@
 """`meojax eval`: the quality figures of the engine on an edit benchmark (`meojax.evaluation`).
 
     meojax eval [--benchmark experiments/benchmark] [--infill diffusion spline [diffusion-single ...]]
-                [--json out.json] [--plot out.png] [--limit N]
+                [--json out.json] [--plot out.png] [--limit N] [--pattern 'bd_*']
 
 Prints one table (a column per engine, the sources' own figures and the paper's beside them) and
 a line per pair on stderr as it runs.
@@ -24,6 +24,7 @@ def add_eval_parser(subparsers):
     p.add_argument("--json", help="write every figure and every pair's checks to this JSON file")
     p.add_argument("--plot", help="write a PNG of the figures, with the paper's anchors")
     p.add_argument("--limit", type=int, help="only the first N pairs (by file name)")
+    p.add_argument("--pattern", default="*.meo", help="only the pairs whose file name matches (e.g. 'bd_*': the Bandai validation clips)")
     p.add_argument("--dataset", default=str(DEFAULT_DATASET), help="the dataset cache (bandai: sources, reference set)")
     p.add_argument("--reference-clips", type=int, default=REFERENCE_CLIPS, help="real training clips in the FID_g reference set")
     p.add_argument("--seed", type=int, default=0)
@@ -36,7 +37,7 @@ def cmd_eval(args) -> None:
     from ..evaluation import evaluate, load_benchmark, reference_features
 
     t0 = time.perf_counter()
-    items = load_benchmark(args.benchmark, dataset=args.dataset, limit=args.limit)
+    items = load_benchmark(args.benchmark, dataset=args.dataset, limit=args.limit, pattern=args.pattern)
     reference = reference_features(args.dataset, clips=args.reference_clips)
 
     def progress(pair):

@@ -48,13 +48,32 @@ def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax
 
 
 def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) -> jax.Array:
-    """A model's prediction (T, D) for every frame, displaced so that it passes through `known` on
-    `known_frames` (T,): the misses there are spread over the frames between by the spline's cubic
-    Hermite (`spline.hermite_displacement`). The prediction's own known frames say how far it is
-    from its context: where a window is unlike anything in the training data (a pelvis far lower
-    than any in Bandai), the model's free frames drift toward its mean; this keeps the shape it
-    predicts but meets the context."""
-    miss = jnp.where(known_frames[:, None], known - pred, 0.0)
+    """A model's prediction (T, D), displaced so that its free frames run into the known frames
+    (`known` on `known_frames` (T,)) without a step or a kink.
+
+    At each known frame next to a free one, the free frames imply a value: the linear
+    extrapolation of the two nearest free frames on each side (the nearest one if it is alone),
+    averaged over the sides. The miss, known minus implied, is spread over the free runs by the
+    spline's cubic Hermite (`spline.hermite_displacement`). A prediction that meets its context
+    misses by little and barely moves; one that does not (a model that drifts toward its
+    training mean where a window is unlike its data, or that approaches a keyframe off course)
+    keeps the shape it predicts and meets the context in value and slope.
+    """
+    free = ~known_frames
+    T = pred.shape[0]
+    t = jnp.arange(T)
+
+    def implied(step):  # from the frames before (step = 1) or after (step = -1)
+        n1, n2 = t - step, t - 2 * step
+        ok1 = (n1 >= 0) & (n1 < T) & free[jnp.clip(n1, 0, T - 1)]
+        ok2 = ok1 & (n2 >= 0) & (n2 < T) & free[jnp.clip(n2, 0, T - 1)]
+        p1, p2 = pred[jnp.clip(n1, 0, T - 1)], pred[jnp.clip(n2, 0, T - 1)]
+        return jnp.where(ok2[:, None], 2 * p1 - p2, p1), ok1.astype(pred.dtype)
+
+    (before, w_b), (after, w_a) = implied(1), implied(-1)
+    sides = w_b + w_a
+    value = (before * w_b[:, None] + after * w_a[:, None]) / jnp.maximum(sides, 1.0)[:, None]
+    miss = jnp.where((known_frames & (sides > 0))[:, None], known - value, 0.0)
     return pred + hermite_displacement(miss, known_frames, known_frames)
 
 
@@ -69,13 +88,11 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
     k_init, k_steps = jax.random.split(key)
     mask = mask.astype(bool)
 
-    def step(carry, inputs):
-        x, _ = carry
+    def step(x, inputs):
         t, tp, k = inputs
         k_z, k_seed = jax.random.split(k)
         x_in, cond = impute(x, known, mask)
-        raw = model.apply({"params": params}, x_in, t, cond, mask)
-        x0 = jnp.where(mask, known, raw)
+        x0 = jnp.where(mask, known, model.apply({"params": params}, x_in, t, cond, mask))
         a_t = alphas[t]
         a_p = jnp.where(tp >= 0, alphas[jnp.maximum(tp, 0)], 1.0)
         eps = (x - jnp.sqrt(a_t) * x0) / jnp.sqrt(1.0 - a_t)
@@ -84,12 +101,11 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
         x_p = x_p + sigma * jax.random.normal(k_z, x.shape)
         seed_t = jnp.sqrt(a_p) * seed + jnp.sqrt(1.0 - a_p) * jax.random.normal(k_seed, x.shape)
         w = blend * t.astype(x.dtype) / (config.num_steps - 1)
-        return (jnp.where(mask, x_p, (1.0 - w) * x_p + w * seed_t), raw), None
+        return jnp.where(mask, x_p, (1.0 - w) * x_p + w * seed_t), None
 
     x_T = jax.random.normal(k_init, known.shape)
-    (x, raw), _ = jax.lax.scan(step, (x_T, x_T), (ts, t_prev, jax.random.split(k_steps, steps)))
-    # the last step's x is its prediction on the unknown entries; warp it through the known frames
-    return jnp.where(mask, known, warp_to_known(raw, known, mask.all(axis=-1)))
+    x, _ = jax.lax.scan(step, x_T, (ts, t_prev, jax.random.split(k_steps, steps)))
+    return jnp.where(mask, known, warp_to_known(x, known, mask.all(axis=-1)))
 
 
 def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
