@@ -20,7 +20,7 @@ from meojax.infill import InfillProblem, spline_infill
 from meojax.infill import checkpoint
 from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, SLICES, WINDOW, Normalizer
 from meojax.infill.model import ModelConfig, init_params
-from meojax.infill.sampling import ddim_timesteps, sample_body
+from meojax.infill.sampling import ddim_timesteps, sample_body, warp_to_known
 from meojax.kinematics import joint_positions
 from meojax.motion import Motion, resample
 from meojax.skeleton import JOINT_INDEX
@@ -143,6 +143,32 @@ def test_ddim_timesteps():
         ddim_timesteps(1000, 0)
 
 
+def _smooth_window():
+    t = jnp.arange(WINDOW, dtype=jnp.float32)[:, None]
+    return jnp.sin(t / 9.0 + jnp.arange(5.0)) + 0.002 * t**2 / WINDOW
+
+
+
+_KF = jnp.ones(WINDOW, bool).at[20:45].set(False).at[32].set(True)
+
+
+def test_warp_leaves_a_prediction_that_meets_its_context_alone():
+    truth = _smooth_window()
+    out = warp_to_known(truth, truth, _KF)
+    assert float(jnp.abs(out - truth).max()) < 2e-3  # second-order exact: only the third derivative shows
+
+
+def test_warp_removes_steps_and_kinks_at_the_seams():
+    truth = _smooth_window()
+    off = truth + jnp.where(_KF[:, None], 0.0, 0.5) + jnp.where(_KF[:, None], 0.0, 0.02 * jnp.arange(WINDOW)[:, None])
+    out = np.asarray(jnp.where(_KF[:, None], truth, warp_to_known(off, truth, _KF)))
+    steps, true_steps = np.abs(np.diff(out, axis=0)), np.abs(np.diff(np.asarray(truth), axis=0))
+    assert np.abs(np.asarray(off) - np.asarray(truth)).max() > 0.5
+    # without the warp the seams step by 0.5 to 1.0; with it, a step is at most the slope that
+    # spreading a miss of 1.0 over the 12 frames of a half-run takes
+    assert (steps - true_steps).max() < 0.1
+
+
 @pytest.mark.parametrize("steps,eta", [(4, 0.0), (50, 1.0)])
 def test_sample_body_keeps_known_entries(steps, eta):
     params = init_params(TINY, jax.random.key(0))
@@ -177,7 +203,7 @@ def test_shipped_weights_are_small_and_documented():
 
 def test_default_apply_uses_the_shipped_model():
     m = _walk()
-    prog = "let k = when left_wrist highest\nrotate left_elbow flex a_lot at k\n"
+    prog = "load motion_0\nlet k = when left_wrist highest\nrotate left_elbow flex a_lot at k\nsave motion_1\n"
     d = mj.apply(prog, m, seed=0)
     s = mj.apply(prog, m, infill="spline")
     assert d.keyframes == s.keyframes

@@ -51,29 +51,34 @@ def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) ->
     """A model's prediction (T, D), displaced so that its free frames run into the known frames
     (`known` on `known_frames` (T,)) without a step or a kink.
 
-    At each known frame next to a free one, the free frames imply a value: the linear
-    extrapolation of the two nearest free frames on each side (the nearest one if it is alone),
-    averaged over the sides. The miss, known minus implied, is spread over the free runs by the
-    spline's cubic Hermite (`spline.hermite_displacement`). A prediction that meets its context
-    misses by little and barely moves; one that does not (a model that drifts toward its
-    training mean where a window is unlike its data, or that approaches a keyframe off course)
-    keeps the shape it predicts and meets the context in value and slope.
+    At each known frame next to a free one, the window (the prediction on the free frames, the
+    known values elsewhere) implies a value: for a keyframe between free frames, the cubic
+    interpolation (-x[-2] + 4 x[-1] + 4 x[1] - x[2]) / 6 of its neighbours; at the edge of a known
+    run, the free neighbour continued with the slope averaged over both sides,
+    x[-1] + ((x[-1] - x[-2]) + (x[1] - x[0])) / 2 (and its mirror image). Both are exact to second
+    order for a smooth motion, so a prediction that meets its context barely moves. The miss,
+    known minus implied, is spread over the free runs by the spline's cubic Hermite
+    (`spline.hermite_displacement`). A prediction that does not meet its context (a model that
+    drifts toward its training mean where a window is unlike its data, or approaches a keyframe
+    off course) keeps the shape it predicts and meets the context in value and slope.
     """
-    free = ~known_frames
     T = pred.shape[0]
     t = jnp.arange(T)
+    cur = jnp.where(known_frames[:, None], known, pred)
 
-    def implied(step):  # from the frames before (step = 1) or after (step = -1)
-        n1, n2 = t - step, t - 2 * step
-        ok1 = (n1 >= 0) & (n1 < T) & free[jnp.clip(n1, 0, T - 1)]
-        ok2 = ok1 & (n2 >= 0) & (n2 < T) & free[jnp.clip(n2, 0, T - 1)]
-        p1, p2 = pred[jnp.clip(n1, 0, T - 1)], pred[jnp.clip(n2, 0, T - 1)]
-        return jnp.where(ok2[:, None], 2 * p1 - p2, p1), ok1.astype(pred.dtype)
+    def x(d):
+        return cur[jnp.clip(t + d, 0, T - 1)]
 
-    (before, w_b), (after, w_a) = implied(1), implied(-1)
-    sides = w_b + w_a
-    value = (before * w_b[:, None] + after * w_a[:, None]) / jnp.maximum(sides, 1.0)[:, None]
-    miss = jnp.where((known_frames & (sides > 0))[:, None], known - value, 0.0)
+    def free(d):
+        i = t + d
+        return (i >= 0) & (i < T) & ~known_frames[jnp.clip(i, 0, T - 1)]
+
+    before, after = free(-1), free(1)
+    between = (-x(-2) + 4 * x(-1) + 4 * x(1) - x(2)) / 6
+    from_before = x(-1) + ((x(-1) - x(-2)) + (x(1) - x(0))) / 2
+    from_after = x(1) - ((x(2) - x(1)) + (x(0) - x(-1))) / 2
+    value = jnp.where((before & after)[:, None], between, jnp.where(before[:, None], from_before, from_after))
+    miss = jnp.where((known_frames & (before | after))[:, None], known - value, 0.0)
     return pred + hermite_displacement(miss, known_frames, known_frames)
 
 
