@@ -220,6 +220,15 @@ def test_a_missing_cache_says_how_to_build_it(tmp_path):
         reference_features(tmp_path / "missing.npz")
 
 
+def test_a_pattern_picks_pairs(tmp_path):
+    need_data("deepmimic")
+    for name in ("dm_a", "dm_b", "xx_c"):
+        (tmp_path / f"{name}.meo").write_text("# source: deepmimic:walk\nload motion_0\npause at middle for 5 frames\nsave motion_1\n")
+    assert [i.name for i in load_benchmark(tmp_path, pattern="dm_*")] == ["dm_a", "dm_b"]
+    with pytest.raises(MeojaxError, match="matching"):
+        load_benchmark(tmp_path, pattern="zz_*")
+
+
 def test_a_pair_without_a_source_is_refused(tmp_path):
     (tmp_path / "p.meo").write_text("load motion_0\npause at middle for 5 frames\nsave motion_1\n")
     with pytest.raises(MeojaxError, match="source"):

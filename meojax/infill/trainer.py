@@ -132,6 +132,8 @@ def run(cfg: RunConfig) -> None:
         state = jax.tree.unflatten(jax.tree.structure(state), leaves)
         normalizer = Normalizer(jnp.asarray(saved["normalizer"]["mean"]), jnp.asarray(saved["normalizer"]["std"]))
         history = json.loads(hist_path.read_text()) if hist_path.exists() else []
+        if cfg.export_only:  # report the schedule the run had, not this command's default
+            train_cfg = dataclasses.replace(train_cfg, total_steps=int(saved.get("planned_steps", cfg.steps)))
         print(f"resumed at step {int(state.step)}")
     else:
         t0 = time.perf_counter()
@@ -142,6 +144,7 @@ def run(cfg: RunConfig) -> None:
     def save():
         blob = serialization.msgpack_serialize({
             "settings": json.dumps(settings, sort_keys=True),
+            "planned_steps": train_cfg.total_steps,
             "state": {str(i): np.asarray(a) for i, a in enumerate(jax.tree.leaves(state))},
             "normalizer": {"mean": np.asarray(normalizer.mean), "std": np.asarray(normalizer.std)},
         })
