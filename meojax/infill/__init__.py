@@ -9,3 +9,4 @@ from .base import transition_windows as transition_windows
 from .base import window_margin as window_margin
 from .spline import SplineInfill as SplineInfill
 from .spline import spline_infill as spline_infill
+from .diffusion import DiffusionInfill as DiffusionInfill
