@@ -102,7 +102,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
 
     sharding: a `jax.sharding.Sharding` for arrays whose leading axis is the batch (for instance
     `NamedSharding(Mesh(jax.devices(), ("batch",)), PartitionSpec("batch"))`); the batch is then
-    split across devices. preserve: one tuple of frames per motion.
+    split across devices. preserve: one tuple of frames per motion. Every motion's infill gets the
+    same key (from `seed` or `key`), so a motion's result does not depend on its batch.
     """
     if isinstance(program, str):
         program = parse(program, session_names=session_names)
@@ -161,7 +162,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
                     rotations=jnp.stack([_pad(m.rotations, n) for m in motions]), fps=fps)
     problem = InfillProblem(source, Motion(root, q, fps), jnp.asarray(keep), jnp.asarray(free))
     rng = key if key is not None else jax.random.PRNGKey(seed)
-    keys = jax.random.split(rng, B)
+    # every motion gets the same key: a motion's result does not depend on the batch it is in
+    keys = jnp.broadcast_to(rng, (B,) + rng.shape)
     if sharding is not None:
         problem, keys = jax.device_put((problem, keys), sharding)
     out = _run_infill(infiller, problem, keys)

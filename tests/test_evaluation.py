@@ -268,4 +268,5 @@ def test_the_eval_parser():
     args = ap.parse_args(["eval", "--infill", "spline", "diffusion", "--limit", "5", "--json", "o.json", "--plot", "o.png"])
     assert args.func is cmd_eval and args.infill == ["spline", "diffusion"] and args.limit == 5
     assert args.benchmark == "experiments/benchmark" and args.json == "o.json" and args.plot == "o.png"
-    assert ap.parse_args(["eval"]).infill == ["spline"]
+    assert ap.parse_args(["eval"]).infill == ["diffusion", "spline"]
+    assert ap.parse_args(["eval", "--pattern", "bd_*"]).pattern == "bd_*"
