@@ -12,6 +12,7 @@ import json
 from functools import lru_cache
 from pathlib import Path
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from flax import serialization
@@ -40,18 +41,12 @@ def save(directory: Path, params: dict, normalizer: Normalizer, body: ModelConfi
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
     blob = serialization.msgpack_serialize({
-        "params": serialization.to_state_dict({k: jax_to_np(v) for k, v in params.items()}),
-        "normalizer": {"mean": np.asarray(normalizer.mean, np.float32), "std": np.asarray(normalizer.std, np.float32)},
+        "params": serialization.to_state_dict(jax.tree.map(lambda a: np.asarray(a, np.float32), params)),
+        "normalizer": normalizer.to_dict(),
     })
     card = {"format_version": FORMAT_VERSION, "body": dataclasses.asdict(body), "root": dataclasses.asdict(root), **meta}
     atomic_write_bytes(directory / "infill.msgpack", blob)
     atomic_write_bytes(directory / "infill.json", json.dumps(card, indent=1).encode())
-
-
-def jax_to_np(tree):
-    import jax
-
-    return jax.tree.map(lambda a: np.asarray(a, np.float32), tree)
 
 
 @lru_cache(maxsize=4)
@@ -66,10 +61,8 @@ def load(directory: Path = WEIGHTS_DIR) -> InfillWeights:
         raise MeojaxError(f"{meta_path} has format version {meta.get('format_version')}, expected {FORMAT_VERSION}")
     body, root = ModelConfig(**meta.pop("body")), ModelConfig(**meta.pop("root"))
     saved = serialization.msgpack_restore(blob_path.read_bytes())
-    import jax
-
     template = {"body": init_params(body, jax.random.key(0)), "root": init_params(root, jax.random.key(0))}
     params = serialization.from_state_dict(template, saved["params"])
     params = jax.tree.map(jnp.asarray, params)
-    normalizer = Normalizer(jnp.asarray(saved["normalizer"]["mean"]), jnp.asarray(saved["normalizer"]["std"]))
+    normalizer = Normalizer.from_dict(saved["normalizer"])
     return InfillWeights(body, root, params, normalizer, meta)

@@ -174,12 +174,12 @@ class Normalizer:
         std = np.sqrt(np.maximum(total_sq / n - mean * mean, 0.0))
         return Normalizer(jnp.asarray(mean, jnp.float32), jnp.asarray(np.maximum(std, min_std), jnp.float32))
 
-    def save(self, path) -> None:
-        np.savez(path, mean=np.asarray(self.mean), std=np.asarray(self.std))
+    def to_dict(self) -> dict:
+        """{"mean", "std"} as float32 NumPy arrays (for a checkpoint)."""
+        return {"mean": np.asarray(self.mean, np.float32), "std": np.asarray(self.std, np.float32)}
 
     @staticmethod
-    def load(path) -> "Normalizer":
-        d = np.load(path)
+    def from_dict(d: dict) -> "Normalizer":
         return Normalizer(jnp.asarray(d["mean"]), jnp.asarray(d["std"]))
 
 

@@ -130,7 +130,7 @@ def run(cfg: RunConfig) -> None:
             raise MeojaxError(f"{ckpt} was trained with other settings; use another --out or delete it")
         leaves = [jnp.asarray(saved["state"][str(i)]) for i in range(len(saved["state"]))]
         state = jax.tree.unflatten(jax.tree.structure(state), leaves)
-        normalizer = Normalizer(jnp.asarray(saved["normalizer"]["mean"]), jnp.asarray(saved["normalizer"]["std"]))
+        normalizer = Normalizer.from_dict(saved["normalizer"])
         history = json.loads(hist_path.read_text()) if hist_path.exists() else []
         if cfg.export_only:  # report the schedule the run had, not this command's default
             train_cfg = dataclasses.replace(train_cfg, total_steps=int(saved.get("planned_steps", cfg.steps)))
@@ -146,7 +146,7 @@ def run(cfg: RunConfig) -> None:
             "settings": json.dumps(settings, sort_keys=True),
             "planned_steps": train_cfg.total_steps,
             "state": {str(i): np.asarray(a) for i, a in enumerate(jax.tree.leaves(state))},
-            "normalizer": {"mean": np.asarray(normalizer.mean), "std": np.asarray(normalizer.std)},
+            "normalizer": normalizer.to_dict(),
         })
         atomic_write_bytes(ckpt, blob)
         atomic_write_bytes(hist_path, json.dumps(history, indent=1).encode())

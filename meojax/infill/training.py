@@ -189,10 +189,10 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
     optimizer = make_optimizer(config)
     alphas_cumprod = cosine_schedule(body.num_steps)
 
-    def losses(params, x0, key):
+    def losses(params, x0, key, train=True):
         keys = jax.random.split(key, (x0.shape[0], 2))
-        body_l = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config))(x0, keys[:, 0])
-        root_l = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config))(x0, keys[:, 1])
+        body_l = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train))(x0, keys[:, 0])
+        root_l = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, train))(x0, keys[:, 1])
         return {"body": jnp.mean(body_l), "root": jnp.mean(root_l)}
 
     def total(params, x0, key):
@@ -220,10 +220,7 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
         """The losses of `params` on a batch of raw windows, unmirrored, with the masks, steps and
         noise drawn from `key` (fix it to compare checkpoints)."""
         x0 = jax.vmap(lambda r, q: window_features(r, q, jnp.bool_(False), normalizer))(root_w, rot_w)
-        keys = jax.random.split(key, (x0.shape[0], 2))
-        body_l = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, False))(x0, keys[:, 0])
-        root_l = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, False))(x0, keys[:, 1])
-        return {"body_loss": jnp.mean(body_l), "root_loss": jnp.mean(root_l)}
+        return {f"{m}_loss": v for m, v in losses(params, x0, key, train=False).items()}
 
     train_step.eval_losses = eval_losses
     return train_step
