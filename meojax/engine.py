@@ -362,12 +362,15 @@ def _important_frames(P: np.ndarray, candidates: np.ndarray) -> np.ndarray:
 
 
 def _clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: np.ndarray, edited_legs, sharding=None) -> Motion:
-    """Inside the infilled frames: feet planted in the source stay where they were (legs the
-    program edits are left alone), and no foot goes below the floor. Batched: (B, n, ...)."""
+    """Inside the infilled frames: feet planted in the source stay where they were, the ankle
+    at its place and the foot turned as it was, so the toe stays too (legs the program edits are
+    left alone), and no foot goes below the floor. Batched: (B, n, ...)."""
     if not free.any():
         return motion
     B, n = free.shape
     ankles = np.zeros((B, n, 2, 3), np.float32)
+    feet = np.zeros((B, n, 2, 3, 3), np.float32)  # the source ankles' world rotations
+    R_src = np.asarray(forward_kinematics(SMPL22, source.rotations, source.root)[0])
     planted = np.zeros((B, n, 2), bool)
     for b, P in enumerate(P_src):
         T = len(P)
@@ -378,8 +381,10 @@ def _clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: n
         planted[b, :T] = (lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN) & (speed < 0.5) & free[b, :T, None]
         planted[b, :T] &= ~np.array(edited_legs)[None, :]
         ankles[b, :T] = P[:, [J["left_ankle"], J["right_ankle"]]]
+        feet[b, :T] = R_src[b, :T][:, [J["left_ankle"], J["right_ankle"]]]
     weight = _ease(planted, max(int(round(FOOT_EASE_SECONDS * source.fps)), 1)) * free[..., None]
-    args = (motion.rotations, motion.root, jnp.asarray(ankles), jnp.asarray(weight, np.float32), jnp.asarray(free))
+    args = (motion.rotations, motion.root, jnp.asarray(ankles), jnp.asarray(rot.matrix_to_quat(feet)),
+            jnp.asarray(weight, np.float32), jnp.asarray(free))
     if sharding is not None:
         args = jax.device_put(args, sharding)
     q, root = _feet_kernel(*args)
@@ -398,10 +403,15 @@ def _ease(planted: np.ndarray, frames: int) -> np.ndarray:
 
 
 @jax.jit
-def _feet_kernel(q, root, ankles, weight, free):
-    def one(qq, rr, ank, w, is_free):
+def _feet_kernel(q, root, ankles, feet, weight, free):
+    def one(qq, rr, ank, foot, w, is_free):
         for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-            eased = rot.quat_slerp(qq, two_bone_ik(SMPL22, qq, rr, chain, ank[k]), w[k])
+            # the ankle back where it was (IK), then the foot turned as it was, so that the toe
+            # stays planted too: the ankle's local rotation under the knee's new world rotation
+            planted = two_bone_ik(SMPL22, qq, rr, chain, ank[k])
+            R_knee = forward_kinematics(SMPL22, planted, rr)[0][chain[1]]
+            planted = planted.at[chain[2]].set(rot.quat_multiply(rot.matrix_to_quat(R_knee.T), foot[k]))
+            eased = rot.quat_slerp(qq, planted, w[k])
             qq = jnp.where(w[k] > 0, eased, qq)  # frames left alone stay bit-identical
         _, P = forward_kinematics(SMPL22, qq, rr)
         for k, (a, f) in enumerate(((J["left_ankle"], J["left_foot"]), (J["right_ankle"], J["right_foot"]))):
@@ -410,4 +420,4 @@ def _feet_kernel(q, root, ankles, weight, free):
             qq = jnp.where(is_free & (deficit > 0.01), lifted, qq)
         return qq
 
-    return jax.vmap(jax.vmap(one))(q, root, ankles, weight, free), root
+    return jax.vmap(jax.vmap(one))(q, root, ankles, feet, weight, free), root

@@ -21,6 +21,7 @@ import pytest
 
 import meojax as mj
 from meojax import engine
+from meojax import rotations as rot
 from meojax.constraints.plan import FixTarget, TranslateTarget, motion_positions
 from meojax.engine import apply
 from meojax.io.formats import load_bvh
@@ -325,6 +326,35 @@ def test_frames_far_from_the_edit_are_bit_identical(statement):
     assert np.array_equal(q[far], q0[far]) and np.array_equal(root[far], root0[far])
     changed = np.flatnonzero((q != q0).any(axis=(1, 2)) | (root != root0).any(axis=1))
     assert changed.size and first <= changed.min() and changed.max() <= last
+
+
+def test_a_planted_foot_stays_planted_however_the_infill_moved_the_leg():
+    """The foot cleanup's law: wherever the source plants a foot inside the infilled frames (the
+    engine's rule: lowest foot joint on the floor, ankle slower than 0.5 m/s), the cleaned motion
+    has that foot's ankle and toe joint where the source has them, though the infill turned every
+    joint of both legs by 25 degrees there."""
+    src = clip("deepmimic:walk")
+    P, n = motion_positions(src), src.num_frames
+    free = np.zeros(n, bool)
+    free[8 : n - 8] = True
+    q = np.asarray(src.rotations).copy()
+    axis = np.array([0.3, 0.2, -0.2])
+    turn = rot.axis_angle_to_quat(np.deg2rad(25.0) * axis / np.linalg.norm(axis))
+    legs = [J[f"{s}_{n}"] for s in ("left", "right") for n in ("hip", "knee", "ankle")]
+    q[np.ix_(free, legs)] = np.asarray(rot.quat_multiply(turn, q[np.ix_(free, legs)]))
+    batch = lambda m: mj.Motion(m.root[None], m.rotations[None], m.fps)
+    out = engine._clean_feet(batch(src), batch(src.replace(rotations=q)), [P], free[None], [False, False])
+    P_out = motion_positions(mj.Motion(out.root[0], out.rotations[0], src.fps))
+    checked = 0
+    for side in ("left", "right"):
+        ankle, toe = J[f"{side}_ankle"], J[f"{side}_foot"]
+        speed = np.r_[0.0, np.linalg.norm(np.diff(P[:, ankle], axis=0), axis=-1) * src.fps]
+        planted = free & (P[:, [ankle, toe], 1].min(1) < engine.FOOT_CONTACT_HEIGHT + engine.CONTACT_MARGIN) & (speed < 0.5)
+        checked += planted.sum()
+        for j in (ankle, toe):
+            miss = np.linalg.norm(P_out[planted, j] - P[planted, j], axis=-1)
+            assert miss.max() < 1e-3, f"{side} joint {j} off its plant by {miss.max() * 100:.1f} cm"
+    assert checked > 20
 
 
 # --------------------------------------------------------------------------- bad input
