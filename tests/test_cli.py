@@ -73,3 +73,21 @@ def test_chat_session_with_commands(tmp_path):
     assert "error:" in text  # the instruction it could not understand, and the unknown motion
     assert (tmp_path / "one.bvh").exists()
     assert Session.open(tmp_path / "s").names == ["motion_0", "motion_1", "motion_2"]
+
+
+def test_the_compile_cache_goes_where_the_environment_says(monkeypatch, tmp_path):
+    import jax
+    from meojax.cli import main as cli
+
+    calls = {}
+    monkeypatch.setattr(jax.config, "update", lambda name, value: calls.__setitem__(name, value))
+    monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR", raising=False)
+    monkeypatch.setenv("MEOJAX_COMPILE_CACHE", "1")
+    monkeypatch.setenv("MEOJAX_CACHE_DIR", str(tmp_path))
+    cli.use_compile_cache()
+    assert calls["jax_compilation_cache_dir"] == str(tmp_path / "jax")
+    for name, value in (("MEOJAX_COMPILE_CACHE", "0"), ("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "own"))):
+        calls.clear()
+        monkeypatch.setenv(name, value)
+        cli.use_compile_cache()
+        assert not calls, name

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -187,9 +188,31 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+COMPILE_CACHED = ("edit", "chat", "eval")
+"""Commands that keep their compiled kernels on disk between runs (`use_compile_cache`); not
+`bench`, which times compiling, nor `train`, which compiles once per run."""
+
+
+def use_compile_cache() -> None:
+    """Switch on JAX's persistent compilation cache, so that a second `meojax edit` loads its
+    kernels instead of compiling them: in $MEOJAX_CACHE_DIR/jax (default ~/.cache/meojax/jax).
+    A JAX_COMPILATION_CACHE_DIR in the environment is left to JAX; MEOJAX_COMPILE_CACHE=0 turns
+    the cache off."""
+    if os.environ.get("MEOJAX_COMPILE_CACHE", "1") == "0" or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        return
+    import jax
+
+    root = Path(os.environ.get("MEOJAX_CACHE_DIR") or Path.home() / ".cache" / "meojax")
+    jax.config.update("jax_compilation_cache_dir", str(root / "jax"))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)  # the small kernels add up
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
+    if args.command in COMPILE_CACHED:
+        use_compile_cache()
     try:
         args.func(args)
     except MeojaxError as e:
