@@ -368,9 +368,6 @@ def _clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: n
     if not free.any():
         return motion
     B, n = free.shape
-    ankles = np.zeros((B, n, 2, 3), np.float32)
-    feet = np.zeros((B, n, 2, 3, 3), np.float32)  # the source ankles' world rotations
-    R_src = np.asarray(forward_kinematics(SMPL22, source.rotations, source.root)[0])
     planted = np.zeros((B, n, 2), bool)
     for b, P in enumerate(P_src):
         T = len(P)
@@ -380,11 +377,8 @@ def _clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: n
             speed[1:, k] = np.linalg.norm(np.diff(P[:, a], axis=0), axis=-1) * source.fps
         planted[b, :T] = (lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN) & (speed < 0.5) & free[b, :T, None]
         planted[b, :T] &= ~np.array(edited_legs)[None, :]
-        ankles[b, :T] = P[:, [J["left_ankle"], J["right_ankle"]]]
-        feet[b, :T] = R_src[b, :T][:, [J["left_ankle"], J["right_ankle"]]]
     weight = _ease(planted, max(int(round(FOOT_EASE_SECONDS * source.fps)), 1)) * free[..., None]
-    args = (motion.rotations, motion.root, jnp.asarray(ankles), jnp.asarray(rot.matrix_to_quat(feet)),
-            jnp.asarray(weight, np.float32), jnp.asarray(free))
+    args = (motion.rotations, motion.root, source.rotations, source.root, jnp.asarray(weight, np.float32), jnp.asarray(free))
     if sharding is not None:
         args = jax.device_put(args, sharding)
     q, root = _feet_kernel(*args)
@@ -403,14 +397,15 @@ def _ease(planted: np.ndarray, frames: int) -> np.ndarray:
 
 
 @jax.jit
-def _feet_kernel(q, root, ankles, feet, weight, free):
-    def one(qq, rr, ank, foot, w, is_free):
+def _feet_kernel(q, root, src_q, src_root, weight, free):
+    def one(qq, rr, sq, sr, w, is_free):
+        R_src, P_src = forward_kinematics(SMPL22, sq, sr)
         for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
             # the ankle back where it was (IK), then the foot turned as it was, so that the toe
             # stays planted too: the ankle's local rotation under the knee's new world rotation
-            planted = two_bone_ik(SMPL22, qq, rr, chain, ank[k])
+            planted = two_bone_ik(SMPL22, qq, rr, chain, P_src[chain[2]])
             R_knee = forward_kinematics(SMPL22, planted, rr)[0][chain[1]]
-            planted = planted.at[chain[2]].set(rot.quat_multiply(rot.matrix_to_quat(R_knee.T), foot[k]))
+            planted = planted.at[chain[2]].set(rot.matrix_to_quat(R_knee.T @ R_src[chain[2]]))
             eased = rot.quat_slerp(qq, planted, w[k])
             qq = jnp.where(w[k] > 0, eased, qq)  # frames left alone stay bit-identical
         _, P = forward_kinematics(SMPL22, qq, rr)
@@ -420,4 +415,4 @@ def _feet_kernel(q, root, ankles, feet, weight, free):
             qq = jnp.where(is_free & (deficit > 0.01), lifted, qq)
         return qq
 
-    return jax.vmap(jax.vmap(one))(q, root, ankles, feet, weight, free), root
+    return jax.vmap(jax.vmap(one))(q, root, src_q, src_root, weight, free), root
