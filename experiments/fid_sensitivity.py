@@ -1,0 +1,41 @@
+"""How much FID_g can tell infill engines apart on a benchmark split: the diffusion engine over
+several seeds, the spline, and an engine that pastes the keyframes into the untouched source with
+no transition at all (the keyframes' own share of the edited set's FID_g).
+
+    python experiments/fid_sensitivity.py [--pattern 'bd_*'] [--seeds 0 1 2]
+
+Prints one JSON row per run (FID_g, foot skate, jerk) and the sources' FID_g.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from meojax.evaluation import Engine, evaluate, load_benchmark, reference_features
+from meojax.infill.base import enforce_constraints
+
+
+def paste_keyframes(problem, key):
+    """The keyframes on the source: every free frame left as it was."""
+    return enforce_constraints(problem, problem.source)
+
+
+def main(pattern: str, seeds: list[int]) -> None:
+    items = load_benchmark("experiments/benchmark", pattern=pattern)
+    reference = reference_features()
+    runs = [(f"diffusion seed {s}", "diffusion", s) for s in seeds]
+    runs += [("spline", "spline", 0), ("paste keyframes", Engine("paste keyframes", paste_keyframes), 0)]
+    for label, engine, seed in runs:
+        result = evaluate(items, [engine], reference_features=reference, seed=seed)
+        e = next(iter(result.engines.values()))
+        print(json.dumps({"run": label, "pairs": e.completed, "fid_g": round(e.fid_g, 4), "fid_g_sources": round(result.fid_g_source, 4),
+                          "foot_skate": round(e.foot_skate, 4), "jerk": round(e.jerk, 1)}), flush=True)
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pattern", default="bd_*", help="which benchmark pairs (default: the Bandai validation clips)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    a = ap.parse_args()
+    main(a.pattern, a.seeds)
