@@ -2,12 +2,13 @@
 
 import json
 
+import jax
 import numpy as np
 import pytest
 
 import meojax as mj
 from meojax.cli.chat import chat
-from meojax.cli.main import main
+from meojax.cli.main import main, use_compile_cache
 from meojax.session import Session
 
 from _shared import need_data
@@ -76,18 +77,15 @@ def test_chat_session_with_commands(tmp_path):
 
 
 def test_the_compile_cache_goes_where_the_environment_says(monkeypatch, tmp_path):
-    import jax
-    from meojax.cli import main as cli
-
     calls = {}
     monkeypatch.setattr(jax.config, "update", lambda name, value: calls.__setitem__(name, value))
     monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR", raising=False)
     monkeypatch.setenv("MEOJAX_COMPILE_CACHE", "1")
     monkeypatch.setenv("MEOJAX_CACHE_DIR", str(tmp_path))
-    cli.use_compile_cache()
+    use_compile_cache()
     assert calls["jax_compilation_cache_dir"] == str(tmp_path / "jax")
     for name, value in (("MEOJAX_COMPILE_CACHE", "0"), ("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "own"))):
         calls.clear()
         monkeypatch.setenv(name, value)
-        cli.use_compile_cache()
+        use_compile_cache()
         assert not calls, name

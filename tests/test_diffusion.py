@@ -148,7 +148,6 @@ def _smooth_window():
     return jnp.sin(t / 9.0 + jnp.arange(5.0)) + 0.002 * t**2 / WINDOW
 
 
-
 _KF = jnp.ones(WINDOW, bool).at[20:45].set(False).at[32].set(True)
 
 
