@@ -412,7 +412,8 @@ def _feet_kernel(q, root, src_q, src_root, weight, free):
         for k, (a, f) in enumerate(((J["left_ankle"], J["left_foot"]), (J["right_ankle"], J["right_foot"]))):
             deficit = FOOT_CONTACT_HEIGHT - jnp.minimum(P[a, 1], P[f, 1])
             lifted = two_bone_ik(SMPL22, qq, rr, (LEFT_LEG, RIGHT_LEG)[k], P[a] + jnp.array([0.0, 1.0, 0.0]) * deficit)
-            qq = jnp.where(is_free & (deficit > 0.01), lifted, qq)
+            # lifted by exactly the deficit, from zero up: a threshold would pop the foot
+            qq = jnp.where(is_free & (deficit > 0.0), lifted, qq)
         return qq
 
     return jax.vmap(jax.vmap(one))(q, root, src_q, src_root, weight, free), root

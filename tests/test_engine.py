@@ -357,6 +357,31 @@ def test_a_planted_foot_stays_planted_however_the_infill_moved_the_leg():
     assert checked > 20
 
 
+def test_a_foot_below_the_floor_is_lifted_by_just_its_depth():
+    """The floor rule is continuous: inside the infilled frames, a foot whose lowest joint sinks
+    d below the contact height comes up by d (no more, and from the first millimetre: a
+    threshold would pop it), and a foot above it is left where it is. The pelvis sinks steadily
+    by up to 4 cm, with both legs marked edited so that no foot is planted."""
+    src = clip("deepmimic:walk")
+    n = src.num_frames
+    free = np.zeros(n, bool)
+    free[2 : n - 2] = True
+    sink = 0.04 * np.clip((np.arange(n) - 2) / (n - 5), 0, 1)
+    root = np.asarray(src.root) - sink[:, None] * [0.0, 1.0, 0.0]
+    sunk = src.replace(root=np.asarray(root, np.float32))
+    batch = lambda m: mj.Motion(m.root[None], m.rotations[None], m.fps)
+    out = engine._clean_feet(batch(src), batch(sunk), [motion_positions(src)], free[None], [True, True])
+    P_in, P_out = motion_positions(sunk), motion_positions(mj.Motion(out.root[0], out.rotations[0], src.fps))
+    shallow = 0
+    for side in ("left", "right"):
+        feet = [J[f"{side}_ankle"], J[f"{side}_foot"]]
+        low_in, low_out = P_in[:, feet, 1].min(1), P_out[:, feet, 1].min(1)
+        depth = np.maximum(engine.FOOT_CONTACT_HEIGHT - low_in, 0.0) * free
+        shallow += ((depth > 0.004) & (depth < 0.01)).sum()
+        np.testing.assert_allclose(low_out - low_in, depth, atol=2e-3)
+    assert shallow >= 3, "the sweep must cover shallow depths"
+
+
 # --------------------------------------------------------------------------- bad input
 
 
