@@ -243,3 +243,38 @@ def test_training_runs_resumes_and_exports(tmp_path):
     assert np.isfinite(np.asarray(out.root)).all()
     with pytest.raises(MeojaxError, match="other settings"):
         run(RunConfig(**{**cfg.__dict__, "body_width": 64, "steps": 8}))
+
+
+def test_a_fine_tune_starts_from_another_run(tmp_path):
+    """`init_from`: the weights, step count and history of the base run, a fresh optimiser and
+    the smoothness terms; it resumes as its own run, and refuses a step count it has passed or
+    models of other shapes."""
+    from meojax.infill.trainer import RunConfig, _settings_match, run
+    from meojax.io.dataset import MotionDataset
+
+    m = _walk(frames=200)
+    n = m.num_frames
+    ds = MotionDataset(np.concatenate([np.asarray(m.root)] * 3), np.concatenate([np.asarray(m.rotations)] * 3),
+                       np.arange(4) * n, ("a", "b", "c"), ("", "", ""), np.array([False, False, True]), 30.0)
+    ds.save(tmp_path / "ds.npz")
+    base = RunConfig(dataset=tmp_path / "ds.npz", out=tmp_path / "base", export_to=tmp_path / "w0", steps=2, batch_size=4,
+                     body_width=32, body_depth=1, root_width=32, root_depth=1, eval_every=2, validation_windows=8)
+    run(base)
+    tune = RunConfig(**{**base.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 4, "warmup_steps": 1,
+                        "velocity_weight": 1.0, "acceleration_weight": 2.0, "init_from": str(tmp_path / "base" / "checkpoint.msgpack")})
+    run(tune)
+    history = json.loads((tmp_path / "tune" / "history.json").read_text())
+    assert [h["step"] for h in history] == [2, 4]
+    assert history[0]["val_body_smooth"] == 0.0 and history[1]["val_body_smooth"] > 0.0
+    meta = json.loads((tmp_path / "w1" / "infill.json").read_text())
+    assert meta["steps"] == 4 and meta["fine_tuned_from_step"] == 2 and meta["train"]["velocity_weight"] == 1.0
+    run(RunConfig(**{**tune.__dict__, "steps": 6}))  # resumes the fine-tune at step 4
+    assert [h["step"] for h in json.loads((tmp_path / "tune" / "history.json").read_text())] == [2, 4, 6]
+    with pytest.raises(MeojaxError, match="not past"):
+        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "again", "steps": 2}))
+    with pytest.raises(MeojaxError, match="other shapes"):
+        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "wide", "body_width": 64}))
+    # a checkpoint from before the smoothness terms resumes when they are left off
+    current = {"train": {"batch_size": 4, "velocity_weight": 0.0}, "init_from": ""}
+    assert _settings_match({"train": {"batch_size": 4}}, current)
+    assert not _settings_match({"train": {"batch_size": 4}}, {**current, "train": {"batch_size": 4, "velocity_weight": 1.0}})

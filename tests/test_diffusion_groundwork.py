@@ -93,6 +93,28 @@ def test_one_training_step_runs():
         assert all(any(jax.tree_util.tree_leaves(changed[m])) for m in TR.MODELS)
 
 
+def test_smoothness_loss_charges_jitter_not_a_slow_error():
+    """Laws of the velocity and acceleration terms: zero for a perfect prediction, unchanged by a
+    constant offset, and an alternating error costs far more than a slow one with the same x_0
+    loss; spans of known frames do not count, and zero weights give zero."""
+    cfg = TR.TrainConfig(velocity_weight=1.0, acceleration_weight=2.0, known_weight=0.0)
+    T, D = 32, 5
+    x0 = jax.random.normal(jax.random.key(0), (T, D))
+    unknown = jnp.zeros((T, 1), bool)
+    loss = lambda pred, mask=unknown: float(TR.smoothness_loss(pred, x0, mask, cfg))
+    t = jnp.arange(T, dtype=jnp.float32)[:, None]
+    jitter = 0.1 * jnp.where(t % 2 == 0, 1.0, -1.0) * jnp.ones((1, D))
+    slow = 0.1 * jnp.sin(2 * jnp.pi * t / T) * jnp.sqrt(2.0) * jnp.ones((1, D))  # same mean square
+    assert loss(x0) == 0.0 and loss(x0 + 0.3) < 1e-10
+    np.testing.assert_allclose(float(jnp.mean(jitter**2)), float(jnp.mean(slow**2)), rtol=1e-2)
+    assert loss(x0 + jitter) > 50 * loss(x0 + slow)
+    half = jnp.arange(T)[:, None] < T // 2  # known (weight 0): jitter there costs nothing
+    assert loss(x0 + jitter * ~half, half) == pytest.approx(loss(x0 + jitter, half), rel=0.2)
+    assert loss(x0 + jitter * half, half) < 0.2 * loss(x0 + jitter, half)
+    off = TR.TrainConfig()
+    assert float(TR.smoothness_loss(x0 + jitter, x0, unknown, off)) == 0.0
+
+
 def test_mirror_augmentation_mirrors():
     m = _walk()[:16]
     plain = TR.raw_features(m.root, m.rotations, jnp.bool_(False))

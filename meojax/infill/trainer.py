@@ -4,8 +4,10 @@
 
 Resumes from `<out>/checkpoint.msgpack` when it exists, so it can run in several parts (stop it
 with Ctrl-C; the last checkpoint is at most `eval_every` steps old; the step count may be raised
-between parts). Every `eval_every` steps it measures the EMA weights on a fixed set of
-validation windows and writes the checkpoint, `history.json` and `loss_curves.png`. When the
+between parts). `--init-from OTHER/checkpoint.msgpack` starts a new run (a fine-tune, e.g. with
+the smoothness terms of `training`) from another run's weights, normaliser, step count and
+history, with a fresh optimiser whose warm-up and decay span the steps from there to `--steps`.
+Every `eval_every` steps it measures the EMA weights on a fixed set of validation windows and writes the checkpoint, `history.json` and `loss_curves.png`. When the
 last step is reached (or with `--export-only`) it writes the shipped weights into the package
 (`meojax/infill/weights/`). The same code runs unchanged on a GPU.
 """
@@ -49,6 +51,13 @@ class RunConfig:
     """Optimiser steps in all (also the learning-rate decay length)."""
     batch_size: int = 64
     learning_rate: float = 5e-4
+    warmup_steps: int = 500
+    velocity_weight: float = 0.0
+    """Weight of the first-difference loss (`training.TrainConfig`)."""
+    acceleration_weight: float = 0.0
+    """Weight of the second-difference loss."""
+    init_from: str = ""
+    """A checkpoint to start from (a fine-tune); empty: from scratch."""
     body_width: int = 128
     body_depth: int = 4
     root_width: int = 128
@@ -84,7 +93,8 @@ def fit_normalizer(ds: MotionDataset, starts: np.ndarray) -> Normalizer:
     return Normalizer.fit(batches())
 
 
-def plot_curves(history: list[dict], path: Path) -> None:
+def plot_curves(history: list[dict], path: Path, fine_tune_from: int = 0) -> None:
+    """Train and validation losses of both models, with a dotted line where a fine-tune began."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -95,6 +105,8 @@ def plot_curves(history: list[dict], path: Path) -> None:
     for ax, model in zip(axes, ("body", "root")):
         ax.plot(steps, [h[f"train_{model}_loss"] for h in history], label="train (mean since last point)")
         ax.plot(steps, [h[f"val_{model}_loss"] for h in history], label="validation (EMA weights)")
+        if fine_tune_from:
+            ax.axvline(fine_tune_from, color="grey", linestyle=":", label=f"fine-tune from step {fine_tune_from}")
         ax.set_yscale("log")
         ax.set_xlabel("step")
         ax.set_title(f"{model} model loss")
@@ -107,60 +119,105 @@ def plot_curves(history: list[dict], path: Path) -> None:
     tmp.replace(path)
 
 
+def _settings_match(saved: dict, current: dict) -> bool:
+    """Whether a checkpoint's settings are this run's. A training setting the checkpoint predates
+    matches when this run leaves it at its default, so older runs still resume."""
+    defaults = dataclasses.asdict(TrainConfig())
+    saved = {**saved, "train": {**{k: v for k, v in defaults.items() if k in current["train"]}, **saved["train"]}}
+    saved.setdefault("init_from", "")
+    return json.dumps(saved, sort_keys=True) == json.dumps(current, sort_keys=True)
+
+
+def _restore(path: Path, template):
+    """(state, normaliser, settings, blob) of a checkpoint, its state restored into `template`'s
+    structure."""
+    saved = serialization.msgpack_restore(path.read_bytes())
+    leaves = [jnp.asarray(saved["state"][str(i)]) for i in range(len(saved["state"]))]
+    return jax.tree.unflatten(jax.tree.structure(template), leaves), Normalizer.from_dict(saved["normalizer"]), json.loads(saved["settings"]), saved
+
+
 def run(cfg: RunConfig) -> None:
     ds = MotionDataset.open(cfg.dataset)
     if abs(ds.fps - FEATURE_FPS) > 1e-6:
         raise MeojaxError(f"the dataset is at {ds.fps:g} fps; the infiller trains at {FEATURE_FPS:g}")
-    train_cfg = TrainConfig(batch_size=cfg.batch_size, learning_rate=cfg.learning_rate, total_steps=cfg.steps)
     body = ModelConfig(width=cfg.body_width, depth=cfg.body_depth)
     root = ModelConfig(width=cfg.root_width, depth=cfg.root_depth)
     train_starts, val_starts = _window_starts(ds, False), _window_starts(ds, True)
     ckpt, hist_path = cfg.out / "checkpoint.msgpack", cfg.out / "history.json"
     if cfg.export_only and not ckpt.exists():
         raise MeojaxError(f"nothing to export: no checkpoint at {ckpt} (train first, or pass --out)")
-    cfg.out.mkdir(parents=True, exist_ok=True)
-    # what a checkpoint must match to resume (the step count may grow between parts)
-    settings = {"train": {k: v for k, v in dataclasses.asdict(train_cfg).items() if k != "total_steps"}, "body": dataclasses.asdict(body), "root": dataclasses.asdict(root),
-                "seed": cfg.seed, "dataset": str(cfg.dataset.name)}
+    base_path = Path(cfg.init_from) if cfg.init_from else None
+    if base_path is not None and not ckpt.exists() and not base_path.is_file():
+        raise MeojaxError(f"--init-from {base_path}: no such checkpoint")
 
+    def make_config(base_step: int) -> TrainConfig:
+        if cfg.steps <= base_step and not cfg.export_only:
+            raise MeojaxError(f"--steps {cfg.steps} is not past the starting checkpoint's step {base_step}")
+        return TrainConfig(batch_size=cfg.batch_size, learning_rate=cfg.learning_rate, warmup_steps=cfg.warmup_steps,
+                           total_steps=max(cfg.steps - base_step, 1), velocity_weight=cfg.velocity_weight,
+                           acceleration_weight=cfg.acceleration_weight)
+
+    def settings_of(train_cfg):
+        """What a checkpoint must match to resume (the step count may grow between parts)."""
+        return {"train": {k: v for k, v in dataclasses.asdict(train_cfg).items() if k != "total_steps"}, "body": dataclasses.asdict(body),
+                "root": dataclasses.asdict(root), "seed": cfg.seed, "dataset": str(cfg.dataset.name), "init_from": cfg.init_from}
+
+    train_cfg = make_config(0)
     state = init_state(train_cfg, body, root, jax.random.key(cfg.seed))
+    base_step = 0
+
     if ckpt.exists():
-        saved = serialization.msgpack_restore(ckpt.read_bytes())
-        if saved["settings"] != json.dumps(settings, sort_keys=True):
+        state, normalizer, saved_settings, saved = _restore(ckpt, state)
+        base_step = int(saved.get("base_step", 0))
+        train_cfg = make_config(base_step)
+        if not _settings_match(saved_settings, settings_of(train_cfg)):
             raise MeojaxError(f"{ckpt} was trained with other settings; use another --out or delete it")
-        leaves = [jnp.asarray(saved["state"][str(i)]) for i in range(len(saved["state"]))]
-        state = jax.tree.unflatten(jax.tree.structure(state), leaves)
-        normalizer = Normalizer.from_dict(saved["normalizer"])
         history = json.loads(hist_path.read_text()) if hist_path.exists() else []
         if cfg.export_only:  # report the schedule the run had, not this command's default
             train_cfg = dataclasses.replace(train_cfg, total_steps=int(saved.get("planned_steps", cfg.steps)))
         print(f"resumed at step {int(state.step)}")
+    elif base_path is not None:
+        base_state, normalizer, base_settings, _ = _restore(base_path, state)
+        if (base_settings["body"], base_settings["root"]) != (dataclasses.asdict(body), dataclasses.asdict(root)):
+            raise MeojaxError(f"--init-from {base_path}: its models have other shapes than this run's")
+        base_step = int(base_state.step)
+        train_cfg = make_config(base_step)
+        fresh = init_state(train_cfg, body, root, jax.random.key(cfg.seed))
+        state = fresh.replace(step=base_state.step, params=base_state.params, ema_params=base_state.ema_params)
+        base_history = base_path.with_name("history.json")
+        history = json.loads(base_history.read_text()) if base_history.exists() else []
+        print(f"starting from {base_path} at step {base_step}")
     else:
         t0 = time.perf_counter()
         normalizer = fit_normalizer(ds, train_starts)
         history = []
         print(f"normaliser fitted in {time.perf_counter() - t0:.1f} s")
 
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    settings = settings_of(train_cfg)
+
     def save():
         blob = serialization.msgpack_serialize({
             "settings": json.dumps(settings, sort_keys=True),
             "planned_steps": train_cfg.total_steps,
+            "base_step": base_step,
             "state": {str(i): np.asarray(a) for i, a in enumerate(jax.tree.leaves(state))},
             "normalizer": normalizer.to_dict(),
         })
         atomic_write_bytes(ckpt, blob)
         atomic_write_bytes(hist_path, json.dumps(history, indent=1).encode())
         if history:
-            plot_curves(history, cfg.out / "loss_curves.png")
+            plot_curves(history, cfg.out / "loss_curves.png", base_step)
 
     def export():
         W.save(cfg.export_to, state.ema_params, normalizer, body, root, {
             "steps": int(state.step), "batch_size": train_cfg.batch_size, "train": dataclasses.asdict(train_cfg),
+            "fine_tuned_from_step": base_step,
             "train_windows": int(len(train_starts)), "validation_windows": cfg.validation_windows,
             "last": history[-1] if history else None,
         })
         if history:
-            plot_curves(history, cfg.export_to / "loss_curves.png")
+            plot_curves(history, cfg.export_to / "loss_curves.png", base_step)
         print(f"exported step {int(state.step)} to {cfg.export_to}")
 
     if cfg.export_only:
@@ -175,7 +232,7 @@ def run(cfg: RunConfig) -> None:
     val_key = jax.random.key(cfg.seed + 2)
 
     def validate():
-        out = {"body_loss": 0.0, "root_loss": 0.0}
+        out = {"body_loss": 0.0, "root_loss": 0.0, "body_smooth": 0.0, "root_smooth": 0.0}
         for i in range(0, len(val_windows), cfg.batch_size):
             r, q = _gather(ds, val_windows[i : i + cfg.batch_size])
             l = eval_fn(state.ema_params, r, q, jax.random.fold_in(val_key, i))
@@ -186,7 +243,7 @@ def run(cfg: RunConfig) -> None:
     print(json.dumps({"body_parameters": parameter_count(state.params["body"]),
                       "root_parameters": parameter_count(state.params["root"]),
                       "train_windows": int(len(train_starts)), "validation_windows": int(len(val_starts))}))
-    running: dict[str, list[float]] = {"body_loss": [], "root_loss": []}
+    running: dict[str, list[float]] = {"body_loss": [], "root_loss": [], "body_smooth": [], "root_smooth": []}
     start = int(state.step)
     t_start = time.perf_counter()
     t_before = history[-1]["seconds"] if history else 0.0  # training time of earlier parts

@@ -18,6 +18,16 @@ The two models (paper 4.3.6):
 Known entries are weighted by `known_weight` and unknown ones by 1, normalised by the total
 weight: known entries are replaced by their clean values at inference, so a small weight spends
 the capacity on the infilled ones.
+
+Both models also pay for errors in the prediction's first and second differences along time
+(`velocity_weight`, `acceleration_weight`; the velocity loss of Tevet et al. 2023, MDM, taken on
+the features; not on the foot contacts, which are labels that switch between 0 and 1). A
+difference is weighted as an unknown entry when any frame it spans is unknown.
+Frame-to-frame jitter of variance s^2 costs s^2 in the x_0 loss but 2 s^2 in the velocity term and
+6 s^2 in the acceleration term, while a slowly varying error costs about the same as before: so
+these terms spend the capacity on smoothness without pulling the prediction toward the mean. The
+metrics report the x_0 loss and the derivative terms apart (`*_loss`, `*_smooth`), so the x_0
+losses stay comparable with runs without them.
 """
 
 from __future__ import annotations
@@ -27,10 +37,11 @@ from typing import Callable
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
 
 from ..motion import Motion, mirror
-from .features import FEATURE_FPS, ROOT_FEATURES, Normalizer, encode
+from .features import FEATURE_DIM, FEATURE_FPS, ROOT_FEATURES, SLICES, Normalizer, encode
 from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample
 
 
@@ -65,6 +76,10 @@ class TrainConfig:
     known_weight: float = 0.25
     """Loss weight of known entries relative to unknown ones (see the module docstring)."""
     mirror_prob: float = 0.5
+    velocity_weight: float = 0.0
+    """Weight of the first-difference loss (see the module docstring)."""
+    acceleration_weight: float = 0.0
+    """Weight of the second-difference loss."""
 
 
 @jax.tree_util.register_dataclass
@@ -82,6 +97,10 @@ class TrainState:
 
 
 MODELS = ("body", "root")
+
+SMOOTH_FEATURES = np.ones(FEATURE_DIM, bool)
+"""The channels the smoothness terms see: all but the foot contacts."""
+SMOOTH_FEATURES[SLICES["contacts"]] = False
 
 
 def make_optimizer(config: TrainConfig) -> optax.GradientTransformation:
@@ -139,9 +158,30 @@ def _weighted_mse(pred, x0, mask, weight_known, channels=None):
     return jnp.sum(w * (pred - x0) ** 2) / jnp.sum(w)
 
 
+def _derivative_mse(pred, x0, mask, weight_known, order, channels=None):
+    """`_weighted_mse` of the `order`-th differences along time (axis 0); a difference counts as
+    known only when every frame it spans is known."""
+    d_pred, d_x0, known = pred, x0, mask
+    for _ in range(order):
+        d_pred, d_x0 = jnp.diff(d_pred, axis=0), jnp.diff(d_x0, axis=0)
+        known = known[1:] & known[:-1]
+    return _weighted_mse(d_pred, d_x0, known, weight_known, channels)
+
+
+def smoothness_loss(pred, x0, mask, config: TrainConfig, channels=None):
+    """The velocity and acceleration terms of one window (zero when both weights are)."""
+    mask = jnp.broadcast_to(mask, pred.shape)
+    total = jnp.zeros((), pred.dtype)
+    for order, weight in ((1, config.velocity_weight), (2, config.acceleration_weight)):
+        if weight:
+            total = total + weight * _derivative_mse(pred, x0, mask, config.known_weight, order, channels)
+    return total
+
+
 def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alphas_cumprod: jax.Array, config: TrainConfig,
                    train: bool = True):
-    """The body model's masked x_0 loss for one window x0 (T, D) of normalised features."""
+    """The body model's losses for one window x0 (T, D) of normalised features: (masked x_0 MSE,
+    smoothness terms)."""
     k_mask, k_t, k_noise, k_drop = jax.random.split(key, 4)
     T, D = x0.shape
     mask = random_mask(k_mask, config, T, D)
@@ -149,7 +189,8 @@ def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alpha
     x_t = q_sample(x0, t, jax.random.normal(k_noise, x0.shape), alphas_cumprod)
     x_in, cond = impute(x_t, x0, mask)
     pred = model.apply({"params": params}, x_in, t, cond, mask, train=train, rngs={"dropout": k_drop})
-    return _weighted_mse(pred, x0, mask, config.known_weight)
+    return (_weighted_mse(pred, x0, mask, config.known_weight),
+            smoothness_loss(pred, x0, mask, config, jnp.asarray(SMOOTH_FEATURES, x0.dtype)))
 
 
 def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.Array, *, train: bool = False, rngs=None):
@@ -161,11 +202,14 @@ def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.
 
 
 def root_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, config: TrainConfig, train: bool = True):
-    """The root model's regression loss on the root channels of one window x0 (T, D)."""
+    """The root model's losses on the root channels of one window x0 (T, D): (regression MSE,
+    smoothness terms)."""
     k_mask, k_drop = jax.random.split(key)
     known_frames = random_known_frames(k_mask, config, x0.shape[0])
     pred = root_prediction(params, model, x0, known_frames, train=train, rngs={"dropout": k_drop})
-    return _weighted_mse(pred, x0, known_frames[:, None], config.known_weight, jnp.asarray(ROOT_FEATURES, x0.dtype))
+    channels = jnp.asarray(ROOT_FEATURES, x0.dtype)
+    return (_weighted_mse(pred, x0, known_frames[:, None], config.known_weight, channels),
+            smoothness_loss(pred, x0, known_frames[:, None], config, channels))
 
 
 def raw_features(root: jax.Array, rotations: jax.Array, flip: jax.Array) -> jax.Array:
@@ -190,14 +234,15 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
     alphas_cumprod = cosine_schedule(body.num_steps)
 
     def losses(params, x0, key, train=True):
+        """{"body", "root"}: x_0 losses; {"body_smooth", "root_smooth"}: the derivative terms."""
         keys = jax.random.split(key, (x0.shape[0], 2))
-        body_l = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train))(x0, keys[:, 0])
-        root_l = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, train))(x0, keys[:, 1])
-        return {"body": jnp.mean(body_l), "root": jnp.mean(root_l)}
+        body_l, body_s = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train))(x0, keys[:, 0])
+        root_l, root_s = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, train))(x0, keys[:, 1])
+        return {"body": jnp.mean(body_l), "root": jnp.mean(root_l), "body_smooth": jnp.mean(body_s), "root_smooth": jnp.mean(root_s)}
 
     def total(params, x0, key):
         l = losses(params, x0, key)
-        return l["body"] + l["root"], l
+        return sum(l.values()), l
 
     def encode_batch(root_w, rot_w, key):
         flip = jax.random.bernoulli(key, config.mirror_prob, (root_w.shape[0],))
@@ -213,6 +258,7 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
             params[m] = optax.apply_updates(state.params[m], updates)
             ema[m] = optax.incremental_update(params[m], state.ema_params[m], 1.0 - config.ema_decay)
             metrics[f"{m}_loss"] = l[m]
+            metrics[f"{m}_smooth"] = l[f"{m}_smooth"]
             metrics[f"{m}_grad_norm"] = optax.tree.norm(grads[m])
         return TrainState(state.step + 1, params, ema, opt_state), metrics
 
@@ -220,7 +266,8 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
         """The losses of `params` on a batch of raw windows, unmirrored, with the masks, steps and
         noise drawn from `key` (fix it to compare checkpoints)."""
         x0 = jax.vmap(lambda r, q: window_features(r, q, jnp.bool_(False), normalizer))(root_w, rot_w)
-        return {f"{m}_loss": v for m, v in losses(params, x0, key, train=False).items()}
+        l = losses(params, x0, key, train=False)
+        return {f"{m}_loss": l[m] for m in MODELS} | {f"{m}_smooth": l[f"{m}_smooth"] for m in MODELS}
 
     train_step.eval_losses = eval_losses
     return train_step
