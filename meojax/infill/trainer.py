@@ -7,7 +7,8 @@ with Ctrl-C; the last checkpoint is at most `eval_every` steps old; the step cou
 between parts). `--init-from OTHER/checkpoint.msgpack` starts a new run (a fine-tune, e.g. with
 the smoothness terms of `training`) from another run's weights, normaliser, step count and
 history, with a fresh optimiser whose warm-up and decay span the steps from there to `--steps`.
-Every `eval_every` steps it measures the EMA weights on a fixed set of validation windows and writes the checkpoint, `history.json` and `loss_curves.png`. When the
+Every `eval_every` steps it measures the EMA weights on a fixed set of validation windows and
+writes the checkpoint, `history.json` and `loss_curves.png`. When the
 last step is reached (or with `--export-only`) it writes the shipped weights into the package
 (`meojax/infill/weights/`). The same code runs unchanged on a GPU.
 """
@@ -32,6 +33,10 @@ from . import checkpoint as W
 from .features import FEATURE_FPS, WINDOW, Normalizer
 from .model import ModelConfig, parameter_count
 from .training import TrainConfig, init_state, make_train_step, raw_features
+
+
+LOSSES = ("body_loss", "root_loss", "body_smooth", "root_smooth")
+"""The figures each history row holds for training and validation (`training.make_train_step`)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -232,7 +237,7 @@ def run(cfg: RunConfig) -> None:
     val_key = jax.random.key(cfg.seed + 2)
 
     def validate():
-        out = {"body_loss": 0.0, "root_loss": 0.0, "body_smooth": 0.0, "root_smooth": 0.0}
+        out = dict.fromkeys(LOSSES, 0.0)
         for i in range(0, len(val_windows), cfg.batch_size):
             r, q = _gather(ds, val_windows[i : i + cfg.batch_size])
             l = eval_fn(state.ema_params, r, q, jax.random.fold_in(val_key, i))
@@ -243,7 +248,7 @@ def run(cfg: RunConfig) -> None:
     print(json.dumps({"body_parameters": parameter_count(state.params["body"]),
                       "root_parameters": parameter_count(state.params["root"]),
                       "train_windows": int(len(train_starts)), "validation_windows": int(len(val_starts))}))
-    running: dict[str, list[float]] = {"body_loss": [], "root_loss": [], "body_smooth": [], "root_smooth": []}
+    running: dict[str, list[float]] = {k: [] for k in LOSSES}
     start = int(state.step)
     t_start = time.perf_counter()
     t_before = history[-1]["seconds"] if history else 0.0  # training time of earlier parts

@@ -22,12 +22,13 @@ the capacity on the infilled ones.
 Both models also pay for errors in the prediction's first and second differences along time
 (`velocity_weight`, `acceleration_weight`; the velocity loss of Tevet et al. 2023, MDM, taken on
 the features; not on the foot contacts, which are labels that switch between 0 and 1). A
-difference is weighted as an unknown entry when any frame it spans is unknown.
-Frame-to-frame jitter of variance s^2 costs s^2 in the x_0 loss but 2 s^2 in the velocity term and
-6 s^2 in the acceleration term, while a slowly varying error costs about the same as before: so
-these terms spend the capacity on smoothness without pulling the prediction toward the mean. The
-metrics report the x_0 loss and the derivative terms apart (`*_loss`, `*_smooth`), so the x_0
-losses stay comparable with runs without them.
+difference is weighted as an unknown entry when any frame it spans is unknown. Frame-to-frame
+jitter of variance s^2 costs s^2 in the x_0 loss but 2 s^2 in the velocity term and 6 s^2 in the
+acceleration term, while a slowly varying error costs little more than before. Every term is
+least at the same prediction, the conditional mean of x_0, so a model that could reach it would
+lose nothing; one that cannot trades x_0 accuracy for smoothness (the model card measures how
+much). The metrics report the x_0 loss and the derivative terms apart (`*_loss`, `*_smooth`), so
+the x_0 losses stay comparable with runs without them. Both weights are 0 by default.
 """
 
 from __future__ import annotations
