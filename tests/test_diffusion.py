@@ -218,8 +218,10 @@ def test_missing_weights_say_what_to_do(tmp_path):
         checkpoint.load(tmp_path)
 
 
-def test_training_runs_resumes_and_exports(tmp_path):
-    from meojax.infill.trainer import RunConfig, run
+def _tiny_run(tmp_path, **settings):
+    """A `RunConfig` for tiny models on a three-clip dataset (two training clips, one validation)
+    written into tmp_path."""
+    from meojax.infill.trainer import RunConfig
     from meojax.io.dataset import MotionDataset
 
     m = _walk(frames=200)
@@ -227,9 +229,14 @@ def test_training_runs_resumes_and_exports(tmp_path):
     ds = MotionDataset(np.concatenate([np.asarray(m.root)] * 3), np.concatenate([np.asarray(m.rotations)] * 3),
                        np.arange(4) * n, ("a", "b", "c"), ("", "", ""), np.array([False, False, True]), 30.0)
     ds.save(tmp_path / "ds.npz")
-    cfg = RunConfig(dataset=tmp_path / "ds.npz", out=tmp_path / "run", export_to=tmp_path / "weights", steps=4,
-                    batch_size=4, body_width=32, body_depth=1, root_width=32, root_depth=1, eval_every=2,
-                    validation_windows=8)
+    return RunConfig(**{"dataset": tmp_path / "ds.npz", "batch_size": 4, "body_width": 32, "body_depth": 1, "root_width": 32,
+                        "root_depth": 1, "eval_every": 2, "validation_windows": 8, **settings})
+
+
+def test_training_runs_resumes_and_exports(tmp_path):
+    from meojax.infill.trainer import RunConfig, run
+
+    cfg = _tiny_run(tmp_path, out=tmp_path / "run", export_to=tmp_path / "weights", steps=4)
     run(cfg)
     history = json.loads((tmp_path / "run" / "history.json").read_text())
     assert [h["step"] for h in history] == [2, 4]
@@ -250,15 +257,8 @@ def test_a_fine_tune_starts_from_another_run(tmp_path):
     the smoothness terms; it resumes as its own run, and refuses a step count it has passed or
     models of other shapes."""
     from meojax.infill.trainer import RunConfig, _settings_match, run
-    from meojax.io.dataset import MotionDataset
 
-    m = _walk(frames=200)
-    n = m.num_frames
-    ds = MotionDataset(np.concatenate([np.asarray(m.root)] * 3), np.concatenate([np.asarray(m.rotations)] * 3),
-                       np.arange(4) * n, ("a", "b", "c"), ("", "", ""), np.array([False, False, True]), 30.0)
-    ds.save(tmp_path / "ds.npz")
-    base = RunConfig(dataset=tmp_path / "ds.npz", out=tmp_path / "base", export_to=tmp_path / "w0", steps=2, batch_size=4,
-                     body_width=32, body_depth=1, root_width=32, root_depth=1, eval_every=2, validation_windows=8)
+    base = _tiny_run(tmp_path, out=tmp_path / "base", export_to=tmp_path / "w0", steps=2)
     run(base)
     tune = RunConfig(**{**base.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 4, "warmup_steps": 1,
                         "velocity_weight": 1.0, "acceleration_weight": 2.0, "init_from": str(tmp_path / "base" / "checkpoint.msgpack")})
