@@ -51,7 +51,7 @@ def main(weights, count: int) -> None:
             return model.apply({"params": w.params["body"]}, x_in, t, cond, mask), x_t, mask
         return jax.vmap(f)(x0, keys)
 
-    for t in (0, 10, 100, 300, 600, 900):
+    for t in (0, 10, 100, 300, 500, 600, 900):
         pred, x_t, mask = one_pass(jnp.int32(t))
         u = ~mask
         err = lambda a: float(jnp.sum(u * (a - x0) ** 2) / jnp.sum(u))

@@ -255,7 +255,7 @@ def test_training_runs_resumes_and_exports(tmp_path):
 def test_a_fine_tune_starts_from_another_run(tmp_path):
     """`init_from`: the weights, step count and history of the base run, a fresh optimiser and
     the smoothness terms; it resumes as its own run, and refuses a step count it has passed or
-    models of other shapes."""
+    models of other shapes (another output parameterisation is allowed)."""
     from meojax.infill.trainer import RunConfig, _settings_match, run
 
     base = _tiny_run(tmp_path, out=tmp_path / "base", export_to=tmp_path / "w0", steps=2)
@@ -274,7 +274,13 @@ def test_a_fine_tune_starts_from_another_run(tmp_path):
         run(RunConfig(**{**tune.__dict__, "out": tmp_path / "again", "steps": 2}))
     with pytest.raises(MeojaxError, match="other shapes"):
         run(RunConfig(**{**tune.__dict__, "out": tmp_path / "wide", "body_width": 64}))
-    # a checkpoint from before the smoothness terms resumes when they are left off
-    current = {"train": {"batch_size": 4, "velocity_weight": 0.0}, "init_from": ""}
-    assert _settings_match({"train": {"batch_size": 4}}, current)
-    assert not _settings_match({"train": {"batch_size": 4}}, {**current, "train": {"batch_size": 4, "velocity_weight": 1.0}})
+    # the same shapes with another output parameterisation may start from it
+    run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": tmp_path / "w2", "body_precondition": True}))
+    assert json.loads((tmp_path / "w2" / "infill.json").read_text())["body"]["precondition"] is True
+    # a checkpoint from before the smoothness terms and preconditioning resumes when they are left off
+    old = {"train": {"batch_size": 4}, "body": {"width": 8}, "root": {"width": 8}}
+    current = {"train": {"batch_size": 4, "velocity_weight": 0.0}, "body": {"width": 8, "precondition": False},
+               "root": {"width": 8, "precondition": False}, "init_from": ""}
+    assert _settings_match(old, current)
+    assert not _settings_match(old, {**current, "train": {"batch_size": 4, "velocity_weight": 1.0}})
+    assert not _settings_match(old, {**current, "body": {"width": 8, "precondition": True}})

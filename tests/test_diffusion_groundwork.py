@@ -69,6 +69,25 @@ def test_denoiser_shapes_jit_vmap():
     assert out.shape == (2,) + x.shape and bool(jnp.isfinite(out).all())
 
 
+@pytest.mark.parametrize("t", [0, 20, 49])
+def test_preconditioning_is_the_skip_around_the_same_network(t):
+    """Oracle: the preconditioned model is sqrt(a_t) x_t + sqrt(1 - a_t) F with F the plain model's
+    output on the same parameters, and it returns the known entries as given."""
+    import dataclasses
+
+    params = M.init_params(TINY, jax.random.key(0))
+    k_x, k_m = jax.random.split(jax.random.key(1))
+    x = jax.random.normal(k_x, (TINY.window, F.FEATURE_DIM))
+    mask = jax.random.bernoulli(k_m, 0.3, x.shape).astype(x.dtype)
+    plain = M.Denoiser(TINY).apply({"params": params}, x, jnp.int32(t), x * mask, mask)
+    pre = M.Denoiser(dataclasses.replace(TINY, precondition=True)).apply({"params": params}, x, jnp.int32(t), x * mask, mask)
+    a = M.cosine_schedule(TINY.num_steps)[t]
+    expected = jnp.where(mask > 0, x, jnp.sqrt(a) * x + jnp.sqrt(1 - a) * plain)
+    np.testing.assert_allclose(pre, expected, atol=1e-5)
+    if t == 0:  # the skip copies a nearly clean input
+        np.testing.assert_allclose(pre, x, atol=0.05 * float(jnp.abs(plain).max()))
+
+
 def test_random_mask_keeps_edges_and_masks_something():
     cfg = TR.TrainConfig(min_margin=2, max_margin=4, edge_context=2)
     masks = jax.vmap(lambda k: TR.random_mask(k, cfg, 16, F.FEATURE_DIM))(jax.random.split(jax.random.key(1), 32))

@@ -6,6 +6,14 @@ imputed clean (`impute`): input = M * x_0 + (1 - M) * x_t, and C = M * x_0. The 
 enters as a sinusoidal embedding through a small MLP, added to every token (with a sinusoidal
 position code). The output is the predicted clean window x_0 (normalised features), the "simple"
 x_0 objective of the paper's eq. 2. Written with `flax.linen`.
+
+With `ModelConfig.precondition` the network's output F is not x_0 itself but the part the noisy
+input does not already say: on the unknown entries x_0 = sqrt(a_t) x_t + sqrt(1 - a_t) F (the
+c_skip, c_out of Karras et al. 2022, "Elucidating the design space of diffusion-based generative
+models", for unit-variance data, written for the variance-preserving x_t of paper eq. 1), and on the
+known entries x_0 is the clean input. As t goes to 0 the prediction becomes the input whatever F
+is, so the model cannot ignore x_t there, and F's target keeps unit scale at every step. The
+root model, one regression pass from x_t = 0, is never preconditioned.
 """
 
 from __future__ import annotations
@@ -40,6 +48,8 @@ class ModelConfig:
     """Dropout on attention weights and residual branches (training only)."""
     num_steps: int = 1000
     """Diffusion steps of the schedule the model is trained with (t in [0, num_steps))."""
+    precondition: bool = False
+    """Predict x_0 through the skip connection of the module docstring (False: directly)."""
 
 
 def sinusoidal_embedding(x: jax.Array, dim: int, max_period: float = 10_000.0) -> jax.Array:
@@ -110,7 +120,11 @@ class Denoiser(nn.Module):
         for i in range(c.depth):
             h = _Block(c, name=f"block_{i}")(h, train)
         h = nn.LayerNorm(name="final_norm")(h)
-        return nn.Dense(c.feature_dim, name="output_projection")(h)
+        out = nn.Dense(c.feature_dim, name="output_projection")(h)
+        if not c.precondition:
+            return out
+        a = cosine_schedule(c.num_steps)[t][..., None, None]
+        return jnp.where(mask > 0, x_t, jnp.sqrt(a) * x_t + jnp.sqrt(1.0 - a) * out)
 
 
 def init_params(config: ModelConfig, key: jax.Array):

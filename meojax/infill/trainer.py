@@ -65,6 +65,8 @@ class RunConfig:
     """A checkpoint to start from (a fine-tune); empty: from scratch."""
     body_width: int = 128
     body_depth: int = 4
+    body_precondition: bool = False
+    """Train the body model to predict through the skip connection (`model.ModelConfig.precondition`)."""
     root_width: int = 128
     root_depth: int = 2
     eval_every: int = 250
@@ -125,10 +127,14 @@ def plot_curves(history: list[dict], path: Path, fine_tune_from: int = 0) -> Non
 
 
 def _settings_match(saved: dict, current: dict) -> bool:
-    """Whether a checkpoint's settings are this run's. A training setting the checkpoint predates
-    matches when this run leaves it at its default, so older runs still resume."""
-    defaults = dataclasses.asdict(TrainConfig())
-    saved = {**saved, "train": {**{k: v for k, v in defaults.items() if k in current["train"]}, **saved["train"]}}
+    """Whether a checkpoint's settings are this run's. A training or model setting the checkpoint
+    predates matches when this run leaves it at its default, so older runs still resume."""
+    def with_defaults(part: str, defaults: dict) -> dict:
+        return {**{k: v for k, v in defaults.items() if k in current[part]}, **saved[part]}
+
+    model = dataclasses.asdict(ModelConfig())
+    saved = {**saved, "train": with_defaults("train", dataclasses.asdict(TrainConfig())),
+             "body": with_defaults("body", model), "root": with_defaults("root", model)}
     saved.setdefault("init_from", "")
     return json.dumps(saved, sort_keys=True) == json.dumps(current, sort_keys=True)
 
@@ -145,7 +151,7 @@ def run(cfg: RunConfig) -> None:
     ds = MotionDataset.open(cfg.dataset)
     if abs(ds.fps - FEATURE_FPS) > 1e-6:
         raise MeojaxError(f"the dataset is at {ds.fps:g} fps; the infiller trains at {FEATURE_FPS:g}")
-    body = ModelConfig(width=cfg.body_width, depth=cfg.body_depth)
+    body = ModelConfig(width=cfg.body_width, depth=cfg.body_depth, precondition=cfg.body_precondition)
     root = ModelConfig(width=cfg.root_width, depth=cfg.root_depth)
     train_starts, val_starts = _window_starts(ds, False), _window_starts(ds, True)
     ckpt, hist_path = cfg.out / "checkpoint.msgpack", cfg.out / "history.json"
@@ -182,8 +188,9 @@ def run(cfg: RunConfig) -> None:
             train_cfg = dataclasses.replace(train_cfg, total_steps=int(saved.get("planned_steps", cfg.steps)))
         print(f"resumed at step {int(state.step)}")
     elif base_path is not None:
-        base_state, normalizer, base_settings, _ = _restore(base_path, state)
-        if (base_settings["body"], base_settings["root"]) != (dataclasses.asdict(body), dataclasses.asdict(root)):
+        base_state, normalizer, _, _ = _restore(base_path, state)
+        shapes = lambda tree: jax.tree.map(jnp.shape, tree)
+        if shapes(base_state.params) != shapes(state.params):
             raise MeojaxError(f"--init-from {base_path}: its models have other shapes than this run's")
         base_step = int(base_state.step)
         train_cfg = make_config(base_step)
