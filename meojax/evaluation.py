@@ -568,7 +568,7 @@ def format_table(result: EvalResult) -> str:
     row("G-MPJPE source vs edited (m)", "", [_f(s.g_mpjpe, 4) for s in engines], f"{p['g_mpjpe_m'][0]}-{p['g_mpjpe_m'][1]}")
     row("  same-length pairs only", "", [f"{_f(s.g_mpjpe_same_length, 4)} ({s.completed - s.retimed_pairs})" for s in engines])
     fid_paper = p["fid_g"]
-    row(f"FID_g vs {result.reference_count} real clips", _f(result.fid_g_source), [_f(s.fid_g) for s in engines],
+    row(f"FID_g vs {result.reference_count} real clips", _f(result.fid_g_source, 4), [_f(s.fid_g, 4) for s in engines],
         f"src {fid_paper['source']} / ENG {fid_paper['ENG (diffusion)']} / spline {fid_paper['ENG-Interp (spline)']}")
     row("Foot skate (fraction of contact steps)", _f(engines[0].foot_skate_source), [_f(s.foot_skate) for s in engines])
     row("Jerk (m/s^3)", _f(engines[0].jerk_source, 1), [_f(s.jerk, 1) for s in engines])
