@@ -274,6 +274,8 @@ def test_a_fine_tune_starts_from_another_run(tmp_path):
         run(RunConfig(**{**tune.__dict__, "out": tmp_path / "again", "steps": 2}))
     with pytest.raises(MeojaxError, match="other shapes"):
         run(RunConfig(**{**tune.__dict__, "out": tmp_path / "wide", "body_width": 64}))
+    with pytest.raises(MeojaxError, match="other shapes"):
+        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "deep", "body_depth": tune.body_depth + 1}))
     # the same shapes with another output parameterisation may start from it
     run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": tmp_path / "w2", "body_precondition": True}))
     assert json.loads((tmp_path / "w2" / "infill.json").read_text())["body"]["precondition"] is True

@@ -143,6 +143,8 @@ def _restore(path: Path, template):
     """(state, normaliser, settings, blob) of a checkpoint, its state restored into `template`'s
     structure."""
     saved = serialization.msgpack_restore(path.read_bytes())
+    if len(saved["state"]) != len(jax.tree.leaves(template)):
+        raise MeojaxError(f"{path}: its models have other shapes than this run's")
     leaves = [jnp.asarray(saved["state"][str(i)]) for i in range(len(saved["state"]))]
     return jax.tree.unflatten(jax.tree.structure(template), leaves), Normalizer.from_dict(saved["normalizer"]), json.loads(saved["settings"]), saved
 
