@@ -1,5 +1,7 @@
 """Groundwork for the diffusion infiller: features round trip, denoiser shapes, one training step."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -73,8 +75,6 @@ def test_denoiser_shapes_jit_vmap():
 def test_preconditioning_is_the_skip_around_the_same_network(t):
     """Oracle: the preconditioned model is sqrt(a_t) x_t + sqrt(1 - a_t) F with F the plain model's
     output on the same parameters, and it returns the known entries as given."""
-    import dataclasses
-
     params = M.init_params(TINY, jax.random.key(0))
     k_x, k_m = jax.random.split(jax.random.key(1))
     x = jax.random.normal(k_x, (TINY.window, F.FEATURE_DIM))
