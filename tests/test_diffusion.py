@@ -192,6 +192,22 @@ def test_infill_names():
             D.from_name(bad)
 
 
+def test_infill_names_take_exported_weights(tmp_path):
+    """`--weights DIR` (edit, eval): the diffusion engines load DIR's weights; other engines refuse it."""
+    from meojax.cli.main import infill_option
+
+    params = {"body": init_params(TINY, jax.random.key(0)), "root": init_params(TINY, jax.random.key(1))}
+    checkpoint.save(tmp_path, params, Normalizer(jnp.zeros(FEATURE_DIM), jnp.ones(FEATURE_DIM)), TINY, TINY, {"steps": 1})
+    inf = infill_option("diffusion-single:7", str(tmp_path))
+    assert inf.body == TINY and inf.steps == 7 and not inf.two_stage
+    np.testing.assert_array_equal(jax.tree.leaves(inf.params)[0], jax.tree.leaves(params)[0])
+    assert infill_option("spline", None) == "spline"
+    with pytest.raises(MeojaxError, match="--weights is for the diffusion engines"):
+        infill_option("spline", str(tmp_path))
+    with pytest.raises(MeojaxError, match="no infill weights in"):
+        infill_option("diffusion", str(tmp_path / "nothing"))
+
+
 def test_shipped_weights_are_small_and_documented():
     files = list(checkpoint.WEIGHTS_DIR.iterdir())
     assert sum(f.stat().st_size for f in files) <= 25 * 2**20

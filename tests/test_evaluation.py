@@ -270,3 +270,4 @@ def test_the_eval_parser():
     assert args.benchmark == "experiments/benchmark" and args.json == "o.json" and args.plot == "o.png"
     assert ap.parse_args(["eval"]).infill == ["diffusion", "spline"]
     assert ap.parse_args(["eval", "--pattern", "bd_*"]).pattern == "bd_*"
+    assert ap.parse_args(["eval", "--weights", "w"]).weights == "w" and ap.parse_args(["eval"]).weights is None

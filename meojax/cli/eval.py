@@ -1,7 +1,7 @@
 """`meojax eval`: the quality figures of the engine on an edit benchmark (`meojax.evaluation`).
 
     meojax eval [--benchmark experiments/benchmark] [--infill diffusion spline [diffusion-single ...]]
-                [--json out.json] [--plot out.png] [--limit N] [--pattern 'bd_*']
+                [--weights DIR] [--json out.json] [--plot out.png] [--limit N] [--pattern 'bd_*']
 
 Prints one table (a column per engine, the sources' own figures and the paper's beside them) and
 a line per pair on stderr as it runs.
@@ -12,7 +12,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..evaluation import DEFAULT_DATASET, REFERENCE_CLIPS
+from ..evaluation import DEFAULT_DATASET, REFERENCE_CLIPS, Engine
 
 
 def add_eval_parser(subparsers):
@@ -21,6 +21,7 @@ def add_eval_parser(subparsers):
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
     p.add_argument("--infill", nargs="+", default=["diffusion", "spline"], metavar="ENGINE",
                    help="engines to compare, each an infill name apply() accepts (diffusion, diffusion-single, diffusion:STEPS, spline)")
+    p.add_argument("--weights", help="a folder of exported weights (meojax train --export-to DIR) for the diffusion engines, instead of the shipped ones")
     p.add_argument("--json", help="write every figure and every pair's checks to this JSON file")
     p.add_argument("--plot", help="write a PNG of the figures, with the paper's anchors")
     p.add_argument("--limit", type=int, help="only the first N pairs (by file name)")
@@ -35,8 +36,10 @@ def add_eval_parser(subparsers):
 
 def cmd_eval(args) -> None:
     from ..evaluation import evaluate, load_benchmark, reference_features
+    from .main import infill_option
 
     t0 = time.perf_counter()
+    engines = [Engine(name, infill_option(name, args.weights)) for name in args.infill]
     items = load_benchmark(args.benchmark, dataset=args.dataset, limit=args.limit, pattern=args.pattern)
     reference = reference_features(args.dataset, clips=args.reference_clips)
 
@@ -52,7 +55,7 @@ def cmd_eval(args) -> None:
                 status += " (failed: " + "; ".join(bad) + ")"
         print(f"[{pair.engine}] {pair.item}: {status} in {pair.seconds:.1f} s", file=sys.stderr, flush=True)
 
-    result = evaluate(items, args.infill, reference_features=reference, seed=args.seed, progress=progress)
+    result = evaluate(items, engines, reference_features=reference, seed=args.seed, progress=progress)
     print(result.table())
     print(f"total {time.perf_counter() - t0:.1f} s")
     failures = [(name, item, err) for name, s in result.engines.items() for item, err in s.failures]

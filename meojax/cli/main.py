@@ -64,23 +64,36 @@ def _read_program(path: str):
         raise MeojaxError(f"{path}, {e}") from None
 
 
+def infill_option(name: str, weights: str | None):
+    """What `--infill NAME [--weights DIR]` asks for: the name itself, or the diffusion engine of
+    that name with the weights in DIR."""
+    if weights is None:
+        return name
+    if not name.startswith("diffusion"):
+        raise MeojaxError(f"--weights is for the diffusion engines; --infill {name} uses none")
+    from ..infill.diffusion import from_name
+
+    return from_name(name, weights)
+
+
 def cmd_edit(args) -> None:
     from ..engine import apply
     from ..io import save
 
     if (args.program is None) == (args.say is None):
         raise MeojaxError("give either -p PROGRAM.meo or --say \"instruction\"")
+    infill = infill_option(args.infill, args.weights)
     motion = _load(args.source, args)
     if args.say is not None:
         from ..session import Session
         from .chat import make_translator
 
-        session = Session(motion, context=args.context or "", translator=make_translator(args.llm), infill=args.infill, seed=args.seed)
+        session = Session(motion, context=args.context or "", translator=make_translator(args.llm), infill=infill, seed=args.seed)
         edit = session.edit(args.say)
         print(edit.program.rstrip())
         result_motion, keyframes = edit.motion, edit.keyframes
     else:
-        result = apply(_read_program(args.program), motion, infill=args.infill, seed=args.seed)
+        result = apply(_read_program(args.program), motion, infill=infill, seed=args.seed)
         result_motion, keyframes = result.motion, result.keyframes
     save(result_motion, args.output)
     print(f"wrote {args.output}: {result_motion.num_frames} frames; keyframes {_frames_text(keyframes)}")
@@ -143,6 +156,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="the translator for --say")
     p.add_argument("-o", "--output", required=True, help="the edited motion (.bvh or .npz)")
     p.add_argument("--infill", default="diffusion", help="diffusion (default), diffusion-single, diffusion:STEPS or spline")
+    p.add_argument("--weights", help="a folder of exported weights (meojax train --export-to DIR) for the diffusion engine, instead of the shipped ones")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--map", help="JSON joint map for BVH inputs")
     p.set_defaults(func=cmd_edit)

@@ -158,10 +158,11 @@ jax.tree_util.register_dataclass(
 )
 
 
-def from_name(name: str) -> DiffusionInfill:
+def from_name(name: str, weights=None) -> DiffusionInfill:
     """The infill names `apply` accepts for the diffusion engine: "diffusion" (two-stage, default
     steps), "diffusion-single" (the single-stage ablation), each optionally with ":STEPS"
-    ("diffusion:1000" runs the paper's 1000-step ancestral sampler, eta = 1)."""
+    ("diffusion:1000" runs the paper's 1000-step ancestral sampler, eta = 1). `weights`: a folder
+    of exported weights (`meojax train --export-to DIR`) instead of the shipped ones."""
     base, _, steps = name.partition(":")
     if base not in ("diffusion", "diffusion-single"):
         raise MeojaxError(f"unknown infill {name!r}: use 'spline', 'diffusion', 'diffusion-single' (each diffusion name may end in :STEPS)")
@@ -172,4 +173,4 @@ def from_name(name: str) -> DiffusionInfill:
         settings["steps"] = int(steps)
         if int(steps) == 1000:
             settings["eta"] = 1.0
-    return DiffusionInfill.load(**settings)
+    return DiffusionInfill.load(weights, **settings)
