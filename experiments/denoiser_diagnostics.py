@@ -1,6 +1,6 @@
 """What the body denoiser does with its noisy input, and where its samples are rough.
 
-    python experiments/denoiser_diagnostics.py [--weights DIR] [--windows 256]
+    python experiments/denoiser_diagnostics.py [--weights DIR] [--windows 256] [--steps 10 50]
 
 On validation windows of the dataset cache, with training-style masks:
 
@@ -8,7 +8,8 @@ On validation windows of the dataset cache, with training-style masks:
    error of the noisy input itself (what copying it would score): a denoiser that uses x_t
    approaches the second as t goes to 0;
 2. per feature group, the energy of third differences along time (roughness) of sampled windows
-   (the shipped sampler, 10 DDIM steps) against the real windows', on the unknown frames.
+   (the shipped sampler, at each of `--steps` DDIM step counts, default the engine's) against the
+   real windows', on the unknown frames.
 
 Prints JSON rows.
 """
@@ -32,7 +33,7 @@ from meojax.infill.training import TrainConfig, random_known_frames, random_mask
 from meojax.io.dataset import MotionDataset
 
 
-def main(weights, count: int) -> None:
+def main(weights, count: int, step_counts: list[int]) -> None:
     w = checkpoint.load(weights) if weights else checkpoint.load()
     ds = MotionDataset.open("cache/bandai.npz")
     starts = np.sort(np.random.default_rng(0).choice(_window_starts(ds, True), count, replace=False))
@@ -58,19 +59,20 @@ def main(weights, count: int) -> None:
         print(json.dumps({"t": t, "x0_mse_of_denoiser": round(err(pred), 5), "x0_mse_of_noisy_input": round(err(x_t / jnp.sqrt(alphas[t])), 5)}))
 
     known_frames = jax.vmap(lambda k: random_known_frames(k, cfg, x0.shape[1]))(jax.random.split(jax.random.key(5), count))
-    sample = jax.jit(jax.vmap(lambda x, f, k: infill_window(w.params, w.body, w.root, jnp.where(f[:, None], x, 0.0), f, k, steps=DEFAULT_STEPS)))
-    s = sample(x0, known_frames, jax.random.split(jax.random.key(2), count))
     free = ~known_frames
     free4 = (free[:, 3:] & free[:, 2:-1] & free[:, 1:-2] & free[:, :-3])[..., None]
     d3 = lambda a: a[:, 3:] - 3 * a[:, 2:-1] + 3 * a[:, 1:-2] - a[:, :-3]
-    for name, sl in SLICES.items():
-        energy = lambda a: float(jnp.sum(free4 * d3(a)[..., sl] ** 2) / (jnp.sum(free4) * (sl.stop - sl.start)))
-        print(json.dumps({"group": name, "roughness_sampled": round(energy(s), 5), "roughness_real": round(energy(x0), 5)}))
-
+    for steps in step_counts:
+        sample = jax.jit(jax.vmap(lambda x, f, k: infill_window(w.params, w.body, w.root, jnp.where(f[:, None], x, 0.0), f, k, steps=steps)))
+        s = sample(x0, known_frames, jax.random.split(jax.random.key(2), count))
+        for name, sl in SLICES.items():
+            energy = lambda a: float(jnp.sum(free4 * d3(a)[..., sl] ** 2) / (jnp.sum(free4) * (sl.stop - sl.start)))
+            print(json.dumps({"steps": steps, "group": name, "roughness_sampled": round(energy(s), 5), "roughness_real": round(energy(x0), 5)}))
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--weights", default=None, help="a weights directory (default: the shipped ones)")
     ap.add_argument("--windows", type=int, default=256)
+    ap.add_argument("--steps", type=int, nargs="+", default=[DEFAULT_STEPS], help="DDIM step counts of the sampled windows")
     a = ap.parse_args()
-    main(a.weights, a.windows)
+    main(a.weights, a.windows, a.steps)
