@@ -5,7 +5,9 @@ sampler's promises (known entries exact, seeded, vmap = loop), the shipped weigh
 
 from __future__ import annotations
 
+import argparse
 import json
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -249,6 +251,18 @@ def _tiny_run(tmp_path, **settings):
                         "root_depth": 1, "eval_every": 2, "validation_windows": 8, **settings})
 
 
+def test_a_run_exports_into_the_package_only_from_the_default_folder():
+    from meojax.infill.trainer import RunConfig, add_arguments, config_from_args
+
+    assert RunConfig().export_dir == checkpoint.WEIGHTS_DIR
+    assert RunConfig(out=Path("cache/infill-wide")).export_dir == Path("cache/infill-wide/weights")
+    assert RunConfig(out=Path("cache/infill-wide"), export_to=checkpoint.WEIGHTS_DIR).export_dir == checkpoint.WEIGHTS_DIR
+    ap = argparse.ArgumentParser()
+    add_arguments(ap)
+    assert config_from_args(ap.parse_args([])).export_to is None
+    assert config_from_args(ap.parse_args(["--export-to", "w", "--out", "r"])).export_dir == Path("w")
+
+
 def test_training_runs_resumes_and_exports(tmp_path):
     from meojax.infill.trainer import RunConfig, run
 
@@ -293,8 +307,11 @@ def test_a_fine_tune_starts_from_another_run(tmp_path):
     with pytest.raises(MeojaxError, match="other shapes"):
         run(RunConfig(**{**tune.__dict__, "out": tmp_path / "deep", "body_depth": tune.body_depth + 1}))
     # the same shapes with another output parameterisation may start from it
-    run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": tmp_path / "w2", "body_precondition": True}))
-    assert json.loads((tmp_path / "w2" / "infill.json").read_text())["body"]["precondition"] is True
+    # (and a run outside the default folder exports into its own, not over the shipped weights)
+    shipped = (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes()
+    run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": None, "body_precondition": True}))
+    assert json.loads((tmp_path / "pre" / "weights" / "infill.json").read_text())["body"]["precondition"] is True
+    assert (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes() == shipped
     # a checkpoint from before the smoothness terms and preconditioning resumes when they are left off
     old = {"train": {"batch_size": 4}, "body": {"width": 8}, "root": {"width": 8}}
     current = {"train": {"batch_size": 4, "velocity_weight": 0.0}, "body": {"width": 8, "precondition": False},

@@ -9,8 +9,9 @@ the smoothness terms of `training`) from another run's weights, normaliser, step
 history, with a fresh optimiser whose warm-up and decay span the steps from there to `--steps`.
 Every `eval_every` steps it measures the EMA weights on a fixed set of validation windows and
 writes the checkpoint, `history.json` and `loss_curves.png`. When the
-last step is reached (or with `--export-only`) it writes the shipped weights into the package
-(`meojax/infill/weights/`). The same code runs unchanged on a GPU.
+last step is reached (or with `--export-only`) it exports the EMA weights: into the package
+(`meojax/infill/weights/`, the shipped ones) for the run in the default `--out`, into
+`<out>/weights` for a run elsewhere, or into `--export-to DIR`. The same code runs unchanged on a GPU.
 """
 
 from __future__ import annotations
@@ -48,8 +49,9 @@ class RunConfig:
     """Built by `experiments/build_dataset.py`."""
     out: Path = Path("cache/infill")
     """Checkpoint, history and curves go here."""
-    export_to: Path = W.WEIGHTS_DIR
-    """Where the shipped weights are written at the end."""
+    export_to: Path | None = None
+    """Where the weights are written at the end (`export_dir`); None: the package's for the run in
+    the default `out`, `<out>/weights` for a run anywhere else."""
     export_only: bool = False
     """Write the shipped weights from the last checkpoint and stop."""
     steps: int = 12_000
@@ -73,6 +75,15 @@ class RunConfig:
     """Validation, checkpoint and curves every this many steps."""
     validation_windows: int = 512
     seed: int = 0
+
+    @property
+    def export_dir(self) -> Path:
+        """Where the weights go: `export_to` if given; else the package's (`meojax/infill/weights/`,
+        what `mj.apply` uses) for the run in the default `out`, the shipped run, and `<out>/weights`
+        for any other, so that an experiment replaces the shipped weights only when asked to."""
+        if self.export_to is not None:
+            return Path(self.export_to)
+        return W.WEIGHTS_DIR if Path(self.out) == RunConfig.out else Path(self.out) / "weights"
 
 
 def _window_starts(ds: MotionDataset, validation: bool) -> np.ndarray:
@@ -224,15 +235,15 @@ def run(cfg: RunConfig) -> None:
             plot_curves(history, cfg.out / "loss_curves.png", base_step)
 
     def export():
-        W.save(cfg.export_to, state.ema_params, normalizer, body, root, {
+        W.save(cfg.export_dir, state.ema_params, normalizer, body, root, {
             "steps": int(state.step), "batch_size": train_cfg.batch_size, "train": dataclasses.asdict(train_cfg),
             "fine_tuned_from_step": base_step,
             "train_windows": int(len(train_starts)), "validation_windows": cfg.validation_windows,
             "last": history[-1] if history else None,
         })
         if history:
-            plot_curves(history, cfg.export_to / "loss_curves.png", base_step)
-        print(f"exported step {int(state.step)} to {cfg.export_to}")
+            plot_curves(history, cfg.export_dir / "loss_curves.png", base_step)
+        print(f"exported step {int(state.step)} to {cfg.export_dir}")
 
     if cfg.export_only:
         export()
@@ -297,7 +308,8 @@ def add_arguments(parser) -> None:
         if isinstance(f.default, bool):
             parser.add_argument(flag, action="store_true")
         else:
-            parser.add_argument(flag, type=type(f.default) if not isinstance(f.default, Path) else Path, default=f.default)
+            kind = Path if f.default is None or isinstance(f.default, Path) else type(f.default)
+            parser.add_argument(flag, type=kind, default=f.default)
 
 
 def config_from_args(args) -> RunConfig:
