@@ -69,6 +69,7 @@ def main(weights, count: int, step_counts: list[int]) -> None:
             energy = lambda a: float(jnp.sum(free4 * d3(a)[..., sl] ** 2) / (jnp.sum(free4) * (sl.stop - sl.start)))
             print(json.dumps({"steps": steps, "group": name, "roughness_sampled": round(energy(s), 5), "roughness_real": round(energy(x0), 5)}))
 
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--weights", default=None, help="a weights directory (default: the shipped ones)")

@@ -53,7 +53,7 @@ class RunConfig:
     """Where the weights are written at the end (`export_dir`); None: the package's for the run in
     the default `out`, `<out>/weights` for a run anywhere else."""
     export_only: bool = False
-    """Write the shipped weights from the last checkpoint and stop."""
+    """Export the weights of the last checkpoint (to `export_dir`) and stop."""
     steps: int = 12_000
     """Optimiser steps in all (also the learning-rate decay length)."""
     batch_size: int = 64
