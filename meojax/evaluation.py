@@ -27,6 +27,12 @@ strategy: "diffusion", its ablations "diffusion-single" and "diffusion:STEPS", "
 * foot skating of edited and source motions (`metrics.foot_skate`), jerk alike. Foot skating
   counts contact steps faster than a fixed speed, so a slowed-down pair skates less by
   construction; compare each pair with its own source;
+* on the transition windows alone (given `window_reference`): each pair's changed stretches
+  (`Plan.window()`, mapped through the frame map; `SEGMENT_MIN_FRAMES` or more), FID_g and
+  FID_k (`metrics.fid_k`, kinetic features: speed and acceleration) against real windows of
+  the same lengths (`reference_windows`), beside the sources' stretches at the same places.
+  Whole-clip features dilute a transition among untouched frames, and fractions of frames do not
+  see a joint that jitters; on the windows the infill is all there is, and FID_k sees how it moves;
 * keyframe error: how far the IK-moved joint is from its target at the frames the program pins
   (`translate` targets, `place` goals as the engine computes them, `fix` positions);
 * failures: pairs whose program raised, with the message.
@@ -53,7 +59,7 @@ import numpy as np
 
 from .constraints.plan import FixTarget, PauseTarget, PlaceTarget, RetimeTarget, TranslateTarget, motion_positions
 from .errors import MeojaxError
-from .metrics import fid_g, fidelity_checks, foot_skate, geometric_features, g_mpjpe, jerk
+from .metrics import fid_g, fid_k, fidelity_checks, foot_skate, geometric_features, g_mpjpe, jerk, kinetic_features
 from .metrics.fidelity import Check
 from .motion import Motion
 from .skeleton import JOINT_INDEX
@@ -66,6 +72,11 @@ REFERENCE_CLIPS = 1000
 """Real clips in the reference set of FID_g (the paper compares against 1000 ground-truth motions)."""
 FEATURES_VERSION = 1
 """Bumped when `geometric_features` changes meaning, so cached reference features are rebuilt."""
+SEGMENT_MIN_FRAMES = 9
+"""Changed stretches shorter than this (on the source's or the edited timeline) are left out of
+the transition-window figures."""
+WINDOWS_PER_SEGMENT = 20
+"""Real windows drawn per changed stretch for the transition-window reference."""
 UNCHANGED = "unchanged frames"
 STATEMENT_KINDS = ("rotate", "translate", "place", "fix", "speed", "pause", "mirror")
 
@@ -226,6 +237,55 @@ def _features(P: np.ndarray, fps: float) -> np.ndarray:
     return geometric_features(P, fps)
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class Segments:
+    """Stretches of motion, each described by its geometric (32) and kinetic (66) features."""
+
+    lengths: tuple[int, ...]
+    geometric: np.ndarray
+    """(S, 32)"""
+    kinetic: np.ndarray
+    """(S, 66)"""
+
+    @staticmethod
+    def of(stretches: Sequence[np.ndarray], fps: float) -> "Segments":
+        """From (frames, 22, 3) joint positions, one per stretch."""
+        if not stretches:
+            return Segments((), np.zeros((0, 32)), np.zeros((0, 66)))
+        return Segments(tuple(len(P) for P in stretches), np.stack([geometric_features(P, fps) for P in stretches]),
+                        np.stack([kinetic_features(P, fps) for P in stretches]))
+
+    @staticmethod
+    def concat(parts: Sequence["Segments"]) -> "Segments":
+        parts = [p for p in parts if p.lengths]
+        if not parts:
+            return Segments.of([], 1.0)
+        return Segments(sum((p.lengths for p in parts), ()), np.concatenate([p.geometric for p in parts]),
+                        np.concatenate([p.kinetic for p in parts]))
+
+
+def reference_windows(lengths: Sequence[int], dataset: str | Path = DEFAULT_DATASET, *, per_length: int = WINDOWS_PER_SEGMENT,
+                      split: str = "train", seed: int = 0) -> Segments:
+    """Real windows of the dataset cache, `per_length` of each of `lengths` frames (a length
+    repeated draws again), from clips of `split` longer than the window, drawn with `seed`: the
+    reference of the transition-window figures. A function of the sorted lengths and the seed."""
+    if split not in ("train", "validation"):
+        raise MeojaxError(f"split must be 'train' or 'validation', got {split!r}")
+    ds = open_dataset(dataset, wanted_by="the transition-window reference set")
+    pool = np.flatnonzero(~ds.validation if split == "train" else ds.validation)
+    sizes = np.diff(ds.offsets)
+    rng = np.random.default_rng(seed)
+    stretches = []
+    for n in sorted(int(n) for n in lengths):
+        longer = pool[sizes[pool] > n]
+        if not len(longer):
+            raise MeojaxError(f"no {split} clip of the dataset is longer than {n} frames, for a reference window of that length")
+        for c in rng.choice(longer, size=per_length):
+            s = ds.offsets[c] + rng.integers(0, sizes[c] - n + 1)
+            stretches.append(motion_positions(Motion(ds.root[s : s + n], ds.rotations[s : s + n], ds.fps)))
+    return Segments.of(stretches, ds.fps)
+
+
 # ------------------------------------------------------------------------------------------ engines
 
 
@@ -290,9 +350,15 @@ class PairResult:
     keyframe_targets: int = 0
     features: np.ndarray | None = dataclasses.field(default=None, repr=False)
     """(32,) geometric features of the edited motion."""
+    segments: Segments | None = dataclasses.field(default=None, repr=False)
+    """The changed stretches of the edited motion (see the module docstring)."""
+    source_segments: Segments | None = dataclasses.field(default=None, repr=False)
+    """The same stretches of the source, where they were before the edit."""
 
     def to_json(self) -> dict:
-        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in ("features", "checks", "unchanged")}
+        skip = ("features", "checks", "unchanged", "segments", "source_segments")
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name not in skip}
+        d["segment_frames"] = list(self.segments.lengths) if self.segments else []
         d["checks"] = [dict(dataclasses.asdict(c), kind=k) for c, k in zip(self.checks, self.kinds)]
         d["unchanged"] = dataclasses.asdict(self.unchanged) if self.unchanged else None
         return d
@@ -327,6 +393,14 @@ class EngineSummary:
     foot_skate_source: float
     jerk: float
     jerk_source: float
+    window_fid_g: float
+    """FID_g of the changed stretches against the real windows (nan without `window_reference`)."""
+    window_fid_k: float
+    """FID_k of the changed stretches against the real windows."""
+    window_fid_g_source: float
+    """The same for the sources' stretches of the pairs that ran."""
+    window_fid_k_source: float
+    segments: int
     keyframe_error: float
     """Mean over every IK target (a long `fix` or `place` range weighs by its frames)."""
     keyframe_error_per_pair: float
@@ -356,6 +430,11 @@ class EvalResult:
     items: int
     sources: dict[str, int]
     """Pairs per source collection (deepmimic, bandai, file)."""
+    window_fid_g_source: float = float("nan")
+    """FID_g of every pair's changed stretches of the source against the real windows."""
+    window_fid_k_source: float = float("nan")
+    window_reference_count: int = 0
+    """Real windows in the transition-window reference (0: not measured)."""
 
     def table(self) -> str:
         return format_table(self)
@@ -366,6 +445,9 @@ class EvalResult:
             "sources": self.sources,
             "reference_count": self.reference_count,
             "fid_g_source": self.fid_g_source,
+            "window_fid_g_source": _finite(self.window_fid_g_source),
+            "window_fid_k_source": _finite(self.window_fid_k_source),
+            "window_reference_count": self.window_reference_count,
             "paper": PAPER,
             "engines": {name: s.to_json() for name, s in self.engines.items()},
             "pairs": [p.to_json() for p in self.pairs],
@@ -376,6 +458,10 @@ class EvalResult:
 
     def plot(self, path: str | Path) -> None:
         plot_result(self, path)
+
+
+def _finite(x: float) -> float | None:
+    return x if math.isfinite(x) else None
 
 
 def _json_default(x):
@@ -390,13 +476,16 @@ def _json_default(x):
 
 
 def evaluate(items: Sequence[BenchmarkItem], infill=("diffusion", "spline"), *, reference_features: np.ndarray, seed: int = 0,
-             progress: Callable[[PairResult], None] | None = None) -> EvalResult:
+             progress: Callable[[PairResult], None] | None = None,
+             window_reference: Callable[[Sequence[int]], Segments] | None = None) -> EvalResult:
     """Run every pair through every engine and measure it (see the module docstring).
 
     infill: engine names, `Infiller`s or `Engine`s (one or a sequence), e.g. `["spline"]` or
     `[Engine("ENG", diffusion), Engine("ENG-Interp", "spline")]`. reference_features: (N, 32) real
     clips' geometric features (`reference_features()`). progress: called with each PairResult as
-    it finishes.
+    it finishes. window_reference: real windows for given stretch lengths (`reference_windows`);
+    it is called once, with the lengths of the sources' changed stretches (the plan does not
+    depend on the engine). Without it the transition-window figures are nan.
     """
     engines = as_engines(infill)
     reference = np.asarray(reference_features, np.float64)
@@ -405,8 +494,7 @@ def evaluate(items: Sequence[BenchmarkItem], infill=("diffusion", "spline"), *, 
     if not items:
         raise MeojaxError("no benchmark pairs to evaluate")
     sources = [_SourceFigures.of(item.motion) for item in items]
-    pairs: list[PairResult] = []
-    summaries = {}
+    runs: list[list[PairResult]] = []
     for engine in engines:
         mine = []
         for item, src in zip(items, sources):
@@ -414,13 +502,21 @@ def evaluate(items: Sequence[BenchmarkItem], infill=("diffusion", "spline"), *, 
             mine.append(r)
             if progress is not None:
                 progress(r)
-        pairs += mine
-        summaries[engine.name] = _summarise(engine.name, mine, sources, reference)
+        runs.append(mine)
+    # the sources' stretches, from the first engine that ran each pair
+    source_segments = [next((r.source_segments for r in per_item if r.source_segments), None) for per_item in zip(*runs)]
+    all_source = Segments.concat([s for s in source_segments if s is not None])
+    windows = window_reference(all_source.lengths) if window_reference is not None and len(all_source.lengths) >= 2 else None
+    summaries = {engine.name: _summarise(engine.name, mine, sources, reference, windows) for engine, mine in zip(engines, runs)}
     kinds: dict[str, int] = {}
     for item in items:
         kind = item.source_name.split(":", 1)[0] if ":" in item.source_name else "file"
         kinds[kind] = kinds.get(kind, 0) + 1
-    return EvalResult(summaries, pairs, _fid(np.stack([s.features for s in sources]), reference), len(reference), len(items), kinds)
+    return EvalResult(
+        summaries, [p for mine in runs for p in mine], _fid(np.stack([s.features for s in sources]), reference), len(reference),
+        len(items), kinds, window_fid_g_source=_window_fid(all_source, windows, "geometric"),
+        window_fid_k_source=_window_fid(all_source, windows, "kinetic"), window_reference_count=len(windows.lengths) if windows else 0,
+    )
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -462,13 +558,16 @@ def _run_pair(item: BenchmarkItem, src: _SourceFigures, engine: Engine, seed: in
     retimed = any(isinstance(c.target, (RetimeTarget, PauseTarget)) for c in result.plan.constraints)
     aligned = P[fmap] if retimed else P
     kf_err, kf_n = _keyframe_error(result, src.positions, P, fmap)
+    spans = [(first, last, int(fmap[first]), int(fmap[last])) for first, last in result.plan.window()]
+    spans = [s for s in spans if min(s[1] - s[0], s[3] - s[2]) + 1 >= SEGMENT_MIN_FRAMES]
     return PairResult(
         seconds=seconds, num_statements=n_statements, checks=tuple(statement_checks),
         kinds=tuple(kind_of_line.get(c.line, "?") for c in statement_checks), unchanged=unchanged,
         edited_frames=motion.num_frames, g_mpjpe=g_mpjpe(src.positions, aligned), retimed=retimed,
         foot_skate_source=src.foot_skate, foot_skate_edited=foot_skate(P, motion.fps),
         jerk_source=src.jerk, jerk_edited=jerk(P, motion.fps), keyframe_error=kf_err, keyframe_targets=kf_n,
-        features=_features(P, motion.fps), **base,
+        features=_features(P, motion.fps), segments=Segments.of([P[a : b + 1] for _, _, a, b in spans], motion.fps),
+        source_segments=Segments.of([src.positions[f : l + 1] for f, l, _, _ in spans], item.motion.fps), **base,
     )
 
 
@@ -503,13 +602,24 @@ def _fid(a: np.ndarray, reference: np.ndarray) -> float:
     return fid_g(a, reference) if len(a) >= 2 else float("nan")
 
 
+def _window_fid(segments: Segments, windows: Segments | None, kind: str) -> float:
+    """FID_g ("geometric") or FID_k ("kinetic") of the stretches against the real windows."""
+    if windows is None or len(segments.lengths) < 2:
+        return float("nan")
+    if kind == "geometric":
+        return fid_g(segments.geometric, windows.geometric)
+    return fid_k(segments.kinetic, windows.kinetic)
+
+
 def _mean(values) -> float:
     values = [v for v in values if v is not None]
     return float(np.mean(values)) if values else float("nan")
 
 
-def _summarise(name: str, pairs: list[PairResult], sources: list[_SourceFigures], reference: np.ndarray) -> EngineSummary:
+def _summarise(name: str, pairs: list[PairResult], sources: list[_SourceFigures], reference: np.ndarray,
+               windows: Segments | None) -> EngineSummary:
     ok = [p for p in pairs if p.error is None]
+    edited, before = Segments.concat([p.segments for p in ok]), Segments.concat([p.source_segments for p in ok])
     ok_sources = [s for p, s in zip(pairs, sources) if p.error is None]
     passed = sum(c.passed for p in ok for c in p.checks)
     total = sum(len(p.checks) for p in ok)
@@ -536,6 +646,9 @@ def _summarise(name: str, pairs: list[PairResult], sources: list[_SourceFigures]
         fid_g_source_same_pairs=_fid(np.stack([s.features for s in ok_sources]) if ok else np.zeros((0, reference.shape[1])), reference),
         foot_skate=_mean([p.foot_skate_edited for p in ok]), foot_skate_source=_mean([p.foot_skate_source for p in ok]),
         jerk=_mean([p.jerk_edited for p in ok]), jerk_source=_mean([p.jerk_source for p in ok]),
+        window_fid_g=_window_fid(edited, windows, "geometric"), window_fid_k=_window_fid(edited, windows, "kinetic"),
+        window_fid_g_source=_window_fid(before, windows, "geometric"), window_fid_k_source=_window_fid(before, windows, "kinetic"),
+        segments=len(edited.lengths),
         keyframe_error=sum(e * n for e, n in kf) / kf_n if kf_n else float("nan"),
         keyframe_error_per_pair=_mean([e for e, _ in kf]), keyframe_targets=kf_n,
         failures=[(p.item, p.error) for p in pairs if p.error is not None],
@@ -572,6 +685,11 @@ def format_table(result: EvalResult) -> str:
         f"src {fid_paper['source']} / ENG {fid_paper['ENG (diffusion)']} / spline {fid_paper['ENG-Interp (spline)']}")
     row("Foot skate (fraction of contact steps)", _f(engines[0].foot_skate_source), [_f(s.foot_skate) for s in engines])
     row("Jerk (m/s^3)", _f(engines[0].jerk_source, 1), [_f(s.jerk, 1) for s in engines])
+    if result.window_reference_count:
+        row(f"Transition windows: FID_g vs {result.window_reference_count} real", _f(result.window_fid_g_source, 4),
+            [_f(s.window_fid_g, 4) for s in engines])
+        row("Transition windows: FID_k (speed, acceleration)", _f(result.window_fid_k_source, 2), [_f(s.window_fid_k, 2) for s in engines])
+        row("  changed stretches measured", "", [str(s.segments) for s in engines])
     row("Keyframe error (m, mean over IK targets)", "", [f"{_f(s.keyframe_error, 4)} ({s.keyframe_targets})" for s in engines])
     row("  mean over pairs with IK targets", "", [_f(s.keyframe_error_per_pair, 4) for s in engines])
     row("Failures (pairs that raised)", "", [f"{len(s.failures)}/{s.pairs}" for s in engines])

@@ -23,7 +23,8 @@ from _shared import need_data
 from meojax import language as L
 from meojax.errors import MeojaxError
 from meojax.evaluation import (
-    STATEMENT_KINDS, Engine, as_engines, evaluate, load_benchmark, read_header, reference_features,
+    STATEMENT_KINDS, Engine, Segments, as_engines, evaluate, load_benchmark, read_header, reference_features,
+    reference_windows,
 )
 from meojax.language import parse
 
@@ -142,11 +143,20 @@ def small_result():
         items.append(BenchmarkItem(name, source, mj.load(source), text))
     # a stand-in reference set that needs no cache: the DeepMimic clips themselves
     clips = ("walk", "run", "jump", "kick", "punch", "spin", "dance_a", "dance_b", "cartwheel", "roll")
-    reference = np.stack([geometric_features(motion_positions(m), m.fps) for m in (mj.load(f"deepmimic:{c}") for c in clips)])
-    return evaluate(items, ["spline"], reference_features=reference)
+    motions = [mj.load(f"deepmimic:{c}") for c in clips]
+    reference = np.stack([geometric_features(motion_positions(m), m.fps) for m in motions])
+    asked = []
+
+    def windows(lengths):  # and stand-in real windows: the first `n` frames of each clip long enough
+        asked.append(tuple(lengths))
+        return Segments.of([motion_positions(m)[:n] for n in lengths for m in motions if m.num_frames >= n], motions[0].fps)
+
+    result = evaluate(items, ["spline"], reference_features=reference, window_reference=windows)
+    return result, asked
 
 
 def test_evaluate_gives_figures_in_range(small_result, tmp_path):
+    small_result, asked = small_result
     s = small_result.engines["spline"]
     assert s.pairs == s.completed == 3 and not s.failures
     assert s.checks_total == 4  # two rotates, a speed, a pause
@@ -158,16 +168,28 @@ def test_evaluate_gives_figures_in_range(small_result, tmp_path):
     assert np.isfinite(s.fid_g) and s.fid_g >= 0.0 and np.isfinite(small_result.fid_g_source)
     assert 0.0 <= s.foot_skate <= 1.0 and 0.0 <= s.foot_skate_source <= 1.0
     assert s.keyframe_targets == 0  # rotations and retimes pin no IK target
+    # the transition windows: one changed stretch per pair here, the reference asked for once, for the sources' lengths
+    assert s.segments == 3 and len(asked) == 1
+    assert sorted(asked[0]) == sorted(n for p in small_result.pairs for n in p.source_segments.lengths)
+    assert all(n >= 9 for n in asked[0])
+    assert small_result.window_reference_count > 3
+    for v in (s.window_fid_g, s.window_fid_k, small_result.window_fid_g_source, small_result.window_fid_k_source):
+        assert np.isfinite(v) and v >= 0.0
+    assert s.window_fid_k_source == small_result.window_fid_k_source  # every pair ran
+    slow = {p.item: p for p in small_result.pairs}["dm_kick_faster"]
+    assert slow.segments.lengths[0] < slow.source_segments.lengths[0]  # the edited stretch is the retimed one
     retimed = {p.item: p for p in small_result.pairs}
     assert retimed["dm_walk_pause"].edited_frames == retimed["dm_walk_pause"].source_frames + 15
     assert retimed["dm_kick_faster"].edited_frames < retimed["dm_kick_faster"].source_frames
 
     table = small_result.table()
-    assert "Fidelity-Auto" in table and "spline" in table and "G-MPJPE" in table
+    assert "Fidelity-Auto" in table and "spline" in table and "G-MPJPE" in table and "FID_k" in table
     out = tmp_path / "eval.json"
     small_result.write_json(out)
     data = json.loads(out.read_text())
     assert data["engines"]["spline"]["checks_total"] == 4 and len(data["pairs"]) == 3
+    assert data["window_fid_k_source"] > 0 and data["engines"]["spline"]["window_fid_k"] >= 0
+    assert [len(p["segment_frames"]) for p in data["pairs"]] == [1, 1, 1]
     png = tmp_path / "eval.png"
     small_result.plot(png)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -181,6 +203,8 @@ def test_keyframe_error_measures_the_ik_targets():
     text = (BENCHMARK / "dm_kick_higher.meo").read_text()
     item = BenchmarkItem("dm_kick_higher", "deepmimic:kick", mj.load("deepmimic:kick"), text)
     result = evaluate([item], "spline", reference_features=np.eye(3, 32))
+    assert result.window_reference_count == 0 and np.isnan(result.engines["spline"].window_fid_k)  # none asked for
+    assert "FID_k" not in result.table()
     pair = result.pairs[0]
     assert pair.keyframe_targets == 1 and 0.0 <= pair.keyframe_error < 0.05
     assert pair.checks[0].passed
@@ -255,6 +279,18 @@ def test_bandai_sources_and_the_cached_reference_set(tmp_path):
     train = {n for n, v in zip(ds.names, ds.validation) if not v}
     assert set(names) <= train
     np.testing.assert_array_equal(reference_features(cache, clips=12, cache=features_file), first)
+
+
+def test_reference_windows_are_real_stretches_of_the_asked_lengths():
+    cache = need_cache()
+    w = reference_windows([30, 12, 30], cache, per_length=2)
+    assert w.lengths == (12, 12, 30, 30, 30, 30) and w.geometric.shape == (6, 32) and w.kinetic.shape == (6, 66)
+    again = reference_windows([12, 30, 30], cache, per_length=2)
+    np.testing.assert_array_equal(again.kinetic, w.kinetic)  # a function of the sorted lengths and the seed
+    assert not np.array_equal(reference_windows([12, 30, 30], cache, per_length=2, seed=1).kinetic, w.kinetic)
+    assert (w.kinetic > 0).all()  # real motion moves every joint
+    with pytest.raises(MeojaxError, match="longer than"):
+        reference_windows([10**6], cache)
 
 
 # --------------------------------------------------------------------------- the command line

@@ -1,6 +1,8 @@
 """Quality measures: G-MPJPE against rigid-motion laws and an independent (Horn quaternion) fit,
 FID_g against its closed forms and scipy's sqrtm, the geometric features against poses built to
-switch them, and foot skating, jerk and keyframe error against hand-computed cases."""
+switch them, the kinetic features against constant-velocity and constant-acceleration motions and
+their symmetries, FID_k's standardisation, and foot skating, jerk and keyframe error against
+hand-computed cases."""
 
 import math
 
@@ -188,6 +190,77 @@ def test_fid_of_one_dimensional_gaussians_by_hand():
     a = np.array([[0.0], [2.0]])  # mean 1, var 2
     b = np.array([[3.0], [3.0], [9.0], [9.0]])  # mean 6, var 12
     assert metrics.fid_g(a, b) == pytest.approx(25.0 + (math.sqrt(2.0) - math.sqrt(12.0)) ** 2, rel=1e-12)
+
+
+# -------------------------------------------------------------------------------- kinetic features and FID_k
+
+
+def kinetic(p, fps=30.0):
+    """The three groups of `kinetic_features`, each (..., 22)."""
+    f = metrics.kinetic_features(p, fps)
+    return f[..., :22], f[..., 22:44], f[..., 44:]
+
+
+def test_kinetic_features_of_a_constant_velocity_and_a_constant_acceleration():
+    fps = 30.0
+    t = (np.arange(20) / fps)[:, None, None]
+    v, a = np.array([0.6, -0.8, 1.2]), np.array([0.0, -9.81, 2.0])
+    h, y, acc = kinetic(standing(20) + v * t, fps)
+    np.testing.assert_allclose(h, 0.5 * (0.6**2 + 1.2**2), rtol=1e-9)
+    np.testing.assert_allclose(y, 0.5 * 0.8**2, rtol=1e-9)
+    np.testing.assert_allclose(acc, 0.0, atol=1e-9)
+    _, _, acc = kinetic(standing(20) + 0.5 * a * t**2, fps)
+    np.testing.assert_allclose(acc, np.linalg.norm(a), rtol=1e-9)
+    assert metrics.kinetic_features(standing(), fps).shape == (66,) == (len(metrics.KINETIC_FEATURE_NAMES),)
+    np.testing.assert_array_equal(metrics.kinetic_features(standing(), fps), 0.0)
+
+
+def test_kinetic_features_ignore_a_move_and_a_turn_about_the_vertical(clips):
+    p, fps = clips["walk"]
+    turn = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # 90 degrees about y
+    moved = (p @ turn.T) + np.array([3.0, 0.2, -1.0])
+    np.testing.assert_allclose(metrics.kinetic_features(moved, fps), metrics.kinetic_features(p, fps), rtol=1e-9, atol=1e-12)
+
+
+def test_kinetic_features_scale_with_fps_and_batch(clips):
+    p, fps = clips["kick"]
+    np.testing.assert_allclose(metrics.kinetic_features(p, 2 * fps), 4 * metrics.kinetic_features(p, fps), rtol=1e-12)
+    n = len(p) // 2
+    both = metrics.kinetic_features(np.stack([p[:n], p[n : 2 * n]]), fps)
+    np.testing.assert_allclose(both[1], metrics.kinetic_features(p[n : 2 * n], fps))
+    with pytest.raises(ValueError, match="3 frames"):
+        metrics.kinetic_features(p[:2], fps)
+
+
+def test_fid_k_is_zero_on_the_reference_and_blind_to_units():
+    rng = np.random.default_rng(8)
+    ref = rng.gamma(2.0, size=(60, 66))
+    ref[:, 3] = 1.0  # a constant column is centred, not divided by zero
+    other = rng.gamma(2.5, size=(40, 66))
+    assert abs(metrics.fid_k(ref, ref)) < 1e-6
+    scale = rng.uniform(0.01, 100.0, size=66)
+    scale[3] = 1.0  # (the constant column has no unit to be blind to)
+    assert metrics.fid_k(other * scale, ref * scale) == pytest.approx(metrics.fid_k(other, ref), rel=1e-6)
+    assert metrics.fid_k(other, ref) > 0
+    with pytest.raises(ValueError):
+        metrics.fid_k(other, ref[:1])
+
+
+def test_fid_k_sees_jitter_that_fid_g_barely_sees(clips):
+    """Windows of real clips against the same windows with 1 cm of per-frame noise on every joint:
+    the noise leaves the poses, and so most geometric features, as they were, but not the
+    accelerations."""
+    rng = np.random.default_rng(9)
+    windows = [(p[s : s + 30], fps) for p, fps in clips.values() for s in range(0, len(p) - 30, 15)]
+    clean_k = np.stack([metrics.kinetic_features(w, fps) for w, fps in windows])
+    noisy = [(w + rng.normal(scale=0.01, size=w.shape), fps) for w, fps in windows]
+    noisy_k = np.stack([metrics.kinetic_features(w, fps) for w, fps in noisy])
+    half = len(windows) // 2
+    base_k = metrics.fid_k(clean_k[:half], clean_k[half:])
+    assert metrics.fid_k(noisy_k[:half], clean_k[half:]) > 10 * base_k
+    clean_g = np.stack([metrics.geometric_features(w, fps) for w, fps in windows])
+    noisy_g = np.stack([metrics.geometric_features(w, fps) for w, fps in noisy])
+    assert metrics.fid_g(noisy_g[:half], clean_g[half:]) < 10 * metrics.fid_g(clean_g[:half], clean_g[half:])
 
 
 # -------------------------------------------------------------------------------- geometric features

@@ -3,8 +3,9 @@
     meojax eval [--benchmark experiments/benchmark] [--infill diffusion spline [diffusion-single ...]]
                 [--weights DIR] [--json out.json] [--plot out.png] [--limit N] [--pattern 'bd_*']
 
-Prints one table (a column per engine, the sources' own figures and the paper's beside them) and
-a line per pair on stderr as it runs.
+Prints one table (a column per engine, the sources' own figures and the paper's beside them;
+whole clips, then the changed stretches alone against real windows of their lengths) and a line
+per pair on stderr as it runs.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from ..evaluation import DEFAULT_DATASET, REFERENCE_CLIPS, Engine
 
 def add_eval_parser(subparsers):
     """Add the `eval` subcommand to an `argparse` subparsers object; returns its parser."""
-    p = subparsers.add_parser("eval", help="quality figures (fidelity, G-MPJPE, FID_g, foot skate) on an edit benchmark")
+    p = subparsers.add_parser("eval", help="quality figures (fidelity, G-MPJPE, FID_g, FID_k, foot skate) on an edit benchmark")
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
     p.add_argument("--infill", nargs="+", default=["diffusion", "spline"], metavar="ENGINE",
                    help="engines to compare, each an infill name apply() accepts (diffusion, diffusion-single, diffusion:STEPS, spline)")
@@ -35,7 +36,7 @@ def add_eval_parser(subparsers):
 
 
 def cmd_eval(args) -> None:
-    from ..evaluation import evaluate, load_benchmark, reference_features
+    from ..evaluation import evaluate, load_benchmark, reference_features, reference_windows
     from .main import infill_option
 
     t0 = time.perf_counter()
@@ -55,7 +56,8 @@ def cmd_eval(args) -> None:
                 status += " (failed: " + "; ".join(bad) + ")"
         print(f"[{pair.engine}] {pair.item}: {status} in {pair.seconds:.1f} s", file=sys.stderr, flush=True)
 
-    result = evaluate(items, engines, reference_features=reference, seed=args.seed, progress=progress)
+    result = evaluate(items, engines, reference_features=reference, seed=args.seed, progress=progress,
+                      window_reference=lambda lengths: reference_windows(lengths, args.dataset))
     print(result.table())
     print(f"total {time.perf_counter() - t0:.1f} s")
     failures = [(name, item, err) for name, s in result.engines.items() for item, err in s.failures]

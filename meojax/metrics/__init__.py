@@ -8,6 +8,9 @@ from .geometric import GEOMETRIC_FEATURES as GEOMETRIC_FEATURES
 from .geometric import fid_g as fid_g
 from .geometric import geometric_feature_frames as geometric_feature_frames
 from .geometric import geometric_features as geometric_features
+from .kinetic import KINETIC_FEATURE_NAMES as KINETIC_FEATURE_NAMES
+from .kinetic import fid_k as fid_k
+from .kinetic import kinetic_features as kinetic_features
 from .positions import g_mpjpe as g_mpjpe
 from .positions import jerk as jerk
 from .positions import kabsch as kabsch
