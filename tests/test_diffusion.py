@@ -22,7 +22,7 @@ from meojax.infill import InfillProblem, spline_infill
 from meojax.infill import checkpoint
 from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, SLICES, WINDOW, Normalizer
 from meojax.infill.model import ModelConfig, init_params
-from meojax.infill.sampling import ddim_timesteps, sample_body, warp_to_known
+from meojax.infill.sampling import ddim_timesteps, sample_body, smooth_in_time, warp_to_known
 from meojax.kinematics import joint_positions
 from meojax.motion import Motion, resample
 from meojax.skeleton import JOINT_INDEX
@@ -98,10 +98,11 @@ def test_root_drift_is_spread_over_the_free_run(monkeypatch):
     assert steps.max() < src_steps.max() + 0.07  # ...but the seams are continuous
 
 
-def test_frames_outside_windows_are_bit_identical_and_known_frames_exact():
+@pytest.mark.parametrize("smooth", [0.0, 1.0])
+def test_frames_outside_windows_are_bit_identical_and_known_frames_exact(smooth):
     m = _walk()
     p = _problem(m, (40, 90))
-    out = jax.jit(_tiny_infiller(steps=3))(p, jax.random.key(0))
+    out = jax.jit(_tiny_infiller(steps=3, smooth=smooth))(p, jax.random.key(0))
     outside = ~np.asarray(p.free | p.known)
     np.testing.assert_array_equal(np.asarray(out.rotations)[outside], np.asarray(m.rotations)[outside])
     np.testing.assert_array_equal(np.asarray(out.root)[outside], np.asarray(m.root)[outside])
@@ -170,12 +171,26 @@ def test_warp_removes_steps_and_kinks_at_the_seams():
     assert (steps - true_steps).max() < 0.1
 
 
-@pytest.mark.parametrize("steps,eta", [(4, 0.0), (50, 1.0)])
-def test_sample_body_keeps_known_entries(steps, eta):
+def test_smooth_in_time_keeps_lines_and_damps_white_noise():
+    t = jnp.arange(WINDOW, dtype=jnp.float32)[:, None]
+    line = 0.3 * t - 2.0 + jnp.arange(3.0)
+    np.testing.assert_array_equal(smooth_in_time(line, 0.0), line)
+    inner = slice(3, WINDOW - 3)  # 3 sigma from the ends, where the ends are repeated
+    np.testing.assert_allclose(smooth_in_time(line, 1.0)[inner], line[inner], atol=1e-5)
+    np.testing.assert_allclose(smooth_in_time(jnp.full((WINDOW, 2), 4.0), 1.5), 4.0, rtol=1e-6)
+    noise = jax.random.normal(jax.random.key(0), (4096, 8))
+    w = np.exp(-0.5 * (np.arange(-3, 4) / 1.0) ** 2)
+    w /= w.sum()
+    # a linear filter scales white noise's variance by the sum of its squared weights (0.28 here)
+    assert float(jnp.var(smooth_in_time(noise, 1.0)[3:-3])) == pytest.approx(float((w**2).sum()), rel=0.05)
+
+
+@pytest.mark.parametrize("steps,eta,smooth", [(4, 0.0, 0.0), (4, 0.0, 1.0), (50, 1.0, 0.0)])
+def test_sample_body_keeps_known_entries(steps, eta, smooth):
     params = init_params(TINY, jax.random.key(0))
     known = jax.random.normal(jax.random.key(1), (WINDOW, FEATURE_DIM))
     mask = jnp.zeros((WINDOW, FEATURE_DIM), bool).at[:10].set(True).at[:, jnp.asarray(ROOT_FEATURES)].set(True)
-    out = jax.jit(lambda k: sample_body(params, TINY, known, mask, known, k, steps=steps, eta=eta))(jax.random.key(2))
+    out = jax.jit(lambda k: sample_body(params, TINY, known, mask, known, k, steps=steps, eta=eta, smooth=smooth))(jax.random.key(2))
     np.testing.assert_array_equal(np.asarray(out)[np.asarray(mask)], np.asarray(known)[np.asarray(mask)])
     assert np.isfinite(np.asarray(out)).all() and not np.allclose(np.asarray(out)[~np.asarray(mask)], np.asarray(known)[~np.asarray(mask)])
 
@@ -185,7 +200,7 @@ def test_sample_body_keeps_known_entries(steps, eta):
 
 def test_infill_names():
     inf = D.from_name("diffusion")
-    assert inf.two_stage and inf.steps == D.DEFAULT_STEPS and inf.eta == 0.0
+    assert inf.two_stage and inf.steps == D.DEFAULT_STEPS and inf.eta == 0.0 and inf.smooth == 0.0
     assert not D.from_name("diffusion-single").two_stage
     paper = D.from_name("diffusion:1000")
     assert paper.steps == 1000 and paper.eta == 1.0

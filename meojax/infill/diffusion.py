@@ -67,11 +67,15 @@ class DiffusionInfill:
     """Known frames a window starts with before its first free frame."""
     end_margin: int = 8
     """Free frames this close to a window's end are left to the next window."""
+    smooth: float = 0.0
+    """Sigma (frames at `FEATURE_FPS`) of a Gaussian filter along time on what each stage's
+    sample changed from the spline seed, before the warp (`sampling.smooth_in_time`); 0: none.
+    The model card measures 1: better on Bandai edits, jerkier on DeepMimic ones."""
 
     @staticmethod
     def load(directory=None, **settings) -> "DiffusionInfill":
         """The weights in `directory` (default: the ones shipped in the package), with sampler
-        `settings` (steps, eta, blend, two_stage, context, end_margin)."""
+        `settings` (steps, eta, blend, two_stage, context, end_margin, smooth)."""
         w = checkpoint.load(directory) if directory is not None else checkpoint.load()
         return DiffusionInfill(w.params, w.normalizer, w.body, w.root, **settings)
 
@@ -146,7 +150,7 @@ class DiffusionInfill:
         """One window infilled: `win` holds the known frames and the seed elsewhere."""
         x = self.normalizer.normalize(encode(win))
         x = infill_window(self.params, self.body, self.root, x, known_frames, key,
-                          steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage)
+                          steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage, smooth=self.smooth)
         out = decode(self.normalizer.denormalize(x), *start_of(win))
         # warp the decoded window through its known frames (step 4 of the module docstring)
         return spline_infill(InfillProblem(out, win, known_frames, ~known_frames))
@@ -154,7 +158,7 @@ class DiffusionInfill:
 
 jax.tree_util.register_dataclass(
     DiffusionInfill, data_fields=["params", "normalizer"],
-    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin"],
+    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin", "smooth"],
 )
 
 

@@ -19,9 +19,14 @@ seed (the spline infill) noised to the new level, x_prev <- (1 - w) x_prev + w q
 with w = blend * t / (num_steps - 1) falling to zero; the prototype's weight (0.1 t / 999).
 
 Both stages end by warping the model's prediction through the known frames (`warp_to_known`).
+Before that, `smooth` > 0 filters what the stage changed from its seed along time with a narrow
+Gaussian (`smooth_in_time`, sigma `smooth` frames): the denoiser acts as a regressor whose
+per-frame errors make the distal joints jitter. Off by default (see the model card).
 """
 
 from __future__ import annotations
+
+import math
 
 import jax
 import jax.numpy as jnp
@@ -39,10 +44,26 @@ def ddim_timesteps(num_steps: int, steps: int) -> jax.Array:
     return jnp.round(jnp.linspace(num_steps - 1, 0, steps)).astype(jnp.int32)
 
 
-def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array) -> jax.Array:
+def smooth_in_time(x: jax.Array, sigma: float) -> jax.Array:
+    """(T, D) filtered along time by a Gaussian of `sigma` frames (truncated at 3 sigma; the first
+    and last frames repeated past the ends). `sigma` 0 returns `x`."""
+    if sigma <= 0:
+        return x
+    r = int(math.ceil(3 * sigma))
+    w = jnp.exp(-0.5 * (jnp.arange(-r, r + 1) / sigma) ** 2)
+    w = w / w.sum()
+    T = x.shape[0]
+    padded = jnp.concatenate([jnp.repeat(x[:1], r, 0), x, jnp.repeat(x[-1:], r, 0)])
+    return sum(w[i] * padded[i : i + T] for i in range(2 * r + 1))
+
+
+def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array, *, smooth: float = 0.0) -> jax.Array:
     """Stage 1: `known` (T, D) with its root channels filled in on the unknown frames by the root
     model's one regression pass; known frames, and every body channel, are kept."""
-    pred = warp_to_known(root_prediction(params, Denoiser(config), known, known_frames), known, known_frames)
+    pred = root_prediction(params, Denoiser(config), known, known_frames)
+    if smooth > 0:
+        pred = known + smooth_in_time(jnp.where(known_frames[:, None], 0.0, pred - known), smooth)
+    pred = warp_to_known(pred, known, known_frames)
     fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
     return jnp.where(fill, pred, known)
 
@@ -83,7 +104,7 @@ def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) ->
 
 
 def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, seed: jax.Array, key: jax.Array,
-                *, steps: int, eta: float = 0.0, blend: float = 0.1) -> jax.Array:
+                *, steps: int, eta: float = 0.0, blend: float = 0.1, smooth: float = 0.0) -> jax.Array:
     """Stage 2: a window (T, D) that equals `known` where `mask` (T, D) is set and is sampled by
     DDIM elsewhere, blended toward `seed` (T, D; the spline infill) as in the module docstring."""
     model = Denoiser(config)
@@ -110,11 +131,14 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
 
     x_T = jax.random.normal(k_init, known.shape)
     x, _ = jax.lax.scan(step, x_T, (ts, t_prev, jax.random.split(k_steps, steps)))
+    if smooth > 0:
+        x = seed + smooth_in_time(jnp.where(mask, 0.0, x - seed), smooth)
     return jnp.where(mask, known, warp_to_known(x, known, mask.all(axis=-1)))
 
 
 def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
-                  key: jax.Array, *, steps: int, eta: float = 0.0, blend: float = 0.1, two_stage: bool = True) -> jax.Array:
+                  key: jax.Array, *, steps: int, eta: float = 0.0, blend: float = 0.1, two_stage: bool = True,
+                  smooth: float = 0.0) -> jax.Array:
     """One window, both stages: `known` (T, D) normalised features whose rows on `known_frames`
     (T,) are given and whose other rows hold the seed (the spline infill). Two-stage: the root
     model fills the root channels, then the body is sampled with them known. Single-stage (the
@@ -122,6 +146,6 @@ def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax
     mask = jnp.broadcast_to(known_frames[:, None], known.shape)
     x = known
     if two_stage:
-        x = infill_root(params["root"], root, known, known_frames)
+        x = infill_root(params["root"], root, known, known_frames, smooth=smooth)
         mask = mask | jnp.asarray(ROOT_FEATURES)[None, :]
-    return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend)
+    return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend, smooth=smooth)
