@@ -59,7 +59,7 @@ import numpy as np
 
 from .constraints.plan import FixTarget, PauseTarget, PlaceTarget, RetimeTarget, TranslateTarget, motion_positions
 from .errors import MeojaxError
-from .metrics import fid_g, fid_k, fidelity_checks, foot_skate, geometric_features, g_mpjpe, jerk, kinetic_features
+from .metrics import GEOMETRIC_FEATURES, KINETIC_FEATURE_NAMES, fid_g, fid_k, fidelity_checks, foot_skate, geometric_features, g_mpjpe, jerk, kinetic_features
 from .metrics.fidelity import Check
 from .motion import Motion
 from .skeleton import JOINT_INDEX
@@ -251,7 +251,7 @@ class Segments:
     def of(stretches: Sequence[np.ndarray], fps: float) -> "Segments":
         """From (frames, 22, 3) joint positions, one per stretch."""
         if not stretches:
-            return Segments((), np.zeros((0, 32)), np.zeros((0, 66)))
+            return Segments((), np.zeros((0, len(GEOMETRIC_FEATURES))), np.zeros((0, len(KINETIC_FEATURE_NAMES))))
         return Segments(tuple(len(P) for P in stretches), np.stack([geometric_features(P, fps) for P in stretches]),
                         np.stack([kinetic_features(P, fps) for P in stretches]))
 
