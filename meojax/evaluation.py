@@ -728,7 +728,7 @@ def plot_result(result: EvalResult, path: str | Path) -> None:
     engines = list(result.engines.values())
     names = [s.name for s in engines]
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    fig, axes = plt.subplots(2, 3, figsize=(14, 8))
+    fig, axes = plt.subplots(3, 3, figsize=(14, 12))
 
     def bars(ax, labels, values, title, unit=""):
         vals = [v if v is not None and math.isfinite(v) else 0.0 for v in values]
@@ -772,9 +772,19 @@ def plot_result(result: EvalResult, path: str | Path) -> None:
     ax.set_title("Fidelity by statement", fontsize=10)
     ax.legend(fontsize=7)
 
+    ax = axes[2, 0]
+    bars(ax, ["source"] + names, [engines[0].jerk_source] + [s.jerk for s in engines], "Jerk", "m/s^3")
+
+    windows = f"changed stretches vs {result.window_reference_count} real windows"
+    ax = axes[2, 1]
+    bars(ax, ["source"] + names, [result.window_fid_g_source] + [s.window_fid_g for s in engines], f"Window FID_g, {windows}")
+
+    ax = axes[2, 2]
+    bars(ax, ["source"] + names, [result.window_fid_k_source] + [s.window_fid_k for s in engines], f"Window FID_k, {windows}")
+
     fig.suptitle(f"meojax edit benchmark: {result.items} pairs. Grey bands and lines: the paper's numbers on its own data "
                  "(AMASS / MDM / MoMask), anchors, not like-for-like", fontsize=10)
-    fig.tight_layout(rect=(0, 0, 1, 0.96))
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

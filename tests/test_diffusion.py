@@ -98,7 +98,7 @@ def test_root_drift_is_spread_over_the_free_run(monkeypatch):
     assert steps.max() < src_steps.max() + 0.07  # ...but the seams are continuous
 
 
-@pytest.mark.parametrize("smooth", [0.0, 1.0])
+@pytest.mark.parametrize("smooth", [0.0, D.DEFAULT_SMOOTH])
 def test_frames_outside_windows_are_bit_identical_and_known_frames_exact(smooth):
     m = _walk()
     p = _problem(m, (40, 90))
@@ -185,7 +185,7 @@ def test_smooth_in_time_keeps_lines_and_damps_white_noise():
     assert float(jnp.var(smooth_in_time(noise, 1.0)[3:-3])) == pytest.approx(float((w**2).sum()), rel=0.05)
 
 
-@pytest.mark.parametrize("steps,eta,smooth", [(4, 0.0, 0.0), (4, 0.0, 1.0), (50, 1.0, 0.0)])
+@pytest.mark.parametrize("steps,eta,smooth", [(4, 0.0, 0.0), (4, 0.0, D.DEFAULT_SMOOTH), (50, 1.0, 0.0)])
 def test_sample_body_keeps_known_entries(steps, eta, smooth):
     params = init_params(TINY, jax.random.key(0))
     known = jax.random.normal(jax.random.key(1), (WINDOW, FEATURE_DIM))
@@ -195,12 +195,33 @@ def test_sample_body_keeps_known_entries(steps, eta, smooth):
     assert np.isfinite(np.asarray(out)).all() and not np.allclose(np.asarray(out)[~np.asarray(mask)], np.asarray(known)[~np.asarray(mask)])
 
 
+def test_the_filter_keeps_the_seeds_detail_and_the_samples_slow_change():
+    """With the filter, what sampling changed from the seed is slow: the seed's own fast detail
+    stays (here a 7.5 Hz wiggle on the free frames' seed) and the sample's fast part goes."""
+    params = init_params(TINY, jax.random.key(0))
+    t = jnp.arange(WINDOW, dtype=jnp.float32)[:, None]
+    seed = 0.3 * jnp.sin(2 * jnp.pi * t / 4.0) * jnp.ones((1, FEATURE_DIM))  # 4 frames a period at 30 fps
+    mask = jnp.zeros((WINDOW, FEATURE_DIM), bool).at[:12].set(True).at[-12:].set(True)
+    free = ~np.asarray(mask.all(axis=-1))
+
+    def change(smooth):
+        out = sample_body(params, TINY, seed, mask, seed, jax.random.key(2), steps=4, smooth=smooth)
+        return np.asarray(out - seed)[free]
+
+    def fast(x):  # energy of third differences along time
+        return float((np.diff(x, n=3, axis=0) ** 2).mean())
+
+    raw, filtered = change(0.0), change(D.DEFAULT_SMOOTH)
+    assert fast(filtered) < 0.05 * fast(raw)
+    assert np.abs(filtered).max() > 0.05  # the slow part of the change is kept
+
+
 # --------------------------------------------------------------------------- names, weights, training
 
 
 def test_infill_names():
     inf = D.from_name("diffusion")
-    assert inf.two_stage and inf.steps == D.DEFAULT_STEPS and inf.eta == 0.0 and inf.smooth == 0.0
+    assert inf.two_stage and inf.steps == D.DEFAULT_STEPS and inf.eta == 0.0 and inf.smooth == D.DEFAULT_SMOOTH
     assert not D.from_name("diffusion-single").two_stage
     paper = D.from_name("diffusion:1000")
     assert paper.steps == 1000 and paper.eta == 1.0

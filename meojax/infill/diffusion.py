@@ -47,6 +47,10 @@ from .spline import spline_infill
 DEFAULT_STEPS = 10
 """DDIM steps by default (chosen by measurement: see the model card)."""
 
+DEFAULT_SMOOTH = 4.0
+"""Sigma (frames at `FEATURE_FPS`) of the filter on what sampling changed, by default (chosen by
+measurement: see the model card, "Filtering the change")."""
+
 
 @dataclasses.dataclass(frozen=True, eq=False)  # eq=False: hashed by identity, so jax.jit(infiller) works
 class DiffusionInfill:
@@ -67,10 +71,11 @@ class DiffusionInfill:
     """Known frames a window starts with before its first free frame."""
     end_margin: int = 8
     """Free frames this close to a window's end are left to the next window."""
-    smooth: float = 0.0
+    smooth: float = DEFAULT_SMOOTH
     """Sigma (frames at `FEATURE_FPS`) of a Gaussian filter along time on what each stage's
-    sample changed from the spline seed, before the warp (`sampling.smooth_in_time`); 0: none.
-    The model card measures 1: better on Bandai edits, jerkier on DeepMimic ones."""
+    sample changed from the spline seed, before the warp (`sampling.smooth_in_time`); 0: none,
+    the models' own samples. The model then supplies the slow part of the change, and the seed,
+    the source displaced by the spline, keeps the source's faster detail."""
 
     @staticmethod
     def load(directory=None, **settings) -> "DiffusionInfill":

@@ -19,9 +19,14 @@ seed (the spline infill) noised to the new level, x_prev <- (1 - w) x_prev + w q
 with w = blend * t / (num_steps - 1) falling to zero; the prototype's weight (0.1 t / 999).
 
 Both stages end by warping the model's prediction through the known frames (`warp_to_known`).
-Before that, `smooth` > 0 filters what the stage changed from its seed along time with a narrow
-Gaussian (`smooth_in_time`, sigma `smooth` frames): the denoiser acts as a regressor whose
-per-frame errors make the distal joints jitter. Off by default (see the model card).
+Before that, `smooth` > 0 filters what the stage changed from its seed along time with a
+Gaussian (`smooth_in_time`, sigma `smooth` frames): the change is zero on the known frames, so
+the filtered change eases into them, and what is left of the seed inside the free frames is the
+seed's own detail. The denoiser acts as a regressor from the context (see the model card): its
+samples miss the source's fast detail and jitter at the distal joints, while the seed is the
+source itself, displaced by the spline. With the filter the model supplies the slow part of the
+change and the source keeps the rest. These functions default to no filter; `DiffusionInfill`
+uses `DEFAULT_SMOOTH`.
 """
 
 from __future__ import annotations
