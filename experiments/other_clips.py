@@ -4,9 +4,9 @@ figures on pairs that played no part in choosing the sampler's settings.
 
     python experiments/other_clips.py [--smooth 0 3 4 6] [--seed 0]
 
-A program that does not fit its new clip (a moment it names is not there, say) counts as a failed
-pair, the same for every engine. Prints `meojax eval`'s table for the diffusion engine at each
-filter width (`DiffusionInfill.load(smooth=S)`) and the spline, then one JSON row per engine.
+A program that does not fit its new clip (a frame past its end, say) counts as a failed pair, the
+same for every engine. Prints `meojax eval`'s table for the diffusion engine at each filter width
+(`DiffusionInfill.load(smooth=S)`) and the spline, then one JSON row per engine.
 """
 
 from __future__ import annotations
