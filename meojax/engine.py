@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from functools import partial
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -37,6 +35,7 @@ from .edits.spatial import CONTACT_MARGIN, limit_of, mirror_limb, move_effector,
 from .errors import EditError, MeojaxError
 from .infill import InfillProblem, Infiller, SplineInfill, window_margin
 from .infill.diffusion import from_name
+from .kernels import kernel
 from .kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
 from .language import Program, parse
 from . import rotations as rot
@@ -121,9 +120,16 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
     plans = [resolve(graph, m) for m in motions]
     P_src = [motion_positions(m) for m in motions]
     lengths = [m.num_frames for m in motions]
-    B, n = len(motions), _bucket(max(lengths))
-    q = jnp.stack([_pad(jnp.asarray(m.rotations), n) for m in motions])
-    root = jnp.stack([_pad(jnp.asarray(m.root), n) for m in motions])
+    B, n = len(motions), length_bucket(max(lengths))
+    # the keyframe stage works on host arrays: gathers and scatters here would each be a kernel
+    src_q = np.stack([_pad(np.asarray(m.rotations), n) for m in motions])
+    src_root = np.stack([_pad(np.asarray(m.root), n) for m in motions])
+    q, root = src_q.copy(), src_root.copy()
+    rng = np.asarray(key) if key is not None else prng_key(seed)
+    # every motion gets the same key: a motion's result does not depend on the batch it is in
+    keys = np.broadcast_to(rng, (B,) + rng.shape)
+    if sharding is None:  # load the infill and foot kernels while the keyframes are solved
+        _prefetch(infiller, B, n, fps, rng)
     known = np.zeros((B, n), bool)
     edited_legs = [False, False]
     pose_steps = [k for k, c in enumerate(plans[0].constraints) if not isinstance(c.target, (RetimeTarget, PauseTarget))]
@@ -158,25 +164,43 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
         keep[b, kept] = True
         free[b, :T] = window & ~keep[b, :T]
 
-    source = Motion(root=jnp.stack([_pad(m.root, n) for m in motions]),
-                    rotations=jnp.stack([_pad(m.rotations, n) for m in motions]), fps=fps)
-    problem = InfillProblem(source, Motion(root, q, fps), jnp.asarray(keep), jnp.asarray(free))
-    rng = key if key is not None else jax.random.PRNGKey(seed)
-    # every motion gets the same key: a motion's result does not depend on the batch it is in
-    keys = jnp.broadcast_to(rng, (B,) + rng.shape)
+    source = Motion(root=src_root, rotations=src_q, fps=fps)
+    problem = InfillProblem(source, Motion(root, q, fps), keep, free)
     if sharding is not None:
         problem, keys = jax.device_put((problem, keys), sharding)
-    out = _run_infill(infiller, problem, keys)
+    out = Motion(*_run_infill(infiller, problem, keys), fps)
     out = _clean_feet(source, out, P_src, free, edited_legs, sharding)
 
     results = []
+    out_root, out_q = np.asarray(out.root), np.asarray(out.rotations)
     for b, T in enumerate(lengths):
-        motion_b = Motion(out.root[b, :T], out.rotations[b, :T], fps)
+        motion_b = Motion(jnp.asarray(out_root[b, :T]), jnp.asarray(out_q[b, :T]), fps)
         motion_b, keyframes, to_output = _retime(motion_b, plans[b], np.flatnonzero(known[b, :T]))
         if not (np.isfinite(np.asarray(motion_b.root)).all() and np.isfinite(np.asarray(motion_b.rotations)).all()):
             raise EditError("the infilled motion holds NaN values; please report this program and motion")
         results.append(ApplyResult(motion_b, sorted(int(f) for f in keyframes), plans[b], program, preserved[b], to_output))
     return results
+
+
+def prefetch(motions, *, infill: str | Infiller = "diffusion", seed: int = 0, key: jax.Array | None = None) -> None:
+    """Start loading the compiled kernels that an edit of `motions` (one batch) will need, in the
+    background, when compiled kernels are kept across processes (`meojax.kernels.enable`; the
+    command line does this as soon as a clip is read). Otherwise it does nothing."""
+    from . import kernels
+
+    motions = list(motions)
+    if kernels.store() is None or not motions:
+        return
+    rng = np.asarray(key) if key is not None else prng_key(seed)
+    _prefetch(_infiller(infill), len(motions), length_bucket(max(m.num_frames for m in motions)), motions[0].fps, rng)
+
+
+def _prefetch(infiller, B: int, n: int, fps: float, rng: np.ndarray) -> None:
+    q, root = np.zeros((B, n, len(SMPL22.names), 4), np.float32), np.zeros((B, n, 3), np.float32)
+    mask = np.zeros((B, n), bool)
+    problem = InfillProblem(Motion(root, q, fps), Motion(root, q, fps), mask, mask)
+    _run_infill.prefetch(infiller, problem, np.broadcast_to(rng, (B,) + rng.shape))
+    _feet_kernel.prefetch(q, root, q, root, np.zeros((B, n, 2), np.float32), mask)
 
 
 def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
@@ -211,19 +235,28 @@ def _infiller(infill) -> Infiller:
     raise MeojaxError(f"unknown infill {infill!r}: use 'diffusion', 'spline' or an Infiller")
 
 
-def _bucket(T: int) -> int:
+def length_bucket(T: int) -> int:
     """Kernels run on clips padded to a power of two (at least 64 frames), so clips of many lengths
     share one compiled kernel; padding frames repeat the last frame and are never edited."""
     return max(64, 1 << (T - 1).bit_length())
 
 
-def _pad(a: jax.Array, n: int) -> jax.Array:
-    return jnp.concatenate([a, jnp.repeat(a[-1:], n - a.shape[0], axis=0)]) if n > a.shape[0] else a
+def _pad(a: np.ndarray, n: int) -> np.ndarray:
+    return np.concatenate([a, np.repeat(a[-1:], n - a.shape[0], axis=0)]) if n > a.shape[0] else a
 
 
-@jax.jit
+def prng_key(seed: int) -> np.ndarray:
+    """`jax.random.PRNGKey(seed)` (the default threefry key) as a host array, without running a
+    JAX operation: the key of a seed in [0, 2**32) is [0, seed]."""
+    if 0 <= seed < 2**32:
+        return np.array([0, seed], np.uint32)
+    return np.asarray(jax.random.PRNGKey(seed))
+
+
+@kernel("engine.infill", label=lambda infiller, problems, keys: f"the infill kernels for {problems.free.shape[1]}-frame clips")
 def _run_infill(infiller, problems, keys):
-    return jax.vmap(infiller)(problems, keys)
+    out = jax.vmap(infiller)(problems, keys)
+    return out.root, out.rotations
 
 
 def _dilate(mask: np.ndarray, margin: int) -> np.ndarray:
@@ -243,14 +276,14 @@ def _frames_of(c: ResolvedConstraint) -> np.ndarray:
     return np.array([c.frames[-1]])  # `at`: the frame; `starting`: the frame the pose is reached
 
 
-def _gather_index(batch_frames: list[np.ndarray]) -> tuple[jnp.ndarray, jnp.ndarray]:
+def _gather_index(batch_frames: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """(motion, frame) index pairs of every edited frame of the batch, padded to a power of two by
     repeating the last pair, so a kernel compiles once per size class, not once per range length."""
     b = np.concatenate([np.full(len(f), i) for i, f in enumerate(batch_frames)])
     f = np.concatenate(batch_frames)
     size = 1 << (len(f) - 1).bit_length()
     pad = size - len(f)
-    return jnp.asarray(np.concatenate([b, np.full(pad, b[-1])])), jnp.asarray(np.concatenate([f, np.full(pad, f[-1])]))
+    return np.concatenate([b, np.full(pad, b[-1])]), np.concatenate([f, np.full(pad, f[-1])])
 
 
 def _positions_now(q, root, lengths) -> list[np.ndarray]:
@@ -260,7 +293,7 @@ def _positions_now(q, root, lengths) -> list[np.ndarray]:
     return [P[b, :T] for b, T in enumerate(lengths)]
 
 
-@jax.jit
+@kernel("engine.fk", label=lambda q, root: "the forward-kinematics kernel")
 def _fk_batch(q, root):
     return forward_kinematics(SMPL22, q, root)[1]
 
@@ -277,10 +310,10 @@ def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src, P_now):
         axis, limit = limit_of(c.joints[0], c.node.direction)
         fraction = c.target.fraction if c.target.fraction is not None else 0.0
         degrees = c.target.degrees if c.target.degrees is not None else 0.0
-        new_q = _rotate_all(q[bi, fi], jnp.asarray(axis), limit, fraction, degrees, joint=joint)
-        return batch_frames, q.at[bi, fi].set(new_q), root
+        new_q = _rotate_all(q[bi, fi], np.asarray(axis, np.float32), np.float32(limit), np.float32(fraction), np.float32(degrees), joint=joint)
+        return batch_frames, _scatter(q, bi, fi, new_q), root
     if isinstance(c.target, MirrorTarget):
-        return batch_frames, q.at[bi, fi].set(_mirror_all(q[bi, fi], joints=tuple(J[j] for j in c.joints))), root
+        return batch_frames, _scatter(q, bi, fi, _mirror_all(q[bi, fi], joints=tuple(J[j] for j in c.joints))), root
     goals = np.zeros(q.shape[:2] + (3,), np.float32)
     for b, (ci, P) in enumerate(zip(cs, P_src)):
         goals[b, : len(P)] = P[:, joint]
@@ -293,8 +326,14 @@ def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src, P_now):
             goals[b, batch_frames[b]] = t.position
         else:
             raise AssertionError(f"unhandled constraint {ci.kind}")
-    new_q, new_root = _move_all(q[bi, fi], root[bi, fi], jnp.asarray(goals)[bi, fi], joint=joint)
-    return batch_frames, q.at[bi, fi].set(new_q), root.at[bi, fi].set(new_root)
+    new_q, new_root = _move_all(q[bi, fi], root[bi, fi], goals[bi, fi], joint=joint)
+    return batch_frames, _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
+
+
+def _scatter(a: np.ndarray, bi: np.ndarray, fi: np.ndarray, values) -> np.ndarray:
+    out = a.copy()
+    out[bi, fi] = np.asarray(values)
+    return out
 
 
 def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now: np.ndarray | None = None) -> np.ndarray:
@@ -328,17 +367,17 @@ def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now:
     }[t.relation]()
 
 
-@partial(jax.jit, static_argnames=("joint",))
+@kernel("engine.rotate", static_argnames=("joint",), label=lambda *args: "a rotation kernel")
 def _rotate_all(q, axis, limit, fraction, degrees, *, joint):
     return jax.vmap(lambda qq: rotate_toward_limit(qq, joint, axis, limit, fraction, degrees))(q)
 
 
-@partial(jax.jit, static_argnames=("joints",))
+@kernel("engine.mirror", static_argnames=("joints",), label=lambda *args: "a mirroring kernel")
 def _mirror_all(q, *, joints):
     return jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
 
 
-@partial(jax.jit, static_argnames=("joint",))
+@kernel("engine.move", static_argnames=("joint",), label=lambda *args: "an inverse-kinematics kernel")
 def _move_all(q, root, goals, *, joint):
     return jax.vmap(lambda a, b, g: move_effector(a, b, joint, g))(q, root, goals)
 
@@ -378,7 +417,7 @@ def _clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: n
         planted[b, :T] = (lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN) & (speed < 0.5) & free[b, :T, None]
         planted[b, :T] &= ~np.array(edited_legs)[None, :]
     weight = _ease(planted, max(int(round(FOOT_EASE_SECONDS * source.fps)), 1)) * free[..., None]
-    args = (motion.rotations, motion.root, source.rotations, source.root, jnp.asarray(weight, np.float32), jnp.asarray(free))
+    args = (motion.rotations, motion.root, source.rotations, source.root, weight.astype(np.float32), free)
     if sharding is not None:
         args = jax.device_put(args, sharding)
     q, root = _feet_kernel(*args)
@@ -396,7 +435,7 @@ def _ease(planted: np.ndarray, frames: int) -> np.ndarray:
     return w
 
 
-@jax.jit
+@kernel("engine.feet", label=lambda q, *rest: f"the foot-contact kernel for {q.shape[1]}-frame clips")
 def _feet_kernel(q, root, src_q, src_root, weight, free):
     def one(qq, rr, sq, sr, w, is_free):
         R_src, P_src = forward_kinematics(SMPL22, sq, sr)

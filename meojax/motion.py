@@ -55,7 +55,7 @@ def motion_from_arrays(root, rotations, fps: float) -> Motion:
     length pass through here, and eager JAX would compile once per length)."""
     q = np.asarray(rotations, np.float64)
     q = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
-    return Motion(jnp.asarray(np.asarray(root), jnp.float32), jnp.asarray(q, jnp.float32), snap_fps(fps))
+    return Motion(jnp.asarray(np.asarray(root, np.float32)), jnp.asarray(q.astype(np.float32)), snap_fps(fps))
 
 
 def snap_fps(fps: float) -> float:
@@ -91,7 +91,7 @@ def concatenate(motions: list[Motion]) -> Motion:
 
 # Reflection x -> -x: a rotation R becomes S R S with S = diag(-1, 1, 1); for a quaternion
 # (w, x, y, z) that is (w, x, -y, -z).
-_QUAT_REFLECT = jnp.array([1.0, 1.0, -1.0, -1.0])
+_QUAT_REFLECT = np.array([1.0, 1.0, -1.0, -1.0], np.float32)
 
 
 def mirror(motion: Motion) -> Motion:

@@ -155,16 +155,22 @@ class Session:
         Raises TranslationError, DSLError or EditError (and changes nothing) when it cannot.
         """
         started = time.perf_counter()
+        try:
+            text = self.translate(instruction)
+        except NavigationRequest as nav:
+            return self._navigate(nav.target, instruction, time.perf_counter() - started)
+        return self._run(text, instruction, time.perf_counter() - started)
+
+    def translate(self, instruction: str) -> str:
+        """The program `edit(instruction)` would run, without running it (nothing changes).
+        Raises TranslationError, or `NavigationRequest` for "undo that" and the like."""
         request = TranslationRequest(
             instruction=instruction, context=self.context, history=self.history,
             names=tuple(self._motions), motion_context=describe_motion(self[self.latest]))
-        try:
-            text = self.translator.translate(request, self._feedback)
-        except NavigationRequest as nav:
-            return self._navigate(nav.target, instruction, time.perf_counter() - started)
+        text = self.translator.translate(request, self._feedback)
         if not isinstance(text, str):
             raise TranslationError(f"the translator returned {type(text).__name__}, not program text")
-        return self._run(text, instruction, time.perf_counter() - started)
+        return text
 
     def run(self, program_text: str, instruction: str = "") -> EditResult:
         """Run a program typed by hand (it must `load` a motion of the session and `save` the next

@@ -13,7 +13,6 @@ from __future__ import annotations
 import sys
 import time
 
-from ..evaluation import DEFAULT_DATASET, REFERENCE_CLIPS, Engine
 
 
 def add_eval_parser(subparsers):
@@ -27,8 +26,8 @@ def add_eval_parser(subparsers):
     p.add_argument("--plot", help="write a PNG of the figures, with the paper's anchors")
     p.add_argument("--limit", type=int, help="only the first N pairs (by file name)")
     p.add_argument("--pattern", default="*.meo", help="only the pairs whose file name matches (e.g. 'bd_*': the Bandai validation clips)")
-    p.add_argument("--dataset", default=str(DEFAULT_DATASET), help="the dataset cache (bandai: sources, reference set)")
-    p.add_argument("--reference-clips", type=int, default=REFERENCE_CLIPS, help="real training clips in the FID_g reference set")
+    p.add_argument("--dataset", help="the dataset cache (bandai: sources, reference set; default: cache/bandai.npz)")
+    p.add_argument("--reference-clips", type=int, help="real training clips in the FID_g reference set (default: 1000)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true", help="no per-pair lines on stderr")
     p.set_defaults(func=cmd_eval)
@@ -36,8 +35,13 @@ def add_eval_parser(subparsers):
 
 
 def cmd_eval(args) -> None:
-    from ..evaluation import evaluate, load_benchmark, reference_features, reference_windows
+    from ..evaluation import DEFAULT_DATASET, REFERENCE_CLIPS, Engine, evaluate, load_benchmark, reference_features, reference_windows
     from .main import infill_option
+
+    if args.dataset is None:
+        args.dataset = str(DEFAULT_DATASET)
+    if args.reference_clips is None:
+        args.reference_clips = REFERENCE_CLIPS
 
     t0 = time.perf_counter()
     engines = [Engine(name, infill_option(name, args.weights)) for name in args.infill]

@@ -76,29 +76,6 @@ def infill_option(name: str, weights: str | None):
     return from_name(name, weights)
 
 
-def cmd_edit(args) -> None:
-    from ..engine import apply
-    from ..io import save
-
-    if (args.program is None) == (args.say is None):
-        raise MeojaxError("give either -p PROGRAM.meo or --say \"instruction\"")
-    infill = infill_option(args.infill, args.weights)
-    motion = _load(args.source, args)
-    if args.say is not None:
-        from ..session import Session
-        from .chat import make_translator
-
-        session = Session(motion, context=args.context or "", translator=make_translator(args.llm), infill=infill, seed=args.seed)
-        edit = session.edit(args.say)
-        print(edit.program.rstrip())
-        result_motion, keyframes = edit.motion, edit.keyframes
-    else:
-        result = apply(_read_program(args.program), motion, infill=infill, seed=args.seed)
-        result_motion, keyframes = result.motion, result.keyframes
-    save(result_motion, args.output)
-    print(f"wrote {args.output}: {result_motion.num_frames} frames; keyframes {_frames_text(keyframes)}")
-
-
 def cmd_chat(args) -> None:
     from .chat import chat, make_translator, open_session
 
@@ -131,7 +108,8 @@ def cmd_bench(args) -> None:
 
 
 def cmd_train(args) -> None:
-    from ..infill.trainer import config_from_args, run
+    from ..infill.run_config import config_from_args
+    from ..infill.trainer import run
 
     run(config_from_args(args))
 
@@ -148,17 +126,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scale", type=float, help="source units -> metres for the root path (default: from leg lengths)")
     p.set_defaults(func=cmd_convert)
 
-    p = sub.add_parser("edit", help="apply an MEO program to a motion")
-    p.add_argument("source", help="a .bvh, .npz or deepmimic:NAME")
+    p = sub.add_parser("edit", help="apply an MEO program to a motion, or to many in one go")
+    p.add_argument("source", nargs="+", help="a .bvh, .npz or deepmimic:NAME; several, folders or globs edit each into the folder -o names")
     p.add_argument("-p", "--program", help="the .meo program")
     p.add_argument("--say", help="the edit in words, translated into a program")
     p.add_argument("--context", help="what the motion shows, for --say (e.g. \"a person kicks with the right leg\")")
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="the translator for --say")
-    p.add_argument("-o", "--output", required=True, help="the edited motion (.bvh or .npz)")
+    p.add_argument("-o", "--output", required=True, help="the edited motion (.bvh or .npz); for many sources a folder (DIR/)")
+    p.add_argument("--format", choices=("bvh", "npz"), help="the files written into a folder -o (default bvh)")
     p.add_argument("--infill", default="diffusion", help="diffusion (default), diffusion-single, diffusion:STEPS or spline")
     p.add_argument("--weights", help="a folder of exported weights (meojax train --export-to DIR) for the diffusion engine, instead of the shipped ones")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.add_argument("--quiet", action="store_true", help="say nothing on stderr about what it is doing")
     p.set_defaults(func=cmd_edit)
 
     p = sub.add_parser("chat", help="edit a motion by conversation")
@@ -167,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--session", help="a directory that keeps every step (resumed if it holds a session)")
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline")
     p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.add_argument("--quiet", action="store_true", help="do not announce kernels compiled for the first time")
     p.set_defaults(func=cmd_chat)
 
     p = sub.add_parser("explain", help="what a program will do to a motion: frames, joints, targets")
@@ -194,7 +175,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", help="also append the JSON rows to this file")
     p.set_defaults(func=cmd_bench)
 
-    from ..infill.trainer import add_arguments
+    p = sub.add_parser("warmup", help="compile the edit kernels for the common clip lengths ahead of time (kept in the cache)")
+    p.add_argument("--frames", type=int, nargs="+", default=list(WARMUP_FRAMES), help="clip lengths to prepare (each rounds up to its bucket)")
+    p.add_argument("--fps", type=float, default=30.0)
+    p.add_argument("--infill", default="diffusion")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_warmup)
+
+    from ..infill.run_config import add_arguments
 
     p = sub.add_parser("train", help="train the infilling models (resumes from the last checkpoint)")
     add_arguments(p)
@@ -202,33 +190,56 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
-COMPILE_CACHED = ("edit", "chat", "eval")
+WARMUP_FRAMES = (64, 128, 256, 512)
+"""The length buckets `meojax warmup` prepares by default (`engine.length_bucket`)."""
+
+
+def cmd_edit(args) -> int:
+    from .edit import cmd_edit as edit
+
+    return edit(args)
+
+
+def cmd_warmup(args) -> int:
+    from ..warmup import warmup
+
+    warmup(args.frames, fps=args.fps, infill=infill_option(args.infill, None), quiet=args.quiet, cache=str(cache_dir()))
+    return 0
+
+
+COMPILE_CACHED = ("edit", "chat", "eval", "warmup")
 """Commands that keep their compiled kernels on disk between runs (`use_compile_cache`); not
 `bench`, which times compiling, nor `train`, which compiles once per run."""
 
 
 def use_compile_cache() -> None:
-    """Switch on JAX's persistent compilation cache, so that a second `meojax edit` loads its
-    kernels instead of compiling them: in $MEOJAX_CACHE_DIR/jax (default ~/.cache/meojax/jax).
-    A JAX_COMPILATION_CACHE_DIR in the environment is left to JAX; MEOJAX_COMPILE_CACHE=0 turns
-    the cache off."""
+    """Keep compiled kernels on disk between runs (`meojax.kernels`: the exported kernels and
+    JAX's persistent compilation cache), so that a second `meojax edit` loads its kernels instead
+    of tracing and compiling them: in $MEOJAX_CACHE_DIR (default ~/.cache/meojax).
+    MEOJAX_COMPILE_CACHE=0 turns it off; a JAX_COMPILATION_CACHE_DIR in the environment also
+    leaves JAX's cache to JAX."""
     if os.environ.get("MEOJAX_COMPILE_CACHE", "1") == "0" or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
         return
-    import jax
+    from .. import kernels
 
-    root = Path(os.environ.get("MEOJAX_CACHE_DIR") or Path.home() / ".cache" / "meojax")
-    jax.config.update("jax_compilation_cache_dir", str(root / "jax"))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)  # the small kernels add up
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+    kernels.enable(cache_dir())
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("MEOJAX_CACHE_DIR") or Path.home() / ".cache" / "meojax")
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
-    if args.command in COMPILE_CACHED:
-        use_compile_cache()
     try:
-        args.func(args)
+        if args.command in COMPILE_CACHED:
+            use_compile_cache()
+            if not getattr(args, "quiet", False) and args.command != "eval":
+                from ..progress import Progress
+
+                Progress().announce_compiles(str(cache_dir()))
+        status = args.func(args)
     except MeojaxError as e:
         if args.debug:
             raise
@@ -237,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("meojax: interrupted", file=sys.stderr)
         return 130
-    return 0
+    return status if isinstance(status, int) else 0
 
 
 if __name__ == "__main__":

@@ -134,7 +134,7 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
 
 # --------------------------------------------------------------------------- mirroring
 
-_REFLECT = jnp.array([1.0, 1.0, -1.0, -1.0])
+_REFLECT = np.array([1.0, 1.0, -1.0, -1.0], np.float32)
 
 
 def mirror_limb(quats: jax.Array, joints: tuple[int, ...]) -> jax.Array:

@@ -1,12 +1,39 @@
 """Infilling: rewrite the transition windows around edited keyframes so the motion passes through
 them. Two `Infiller`s: the diffusion models (`diffusion.DiffusionInfill`, the default; trained by
-`trainer`, shipped in `weights/`) and the spline (`spline.SplineInfill`, also their seed)."""
+`trainer`, shipped in `weights/`) and the spline (`spline.SplineInfill`, also their seed).
 
-from .base import InfillProblem as InfillProblem
-from .base import Infiller as Infiller
-from .base import enforce_constraints as enforce_constraints
-from .base import transition_windows as transition_windows
-from .base import window_margin as window_margin
-from .spline import SplineInfill as SplineInfill
-from .spline import spline_infill as spline_infill
-from .diffusion import DiffusionInfill as DiffusionInfill
+The names below are imported on first use, so that `infill.run_config` (the training run's
+options, for `meojax --help`) loads without JAX."""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
+_LAZY = {
+    "InfillProblem": ".base", "Infiller": ".base", "enforce_constraints": ".base",
+    "transition_windows": ".base", "window_margin": ".base",
+    "SplineInfill": ".spline", "spline_infill": ".spline",
+    "DiffusionInfill": ".diffusion",
+}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
+if TYPE_CHECKING:
+    from .base import InfillProblem, Infiller, enforce_constraints, transition_windows, window_margin
+    from .diffusion import DiffusionInfill
+    from .spline import SplineInfill, spline_infill

@@ -15,12 +15,11 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
-from flax import serialization
 
 from ..errors import MeojaxError
 from ..io._atomic import atomic_write_bytes
 from .features import Normalizer
-from .model import ModelConfig, init_params
+from .config import ModelConfig
 
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
 FORMAT_VERSION = 1
@@ -40,6 +39,8 @@ class InfillWeights:
 def save(directory: Path, params: dict, normalizer: Normalizer, body: ModelConfig, root: ModelConfig, meta: dict) -> None:
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
+    from flax import serialization
+
     blob = serialization.msgpack_serialize({
         "params": serialization.to_state_dict(jax.tree.map(lambda a: np.asarray(a, np.float32), params)),
         "normalizer": normalizer.to_dict(),
@@ -60,9 +61,43 @@ def load(directory: Path = WEIGHTS_DIR) -> InfillWeights:
     if meta.get("format_version") != FORMAT_VERSION:
         raise MeojaxError(f"{meta_path} has format version {meta.get('format_version')}, expected {FORMAT_VERSION}")
     body, root = ModelConfig(**meta.pop("body")), ModelConfig(**meta.pop("root"))
-    saved = serialization.msgpack_restore(blob_path.read_bytes())
-    template = {"body": init_params(body, jax.random.key(0)), "root": init_params(root, jax.random.key(0))}
-    params = serialization.from_state_dict(template, saved["params"])
+    saved = read_msgpack(blob_path.read_bytes())
+    params = {name: saved["params"].get(name) for name in ("body", "root")}
+    for name, config in (("body", body), ("root", root)):
+        _check_shapes(blob_path, name, config, params[name])
     params = jax.tree.map(jnp.asarray, params)
     normalizer = Normalizer.from_dict(saved["normalizer"])
     return InfillWeights(body, root, params, normalizer, meta)
+
+
+def read_msgpack(blob: bytes) -> dict:
+    """What `flax.serialization.msgpack_restore` reads, without importing Flax: nested dicts whose
+    arrays are msgpack extension 1, (shape, dtype name, bytes); an `MeojaxError` if damaged."""
+    import msgpack
+
+    def ext(code: int, data: bytes):
+        if code != 1:
+            raise ValueError(f"extension type {code}")
+        shape, dtype, buffer = msgpack.unpackb(data)
+        return np.frombuffer(buffer, dtype=np.dtype(dtype)).reshape(shape)
+
+    try:
+        return msgpack.unpackb(blob, ext_hook=ext, raw=False, strict_map_key=False)
+    except (ValueError, TypeError, msgpack.UnpackException) as e:
+        raise MeojaxError(f"the infill weights cannot be read ({e}): export them again") from None
+
+
+def _check_shapes(path: Path, name: str, config: ModelConfig, params) -> None:
+    """Refuse weights that do not fit `config` (another depth or width) with one line, not a
+    shape error deep inside the sampler. Checked on the blocks and the projections' widths, from
+    the saved arrays alone (building the model to compare against would cost a trace)."""
+    blocks = [k for k in (params or {}) if k.startswith("block_")]
+    expected = [f"block_{i}" for i in range(config.depth)]
+    try:
+        width_in = params["input_projection"]["kernel"].shape[-1]
+        width_out, features = params["output_projection"]["kernel"].shape
+    except (KeyError, TypeError, ValueError):
+        raise MeojaxError(f"{path}: the {name} model's parameters are missing or damaged") from None
+    if set(blocks) != set(expected) or width_in != config.width or (width_out, features) != (config.width, config.feature_dim):
+        raise MeojaxError(f"{path}: the {name} model's parameters ({len(blocks)} blocks, width {width_in}) do not fit its config "
+                          f"({config.depth} blocks, width {config.width}); export the weights again")

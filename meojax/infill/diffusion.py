@@ -40,8 +40,7 @@ from ..motion import Motion, resample
 from . import checkpoint
 from .base import InfillProblem, check_problem, enforce_constraints
 from .features import FEATURE_FPS, WINDOW, Normalizer, decode, encode, start_of
-from .model import ModelConfig
-from .sampling import infill_window
+from .config import ModelConfig
 from .spline import spline_infill
 
 DEFAULT_STEPS = 10
@@ -153,6 +152,8 @@ class DiffusionInfill:
 
     def _window(self, win: Motion, known_frames: jax.Array, key: jax.Array) -> Motion:
         """One window infilled: `win` holds the known frames and the seed elsewhere."""
+        from .sampling import infill_window  # Flax, needed only to trace (see `meojax.kernels`)
+
         x = self.normalizer.normalize(encode(win))
         x = infill_window(self.params, self.body, self.root, x, known_frames, key,
                           steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage, smooth=self.smooth)

@@ -61,7 +61,7 @@ model (paper 4.3.6) infills and the body model then takes as known."""
 for _name in ("root_height", "root_velocity", "heading", "pelvis"):
     ROOT_FEATURES[SLICES[_name]] = True
 
-_UP = jnp.array([0.0, 1.0, 0.0])
+_UP = np.array([0.0, 1.0, 0.0], np.float32)
 
 
 def _yaw_quat(yaw: jax.Array) -> jax.Array:

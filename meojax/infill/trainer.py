@@ -33,57 +33,14 @@ from ..io.dataset import MotionDataset
 from . import checkpoint as W
 from .features import FEATURE_FPS, WINDOW, Normalizer
 from .model import ModelConfig, parameter_count
+from .run_config import RunConfig as RunConfig
+from .run_config import add_arguments as add_arguments
+from .run_config import config_from_args as config_from_args
 from .training import TrainConfig, init_state, make_train_step, raw_features
 
 
 LOSSES = ("body_loss", "root_loss", "body_smooth", "root_smooth")
 """The figures each history row holds for training and validation (`training.make_train_step`)."""
-
-
-@dataclasses.dataclass(frozen=True)
-class RunConfig:
-    """A training run (`meojax train`, `experiments/train_infill.py`); paths are relative to the
-    working directory."""
-
-    dataset: Path = Path("cache/bandai.npz")
-    """Built by `experiments/build_dataset.py`."""
-    out: Path = Path("cache/infill")
-    """Checkpoint, history and curves go here."""
-    export_to: Path | None = None
-    """Where the weights are written at the end (`export_dir`); None: the package's for the run in
-    the default `out`, `<out>/weights` for a run anywhere else."""
-    export_only: bool = False
-    """Export the weights of the last checkpoint (to `export_dir`) and stop."""
-    steps: int = 12_000
-    """Optimiser steps in all (also the learning-rate decay length)."""
-    batch_size: int = 64
-    learning_rate: float = 5e-4
-    warmup_steps: int = 500
-    velocity_weight: float = 0.0
-    """Weight of the first-difference loss (`training.TrainConfig`)."""
-    acceleration_weight: float = 0.0
-    """Weight of the second-difference loss."""
-    init_from: str = ""
-    """A checkpoint to start from (a fine-tune); empty: from scratch."""
-    body_width: int = 128
-    body_depth: int = 4
-    body_precondition: bool = False
-    """Train the body model to predict through the skip connection (`model.ModelConfig.precondition`)."""
-    root_width: int = 128
-    root_depth: int = 2
-    eval_every: int = 250
-    """Validation, checkpoint and curves every this many steps."""
-    validation_windows: int = 512
-    seed: int = 0
-
-    @property
-    def export_dir(self) -> Path:
-        """Where the weights go: `export_to` if given; else the package's (`meojax/infill/weights/`,
-        what `mj.apply` uses) for the run in the default `out`, the shipped run, and `<out>/weights`
-        for any other, so that an experiment replaces the shipped weights only when asked to."""
-        if self.export_to is not None:
-            return Path(self.export_to)
-        return W.WEIGHTS_DIR if Path(self.out) == RunConfig.out else Path(self.out) / "weights"
 
 
 def _window_starts(ds: MotionDataset, validation: bool) -> np.ndarray:
@@ -297,20 +254,3 @@ def run(cfg: RunConfig) -> None:
     finally:
         bar.close()
     export()
-
-
-
-
-def add_arguments(parser) -> None:
-    """One command-line option per `RunConfig` field."""
-    for f in dataclasses.fields(RunConfig):
-        flag = f"--{f.name.replace('_', '-')}"
-        if isinstance(f.default, bool):
-            parser.add_argument(flag, action="store_true")
-        else:
-            kind = Path if f.default is None or isinstance(f.default, Path) else type(f.default)
-            parser.add_argument(flag, type=kind, default=f.default)
-
-
-def config_from_args(args) -> RunConfig:
-    return RunConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(RunConfig)})

@@ -351,7 +351,8 @@ def load_deepmimic_file(path: str | Path, urdf: str | Path | None = None) -> tup
     motion, report = retarget(_source_motion(F, fps, urdf, path), JOINT_MAP, refloor=False)
     # DeepMimic's floor is y = 0 and its toe points lie on the sole: a foot on the floor has its
     # lowest joint there, which on the canonical skeleton sits FOOT_CONTACT_HEIGHT up
-    return motion.replace(root=motion.root + jnp.array([0.0, FOOT_CONTACT_HEIGHT, 0.0], motion.root.dtype)), report
+    lifted = np.asarray(motion.root) + np.array([0.0, FOOT_CONTACT_HEIGHT, 0.0], np.float32)
+    return motion.replace(root=jnp.asarray(lifted)), report
 
 
 def load_deepmimic(name: str) -> tuple[Motion, RetargetReport]:

@@ -148,11 +148,9 @@ def save(motion: Motion, path: str | Path) -> None:
                  rotations=q.astype(np.float32), fps=np.array(motion.fps), joints=np.array(JOINTS))
         atomic_write_bytes(path, buf.getvalue())
     elif suffix == ".bvh":
-        import jax.numpy as jnp
+        from ..kinematics.reference import quat_to_matrix_np
 
-        from ..rotations import quat_to_matrix
-
-        R = np.asarray(quat_to_matrix(jnp.asarray(q)), np.float64)
+        R = quat_to_matrix_np(q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12))
         offsets = SMPL22.offsets_array.copy()
         offsets[0] = 0.0  # the root's position channels carry the pelvis position
         ends = {SMPL22.index("head"): np.array([0.0, 0.1, 0.0])}

@@ -25,9 +25,23 @@ GRAMMAR_PATH = Path(__file__).resolve().parents[2] / "grammar" / "meo.lark"
 
 
 @functools.cache
-def grammar() -> Lark:
-    """The MEO grammar, compiled once."""
-    return Lark.open(str(GRAMMAR_PATH), parser="lalr", strict=True, propagate_positions=True)
+def grammar(strict: bool = False) -> Lark:
+    """The MEO grammar, compiled once.
+
+    strict: also prove that the grammar has no LALR conflict and that no two terminals a state
+    can lex match the same text (lark's strict mode, with interegular: 0.8 s, paid by the test
+    that builds it so). A grammar that passes it parses the same without it, so the one a
+    program is parsed with skips the proof."""
+    if strict:
+        return Lark.open(str(GRAMMAR_PATH), parser="lalr", strict=True, propagate_positions=True)
+    import lark.lexer
+
+    proving = lark.lexer.has_interegular
+    lark.lexer.has_interegular = False  # the collision proof; lark has no option for it
+    try:
+        return Lark.open(str(GRAMMAR_PATH), parser="lalr", propagate_positions=True)
+    finally:
+        lark.lexer.has_interegular = proving
 
 
 def parse(text: str, *, session_names: Sequence[str] | None = None) -> ast.Program:

@@ -1,0 +1,70 @@
+"""The typed config of a training run (`RunConfig`) and its command-line options, apart from the
+training stack itself (`trainer`), so that `meojax --help` needs neither JAX nor Optax."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+
+@dataclasses.dataclass(frozen=True)
+class RunConfig:
+    """A training run (`meojax train`, `experiments/train_infill.py`); paths are relative to the
+    working directory."""
+
+    dataset: Path = Path("cache/bandai.npz")
+    """Built by `experiments/build_dataset.py`."""
+    out: Path = Path("cache/infill")
+    """Checkpoint, history and curves go here."""
+    export_to: Path | None = None
+    """Where the weights are written at the end (`export_dir`); None: the package's for the run in
+    the default `out`, `<out>/weights` for a run anywhere else."""
+    export_only: bool = False
+    """Export the weights of the last checkpoint (to `export_dir`) and stop."""
+    steps: int = 12_000
+    """Optimiser steps in all (also the learning-rate decay length)."""
+    batch_size: int = 64
+    learning_rate: float = 5e-4
+    warmup_steps: int = 500
+    velocity_weight: float = 0.0
+    """Weight of the first-difference loss (`training.TrainConfig`)."""
+    acceleration_weight: float = 0.0
+    """Weight of the second-difference loss."""
+    init_from: str = ""
+    """A checkpoint to start from (a fine-tune); empty: from scratch."""
+    body_width: int = 128
+    body_depth: int = 4
+    body_precondition: bool = False
+    """Train the body model to predict through the skip connection (`model.ModelConfig.precondition`)."""
+    root_width: int = 128
+    root_depth: int = 2
+    eval_every: int = 250
+    """Validation, checkpoint and curves every this many steps."""
+    validation_windows: int = 512
+    seed: int = 0
+
+    @property
+    def export_dir(self) -> Path:
+        """Where the weights go: `export_to` if given; else the package's (`meojax/infill/weights/`,
+        what `mj.apply` uses) for the run in the default `out`, the shipped run, and `<out>/weights`
+        for any other, so that an experiment replaces the shipped weights only when asked to."""
+        if self.export_to is not None:
+            return Path(self.export_to)
+        from .checkpoint import WEIGHTS_DIR
+
+        return WEIGHTS_DIR if Path(self.out) == RunConfig.out else Path(self.out) / "weights"
+
+
+def add_arguments(parser) -> None:
+    """One command-line option per `RunConfig` field."""
+    for f in dataclasses.fields(RunConfig):
+        flag = f"--{f.name.replace('_', '-')}"
+        if isinstance(f.default, bool):
+            parser.add_argument(flag, action="store_true")
+        else:
+            kind = Path if f.default is None or isinstance(f.default, Path) else type(f.default)
+            parser.add_argument(flag, type=kind, default=f.default)
+
+
+def config_from_args(args) -> RunConfig:
+    return RunConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(RunConfig)})

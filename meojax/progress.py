@@ -1,0 +1,68 @@
+"""What the command line says it is doing, on stderr.
+
+On a terminal, each step is one status line, rewritten as the work goes on and erased when it is
+done; anywhere else (a pipe, a log file, CI) each step is a plain line. `quiet` says nothing. A
+kernel compiled for the first time is announced (`meojax.kernels.on_compile`): that is the step a
+user waits for the first time, and only the first time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from typing import TextIO
+
+
+class Progress:
+    def __init__(self, stream: TextIO | None = None, *, quiet: bool = False):
+        self.stream = stream if stream is not None else sys.stderr
+        self.quiet = quiet
+        self.live = not quiet and hasattr(self.stream, "isatty") and self.stream.isatty()
+        self._status = ""
+
+    def say(self, text: str) -> None:
+        """A line that stays (a plain line; on a terminal, above the status line)."""
+        if self.quiet:
+            return
+        if self.live:
+            self.stream.write("\r\x1b[K" + text + "\n" + self._status)
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+    @contextlib.contextmanager
+    def step(self, text: str):
+        """`with progress.step("infilling"):` shows "infilling ..." while the block runs."""
+        if self.quiet:
+            yield
+            return
+        previous = self._status
+        self._status = f"{text} ..."
+        if self.live:
+            self.stream.write("\r\x1b[K" + self._status)
+        else:
+            self.stream.write(self._status + "\n")
+        self.stream.flush()
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self._status = previous
+            if self.live:
+                self.stream.write("\r\x1b[K" + previous)
+                self.stream.flush()
+            self.seconds = time.perf_counter() - t0
+
+    def bar(self, total: int, desc: str):
+        """A tqdm progress bar for `total` items (on a terminal; off one, no bar: `say` the
+        summary instead)."""
+        from tqdm import tqdm
+
+        return tqdm(total=total, desc=desc, file=self.stream, disable=not self.live, leave=False, unit="clip")
+
+    def announce_compiles(self, cache: str) -> None:
+        """Say "compiling ..." whenever a kernel is traced and compiled (`meojax.kernels`)."""
+        from . import kernels
+
+        kernels.on_compile(lambda what: self.say(f"compiling {what} (first time only, cached in {cache})"))

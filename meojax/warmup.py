@@ -1,0 +1,44 @@
+"""`meojax warmup`: compile the edit kernels for the common clip lengths ahead of time.
+
+The kernels an edit runs depend on the clip's length bucket (`engine.length_bucket`), its frame
+rate and the batch size, not on the clip itself. Warming up runs real edits (a hand or a foot
+moved at one frame: the statement kinds most programs use) on a standing clip of each bucket, one
+clip at a time, with the kernel store on (`meojax.kernels`), so that later edits of clips of those
+lengths only load what was compiled here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .progress import Progress
+
+EFFECTORS = ("right_ankle", "left_ankle", "right_wrist", "left_wrist")
+
+
+def standing_clip(frames: int, fps: float):
+    """A clip of `frames` frames standing in the rest pose, feet on the floor."""
+    from .motion import Motion
+    from .skeleton import FOOT_CONTACT_HEIGHT, SMPL22
+
+    rest = SMPL22.rest_positions
+    root = np.tile([0.0, FOOT_CONTACT_HEIGHT - rest[:, 1].min(), 0.0], (frames, 1)).astype(np.float32)
+    q = np.zeros((frames, SMPL22.num_joints, 4), np.float32)
+    q[..., 0] = 1.0
+    return Motion(root, q, fps)
+
+
+def warmup(frames: list[int], *, fps: float = 30.0, infill="diffusion", quiet: bool = False, cache: str = "") -> None:
+    from .engine import apply, length_bucket
+
+    progress = Progress(quiet=quiet)
+    buckets = sorted({length_bucket(max(int(f), 2)) for f in frames})
+    with progress.bar(len(buckets) * len(EFFECTORS), "warming up") as bar:
+        for n in buckets:
+            clip = standing_clip(n, fps)
+            for joint in EFFECTORS:
+                if not progress.live:
+                    progress.say(f"warming up: {n}-frame clips, moving the {joint.replace('_', ' ')}")
+                apply(f"load motion_0\ntranslate {joint} up by 10cm at frame {n // 2}\nsave motion_1", clip, infill=infill)
+                bar.update()
+    progress.say(f"ready: the edit kernels for {', '.join(map(str, buckets))}-frame clips at {fps:g} fps" + (f" are in {cache}" if cache else ""))
