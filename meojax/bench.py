@@ -219,9 +219,98 @@ def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120, infil
     return rows
 
 
+REPO = Path(__file__).resolve().parents[1]
+BATCH_PROGRAM = REPO / "experiments" / "programs" / "raise_right_hand.meo"
+
+
+def bandai_validation_clips(count: int, folder: Path, data: Path | None = None) -> list[Path]:
+    """Write the BVH files of the first `count` Bandai validation clips (the dataset's split) into
+    `folder`, read from the tarballs in ../shared/data/bandai; [] without them."""
+    from .io.dataset import is_validation, iter_bandai
+
+    bandai = data if data is not None else REPO.parent / "shared" / "data" / "bandai"
+    if not bandai.is_dir():
+        return []
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for name, text, _ in iter_bandai(bandai):
+        if is_validation(name, 0.1):  # experiments/build_dataset.py's validation_fraction
+            out.append(folder / Path(name).name)
+            out[-1].write_text(text)
+            if len(out) == count:
+                break
+    return out
+
+
+def bench_startup(cfg: BenchConfig, clips: int = 40) -> list[dict]:
+    """Whole `meojax` commands in fresh processes, each against T_jax, a bare
+    `python -c "import jax.numpy as jnp; jnp.zeros(1)"`, timed in the same round (the ratio is
+    the median of each round's ratio): `--help`; one edit of deepmimic:kick (47 frames) with the
+    kernel store warm; the same with an empty one (once); `clips` Bandai validation BVH files in
+    one `meojax edit DIR/ -o OUT/`, warm (the first, cold run timed apart). The store is a fresh
+    temporary folder, so the figures do not depend on what this machine compiled before."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+
+    from .cli.edit import expand_sources
+
+    tmp = Path(tempfile.mkdtemp(prefix="meojax-bench-"))
+    kick = str(REPO / "experiments" / "programs" / "kick_higher.meo")
+    edit = ["edit", "deepmimic:kick", "-p", kick, "-o", str(tmp / "k.bvh"), "--quiet"]
+    clip_files = bandai_validation_clips(clips, tmp / "clips")
+    batch = ["edit", str(tmp / "clips"), "-p", str(BATCH_PROGRAM), "-o", str(tmp / "out") + "/", "--quiet"]
+    rounds = max(1, min(cfg.repeats, 5))
+
+    def run(argv, cache: Path) -> float:
+        env = {**os.environ, "MEOJAX_CACHE_DIR": str(cache)}
+        env.pop("JAX_COMPILATION_CACHE_DIR", None)
+        env.pop("MEOJAX_COMPILE_CACHE", None)
+        t0 = time.perf_counter()
+        done = subprocess.run(argv if argv[0] == sys.executable else [sys.executable, "-m", "meojax.cli.main", *argv],
+                              env=env, capture_output=True, text=True)
+        seconds = time.perf_counter() - t0
+        if done.returncode != 0:
+            raise RuntimeError(f"{' '.join(argv)} failed: {done.stderr.strip()[-500:]}")
+        return seconds
+
+    t_jax_cmd = [sys.executable, "-c", "import jax.numpy as jnp; jnp.zeros(1)"]
+    warm = tmp / "cache"
+    cases = {"help": ["--help"], "edit_warm": edit}
+    cold = {"edit_cold": edit}
+    if clip_files:
+        cases["edit_batch_warm"] = cold["edit_batch_cold"] = batch
+    rows = []
+    for name, argv in cold.items():  # the first runs fill the store the warm rows use
+        t_jax = run(t_jax_cmd, warm)
+        seconds = run(argv, warm)
+        rows.append({"bench": "startup", "command": name, "runs": 1, "median_s": seconds, "t_jax_s": t_jax, "x_t_jax": seconds / t_jax})
+    timings = {name: ([], []) for name in ["t_jax", *cases]}
+    for _ in range(rounds):
+        t_jax = run(t_jax_cmd, warm)
+        timings["t_jax"][0].append(t_jax)
+        for name, argv in cases.items():
+            seconds = run(argv, warm)
+            timings[name][0].append(seconds)
+            timings[name][1].append(seconds / t_jax)
+    rows.insert(0, {"bench": "startup", "command": "t_jax", "runs": rounds, "median_s": float(np.median(timings["t_jax"][0]))})
+    for name in cases:
+        seconds, ratios = timings[name]
+        rows.append({"bench": "startup", "command": name, "runs": rounds, "median_s": float(np.median(seconds)),
+                     "t_jax_s": rows[0]["median_s"], "x_t_jax": float(np.median(ratios))})
+    for row in rows:
+        if row["command"].startswith("edit_batch"):
+            row["clips"] = len(clip_files)
+            row["files_out"] = len(expand_sources([str(tmp / "out")])) if (tmp / "out").is_dir() else 0
+    shutil.rmtree(tmp, ignore_errors=True)
+    return rows
+
+
 BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {
     "fk": bench_fk, "ik": bench_ik, "io": bench_io, "edit": bench_edit, "edit_batch": bench_edit_batch,
-    "sampler": bench_sampler,
+    "sampler": bench_sampler, "startup": bench_startup,
 }
 
 

@@ -21,14 +21,17 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
+import sys
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
-import jax
 import numpy as np
 
 _STORE: Path | None = None
+_SAVED: dict = {}
+"""JAX settings as they were before `enable` changed them."""
 _LOCK = threading.Lock()
 _POOL = ThreadPoolExecutor(max_workers=2, thread_name_prefix="meojax-kernels")
 _ON_COMPILE: list = [None]
@@ -37,18 +40,34 @@ _ON_COMPILE: list = [None]
 
 def enable(directory: str | Path) -> None:
     """Keep exported kernels in `directory`/kernels and compiled code in `directory`/jax (JAX's
-    persistent compilation cache)."""
+    persistent compilation cache). Before JAX is imported this only sets the environment JAX
+    reads when it is, so that a command can fail on a bad argument without loading JAX."""
     global _STORE
     directory = Path(directory)
-    jax.config.update("jax_compilation_cache_dir", str(directory / "jax"))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)  # the small kernels add up
-    jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+    settings = {"jax_compilation_cache_dir": str(directory / "jax"),
+                "jax_persistent_cache_min_compile_time_secs": 0.0,  # the small kernels add up
+                "jax_persistent_cache_min_entry_size_bytes": -1}
+    if "jax" in sys.modules:
+        import jax
+
+        for name, value in settings.items():
+            _SAVED.setdefault(name, getattr(jax.config, name))
+            jax.config.update(name, value)
+    else:
+        os.environ.update({name.upper(): str(value) for name, value in settings.items()})
     _STORE = directory / "kernels"
 
 
 def disable() -> None:
+    """Stop keeping kernels (and put back the compilation-cache settings `enable` changed)."""
     global _STORE
     _STORE = None
+    if _SAVED:
+        import jax
+
+        for name, value in _SAVED.items():
+            jax.config.update(name, value)
+        _SAVED.clear()
 
 
 def store() -> Path | None:
@@ -65,6 +84,8 @@ def on_compile(callback) -> None:
 
 @functools.cache
 def _source_fingerprint() -> str:
+    import jax
+
     root = Path(__file__).resolve().parent
     h = hashlib.sha256(jax.__version__.encode())
     for path in sorted(root.rglob("*.py")):
@@ -74,8 +95,17 @@ def _source_fingerprint() -> str:
 
 
 def _flatten(args):
+    import jax
+
     leaves, treedef = jax.tree.flatten(args)
     return [l if hasattr(l, "dtype") else np.asarray(l) for l in leaves], treedef
+
+
+def _settle(future: Future, fn, *args) -> None:
+    try:
+        future.set_result(fn(*args))
+    except BaseException as e:  # handed to whoever waits for it
+        future.set_exception(e)
 
 
 class Kernel:
@@ -84,12 +114,16 @@ class Kernel:
     says what it is for arguments shaped like `args` (leaves `jax.ShapeDtypeStruct`s)."""
 
     def __init__(self, fn, name: str, static_argnames: tuple[str, ...] = (), label=None):
+        import jax
+
         self.fn, self.name, self.static_argnames, self.label = fn, name, tuple(static_argnames), label
         self._jit = jax.jit(fn, static_argnames=static_argnames)
         self._calls: dict = {}
         functools.update_wrapper(self, fn)
 
     def __call__(self, *args, **static):
+        import jax
+
         if _STORE is None:
             return self._jit(*args, **static)
         leaves, treedef = _flatten(args)
@@ -107,22 +141,33 @@ class Kernel:
         self._call_for(leaves, treedef, static, wait=False)
 
     def _call_for(self, leaves, treedef, static, wait: bool = True):
+        import jax
+
         signature = (treedef, tuple((tuple(l.shape), np.dtype(l.dtype)) for l in leaves), tuple(sorted(static.items())))
+        key = (_STORE, signature)  # another store, another set of kernels
+        mine = False
         with _LOCK:
-            call = self._calls.get(signature)
-            if call is None:  # prepared here when called, in the background when prefetched
-                specs = [jax.ShapeDtypeStruct(l.shape, l.dtype) for l in leaves]
-                call = Future()
-                self._calls[signature] = call
-                if wait:
-                    call.set_result(self._prepare(signature, specs, treedef, static))
-                else:
-                    _POOL.submit(lambda: call.set_result(self._prepare(signature, specs, treedef, static)))
+            call = self._calls.get(key)
+            if call is None:
+                call, mine = Future(), True
+                self._calls[key] = call
+        if mine:  # prepared here when called, in the background when prefetched
+            specs = [jax.ShapeDtypeStruct(l.shape, l.dtype) for l in leaves]
+            work = functools.partial(_settle, call, self._prepare, signature, specs, treedef, static)
+            work() if wait else _POOL.submit(work)
         if not wait:
             return None
-        return call.result() if isinstance(call, Future) else call
+        try:
+            return call.result()
+        except BaseException:
+            with _LOCK:  # a failure is not kept: the next call tries again (and raises again)
+                if self._calls.get(key) is call:
+                    del self._calls[key]
+            raise
 
     def _prepare(self, signature, specs, treedef, static):
+        import jax
+
         treedef_text, shapes, static_items = signature
         text = "\n".join([self.name, str(treedef_text), repr(shapes), repr(static_items), jax.default_backend(),
                           str(jax.config.jax_enable_x64), _source_fingerprint()])

@@ -8,6 +8,7 @@ import pytest
 
 import meojax as mj
 from meojax.cli.chat import chat
+from meojax import kernels
 from meojax.cli.main import main, use_compile_cache
 from meojax.session import Session
 
@@ -84,8 +85,64 @@ def test_the_compile_cache_goes_where_the_environment_says(monkeypatch, tmp_path
     monkeypatch.setenv("MEOJAX_CACHE_DIR", str(tmp_path))
     use_compile_cache()
     assert calls["jax_compilation_cache_dir"] == str(tmp_path / "jax")
+    assert kernels.store() == tmp_path / "kernels"
+    kernels.disable()
     for name, value in (("MEOJAX_COMPILE_CACHE", "0"), ("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "own"))):
         calls.clear()
         monkeypatch.setenv(name, value)
         use_compile_cache()
-        assert not calls, name
+        assert not calls and kernels.store() is None, name
+
+
+PROGRAM_AT_80 = "load motion_0\ntranslate right_wrist up by 5cm at frame 80\nsave motion_1\n"
+
+
+def test_edit_many_clips_into_a_folder_skips_those_the_program_does_not_fit(tmp_path, capsys):
+    from meojax.warmup import standing_clip
+
+    (tmp_path / "in").mkdir()
+    for name, frames in (("long", 120), ("longer", 150), ("short", 30)):
+        mj.save(standing_clip(frames, 30.0), tmp_path / "in" / f"{name}.npz")
+    (tmp_path / "p.meo").write_text(PROGRAM_AT_80)
+    status = main(["edit", str(tmp_path / "in"), "-p", str(tmp_path / "p.meo"), "-o", str(tmp_path / "out") + "/",
+                   "--infill", "spline", "--format", "npz", "--quiet"])
+    out, err = capsys.readouterr()
+    assert status == 1
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["long.npz", "longer.npz"]
+    assert "edited 2 of 3 clips" in out and "1 failed" in out
+    assert "short.npz" in err and "frame 80" in err and len(err.strip().splitlines()) == 1
+    one = mj.apply(PROGRAM_AT_80, mj.load(tmp_path / "in" / "long.npz"), infill="spline").motion
+    np.testing.assert_allclose(np.asarray(mj.load(tmp_path / "out" / "long.npz").rotations), np.asarray(one.rotations), atol=1e-5)
+
+
+def test_edit_many_says_what_it_did_and_exits_0_when_all_succeed(tmp_path, capsys):
+    from meojax.warmup import standing_clip
+
+    for name in ("a", "b"):
+        mj.save(standing_clip(100, 30.0), tmp_path / f"{name}.npz")
+    (tmp_path / "p.meo").write_text(PROGRAM_AT_80)
+    assert main(["edit", str(tmp_path / "*.npz"), "-p", str(tmp_path / "p.meo"), "-o", str(tmp_path / "out"), "--infill", "spline"]) == 0
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a.bvh", "b.bvh"]
+    out, err = capsys.readouterr()
+    assert "edited 2 of 2 clips" in out and "editing 2 clips" in err  # off a terminal: plain lines
+
+
+@pytest.mark.parametrize("case", ["output_is_a_file", "output_has_a_suffix", "empty_folder", "no_match"])
+def test_edit_many_usage_errors_are_one_line_with_status_2(tmp_path, capsys, case):
+    from meojax.warmup import standing_clip
+
+    for name in ("a", "b"):
+        mj.save(standing_clip(100, 30.0), tmp_path / f"{name}.npz")
+    (tmp_path / "p.meo").write_text(PROGRAM_AT_80)
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "file.bvh").write_text("")
+    sources, output = {
+        "output_is_a_file": ([str(tmp_path / "a.npz"), str(tmp_path / "b.npz")], str(tmp_path / "file.bvh")),
+        "output_has_a_suffix": ([str(tmp_path / "a.npz"), str(tmp_path / "b.npz")], str(tmp_path / "new.bvh")),
+        "empty_folder": ([str(tmp_path / "empty")], str(tmp_path / "out")),
+        "no_match": ([str(tmp_path / "*.nothing")], str(tmp_path / "out")),
+    }[case]
+    assert main(["edit", *sources, "-p", str(tmp_path / "p.meo"), "-o", output, "--infill", "spline"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("meojax: error:") and "\n" not in err
+    assert not (tmp_path / "out").exists() and not (tmp_path / "new.bvh").exists()

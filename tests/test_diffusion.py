@@ -16,6 +16,7 @@ import pytest
 
 import meojax as mj
 import meojax.infill.diffusion as D
+import meojax.infill.sampling as sampling
 from meojax import rotations as rot
 from meojax.errors import MeojaxError
 from meojax.infill import InfillProblem, spline_infill
@@ -72,7 +73,7 @@ def _tiny_infiller(**settings) -> D.DiffusionInfill:
 def test_a_sampler_that_changes_nothing_gives_back_the_spline_seed(monkeypatch, fps, keys):
     """Encoding, windows (one, at the clip's start, several), decoding, drift correction and the
     resampling round trip add nothing of their own."""
-    monkeypatch.setattr(D, "infill_window", lambda params, body, root, x, kf, key, **kw: x)
+    monkeypatch.setattr(sampling, "infill_window", lambda params, body, root, x, kf, key, **kw: x)
     m = _walk(fps)
     keys = tuple(min(int(k * fps / 30), m.num_frames - 1) for k in keys)
     p = _problem(m, keys, margin=int(12 * fps / 30))

@@ -82,12 +82,14 @@ def cmd_edit(args) -> int:
 
 
 def _edit_one(args, infill, progress: Progress) -> int:
-    from ..engine import apply, prefetch
-    from ..io import save
     from .main import _frames_text, _load, _read_program
 
+    program = _read_program(args.program) if args.program is not None else None
     with progress.step(f"reading {args.source[0]}"):
         motion = _load(args.source[0], args)
+    from ..engine import apply, prefetch  # JAX, once the inputs are known to be good
+    from ..io import save
+
     prefetch([motion], infill=infill, seed=args.seed)
     if args.say is not None:
         from ..session import Session
@@ -100,7 +102,6 @@ def _edit_one(args, infill, progress: Progress) -> int:
         print(edit.program.rstrip())
         result_motion, keyframes = edit.motion, edit.keyframes
     else:
-        program = _read_program(args.program)
         with progress.step("editing"):
             result = apply(program, motion, infill=infill, seed=args.seed)
         result_motion, keyframes = result.motion, result.keyframes

@@ -25,6 +25,8 @@ def _read_mapping(path: str | None):
 
 
 def _load(source: str, args):
+    if not source.startswith("deepmimic:") and not Path(source).exists():
+        raise MotionFormatError(source, "no such file")  # said before loading JAX for the readers
     from ..io import load
 
     return load(source, mapping=_read_mapping(getattr(args, "map", None)), scale=getattr(args, "scale", None))
@@ -95,10 +97,11 @@ def _frames_text(frames: list[int]) -> str:
 
 
 def cmd_explain(args) -> None:
+    program = _read_program(args.program)
+    motion = _load(args.source, args)
     from ..constraints import compile_program, resolve
 
-    program = _read_program(args.program)
-    print(resolve(compile_program(program), _load(args.source, args)).explain())
+    print(resolve(compile_program(program), motion).explain())
 
 
 def cmd_bench(args) -> None:
@@ -169,7 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_eval_parser(sub)
 
     p = sub.add_parser("bench", help="speed figures as JSON rows")
-    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, edit, edit_batch, sampler)")
+    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, edit, edit_batch, sampler, startup)")
     p.add_argument("--repeats", type=int, default=10)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("-o", "--output", help="also append the JSON rows to this file")

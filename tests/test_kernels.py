@@ -1,0 +1,174 @@
+"""Starting fast: the kernel store (`meojax.kernels`) gives what `jax.jit` gives without tracing
+again, the engine's results do not change with it, the weights load without Flax, the grammar
+parses the same without its proof, and the command line's light paths do not load JAX."""
+
+import io
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import meojax as mj
+from meojax import kernels
+from meojax.engine import prng_key
+from meojax.progress import Progress
+from meojax.warmup import standing_clip
+
+
+@pytest.fixture
+def store(tmp_path):
+    kernels.enable(tmp_path)
+    yield tmp_path / "kernels"
+    kernels.disable()
+    kernels.on_compile(None)
+
+
+def _counting_kernel(traces: list, name: str = "test.poly"):
+    def poly(x, y, *, power):
+        traces.append(1)
+        return x ** power + jnp.sin(y), (x * y).sum()
+
+    return kernels.Kernel(poly, name, static_argnames=("power",))
+
+
+def test_a_stored_kernel_is_loaded_in_a_new_process_without_tracing(store):
+    traces, compiled = [], []
+    kernels.on_compile(compiled.append)
+    x, y = np.linspace(0, 1, 12, dtype=np.float32).reshape(3, 4), np.ones((3, 4), np.float32)
+    first = _counting_kernel(traces)(x, y, power=3)
+    assert len(traces) == 1 and len(compiled) == 1 and len(list(store.glob("test.poly-*.jaxexport"))) == 1
+    again = _counting_kernel(traces)(x, y, power=3)  # a new Kernel object: what a new process has
+    assert len(traces) == 1 and len(compiled) == 1
+    expected = jax.jit(lambda a, b: (a ** 3 + jnp.sin(b), (a * b).sum()))(x, y)
+    for got in (first, again):
+        for a, b in zip(got, expected):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
+@pytest.mark.parametrize("change", ["shape", "dtype", "static"])
+def test_each_signature_has_its_own_artefact(store, change):
+    traces = []
+    k = _counting_kernel(traces)
+    x = np.ones((2, 3), np.float32)
+    k(x, x, power=2)
+    other = {"shape": ((np.ones((4, 3), np.float32),) * 2, 2), "dtype": ((x.astype(np.int32), x), 2), "static": ((x, x), 5)}[change]
+    k(*other[0], power=other[1])
+    assert len(traces) == 2 and len(list(store.glob("*.jaxexport"))) == 2
+
+
+def test_a_damaged_artefact_is_exported_again(store):
+    traces = []
+    x = np.arange(6, dtype=np.float32).reshape(2, 3)
+    _counting_kernel(traces)(x, x, power=2)
+    (path,) = store.glob("*.jaxexport")
+    path.write_bytes(b"not a kernel")
+    out = _counting_kernel(traces)(x, x, power=2)
+    assert len(traces) == 2
+    np.testing.assert_allclose(np.asarray(out[0]), x ** 2 + np.sin(x), rtol=1e-6)
+    assert path.read_bytes() != b"not a kernel"
+
+
+def test_inside_a_trace_and_without_a_store_a_kernel_is_plain_jit(store):
+    traces = []
+    k = _counting_kernel(traces)
+    x = np.ones((2, 2), np.float32)
+    inner = jax.jit(lambda a: k(a, a, power=2)[1])(x)
+    assert float(inner) == 4.0 and not list(store.glob("*.jaxexport"))
+    kernels.disable()
+    assert float(k(x, x, power=2)[1]) == 4.0 and not list(store.glob("*.jaxexport"))
+
+
+def test_an_edit_is_bit_identical_with_the_kernel_store(store):
+    clip = standing_clip(50, 30.0)
+    program = "load motion_0\ntranslate right_wrist up by 15cm at frame 25\nsave motion_1"
+    kernels.disable()
+    plain = mj.apply(program, clip)
+    kernels.enable(store.parent)
+    stored = mj.apply(program, clip)  # exported, then run from the export
+    assert {p.name.split("-")[0] for p in store.glob("*.jaxexport")} >= {"engine.infill", "engine.feet", "engine.move"}
+    np.testing.assert_array_equal(np.asarray(stored.motion.rotations), np.asarray(plain.motion.rotations))
+    np.testing.assert_array_equal(np.asarray(stored.motion.root), np.asarray(plain.motion.root))
+
+
+def test_warmup_leaves_the_kernels_an_edit_of_that_length_needs(store):
+    from meojax.warmup import warmup
+
+    warmup([40], infill="spline", quiet=True)
+    kept = sorted(p.name for p in store.glob("*.jaxexport"))
+    compiled = []
+    kernels.on_compile(compiled.append)
+    import meojax.engine as engine
+
+    for k in (engine._run_infill, engine._feet_kernel, engine._move_all, engine._fk_batch):
+        k._calls.clear()  # what a new process has: the store, and nothing prepared
+    mj.apply("load motion_0\ntranslate left_wrist up by 10cm at frame 20\nsave motion_1", standing_clip(60, 30.0), infill="spline")
+    assert compiled == [] and sorted(p.name for p in store.glob("*.jaxexport")) == kept
+
+
+@pytest.mark.parametrize("seed", [0, 1, 7, 12345, 2**32 - 1])
+def test_the_host_prng_key_is_jaxs(seed):
+    np.testing.assert_array_equal(prng_key(seed), np.asarray(jax.random.PRNGKey(seed)))
+
+
+def test_the_weights_read_without_flax_as_flax_reads_them():
+    from flax import serialization
+
+    from meojax.infill import checkpoint
+
+    blob = (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes()
+    ours, flax_s = jax.tree.flatten(checkpoint.read_msgpack(blob)), jax.tree.flatten(serialization.msgpack_restore(blob))
+    assert ours[1] == flax_s[1]
+    for a, b in zip(ours[0], flax_s[0]):
+        assert a.dtype == b.dtype and np.array_equal(a, b)
+    with pytest.raises(mj.MeojaxError, match="cannot be read"):
+        checkpoint.read_msgpack(blob[: len(blob) // 2])
+
+
+def test_the_grammar_parses_the_same_without_its_collision_proof():
+    from pathlib import Path
+
+    from meojax.language.parser import grammar
+
+    programs = sorted((Path(__file__).parents[1] / "experiments" / "benchmark").glob("*.meo"))
+    assert programs
+    for path in programs:
+        text = path.read_text()
+        assert grammar().parse(text) == grammar(strict=True).parse(text), path.name
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_progress_is_plain_lines_off_a_terminal_a_status_line_on_one_and_nothing_when_quiet():
+    plain, tty, quiet = io.StringIO(), _Terminal(), io.StringIO()
+    for stream, q in ((plain, False), (tty, False), (quiet, True)):
+        p = Progress(stream, quiet=q)
+        with p.step("infilling"):
+            p.say("compiling the infill kernels for 64-frame clips")
+    assert plain.getvalue() == "infilling ...\ncompiling the infill kernels for 64-frame clips\n"
+    assert "\r\x1b[Kinfilling ..." in tty.getvalue() and tty.getvalue().endswith("\r\x1b[K")
+    assert quiet.getvalue() == ""
+
+
+@pytest.mark.parametrize("argv", [
+    ["--help"], ["edit"], ["edit", "missing.bvh", "-p", "x.meo", "-o", "o.bvh"],
+    ["explain", "deepmimic:kick", "-p", "BAD"], ["edit", "deepmimic:kick", "-p", "BAD", "-o", "o.bvh"],
+])
+def test_help_and_user_errors_answer_without_loading_jax(tmp_path, argv):
+    bad = tmp_path / "bad.meo"
+    bad.write_text("load motion_0\ntranslate rigt_wrist up at frame 3\nsave motion_1\n")
+    argv = [str(bad) if a == "BAD" else a for a in argv]
+    code = ("import sys\nfrom meojax.cli.main import main\ntry:\n    status = main(%r)\nexcept SystemExit as e:\n    status = e.code\n"
+            "print(status, [m for m in ('jax', 'flax', 'anthropic', 'matplotlib', 'optax') if m in sys.modules])" % argv)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path,
+                          env={"MEOJAX_CACHE_DIR": str(tmp_path / "cache"), "PATH": "/usr/bin:/bin"})
+    status, loaded = done.stdout.strip().splitlines()[-1].split(" ", 1)
+    assert loaded == "[]", done.stderr
+    assert status in ("0", "2") and ("--help" in argv) == (status == "0")
+    if status == "2":
+        assert len(done.stderr.strip().splitlines()) == 1 or done.stderr.startswith("usage")
