@@ -106,7 +106,7 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
     """
     if isinstance(program, str):
         program = parse(program, session_names=session_names)
-    infiller = _infiller(infill)
+    infiller = make_infiller(infill)
     motions = list(motions)
     if not motions:
         return []
@@ -192,7 +192,7 @@ def prefetch(motions, *, infill: str | Infiller = "diffusion", seed: int = 0, ke
     if kernels.store() is None or not motions:
         return
     rng = np.asarray(key) if key is not None else prng_key(seed)
-    _prefetch(_infiller(infill), len(motions), length_bucket(max(m.num_frames for m in motions)), motions[0].fps, rng)
+    _prefetch(make_infiller(infill), len(motions), length_bucket(max(m.num_frames for m in motions)), motions[0].fps, rng)
 
 
 def _prefetch(infiller, B: int, n: int, fps: float, rng: np.ndarray) -> None:
@@ -224,15 +224,19 @@ def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
     return motion, keyframes, to_output
 
 
-def _infiller(infill) -> Infiller:
+def make_infiller(infill) -> Infiller:
     if infill == "spline":
         return SplineInfill()
+    if infill in ("slerp", "zero-velocity"):  # the in-betweening baselines (`infill.baselines`)
+        from .infill.baselines import InterpolationInfill, ZeroVelocityInfill
+
+        return InterpolationInfill() if infill == "slerp" else ZeroVelocityInfill()
     if isinstance(infill, str) and infill.startswith("diffusion"):
         return from_name(infill)
     if callable(infill):
         # a plain function is not a pytree: Partial carries it through jit as static data
         return jax.tree_util.Partial(infill) if inspect.isfunction(infill) else infill
-    raise MeojaxError(f"unknown infill {infill!r}: use 'diffusion', 'spline' or an Infiller")
+    raise MeojaxError(f"unknown infill {infill!r}: use 'diffusion', 'spline', 'slerp', 'zero-velocity' or an Infiller")
 
 
 def length_bucket(T: int) -> int:

@@ -683,12 +683,13 @@ def format_table(result: EvalResult) -> str:
     fid_paper = p["fid_g"]
     row(f"FID_g vs {result.reference_count} real clips", _f(result.fid_g_source, 4), [_f(s.fid_g, 4) for s in engines],
         f"src {fid_paper['source']} / ENG {fid_paper['ENG (diffusion)']} / spline {fid_paper['ENG-Interp (spline)']}")
+    if result.window_reference_count:  # what tells infills apart: the transitions' kinetics
+        row("Transition windows: FID_k (speed, acceleration)", _f(result.window_fid_k_source, 2), [_f(s.window_fid_k, 2) for s in engines])
     row("Foot skate (fraction of contact steps)", _f(engines[0].foot_skate_source), [_f(s.foot_skate) for s in engines])
     row("Jerk (m/s^3)", _f(engines[0].jerk_source, 1), [_f(s.jerk, 1) for s in engines])
     if result.window_reference_count:
         row(f"Transition windows: FID_g vs {result.window_reference_count} real", _f(result.window_fid_g_source, 4),
             [_f(s.window_fid_g, 4) for s in engines])
-        row("Transition windows: FID_k (speed, acceleration)", _f(result.window_fid_k_source, 2), [_f(s.window_fid_k, 2) for s in engines])
         row("  changed stretches measured", "", [str(s.segments) for s in engines])
     row("Keyframe error (m, mean over IK targets)", "", [f"{_f(s.keyframe_error, 4)} ({s.keyframe_targets})" for s in engines])
     row("  mean over pairs with IK targets", "", [_f(s.keyframe_error_per_pair, 4) for s in engines])

@@ -226,7 +226,9 @@ def test_infill_names():
     assert not D.from_name("diffusion-single").two_stage
     paper = D.from_name("diffusion:1000")
     assert paper.steps == 1000 and paper.eta == 1.0
-    for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion"):
+    raw = D.from_name("diffusion-single-unfiltered:5")
+    assert raw.smooth == 0.0 and not raw.two_stage and raw.steps == 5 and D.from_name("diffusion-unfiltered").two_stage
+    for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion", "diffusion-unfiltered-single"):
         with pytest.raises(MeojaxError):
             D.from_name(bad)
 

@@ -12,19 +12,26 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
+
+from ..errors import MeojaxError
 
 
 
 def add_eval_parser(subparsers):
     """Add the `eval` subcommand to an `argparse` subparsers object; returns its parser."""
-    p = subparsers.add_parser("eval", help="quality figures (fidelity, G-MPJPE, FID_g, FID_k, foot skate) on an edit benchmark")
+    p = subparsers.add_parser("eval", help="quality figures: the edit benchmark (fidelity, G-MPJPE, FID_g, FID_k, foot skate), or in-betweening")
+    p.add_argument("--task", choices=("edit", "inbetween"), default="edit",
+                   help="edit: the .meo pairs of --benchmark; inbetween: reconstruct held-out motion across gaps (LaFAN1's protocol)")
+    p.add_argument("--clips", nargs="+", metavar="PATH", help="inbetween: clips, folders or globs to cut windows from (default: the dataset's validation split)")
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
-    p.add_argument("--infill", nargs="+", default=["diffusion", "spline"], metavar="ENGINE",
-                   help="engines to compare, each an infill name apply() accepts (diffusion, diffusion-single, diffusion:STEPS, spline)")
+    p.add_argument("--infill", nargs="+", metavar="ENGINE",
+                   help="engines to compare, each an infill name apply() accepts (diffusion, diffusion-single, diffusion:STEPS, spline, slerp, "
+                        "zero-velocity; default: diffusion spline, and for inbetween zero-velocity slerp spline diffusion)")
     p.add_argument("--weights", help="a folder of exported weights (meojax train --export-to DIR) for the diffusion engines, instead of the shipped ones")
     p.add_argument("--json", help="write every figure and every pair's checks to this JSON file")
     p.add_argument("--plot", help="write a PNG of the figures, with the paper's anchors")
-    p.add_argument("--limit", type=int, help="only the first N pairs (by file name)")
+    p.add_argument("--limit", type=int, help="only the first N pairs (by file name); inbetween: the first N windows per setting")
     p.add_argument("--pattern", default="*.meo", help="only the pairs whose file name matches (e.g. 'bd_*': the Bandai validation clips)")
     p.add_argument("--dataset", help="the dataset cache (bandai: sources, reference set; default: cache/bandai.npz)")
     p.add_argument("--reference-clips", type=int, help="real training clips in the FID_g reference set (default: 1000)")
@@ -35,6 +42,11 @@ def add_eval_parser(subparsers):
 
 
 def cmd_eval(args) -> None:
+    if args.task == "inbetween":
+        return cmd_inbetween(args)
+    if args.clips:
+        raise MeojaxError("--clips is for --task inbetween")
+    args.infill = args.infill or ["diffusion", "spline"]
     from ..evaluation import DEFAULT_DATASET, REFERENCE_CLIPS, Engine, evaluate, load_benchmark, reference_features, reference_windows
     from .main import infill_option
 
@@ -75,3 +87,54 @@ def cmd_eval(args) -> None:
     if args.plot:
         result.plot(args.plot)
         print(f"wrote {args.plot}")
+
+
+def cmd_inbetween(args) -> None:
+    from .. import inbetween
+    from ..evaluation import DEFAULT_DATASET, open_dataset
+    from ..progress import Progress
+    from .main import infill_option
+
+    t0 = time.perf_counter()
+    names = args.infill or list(inbetween.DEFAULT_ENGINES)
+    engines = [(name, infill_option(name, args.weights) if name.startswith("diffusion") else name) for name in names]
+    dataset = Path(args.dataset or DEFAULT_DATASET)
+    ds = open_dataset(dataset, wanted_by="--task inbetween") if args.clips is None or dataset.exists() else None
+    if args.clips:
+        clips = _read_clips(args.clips, args)
+    else:
+        clips = [(ds.names[c], _at_30(ds.clip(c))) for c in range(ds.num_clips) if ds.validation[c]]
+    if ds is not None:
+        train = [c for c in range(ds.num_clips) if not ds.validation[c]]
+        stats = inbetween.statistics([(ds.names[c], ds.clip(c)) for c in train[:: max(1, len(train) // 400)]],
+                                     source=f"Bandai training clips ({dataset})")
+    else:
+        stats = inbetween.statistics(clips, source="the given clips themselves (no dataset cache)")
+    total = sum(len(inbetween.windows(clips, p, f).root) if args.limit is None else args.limit for p, f in inbetween.SETTINGS)
+    total *= len(inbetween.GAPS) * (len(engines) + ("slerp" not in names))
+    progress = Progress(quiet=args.quiet)
+    with progress.bar(total, "in-betweening") as bar:
+        result = inbetween.evaluate(clips, engines, stats=stats, seed=args.seed, limit=args.limit, progress=bar.update)
+    print(inbetween.format_tables(result))
+    print(f"total {time.perf_counter() - t0:.1f} s")
+    if args.json:
+        result.to_json(args.json)
+        print(f"wrote {args.json}")
+    if args.plot:
+        inbetween.plot(result, args.plot)
+        print(f"wrote {args.plot}")
+
+
+def _at_30(motion):
+    from ..inbetween import FPS
+    from ..motion import resample
+
+    return motion if abs(motion.fps - FPS) < 1e-6 else resample(motion, FPS)
+
+
+def _read_clips(paths, args):
+    from .edit import expand_sources
+    from .main import _load
+
+    return [(source, _at_30(_load(source, args))) for source in expand_sources(paths)]
+

@@ -170,13 +170,19 @@ jax.tree_util.register_dataclass(
 
 def from_name(name: str, weights=None) -> DiffusionInfill:
     """The infill names `apply` accepts for the diffusion engine: "diffusion" (two-stage, default
-    steps), "diffusion-single" (the single-stage ablation), each optionally with ":STEPS"
-    ("diffusion:1000" runs the paper's 1000-step ancestral sampler, eta = 1). `weights`: a folder
-    of exported weights (`meojax train --export-to DIR`) instead of the shipped ones."""
+    steps), "diffusion-single" (the single-stage ablation), either with "-unfiltered" (the
+    models' own samples, `smooth=0`) and with ":STEPS" ("diffusion:1000" runs the paper's
+    1000-step ancestral sampler, eta = 1). `weights`: a folder of exported weights
+    (`meojax train --export-to DIR`) instead of the shipped ones."""
     base, _, steps = name.partition(":")
+    unfiltered = base.endswith("-unfiltered")
+    base = base.removesuffix("-unfiltered")
     if base not in ("diffusion", "diffusion-single"):
-        raise MeojaxError(f"unknown infill {name!r}: use 'spline', 'diffusion', 'diffusion-single' (each diffusion name may end in :STEPS)")
+        raise MeojaxError(f"unknown infill {name!r}: use 'spline', 'diffusion', 'diffusion-single' (each diffusion name may end in "
+                          "-unfiltered and in :STEPS)")
     settings = {"two_stage": base == "diffusion"}
+    if unfiltered:
+        settings["smooth"] = 0.0
     if steps:
         if not steps.isdigit() or not 1 <= int(steps) <= 1000:
             raise MeojaxError(f"infill {name!r}: the step count after ':' must be a whole number from 1 to 1000")
