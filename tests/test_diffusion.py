@@ -88,7 +88,7 @@ def test_root_drift_is_spread_over_the_free_run(monkeypatch):
         v = SLICES["root_velocity"]  # the tiny infiller's normaliser is the identity: metres
         return x.at[:, v].add(jnp.where(known_frames[:, None], 0.0, 0.04))
 
-    monkeypatch.setattr(D, "infill_window", runaway)
+    monkeypatch.setattr(sampling, "infill_window", runaway)
     m = _walk()
     p = _problem(m, (40,))
     out = _tiny_infiller()(p, jax.random.key(0))
