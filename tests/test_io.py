@@ -118,6 +118,8 @@ BAD = {
     "zero frames": (GOOD.replace("Frames: 2", "Frames: 0"), "zero frames"),
     "bad number": (GOOD.replace("OFFSET 0 10 0", "OFFSET 0 x 0"), "expected a number"),
     "unbalanced": (GOOD.replace("  }\n}", "  }\n"), "not closed|truncated"),
+    "cut mid-frame": (GOOD.replace("0 90 0 0 0 1", "0 90 0"), "frame 1 holds 3 values where the hierarchy's 6 channels need one each"),
+    "a word in the frames": (GOOD.replace("0 90 0 0 0 1", "0 90 0 0 0 x"), "not a number"),
     "unmappable": (GOOD, "cannot map the skeleton.*left_hip.*mapping"),
 }
 

@@ -67,6 +67,19 @@ def output_names(sources: list[str], suffix: str) -> list[str]:
     return names
 
 
+def chunk_sizes(n: int, most: int = CHUNK) -> list[int]:
+    """How `n` clips of one group are split into `apply_batch` calls: at most `most` each, each
+    padded to a power of two (so that its kernels are shared between runs), splitting off the
+    largest power of two instead where padding would add more than a quarter."""
+    sizes = []
+    while n > 0:
+        up = 1 << (n - 1).bit_length()
+        size = most if n >= most else n if up - n <= up // 4 else up // 2
+        sizes.append(size)
+        n -= size
+    return sizes
+
+
 def cmd_edit(args) -> int:
     from .main import infill_option
 
@@ -164,8 +177,10 @@ def _edit_many(args, infill, progress: Progress) -> int:
     edited = 0
     with progress.bar(len(motions), "editing") as bar:
         for (fps, bucket), members in sorted(groups.items()):
-            for i in range(0, len(members), CHUNK):
-                chunk = members[i: i + CHUNK]
+            start = 0
+            for size in chunk_sizes(len(members)):
+                chunk = members[start: start + size]
+                start += size
                 batch = [motions[s] for s in chunk]
                 batch += [batch[-1]] * ((1 << (len(batch) - 1).bit_length()) - len(batch))  # kernels per power of two
                 if not progress.live:

@@ -172,8 +172,13 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
     body = "\n".join(lines[k:])
     try:
         values = np.loadtxt(io.StringIO(body), dtype=np.float64, ndmin=2) if num_channels else np.zeros((declared, 0))
-    except ValueError as e:
-        raise MotionFormatError(path, f"the frame data is malformed ({str(e).splitlines()[0]})") from None
+    except ValueError:
+        rows = (line.split() for line in body.splitlines() if line.strip())
+        for frame, row in enumerate(rows):
+            if len(row) != num_channels:
+                raise MotionFormatError(path, f"frame {frame} holds {len(row)} values where the hierarchy's {num_channels} channels "
+                                              "need one each: the file is truncated or damaged") from None
+        raise MotionFormatError(path, "the frame data holds something that is not a number") from None
     if values.shape[0] < declared:
         raise MotionFormatError(path, f"the file declares {declared} frames but holds {values.shape[0]}: it is truncated")
     if values.shape[1] != num_channels:
