@@ -7,6 +7,8 @@ line's `--help` do not load JAX, Flax or the Anthropic SDK before they are neede
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import TYPE_CHECKING
 
 from .errors import DSLError as DSLError
@@ -35,7 +37,12 @@ __all__ = sorted([*_LAZY, "DSLError", "EditError", "MeojaxError", "MotionFormatE
 def __getattr__(name: str):
     module = _LAZY.get(name)
     if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+        try:  # a submodule not imported yet: mj.motion.mirror
+            return importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as e:
+            if e.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
     value = getattr(importlib.import_module(module, __name__), name)
     globals()[name] = value  # the next lookup is a plain attribute
     return value
@@ -45,13 +52,25 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 
+class _Package(types.ModuleType):
+    def __setattr__(self, name: str, value) -> None:
+        # importing the submodule meojax.render sets the package's `render` to that module; the
+        # public name is the function (as it was when this package imported everything at once)
+        if name in _LAZY and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
 if TYPE_CHECKING:  # for type checkers and editors: the names as plain imports
-    from .engine import ApplyResult, apply
-    from .io import load, save
-    from .kinematics import joint_positions
-    from .language import Program, parse
-    from .motion import Motion
-    from .render import render
-    from .session import EditResult, Session
-    from .skeleton import JOINTS, SMPL22
-    from .translate import AnthropicTranslator, OfflineTranslator
+    from .engine import ApplyResult as ApplyResult, apply as apply
+    from .io import load as load, save as save
+    from .kinematics import joint_positions as joint_positions
+    from .language import Program as Program, parse as parse
+    from .motion import Motion as Motion
+    from .render import render as render
+    from .session import EditResult as EditResult, Session as Session
+    from .skeleton import JOINTS as JOINTS, SMPL22 as SMPL22
+    from .translate import AnthropicTranslator as AnthropicTranslator, OfflineTranslator as OfflineTranslator

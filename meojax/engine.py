@@ -140,7 +140,7 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
     for sweep, steps in enumerate([pose_steps] + [goal_steps] * (GOAL_SWEEPS - 1 if len(goal_steps) > 1 else 0)):
         for k in steps:
             c0 = plans[0].constraints[k]
-            current = _positions_now(q, root, lengths)
+            current = _positions_now(q, root, lengths) if isinstance(c0.target, PlaceTarget) else None
             batch_frames, q, root = _apply_constraint([p.constraints[k] for p in plans], q, root, P_src, current)
             bad = ~(np.isfinite(np.asarray(q)).all(axis=(1, 2, 3)) & np.isfinite(np.asarray(root)).all(axis=(1, 2)))
             if bad.any():

@@ -273,9 +273,10 @@ class InbetweenResult:
 
 
 def evaluate(clips: Sequence[tuple[str, object]], engines: Sequence[tuple[str, object]], *, stats: Statistics,
-             settings=SETTINGS, gaps=GAPS, seed: int = 0, limit: int | None = None, progress=None) -> InbetweenResult:
+             settings=SETTINGS, gaps=GAPS, seed: int = 0, limit: int | None = None, progress=None, say=None) -> InbetweenResult:
     """Run every engine (name, Infiller) on every setting and gap of `clips` (name, Motion at
-    30 fps); "slerp" is added when missing, as the figures' denominator."""
+    30 fps); "slerp" is added when missing, as the figures' denominator. `progress(n)` is told
+    of every n windows done, `say(text)` of every engine run begun."""
     from .engine import make_infiller
 
     engines = list(engines)
@@ -293,6 +294,8 @@ def evaluate(clips: Sequence[tuple[str, object]], engines: Sequence[tuple[str, o
             truth_root, truth_q = w.root[:, :L], w.rotations[:, :L]
             base = None
             for name, infiller in engines:
+                if say is not None:
+                    say(f"P{past}/F{future}, gap {gap}: {name} on {len(truth_root)} windows")
                 root, q = run_engine(infiller, truth_root, truth_q, past, gap, seed=seed, progress=progress)
                 f = figures(truth_root, truth_q, root, q, past, gap, stats)
                 row = {"past": past, "future": future, "gap": gap, "engine": name, "windows": len(truth_root), **f}

@@ -9,7 +9,8 @@ it and only loads the compiled code from the compilation cache beside it.
 
 A signature is the kernel's name, the structure, shapes and dtypes of its arguments and its
 static arguments, the platform, the JAX version and a fingerprint of meojax's own source, so
-editing the code never runs a stale kernel. Not enabled (the library's default), a kernel is plain
+editing the code never runs a stale kernel; a kernel exported from new source replaces the old
+one's file, and JAX's cache is kept under `CACHE_MAX_BYTES`. Not enabled (the library's default), a kernel is plain
 `jax.jit`. The command line enables it (`meojax.cli.main.use_compile_cache`), in
 $MEOJAX_CACHE_DIR (default ~/.cache/meojax).
 
@@ -29,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+CACHE_MAX_BYTES = 1 << 30
+"""JAX's compilation cache beside the store is kept under this size (least recently used go)."""
 _STORE: Path | None = None
 _SAVED: dict = {}
 """JAX settings as they were before `enable` changed them."""
@@ -46,7 +49,8 @@ def enable(directory: str | Path) -> None:
     directory = Path(directory)
     settings = {"jax_compilation_cache_dir": str(directory / "jax"),
                 "jax_persistent_cache_min_compile_time_secs": 0.0,  # the small kernels add up
-                "jax_persistent_cache_min_entry_size_bytes": -1}
+                "jax_persistent_cache_min_entry_size_bytes": -1,
+                "jax_compilation_cache_max_size": CACHE_MAX_BYTES}
     if "jax" in sys.modules:
         import jax
 
@@ -91,7 +95,7 @@ def _source_fingerprint() -> str:
     for path in sorted(root.rglob("*.py")):
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
-    return h.hexdigest()[:16]
+    return h.hexdigest()[:12]
 
 
 def _flatten(args):
@@ -170,8 +174,9 @@ class Kernel:
 
         treedef_text, shapes, static_items = signature
         text = "\n".join([self.name, str(treedef_text), repr(shapes), repr(static_items), jax.default_backend(),
-                          str(jax.config.jax_enable_x64), _source_fingerprint()])
-        path = _STORE / f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:24]}.jaxexport"
+                          str(jax.config.jax_enable_x64)])
+        stem = f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:20]}"
+        path = _STORE / f"{stem}-{_source_fingerprint()}.jaxexport"
         exported = None
         if path.exists():
             try:
@@ -195,6 +200,9 @@ class Kernel:
 
             try:
                 atomic_write_bytes(path, bytes(blob))
+                for old in _STORE.glob(f"{stem}-*.jaxexport"):  # the same kernel from other source: stale
+                    if old != path:
+                        old.unlink(missing_ok=True)
             except Exception:  # a read-only or full cache costs speed, not the edit
                 pass
         return jax.jit(exported.call).lower(*specs).compile()

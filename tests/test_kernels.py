@@ -172,3 +172,25 @@ def test_help_and_user_errors_answer_without_loading_jax(tmp_path, argv):
     assert status in ("0", "2") and ("--help" in argv) == (status == "0")
     if status == "2":
         assert len(done.stderr.strip().splitlines()) == 1 or done.stderr.startswith("usage")
+
+
+def test_a_kernel_exported_from_new_source_replaces_the_old_file(store):
+    traces = []
+    x = np.ones((2, 2), np.float32)
+    _counting_kernel(traces)(x, x, power=2)
+    (path,) = store.glob("*.jaxexport")
+    stale = path.with_name(path.name.rsplit("-", 1)[0] + "-000000000000.jaxexport")
+    path.rename(stale)  # what an earlier version of the code left
+    _counting_kernel(traces)(x, x, power=2)
+    assert len(traces) == 2 and [p.name for p in store.glob("*.jaxexport")] == [path.name]
+
+
+def test_the_public_names_resolve_lazily_and_import_meojax_loads_no_jax():
+    code = ("import sys, meojax as mj\nlight = 'jax' not in sys.modules\nimport meojax.render\n"
+            "print(light, callable(mj.render) and not isinstance(mj.render, type(sys)), callable(mj.motion.mirror), "
+            "all(hasattr(mj, n) for n in ('apply', 'load', 'save', 'parse', 'Session', 'JOINTS', 'MeojaxError', 'OfflineTranslator')), "
+            "'apply' in dir(mj))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.split() == ["True"] * 5, done.stderr
+    with pytest.raises(AttributeError):
+        mj.no_such_name

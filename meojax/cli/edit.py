@@ -108,8 +108,7 @@ def _edit_one(args, infill, progress: Progress) -> int:
         from ..session import Session
         from .chat import make_translator
 
-        with progress.step("translating"):
-            session = Session(motion, context=args.context or "", translator=make_translator(args.llm), infill=infill, seed=args.seed)
+        session = Session(motion, context=args.context or "", translator=make_translator(args.llm), infill=infill, seed=args.seed)
         with progress.step("translating and editing"):
             edit = session.edit(args.say)
         print(edit.program.rstrip())
@@ -150,7 +149,7 @@ def _edit_many(args, infill, progress: Progress) -> int:
                 failed[source] = str(e)
             bar.update()
     if not motions:
-        _summary(progress, 0, len(sources), out_dir, failed, time.perf_counter() - t0)
+        _summary(0, len(sources), out_dir, failed, time.perf_counter() - t0)
         return 1
     if program is None:
         from ..session import Session
@@ -204,11 +203,11 @@ def _edit_many(args, infill, progress: Progress) -> int:
                         except MeojaxError as e:
                             failed[source] = str(e)
                     bar.update()
-    _summary(progress, edited, len(sources), out_dir, failed, time.perf_counter() - t0)
+    _summary(edited, len(sources), out_dir, failed, time.perf_counter() - t0)
     return 0 if not failed else 1
 
 
-def _summary(progress: Progress, edited: int, total: int, out_dir: Path, failed: dict[str, str], seconds: float) -> None:
+def _summary(edited: int, total: int, out_dir: Path, failed: dict[str, str], seconds: float) -> None:
     print(f"edited {edited} of {total} clip{'s' * (total != 1)} into {out_dir}/ in {seconds:.1f} s"
           + (f"; {len(failed)} failed:" if failed else ""))
     for source, reason in failed.items():

@@ -114,7 +114,8 @@ def cmd_inbetween(args) -> None:
     total *= len(inbetween.GAPS) * (len(engines) + ("slerp" not in names))
     progress = Progress(quiet=args.quiet)
     with progress.bar(total, "in-betweening") as bar:
-        result = inbetween.evaluate(clips, engines, stats=stats, seed=args.seed, limit=args.limit, progress=bar.update)
+        result = inbetween.evaluate(clips, engines, stats=stats, seed=args.seed, limit=args.limit, progress=bar.update,
+                                    say=None if progress.live else progress.say)
     print(inbetween.format_tables(result))
     print(f"total {time.perf_counter() - t0:.1f} s")
     if args.json:

@@ -23,7 +23,12 @@ __all__ = sorted(_LAZY)
 def __getattr__(name: str):
     module = _LAZY.get(name)
     if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+        try:  # a submodule not imported yet
+            return importlib.import_module(f"{__name__}.{name}")
+        except ModuleNotFoundError as e:
+            if e.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
     value = getattr(importlib.import_module(module, __name__), name)
     globals()[name] = value
     return value
@@ -34,6 +39,6 @@ def __dir__():
 
 
 if TYPE_CHECKING:
-    from .base import InfillProblem, Infiller, enforce_constraints, transition_windows, window_margin
-    from .diffusion import DiffusionInfill
-    from .spline import SplineInfill, spline_infill
+    from .base import InfillProblem as InfillProblem, Infiller as Infiller, enforce_constraints as enforce_constraints, transition_windows as transition_windows, window_margin as window_margin
+    from .diffusion import DiffusionInfill as DiffusionInfill
+    from .spline import SplineInfill as SplineInfill, spline_infill as spline_infill

@@ -18,7 +18,6 @@ root model, one regression pass from x_t = 0, is never preconditioned.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import flax.linen as nn
