@@ -314,10 +314,11 @@ def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src, P_now):
         axis, limit = limit_of(c.joints[0], c.node.direction)
         fraction = c.target.fraction if c.target.fraction is not None else 0.0
         degrees = c.target.degrees if c.target.degrees is not None else 0.0
-        new_q = _rotate_all(q[bi, fi], np.asarray(axis, np.float32), np.float32(limit), np.float32(fraction), np.float32(degrees), joint=joint)
+        # the joint, axis and amounts are arguments: one rotation kernel serves every joint
+        new_q = _rotate_all(q[bi, fi], np.int32(joint), np.asarray(axis, np.float32), np.float32(limit), np.float32(fraction), np.float32(degrees))
         return batch_frames, _scatter(q, bi, fi, new_q), root
     if isinstance(c.target, MirrorTarget):
-        return batch_frames, _scatter(q, bi, fi, _mirror_all(q[bi, fi], joints=tuple(J[j] for j in c.joints))), root
+        return batch_frames, _scatter(q, bi, fi, _mirror_all(q[bi, fi], np.array([J[j] for j in c.joints], np.int32))), root
     goals = np.zeros(q.shape[:2] + (3,), np.float32)
     for b, (ci, P) in enumerate(zip(cs, P_src)):
         goals[b, : len(P)] = P[:, joint]
@@ -371,13 +372,13 @@ def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now:
     }[t.relation]()
 
 
-@kernel("engine.rotate", static_argnames=("joint",), label=lambda *args: "a rotation kernel")
-def _rotate_all(q, axis, limit, fraction, degrees, *, joint):
+@kernel("engine.rotate", label=lambda *args: "the rotation kernel")
+def _rotate_all(q, joint, axis, limit, fraction, degrees):
     return jax.vmap(lambda qq: rotate_toward_limit(qq, joint, axis, limit, fraction, degrees))(q)
 
 
-@kernel("engine.mirror", static_argnames=("joints",), label=lambda *args: "a mirroring kernel")
-def _mirror_all(q, *, joints):
+@kernel("engine.mirror", label=lambda *args: "the mirroring kernel")
+def _mirror_all(q, joints):
     return jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
 
 

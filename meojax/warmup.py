@@ -28,15 +28,15 @@ def standing_clip(frames: int, fps: float):
     return Motion(root, q, fps)
 
 
-def warmup(frames: list[int], *, fps: float = 30.0, infill="diffusion", quiet: bool = False, cache: str = "") -> None:
+def warmup(frames: list[int], *, fps: float = 30.0, infill="diffusion", effectors=EFFECTORS, quiet: bool = False, cache: str = "") -> None:
     from .engine import apply, length_bucket
 
     progress = Progress(quiet=quiet)
     buckets = sorted({length_bucket(max(int(f), 2)) for f in frames})
-    with progress.bar(len(buckets) * len(EFFECTORS), "warming up") as bar:
+    with progress.bar(len(buckets) * len(effectors), "warming up") as bar:
         for n in buckets:
             clip = standing_clip(n, fps)
-            for joint in EFFECTORS:
+            for joint in effectors:
                 if not progress.live:
                     progress.say(f"warming up: {n}-frame clips, moving the {joint.replace('_', ' ')}")
                 apply(f"load motion_0\ntranslate {joint} up by 10cm at frame {n // 2}\nsave motion_1", clip, infill=infill)

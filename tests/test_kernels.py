@@ -96,7 +96,7 @@ def test_an_edit_is_bit_identical_with_the_kernel_store(store):
 def test_warmup_leaves_the_kernels_an_edit_of_that_length_needs(store):
     from meojax.warmup import warmup
 
-    warmup([40], infill="spline", quiet=True)
+    warmup([40], infill="spline", effectors=("left_wrist",), quiet=True)
     kept = sorted(p.name for p in store.glob("*.jaxexport"))
     compiled = []
     kernels.on_compile(compiled.append)

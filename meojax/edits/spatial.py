@@ -56,8 +56,9 @@ def rotation_delta(quat: jax.Array, axis: jax.Array, limit: float, fraction: jax
     return jnp.where(fraction > 0, toward, jnp.deg2rad(degrees))
 
 
-def rotate_toward_limit(quats: jax.Array, joint: int, axis: jax.Array, limit: float, fraction, degrees) -> jax.Array:
-    """Turn `joint` about its local `axis` (see `rotation_delta`); the rest of the pose unchanged."""
+def rotate_toward_limit(quats: jax.Array, joint, axis: jax.Array, limit: float, fraction, degrees) -> jax.Array:
+    """Turn `joint` (an int; it may be traced) about its local `axis` (see `rotation_delta`); the
+    rest of the pose unchanged."""
     q = quats[joint]
     delta = rotation_delta(q, axis, limit, fraction, degrees)
     turned = rot.quat_multiply(rot.axis_angle_to_quat(axis * delta), q)
@@ -137,8 +138,9 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
 _REFLECT = np.array([1.0, 1.0, -1.0, -1.0], np.float32)
 
 
-def mirror_limb(quats: jax.Array, joints: tuple[int, ...]) -> jax.Array:
-    """Each of `joints` takes the reflected local rotation of its opposite joint."""
-    idx = jnp.array(joints)
-    src = jnp.array([MIRROR[j] for j in joints])
+def mirror_limb(quats: jax.Array, joints) -> jax.Array:
+    """Each of `joints` (a tuple, or an int array: it may be traced) takes the reflected local
+    rotation of its opposite joint."""
+    idx = jnp.asarray(joints)
+    src = jnp.asarray(MIRROR)[idx]
     return quats.at[idx].set(quats[src] * _REFLECT)
