@@ -37,6 +37,8 @@ _SAVED: dict = {}
 """JAX settings as they were before `enable` changed them."""
 _LOCK = threading.Lock()
 _POOL = ThreadPoolExecutor(max_workers=2, thread_name_prefix="meojax-kernels")
+_PENDING: set[Future] = set()
+"""Background preparations (`Kernel.prefetch`) started in this process."""
 _ON_COMPILE: list = [None]
 """The callback `f(what)` run before a kernel is traced and compiled in this process (`on_compile`)."""
 
@@ -105,6 +107,14 @@ def _flatten(args):
     return [l if hasattr(l, "dtype") else np.asarray(l) for l in leaves], treedef
 
 
+def wait() -> None:
+    """Wait for every kernel still being prepared in the background (so that a process may end
+    without cutting a write to the store short)."""
+    for pending in list(_PENDING):
+        pending.result()
+    _PENDING.clear()
+
+
 def _settle(future: Future, fn, *args) -> None:
     try:
         future.set_result(fn(*args))
@@ -158,7 +168,7 @@ class Kernel:
         if mine:  # prepared here when called, in the background when prefetched
             specs = [jax.ShapeDtypeStruct(l.shape, l.dtype) for l in leaves]
             work = functools.partial(_settle, call, self._prepare, signature, specs, treedef, static)
-            work() if wait else _POOL.submit(work)
+            work() if wait else _PENDING.add(_POOL.submit(work))
         if not wait:
             return None
         try:

@@ -254,5 +254,20 @@ def main(argv: list[str] | None = None) -> int:
     return status if isinstance(status, int) else 0
 
 
+def entry() -> None:
+    """The `meojax` command: `main`, then the process ends at once. Tearing down the loaded XLA
+    executables and JAX's runtime costs half a second that a finished command need not wait for;
+    everything it wrote is complete (files are written whole, kernels still being prepared in the
+    background are waited for)."""
+    status = main()
+    if "meojax.kernels" in sys.modules:
+        from .. import kernels
+
+        kernels.wait()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
