@@ -304,6 +304,8 @@ def test_the_eval_parser():
     args = ap.parse_args(["eval", "--infill", "spline", "diffusion", "--limit", "5", "--json", "o.json", "--plot", "o.png"])
     assert args.func is cmd_eval and args.infill == ["spline", "diffusion"] and args.limit == 5
     assert args.benchmark == "experiments/benchmark" and args.json == "o.json" and args.plot == "o.png"
-    assert ap.parse_args(["eval"]).infill == ["diffusion", "spline"]
+    assert ap.parse_args(["eval"]).infill is None and ap.parse_args(["eval"]).task == "edit"  # the engines default by task, in cmd_eval
+    inbetween = ap.parse_args(["eval", "--task", "inbetween", "--clips", "a.bvh", "d/"])
+    assert inbetween.task == "inbetween" and inbetween.clips == ["a.bvh", "d/"]
     assert ap.parse_args(["eval", "--pattern", "bd_*"]).pattern == "bd_*"
     assert ap.parse_args(["eval", "--weights", "w"]).weights == "w" and ap.parse_args(["eval"]).weights is None
