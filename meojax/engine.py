@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -125,7 +126,7 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
     src_q = np.stack([_pad(np.asarray(m.rotations), n) for m in motions])
     src_root = np.stack([_pad(np.asarray(m.root), n) for m in motions])
     q, root = src_q.copy(), src_root.copy()
-    rng = np.asarray(key) if key is not None else prng_key(seed)
+    rng = _host_key(key, seed)
     # every motion gets the same key: a motion's result does not depend on the batch it is in
     keys = np.broadcast_to(rng, (B,) + rng.shape)
     if sharding is None:  # load the infill and foot kernels while the keyframes are solved
@@ -191,7 +192,7 @@ def prefetch(motions, *, infill: str | Infiller = "diffusion", seed: int = 0, ke
     motions = list(motions)
     if kernels.store() is None or not motions:
         return
-    rng = np.asarray(key) if key is not None else prng_key(seed)
+    rng = _host_key(key, seed)
     _prefetch(make_infiller(infill), len(motions), length_bucket(max(m.num_frames for m in motions)), motions[0].fps, rng)
 
 
@@ -247,6 +248,15 @@ def length_bucket(T: int) -> int:
 
 def _pad(a: np.ndarray, n: int) -> np.ndarray:
     return np.concatenate([a, np.repeat(a[-1:], n - a.shape[0], axis=0)]) if n > a.shape[0] else a
+
+
+def _host_key(key, seed: int) -> np.ndarray:
+    """The infill's PRNG key as a host array: `key` (a raw uint32 key or a typed one) if given."""
+    if key is None:
+        return prng_key(seed)
+    if jnp.issubdtype(key.dtype, jax.dtypes.prng_key):
+        key = jax.random.key_data(key)
+    return np.asarray(key)
 
 
 def prng_key(seed: int) -> np.ndarray:

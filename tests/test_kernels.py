@@ -194,3 +194,10 @@ def test_the_public_names_resolve_lazily_and_import_meojax_loads_no_jax():
     assert done.stdout.split() == ["True"] * 5, done.stderr
     with pytest.raises(AttributeError):
         mj.no_such_name
+
+
+def test_a_typed_key_gives_what_its_seed_gives():
+    clip = standing_clip(50, 30.0)
+    program = "load motion_0\ntranslate right_wrist up by 15cm at frame 25\nsave motion_1"
+    typed, seeded = mj.apply(program, clip, key=jax.random.key(3)), mj.apply(program, clip, seed=3)
+    np.testing.assert_array_equal(np.asarray(typed.motion.rotations), np.asarray(seeded.motion.rotations))
