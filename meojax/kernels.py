@@ -109,9 +109,10 @@ def _flatten(args):
 
 def wait() -> None:
     """Wait for every kernel still being prepared in the background (so that a process may end
-    without cutting a write to the store short)."""
+    without cutting a write to the store short). A failed preparation is not raised here: it
+    was, or will be, raised by the call that needs it."""
     for pending in list(_PENDING):
-        pending.result()
+        pending.exception()
     _PENDING.clear()
 
 

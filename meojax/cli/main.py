@@ -238,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command in COMPILE_CACHED:
             use_compile_cache()
-            if not getattr(args, "quiet", False) and args.command != "eval":
+            if not getattr(args, "quiet", False):
                 from ..progress import Progress
 
                 Progress().announce_compiles(str(cache_dir()))
