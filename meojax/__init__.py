@@ -6,11 +6,11 @@ line's `--help` do not load JAX, Flax or the Anthropic SDK before they are neede
 
 from __future__ import annotations
 
-import importlib
 import sys
 import types
 from typing import TYPE_CHECKING
 
+from ._lazy import lazy_attributes
 from .errors import DSLError as DSLError
 from .errors import EditError as EditError
 from .errors import MeojaxError as MeojaxError
@@ -34,22 +34,7 @@ _LAZY = {
 __all__ = sorted([*_LAZY, "DSLError", "EditError", "MeojaxError", "MotionFormatError", "TranslationError"])
 
 
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        try:  # a submodule not imported yet: mj.motion.mirror
-            return importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as e:
-            if e.name != f"{__name__}.{name}":
-                raise
-            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value  # the next lookup is a plain attribute
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 
 class _Package(types.ModuleType):

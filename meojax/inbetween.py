@@ -114,8 +114,6 @@ def interpolate(root: np.ndarray, q: np.ndarray, past: int, gap: int) -> tuple[n
 def run_engine(infiller, truth_root: np.ndarray, truth_q: np.ndarray, past: int, gap: int, *, seed: int = 0,
                progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The engine's answer on every window, through the `Infiller` as `engine.apply` calls it."""
-    import jax
-
     from .engine import _pad, _run_infill, length_bucket, prng_key
     from .infill import InfillProblem
     from .motion import Motion
@@ -139,7 +137,6 @@ def run_engine(infiller, truth_root: np.ndarray, truth_q: np.ndarray, past: int,
         out_q[i: i + take] = np.asarray(q)[:take, :L]
         if progress is not None:
             progress(take)
-    jax.block_until_ready(out_root)
     return out_root, out_q
 
 

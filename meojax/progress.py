@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import contextlib
 import sys
-import time
 from typing import TextIO
 
 
@@ -44,7 +43,6 @@ class Progress:
         else:
             self.stream.write(self._status + "\n")
         self.stream.flush()
-        t0 = time.perf_counter()
         try:
             yield
         finally:
@@ -52,7 +50,6 @@ class Progress:
             if self.live:
                 self.stream.write("\r\x1b[K" + previous)
                 self.stream.flush()
-            self.seconds = time.perf_counter() - t0
 
     def bar(self, total: int, desc: str):
         """A tqdm progress bar for `total` items (on a terminal; off one, no bar: `say` the
