@@ -30,8 +30,15 @@ class RunConfig:
     """Weight of the first-difference loss (`training.TrainConfig`)."""
     acceleration_weight: float = 0.0
     """Weight of the second-difference loss."""
+    gap_prob: float = 0.0
+    """Chance of an in-betweening gap mask instead of keyframes (`training.TrainConfig`)."""
+    position_weight: float = 0.0
+    """Weight of the joint-position loss through forward kinematics."""
+    foot_weight: float = 0.0
+    """Weight of the planted-foot velocity loss."""
     init_from: str = ""
-    """A checkpoint to start from (a fine-tune); empty: from scratch."""
+    """Where a fine-tune starts: another run's checkpoint file, or a folder of exported weights
+    (`meojax/infill/weights` for the shipped ones); empty: from scratch."""
     body_width: int = 128
     body_depth: int = 4
     body_precondition: bool = False
@@ -42,6 +49,13 @@ class RunConfig:
     """Validation, checkpoint and curves every this many steps."""
     validation_windows: int = 512
     seed: int = 0
+    coordinator: str = ""
+    """host:port of process 0 for a run over several processes or hosts (`jax.distributed`);
+    empty: one process, or whatever a cluster manager (SLURM, Open MPI) tells JAX when
+    `num_processes` is 0."""
+    num_processes: int = 1
+    """Processes in the run (0: ask the cluster manager)."""
+    process_id: int = 0
 
     @property
     def export_dir(self) -> Path:

@@ -5,13 +5,21 @@
 Resumes from `<out>/checkpoint.msgpack` when it exists, so it can run in several parts (stop it
 with Ctrl-C; the last checkpoint is at most `eval_every` steps old; the step count may be raised
 between parts). `--init-from OTHER/checkpoint.msgpack` starts a new run (a fine-tune, e.g. with
-the smoothness terms of `training`) from another run's weights, normaliser, step count and
-history, with a fresh optimiser whose warm-up and decay span the steps from there to `--steps`.
-Every `eval_every` steps it measures the EMA weights on a fixed set of validation windows and
-writes the checkpoint, `history.json` and `loss_curves.png`. When the
+the smoothness or geometric terms of `training`) from another run's weights, normaliser, step
+count and history, with a fresh optimiser whose warm-up and decay span the steps from there to
+`--steps`; `--init-from meojax/infill/weights` (any folder of exported weights) starts one from
+exported EMA weights. Every `eval_every` steps it measures the EMA weights on a fixed set of
+validation windows and writes the checkpoint, `history.json` and `loss_curves.png`. When the
 last step is reached (or with `--export-only`) it exports the EMA weights: into the package
 (`meojax/infill/weights/`, the shipped ones) for the run in the default `--out`, into
-`<out>/weights` for a run elsewhere, or into `--export-to DIR`. The same code runs unchanged on a GPU.
+`<out>/weights` for a run elsewhere, or into `--export-to DIR`.
+
+The run is data-parallel over every device JAX sees: the state is replicated, each batch split
+across the devices, and the random draws do not depend on the split, so a run's figures are the
+same on one CPU or eight GPUs. Over several processes or hosts, start one process per host with
+`--coordinator HOST:PORT --num-processes N --process-id I` (`jax.distributed`; with
+`--num-processes 0` JAX asks a cluster manager such as SLURM); each process reads the dataset,
+and process 0 alone writes checkpoints and exports.
 """
 
 from __future__ import annotations
@@ -39,7 +47,7 @@ from .run_config import config_from_args as config_from_args
 from .training import TrainConfig, init_state, make_train_step, raw_features
 
 
-LOSSES = ("body_loss", "root_loss", "body_smooth", "root_smooth")
+LOSSES = ("body_loss", "root_loss", "body_smooth", "root_smooth", "body_geometry", "root_geometry")
 """The figures each history row holds for training and validation (`training.make_train_step`)."""
 
 
@@ -51,7 +59,7 @@ def _window_starts(ds: MotionDataset, validation: bool) -> np.ndarray:
 
 def _gather(ds: MotionDataset, starts: np.ndarray):
     idx = starts[:, None] + np.arange(WINDOW)
-    return jnp.asarray(ds.root[idx]), jnp.asarray(ds.rotations[idx])
+    return ds.root[idx], ds.rotations[idx]
 
 
 def fit_normalizer(ds: MotionDataset, starts: np.ndarray) -> Normalizer:
@@ -117,7 +125,54 @@ def _restore(path: Path, template):
     return jax.tree.unflatten(jax.tree.structure(template), leaves), Normalizer.from_dict(saved["normalizer"]), json.loads(saved["settings"]), saved
 
 
+class _Devices:
+    """Where the run's arrays live: every local device of every process on one data axis. The
+    state is replicated, each batch is split along it, and the step is the same program however
+    many devices there are (the random draws do not depend on the split:
+    `jax_threefry_partitionable`), so one run's figures do not depend on where it ran."""
+
+    def __init__(self, cfg: RunConfig):
+        from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+        if cfg.coordinator or cfg.num_processes != 1:
+            kwargs = {"coordinator_address": cfg.coordinator or None, "num_processes": cfg.num_processes or None,
+                      "process_id": cfg.process_id if cfg.num_processes else None}
+            jax.distributed.initialize(**kwargs)
+        mesh = Mesh(np.array(jax.devices()), ("data",))
+        self.count = mesh.size
+        self.main = jax.process_index() == 0
+        self.batch = NamedSharding(mesh, PartitionSpec("data"))
+        self.replicated = NamedSharding(mesh, PartitionSpec())
+        for name, n in (("--batch-size", cfg.batch_size), ("--validation-windows", cfg.validation_windows)):
+            if n % self.count:
+                raise MeojaxError(f"{name} {n} must be a multiple of the run's {self.count} devices")
+
+    def put(self, tree, sharding):
+        """Every process holds the same host values; each device gets its part."""
+        def one(a):
+            a = np.asarray(a)
+            return jax.make_array_from_callback(a.shape, sharding, lambda index: a[index])
+        return jax.tree.map(one, tree)
+
+    @staticmethod
+    def get(tree):
+        """Host copies of replicated arrays (this process's own copy: no communication)."""
+        return jax.tree.map(lambda a: np.asarray(a.addressable_data(0)), tree)
+
+
+def _from_weights(directory: Path, state, body: ModelConfig, root: ModelConfig):
+    """(params, normaliser, step) of exported weights, to start a fine-tune from."""
+    w = W.load(directory)
+    if (w.body.width, w.body.depth, w.root.width, w.root.depth) != (body.width, body.depth, root.width, root.depth):
+        raise MeojaxError(f"--init-from {directory}: its models have other shapes than this run's")
+    params = jax.tree.map(jnp.asarray, w.params)
+    if jax.tree.structure(params) != jax.tree.structure(state.params):
+        raise MeojaxError(f"--init-from {directory}: its models have other shapes than this run's")
+    return params, w.normalizer, int(w.meta.get("steps", 0))
+
+
 def run(cfg: RunConfig) -> None:
+    devices = _Devices(cfg)
     ds = MotionDataset.open(cfg.dataset)
     if abs(ds.fps - FEATURE_FPS) > 1e-6:
         raise MeojaxError(f"the dataset is at {ds.fps:g} fps; the infiller trains at {FEATURE_FPS:g}")
@@ -128,15 +183,18 @@ def run(cfg: RunConfig) -> None:
     if cfg.export_only and not ckpt.exists():
         raise MeojaxError(f"nothing to export: no checkpoint at {ckpt} (train first, or pass --out)")
     base_path = Path(cfg.init_from) if cfg.init_from else None
-    if base_path is not None and not ckpt.exists() and not base_path.is_file():
-        raise MeojaxError(f"--init-from {base_path}: no such checkpoint")
+    if base_path is not None and not ckpt.exists() and not base_path.exists():
+        raise MeojaxError(f"--init-from {base_path}: no such checkpoint or weights folder")
 
     def make_config(base_step: int) -> TrainConfig:
         if cfg.steps <= base_step and not cfg.export_only:
             raise MeojaxError(f"--steps {cfg.steps} is not past the starting checkpoint's step {base_step}")
         return TrainConfig(batch_size=cfg.batch_size, learning_rate=cfg.learning_rate, warmup_steps=cfg.warmup_steps,
                            total_steps=max(cfg.steps - base_step, 1), velocity_weight=cfg.velocity_weight,
-                           acceleration_weight=cfg.acceleration_weight)
+                           acceleration_weight=cfg.acceleration_weight, gap_prob=cfg.gap_prob,
+                           position_weight=cfg.position_weight, foot_weight=cfg.foot_weight)
+
+    log = print if devices.main else (lambda *_: None)
 
     def settings_of(train_cfg):
         """What a checkpoint must match to resume (the step count may grow between parts)."""
@@ -156,34 +214,42 @@ def run(cfg: RunConfig) -> None:
         history = json.loads(hist_path.read_text()) if hist_path.exists() else []
         if cfg.export_only:  # report the schedule the run had, not this command's default
             train_cfg = dataclasses.replace(train_cfg, total_steps=int(saved.get("planned_steps", cfg.steps)))
-        print(f"resumed at step {int(state.step)}")
+        log(f"resumed at step {int(state.step)}")
     elif base_path is not None:
-        base_state, normalizer, _, _ = _restore(base_path, state)
-        shapes = lambda tree: jax.tree.map(jnp.shape, tree)
-        if shapes(base_state.params) != shapes(state.params):
+        shapes = lambda tree: jax.tree.map(jnp.shape, tree)  # noqa: E731
+        if base_path.is_dir():  # exported weights: their EMA parameters start both trees
+            params, normalizer, base_step = _from_weights(base_path, state, body, root)
+            ema, base_history = params, None
+        else:
+            base_state, normalizer, _, _ = _restore(base_path, state)
+            params, ema, base_step = base_state.params, base_state.ema_params, int(base_state.step)
+            base_history = base_path.with_name("history.json")
+        if shapes(params) != shapes(state.params):
             raise MeojaxError(f"--init-from {base_path}: its models have other shapes than this run's")
-        base_step = int(base_state.step)
         train_cfg = make_config(base_step)
         fresh = init_state(train_cfg, body, root, jax.random.key(cfg.seed))
-        state = fresh.replace(step=base_state.step, params=base_state.params, ema_params=base_state.ema_params)
-        base_history = base_path.with_name("history.json")
-        history = json.loads(base_history.read_text()) if base_history.exists() else []
-        print(f"starting from {base_path} at step {base_step}")
+        state = fresh.replace(step=jnp.asarray(base_step, jnp.int32), params=params, ema_params=jax.tree.map(jnp.copy, ema))
+        history = json.loads(base_history.read_text()) if base_history is not None and base_history.exists() else []
+        log(f"starting from {base_path} at step {base_step}")
     else:
         t0 = time.perf_counter()
         normalizer = fit_normalizer(ds, train_starts)
         history = []
-        print(f"normaliser fitted in {time.perf_counter() - t0:.1f} s")
+        log(f"normaliser fitted in {time.perf_counter() - t0:.1f} s")
 
-    cfg.out.mkdir(parents=True, exist_ok=True)
+    if devices.main:
+        cfg.out.mkdir(parents=True, exist_ok=True)
     settings = settings_of(train_cfg)
 
     def save():
+        """The checkpoint, history and curves (process 0 writes; the state is replicated)."""
+        if not devices.main:
+            return
         blob = serialization.msgpack_serialize({
             "settings": json.dumps(settings, sort_keys=True),
             "planned_steps": train_cfg.total_steps,
             "base_step": base_step,
-            "state": {str(i): np.asarray(a) for i, a in enumerate(jax.tree.leaves(state))},
+            "state": {str(i): a for i, a in enumerate(jax.tree.leaves(devices.get(state)))},
             "normalizer": normalizer.to_dict(),
         })
         atomic_write_bytes(ckpt, blob)
@@ -192,49 +258,57 @@ def run(cfg: RunConfig) -> None:
             plot_curves(history, cfg.out / "loss_curves.png", base_step)
 
     def export():
-        W.save(cfg.export_dir, state.ema_params, normalizer, body, root, {
-            "steps": int(state.step), "batch_size": train_cfg.batch_size, "train": dataclasses.asdict(train_cfg),
+        if not devices.main:
+            return
+        W.save(cfg.export_dir, devices.get(state.ema_params), normalizer, body, root, {
+            "steps": int(devices.get(state.step)), "batch_size": train_cfg.batch_size, "train": dataclasses.asdict(train_cfg),
             "fine_tuned_from_step": base_step,
             "train_windows": int(len(train_starts)), "validation_windows": cfg.validation_windows,
             "last": history[-1] if history else None,
         })
         if history:
             plot_curves(history, cfg.export_dir / "loss_curves.png", base_step)
-        print(f"exported step {int(state.step)} to {cfg.export_dir}")
+        log(f"exported step {int(devices.get(state.step))} to {cfg.export_dir}")
 
     if cfg.export_only:
         export()
         return
 
     step_fn = make_train_step(train_cfg, body, root, normalizer)
-    train_step = jax.jit(step_fn, donate_argnums=0)
-    eval_fn = jax.jit(step_fn.eval_losses)
+    seed = cfg.seed
+    # the keys are drawn inside the programs, from the step and the batch's place, so that every
+    # process passes only arrays it holds the same values of
+    train_step = jax.jit(lambda state, r, q: step_fn(state, r, q, jax.random.fold_in(jax.random.key(seed), state.step)),
+                         donate_argnums=0, out_shardings=devices.replicated)
+    eval_fn = jax.jit(lambda params, r, q, i: step_fn.eval_losses(params, r, q, jax.random.fold_in(jax.random.key(seed + 2), i)),
+                      out_shardings=devices.replicated)
     val_rng = np.random.default_rng(cfg.seed + 1)
     val_windows = np.sort(val_rng.choice(val_starts, cfg.validation_windows, replace=False))
-    val_key = jax.random.key(cfg.seed + 2)
+    state = devices.put(state, devices.replicated)
 
     def validate():
         out = dict.fromkeys(LOSSES, 0.0)
         for i in range(0, len(val_windows), cfg.batch_size):
-            r, q = _gather(ds, val_windows[i : i + cfg.batch_size])
-            l = eval_fn(state.ema_params, r, q, jax.random.fold_in(val_key, i))
+            r, q = devices.put(_gather(ds, val_windows[i : i + cfg.batch_size]), devices.batch)
+            l = devices.get(eval_fn(state.ema_params, r, q, i))
             for k in out:
                 out[k] += float(l[k]) * len(r) / len(val_windows)
         return out
 
-    print(json.dumps({"body_parameters": parameter_count(state.params["body"]),
-                      "root_parameters": parameter_count(state.params["root"]),
-                      "train_windows": int(len(train_starts)), "validation_windows": int(len(val_starts))}))
+    log(json.dumps({"body_parameters": parameter_count(state.params["body"]),
+                    "root_parameters": parameter_count(state.params["root"]),
+                    "train_windows": int(len(train_starts)), "validation_windows": int(len(val_starts)),
+                    "devices": devices.count, "processes": jax.process_count()}))
     running: dict[str, list[float]] = {k: [] for k in LOSSES}
-    start = int(state.step)
+    start = int(devices.get(state.step))
     t_start = time.perf_counter()
     t_before = history[-1]["seconds"] if history else 0.0  # training time of earlier parts
-    bar = tqdm(total=cfg.steps, initial=start, desc="training", unit="step", mininterval=5.0)
+    bar = tqdm(total=cfg.steps, initial=start, desc="training", unit="step", mininterval=5.0, disable=not devices.main)
     try:
         for step in range(start, cfg.steps):
             rng = np.random.default_rng([cfg.seed, step])
-            r, q = _gather(ds, rng.choice(train_starts, cfg.batch_size))
-            state, metrics = train_step(state, r, q, jax.random.fold_in(jax.random.key(cfg.seed), step))
+            r, q = devices.put(_gather(ds, rng.choice(train_starts, cfg.batch_size)), devices.batch)
+            state, metrics = train_step(state, r, q)
             for k in running:
                 running[k].append(metrics[k])
             bar.update(1)
@@ -242,7 +316,7 @@ def run(cfg: RunConfig) -> None:
             if done % cfg.eval_every == 0 or done == cfg.steps:
                 val = validate()
                 row = {"step": done, "seconds": round(t_before + time.perf_counter() - t_start, 1)}
-                row.update({f"train_{k}": float(np.mean(jax.device_get(v))) for k, v in running.items()})
+                row.update({f"train_{k}": float(np.mean(devices.get(v))) for k, v in running.items()})
                 row.update({f"val_{k}": v for k, v in val.items()})
                 history.append(row)
                 running = {k: [] for k in running}

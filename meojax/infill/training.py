@@ -5,7 +5,10 @@ each with a transition window of `min_margin`..`max_margin` frames on either sid
 (unknown); everything else, the keyframes themselves and `edge_context` frames at each end of the
 window, is known context. With probability `important_prob` a window also keeps one random frame
 of its own known, as the engine keeps a source's important frames (large hand and foot extrema)
-inside transition windows. Half the windows are mirrored left-right (`mirror_prob`).
+inside transition windows. With probability `gap_prob` a window is instead an in-betweening
+problem: one run of 1..`max_gap` unknown frames between known past and future frames (LaFAN1's
+task, which the keyframe masks rarely draw: their gaps are 6..20 frames either side of a known
+keyframe). Half the windows are mirrored left-right (`mirror_prob`).
 
 The two models (paper 4.3.6):
 
@@ -29,6 +32,12 @@ least at the same prediction, the conditional mean of x_0, so a model that could
 lose nothing; one that cannot trades x_0 accuracy for smoothness (the model card measures how
 much). The metrics report the x_0 loss and the derivative terms apart (`*_loss`, `*_smooth`), so
 the x_0 losses stay comparable with runs without them. Both weights are 0 by default.
+
+The geometric terms (`geometric_loss`, weights `position_weight` and `foot_weight`, 0 by
+default) decode the prediction and measure it in metres through forward kinematics: the joint
+positions (TST's position loss), and the ankles' and toes' velocities on the truth's planted
+frames (MDM's foot-contact loss). The body model's are taken under the true root path, the root
+model's on its pelvis path alone; the metrics report them as `*_geometry`.
 """
 
 from __future__ import annotations
@@ -41,7 +50,10 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .. import rotations as rot
+from ..kinematics.fk import forward_kinematics_matrices
 from ..motion import Motion, mirror
+from ..skeleton import FOOT_JOINTS, SMPL22
 from .features import FEATURE_DIM, FEATURE_FPS, ROOT_FEATURES, SLICES, Normalizer, encode
 from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample
 
@@ -81,6 +93,14 @@ class TrainConfig:
     """Weight of the first-difference loss (see the module docstring)."""
     acceleration_weight: float = 0.0
     """Weight of the second-difference loss."""
+    gap_prob: float = 0.0
+    """Chance that a window's mask is one in-betweening gap instead of keyframes: a single run of
+    1..`max_gap` unknown frames between known past and future (LaFAN1's task)."""
+    max_gap: int = 45
+    position_weight: float = 0.0
+    """Weight of the joint-position loss through forward kinematics (`geometric_loss`)."""
+    foot_weight: float = 0.0
+    """Weight of the foot-velocity loss on the frames where the truth's feet are planted."""
 
 
 @jax.tree_util.register_dataclass
@@ -124,7 +144,26 @@ def init_state(config: TrainConfig, body: ModelConfig, root: ModelConfig, key: j
 
 
 def random_known_frames(key: jax.Array, config: TrainConfig, num_frames: int) -> jax.Array:
-    """Bool[Array, "num_frames"] True on the known frames of one training window."""
+    """Bool[Array, "num_frames"] True on the known frames of one training window: keyframes with
+    their transition windows, or with probability `gap_prob` one in-betweening gap."""
+    keyframes = _keyframe_known_frames(key, config, num_frames)
+    if not config.gap_prob:
+        return keyframes
+    k_kind, k_gap = jax.random.split(jax.random.fold_in(key, 1))
+    return jnp.where(jax.random.bernoulli(k_kind, config.gap_prob), _gap_known_frames(k_gap, config, num_frames), keyframes)
+
+
+def _gap_known_frames(key: jax.Array, config: TrainConfig, num_frames: int) -> jax.Array:
+    """One run of 1..`max_gap` unknown frames, at least `edge_context` known frames on each side."""
+    k_len, k_pos = jax.random.split(key)
+    room = num_frames - 2 * config.edge_context
+    gap = jnp.minimum(jax.random.randint(k_len, (), 1, config.max_gap + 1), room)
+    start = jax.random.randint(k_pos, (), config.edge_context, config.edge_context + room - gap + 1)
+    t = jnp.arange(num_frames)
+    return (t < start) | (t >= start + gap)
+
+
+def _keyframe_known_frames(key: jax.Array, config: TrainConfig, num_frames: int) -> jax.Array:
     k_num, k_pos, k_margin, k_imp, k_imp_pos = jax.random.split(key, 5)
     K = config.max_keyframes
     num = jax.random.randint(k_num, (), 1, K + 1)
@@ -179,10 +218,66 @@ def smoothness_loss(pred, x0, mask, config: TrainConfig, channels=None):
     return total
 
 
+POSITION_UNIT = 0.1
+"""Metres per unit of the geometric losses: errors in decimetres put a 5 cm error at 0.25, on the
+scale of the x_0 loss, so weights near 1 balance the two."""
+
+
+def _root_path(f: dict) -> jax.Array:
+    """(T, 3) pelvis positions of decoded feature groups, frame 0 over the origin facing +Z."""
+    xz = jnp.cumsum(f["root_velocity"], axis=0)
+    return jnp.stack([xz[:, 0], f["root_height"][:, 0], xz[:, 1]], axis=-1)
+
+
+def window_positions(x: jax.Array, normalizer: Normalizer, *, root_only: bool = False) -> jax.Array:
+    """(T, 22, 3) joint positions of a window of normalised features, its first frame's pelvis
+    over the origin facing +Z, in `POSITION_UNIT`s: `features.decode` then forward kinematics, on
+    rotation matrices (no quaternions), which is cheaper to differentiate. `root_only`: the
+    pelvis alone, (T, 1, 3)."""
+    f = {name: v[:, sl] for name, sl in SLICES.items() for v in [normalizer.denormalize(x)]}
+    root = _root_path(f)
+    if root_only:
+        return root[:, None] / POSITION_UNIT
+    yaw = jnp.arctan2(f["heading"][:, 0], f["heading"][:, 1])
+    c, s, zero, one = jnp.cos(yaw), jnp.sin(yaw), jnp.zeros_like(yaw), jnp.ones_like(yaw)
+    heading = jnp.stack([jnp.stack([c, zero, s], -1), jnp.stack([zero, one, zero], -1), jnp.stack([-s, zero, c], -1)], -2)
+    T = x.shape[0]
+    R = jnp.concatenate([(heading @ rot.sixd_to_matrix(f["pelvis"]))[:, None],
+                         rot.sixd_to_matrix(f["joints"].reshape(T, -1, 6))], axis=1)
+    return forward_kinematics_matrices(SMPL22, R, root)[1] / POSITION_UNIT
+
+
+def geometric_loss(pred: jax.Array, x0: jax.Array, normalizer: Normalizer, config: TrainConfig, *,
+                   root_only: bool = False) -> jax.Array:
+    """The geometric terms of one window (zero when both weights are): `position_weight` times the
+    mean squared joint position error through forward kinematics (Qin et al. 2022, TST), and
+    `foot_weight` times the mean squared error of the ankles' and toes' velocities on the frame
+    pairs where the truth's contact labels say they are planted (the foot-contact loss of Tevet
+    et al. 2023, MDM, against the truth's own small slip, so that it too is least at the truth,
+    like every other term). `pred` holds the known entries clean, as the samplers impute them, so
+    an error in the root's velocity costs on every later frame, known ones included: the drift a
+    transition must not have. `root_only` (the root model's): the pelvis's path alone."""
+    if not (config.position_weight or config.foot_weight):
+        return jnp.zeros((), pred.dtype)
+    P = window_positions(pred, normalizer, root_only=root_only)
+    truth = jax.lax.stop_gradient(window_positions(x0, normalizer, root_only=root_only))
+    total = jnp.zeros((), pred.dtype)
+    if config.position_weight:
+        total = total + config.position_weight * jnp.mean(jnp.sum((P - truth) ** 2, axis=-1))
+    if config.foot_weight and not root_only:
+        planted = normalizer.denormalize(x0)[:, SLICES["contacts"]] > 0.5
+        planted = planted[1:] & planted[:-1]
+        feet = jnp.array(FOOT_JOINTS)
+        step = lambda p: p[1:, feet] - p[:-1, feet]  # noqa: E731
+        slip = jnp.sum((step(P) - step(truth)) ** 2, axis=-1)
+        total = total + config.foot_weight * jnp.sum(planted * slip) / jnp.maximum(jnp.sum(planted), 1)
+    return total
+
+
 def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alphas_cumprod: jax.Array, config: TrainConfig,
-                   train: bool = True):
+                   train: bool = True, normalizer: Normalizer | None = None):
     """The body model's losses for one window x0 (T, D) of normalised features: (masked x_0 MSE,
-    smoothness terms)."""
+    smoothness terms, geometric terms; the last needs the `normalizer`)."""
     k_mask, k_t, k_noise, k_drop = jax.random.split(key, 4)
     T, D = x0.shape
     mask = random_mask(k_mask, config, T, D)
@@ -190,8 +285,11 @@ def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alpha
     x_t = q_sample(x0, t, jax.random.normal(k_noise, x0.shape), alphas_cumprod)
     x_in, cond = impute(x_t, x0, mask)
     pred = model.apply({"params": params}, x_in, t, cond, mask, train=train, rngs={"dropout": k_drop})
+    # under the true root path: the body's own error (the root model's term covers the path)
+    body_only = mask | jnp.asarray(ROOT_FEATURES)[None, :]
+    geometry = jnp.zeros((), x0.dtype) if normalizer is None else geometric_loss(jnp.where(body_only, x0, pred), x0, normalizer, config)
     return (_weighted_mse(pred, x0, mask, config.known_weight),
-            smoothness_loss(pred, x0, mask, config, jnp.asarray(SMOOTH_FEATURES, x0.dtype)))
+            smoothness_loss(pred, x0, mask, config, jnp.asarray(SMOOTH_FEATURES, x0.dtype)), geometry)
 
 
 def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.Array, *, train: bool = False, rngs=None):
@@ -202,15 +300,20 @@ def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.
     return model.apply({"params": params}, jnp.zeros_like(cond), jnp.zeros((), jnp.int32), cond * mask, mask, train=train, rngs=rngs)
 
 
-def root_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, config: TrainConfig, train: bool = True):
+def root_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, config: TrainConfig, train: bool = True,
+              normalizer: Normalizer | None = None):
     """The root model's losses on the root channels of one window x0 (T, D): (regression MSE,
-    smoothness terms)."""
+    smoothness terms, geometric terms of its pelvis path; these need the
+    `normalizer`)."""
     k_mask, k_drop = jax.random.split(key)
     known_frames = random_known_frames(k_mask, config, x0.shape[0])
     pred = root_prediction(params, model, x0, known_frames, train=train, rngs={"dropout": k_drop})
     channels = jnp.asarray(ROOT_FEATURES, x0.dtype)
+    free_root = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
+    geometry = (jnp.zeros((), x0.dtype) if normalizer is None
+                else geometric_loss(jnp.where(free_root, pred, x0), x0, normalizer, config, root_only=True))
     return (_weighted_mse(pred, x0, known_frames[:, None], config.known_weight, channels),
-            smoothness_loss(pred, x0, known_frames[:, None], config, channels))
+            smoothness_loss(pred, x0, known_frames[:, None], config, channels), geometry)
 
 
 def raw_features(root: jax.Array, rotations: jax.Array, flip: jax.Array) -> jax.Array:
@@ -235,11 +338,15 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
     alphas_cumprod = cosine_schedule(body.num_steps)
 
     def losses(params, x0, key, train=True):
-        """{"body", "root"}: x_0 losses; {"body_smooth", "root_smooth"}: the derivative terms."""
+        """{"body", "root"}: x_0 losses; {"body_smooth", "root_smooth"}: the derivative terms;
+        {"body_geometry", "root_geometry"}: the geometric terms."""
         keys = jax.random.split(key, (x0.shape[0], 2))
-        body_l, body_s = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train))(x0, keys[:, 0])
-        root_l, root_s = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, train))(x0, keys[:, 1])
-        return {"body": jnp.mean(body_l), "root": jnp.mean(root_l), "body_smooth": jnp.mean(body_s), "root_smooth": jnp.mean(root_s)}
+        body = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train, normalizer))(x0, keys[:, 0])
+        root = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, train, normalizer))(x0, keys[:, 1])
+        out = {}
+        for m, parts in (("body", body), ("root", root)):
+            out |= {m: jnp.mean(parts[0]), f"{m}_smooth": jnp.mean(parts[1]), f"{m}_geometry": jnp.mean(parts[2])}
+        return out
 
     def total(params, x0, key):
         l = losses(params, x0, key)
@@ -260,6 +367,7 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
             ema[m] = optax.incremental_update(params[m], state.ema_params[m], 1.0 - config.ema_decay)
             metrics[f"{m}_loss"] = l[m]
             metrics[f"{m}_smooth"] = l[f"{m}_smooth"]
+            metrics[f"{m}_geometry"] = l[f"{m}_geometry"]
             metrics[f"{m}_grad_norm"] = optax.tree.norm(grads[m])
         return TrainState(state.step + 1, params, ema, opt_state), metrics
 
@@ -268,7 +376,7 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
         noise drawn from `key` (fix it to compare checkpoints)."""
         x0 = jax.vmap(lambda r, q: window_features(r, q, jnp.bool_(False), normalizer))(root_w, rot_w)
         l = losses(params, x0, key, train=False)
-        return {f"{m}_loss": l[m] for m in MODELS} | {f"{m}_smooth": l[f"{m}_smooth"] for m in MODELS}
+        return {f"{m}_{part}": l[m if part == "loss" else f"{m}_{part}"] for m in MODELS for part in ("loss", "smooth", "geometry")}
 
     train_step.eval_losses = eval_losses
     return train_step

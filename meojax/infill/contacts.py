@@ -1,0 +1,108 @@
+"""Planted feet from the model's predicted contacts: held in place inside the transitions.
+
+The body model predicts, per frame, whether each ankle and toe is planted (`features.SLICES
+["contacts"]`); on the known frames the labels are the motion's own (`features.foot_contacts`).
+An ankle is planted on a frame when its label is above one half. For each run of planted frames
+of one ankle, the ankle is held over an anchor (horizontally: the heel may rise at the end of a
+step and the foot roll over the toe, as in real walking):
+
+- the nearest known frame of the run, where the run touches the context, so a foot that lands
+  or lifts in the context stays where the real motion has it;
+- otherwise the run's middle frame, where the model put it.
+
+Inside the free frames the ankle is moved toward its anchor by turning the leg about its hip
+(`swing_leg`; the knee's bend and the foot's world orientation kept), with weight 1 on planted frames falling
+linearly to 0 over `ease` frames on either side, so the foot is eased onto and off its plant
+instead of popping. Known frames and
+frames with weight 0 are left bit-identical. One pure function of fixed shapes: jittable and
+vmappable.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from .. import rotations as rot
+from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics
+from ..motion import Motion
+from ..skeleton import SMPL22
+
+EASE_FRAMES = 4
+"""Frames over which a lock is eased on and off (0.13 s at 30 fps)."""
+
+
+def _anchors(planted: jax.Array, known: jax.Array) -> jax.Array:
+    """Int[Array, "T"] the anchor frame of each frame's planted run (module docstring); frames
+    not planted get their own index."""
+    T = planted.shape[0]
+    t = jnp.arange(T)
+    start = jax.lax.cummax(jnp.where(planted & ~jnp.concatenate([jnp.array([False]), planted[:-1]]), t, -1))
+    end = jax.lax.cummin(jnp.where(planted & ~jnp.concatenate([planted[1:], jnp.array([False])]), t, T), reverse=True)
+    anchor_known = planted & known
+    prev_known = jax.lax.cummax(jnp.where(anchor_known, t, -1))
+    next_known = jax.lax.cummin(jnp.where(anchor_known, t, T), reverse=True)
+    has_prev = prev_known >= start  # a known planted frame earlier in the same run
+    has_next = next_known <= end
+    nearest = jnp.where(has_prev & (~has_next | (t - prev_known <= next_known - t)), prev_known, next_known)
+    anchor = jnp.where(has_prev | has_next, nearest, (start + end) // 2)
+    return jnp.where(planted, anchor, t)
+
+
+def _ease_weights(planted: jax.Array, frames: int) -> jax.Array:
+    """Float[Array, "T"]: 1 on planted frames, falling linearly to 0 over `frames` on either side."""
+    T = planted.shape[0]
+    t = jnp.arange(T)
+    last = jax.lax.cummax(jnp.where(planted, t, -2 * T))
+    nxt = jax.lax.cummin(jnp.where(planted, t, 3 * T), reverse=True)
+    distance = jnp.minimum(t - last, nxt - t).astype(jnp.float32)
+    return jnp.clip(1.0 - distance / (frames + 1), 0.0, 1.0)
+
+
+def swing_leg(q: jax.Array, root: jax.Array, chain: tuple[int, int, int], goal: jax.Array) -> jax.Array:
+    """(T, 22, 4) rotations with each frame's leg turned about its hip so that the ankle points at
+    `goal` (T, 3), the knee's bend and the foot's world orientation kept. The ankle moves on a
+    sphere about the hip: for the few centimetres a lock moves it, sideways to a leg that is
+    nearly straight, it lands within d^2 / 2L of the goal (2 mm for 5 cm on a 0.8 m leg), its
+    height changing by about d tan(the leg's lean), and the knee cannot flip, where a two-bone
+    solve of a nearly straight leg may turn its bend plane over."""
+    hip, knee, ankle = chain
+    R, P = forward_kinematics(SMPL22, q, root)
+    turn = rot.quat_between(P[:, ankle] - P[:, hip], goal - P[:, hip])  # world, (T, 4)
+    parent = rot.matrix_to_quat(R[:, SMPL22.parents[hip]])
+    local = lambda frame, world: rot.quat_multiply(rot.quat_conjugate(frame), rot.quat_multiply(world, frame))  # noqa: E731
+    q = q.at[:, hip].set(rot.quat_normalize(rot.quat_multiply(local(parent, turn), q[:, hip])))
+    # the ankle's local rotation under the turned knee, so that the foot keeps its world rotation
+    knee_world = rot.quat_multiply(turn, rot.matrix_to_quat(R[:, knee]))
+    foot = rot.quat_multiply(rot.quat_conjugate(knee_world), rot.matrix_to_quat(R[:, ankle]))
+    return q.at[:, ankle].set(rot.quat_normalize(foot))
+
+
+def lock_feet(motion: Motion, contacts: jax.Array, known: jax.Array, *, ease: int = EASE_FRAMES) -> Motion:
+    """`motion` (T frames) with each planted ankle held over its run's anchor on the free frames
+    (not `known`): its horizontal position, by turning the leg about the hip (`swing_leg`), the
+    foot's world orientation as it was, so that the heel may lift and the foot roll at the end of
+    a step."""
+    q, root = motion.rotations, motion.root
+    _, P = forward_kinematics(SMPL22, q, root)
+    planted = contacts[:, :2] > 0.5
+    for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
+        ankle = chain[2]
+        # a frame in a ramp takes the anchor of the run it ramps to
+        anchor = _anchors(planted[:, k], known)[_nearest_planted(planted[:, k])]
+        weight = jnp.where(known, 0.0, _ease_weights(planted[:, k], ease))
+        shift = (P[anchor, ankle] - P[:, ankle]) * jnp.array([1.0, 0.0, 1.0])
+        solved = swing_leg(q, root, chain, P[:, ankle] + weight[:, None] * shift)
+        q = jnp.where((weight > 0)[:, None, None], solved, q)
+        _, P = forward_kinematics(SMPL22, q, root)
+    return Motion(root, q, motion.fps)
+
+
+def _nearest_planted(planted: jax.Array) -> jax.Array:
+    """Int[Array, "T"] the nearest planted frame to each frame (itself when planted; 0 if none)."""
+    T = planted.shape[0]
+    t = jnp.arange(T)
+    last = jax.lax.cummax(jnp.where(planted, t, -2 * T))
+    nxt = jax.lax.cummin(jnp.where(planted, t, 3 * T), reverse=True)
+    pick = jnp.where(t - last <= nxt - t, last, nxt)
+    return jnp.clip(pick, 0, T - 1)
