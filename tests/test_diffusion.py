@@ -196,25 +196,26 @@ def test_sample_body_keeps_known_entries(steps, eta, smooth):
     assert np.isfinite(np.asarray(out)).all() and not np.allclose(np.asarray(out)[~np.asarray(mask)], np.asarray(known)[~np.asarray(mask)])
 
 
-def test_the_filter_keeps_the_seeds_detail_and_the_samples_slow_change():
-    """With the filter, what sampling changed from the seed is slow: the seed's own fast detail
-    stays (here a 7.5 Hz wiggle on the free frames' seed) and the sample's fast part goes."""
+def test_the_filter_takes_out_the_samples_jitter_and_keeps_the_known_frames():
+    """With the filter, the free frames of an (untrained, so rough) model's sample lose their fast
+    part, the known frames come back exact, and the free frames still run into them."""
     params = init_params(TINY, jax.random.key(0))
     t = jnp.arange(WINDOW, dtype=jnp.float32)[:, None]
-    seed = 0.3 * jnp.sin(2 * jnp.pi * t / 4.0) * jnp.ones((1, FEATURE_DIM))  # 4 frames a period at 30 fps
+    known = 0.5 * jnp.sin(2 * jnp.pi * t / 40.0) * jnp.ones((1, FEATURE_DIM))
     mask = jnp.zeros((WINDOW, FEATURE_DIM), bool).at[:12].set(True).at[-12:].set(True)
     free = ~np.asarray(mask.all(axis=-1))
 
-    def change(smooth):
-        out = sample_body(params, TINY, seed, mask, seed, jax.random.key(2), steps=4, smooth=smooth)
-        return np.asarray(out - seed)[free]
+    def sample(smooth):
+        return np.asarray(sample_body(params, TINY, known, mask, known, jax.random.key(2), steps=4, smooth=smooth))
 
     def fast(x):  # energy of third differences along time
         return float((np.diff(x, n=3, axis=0) ** 2).mean())
 
-    raw, filtered = change(0.0), change(D.DEFAULT_SMOOTH)
-    assert fast(filtered) < 0.05 * fast(raw)
-    assert np.abs(filtered).max() > 0.05  # the slow part of the change is kept
+    raw, filtered = sample(0.0), sample(D.DEFAULT_SMOOTH)
+    assert fast(filtered[free]) < 0.2 * fast(raw[free])
+    np.testing.assert_array_equal(filtered[np.asarray(mask)], np.asarray(known)[np.asarray(mask)])
+    seam = np.abs(filtered[12] - filtered[11]).max()
+    assert seam < np.abs(raw[12] - raw[11]).max() + 1e-6 and seam < 0.5
 
 
 # --------------------------------------------------------------------------- names, weights, training
@@ -228,7 +229,10 @@ def test_infill_names():
     assert paper.steps == 1000 and paper.eta == 1.0
     raw = D.from_name("diffusion-single-unfiltered:5")
     assert raw.smooth == 0.0 and not raw.two_stage and raw.steps == 5 and D.from_name("diffusion-unfiltered").two_stage
-    for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion", "diffusion-unfiltered-single"):
+    tuned = D.from_name("diffusion:20:smooth=1.5:foot_lock=0")
+    assert tuned.steps == 20 and tuned.smooth == 1.5 and not tuned.foot_lock and D.from_name("diffusion").foot_lock
+    for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion", "diffusion-unfiltered-single", "diffusion:smooth=a",
+                "diffusion:width=3"):
         with pytest.raises(MeojaxError):
             D.from_name(bad)
 

@@ -19,8 +19,10 @@ see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
    so after a free run the root has drifted from the known frames; and where a clip is unlike
    the training data (a pelvis far higher or lower than Bandai's), the sample may not meet its
    context. The warp makes every seam continuous; for a sample that meets it, it changes nothing;
-5. what sampling changed is resampled back onto the seed, and `enforce_constraints` copies the known and untouched frames
-   exactly.
+5. the feet the body model says are planted are held where they land by IK on the free frames,
+   eased on and off (`contacts.lock_feet`; the labels on known frames are the motion's own);
+6. what sampling changed is resampled back onto the seed, and `enforce_constraints` copies the
+   known and untouched frames exactly.
 
 All of it is one pure function of the problem and a key: it jits, vmaps over a batch of
 problems, and is reproducible from the seed.
@@ -39,16 +41,17 @@ from ..errors import MeojaxError
 from ..motion import Motion, resample
 from . import checkpoint
 from .base import InfillProblem, check_problem, enforce_constraints
-from .features import FEATURE_FPS, WINDOW, Normalizer, decode, encode, start_of
+from .contacts import lock_feet
+from .features import FEATURE_FPS, SLICES, WINDOW, Normalizer, decode, encode, start_of
 from .config import ModelConfig
 from .spline import spline_infill
 
 DEFAULT_STEPS = 10
 """DDIM steps by default (chosen by measurement: see the model card)."""
 
-DEFAULT_SMOOTH = 4.0
-"""Sigma (frames at `FEATURE_FPS`) of the filter on what sampling changed, by default (chosen by
-measurement: see the model card, "Filtering the change")."""
+DEFAULT_SMOOTH = 1.0
+"""Sigma (frames at `FEATURE_FPS`) of the filter on each stage's window, by default (chosen on the
+in-betweening benchmark: see the model card)."""
 
 
 @dataclasses.dataclass(frozen=True, eq=False)  # eq=False: hashed by identity, so jax.jit(infiller) works
@@ -71,10 +74,11 @@ class DiffusionInfill:
     end_margin: int = 8
     """Free frames this close to a window's end are left to the next window."""
     smooth: float = DEFAULT_SMOOTH
-    """Sigma (frames at `FEATURE_FPS`) of a Gaussian filter along time on what each stage's
-    sample changed from the spline seed, before the warp (`sampling.smooth_in_time`); 0: none,
-    the models' own samples. The model then supplies the slow part of the change, and the seed,
-    the source displaced by the spline, keeps the source's faster detail."""
+    """Sigma (frames at `FEATURE_FPS`) of a Gaussian filter along time on each stage's window, the
+    known frames holding their values, before the warp (`sampling.smooth_in_time`); 0: none, the
+    models' own samples."""
+    foot_lock: bool = True
+    """Hold the feet the model says are planted by IK on the free frames (`contacts.lock_feet`)."""
 
     @staticmethod
     def load(directory=None, **settings) -> "DiffusionInfill":
@@ -128,65 +132,87 @@ class DiffusionInfill:
         max_windows = math.ceil(N / keep) + 1
 
         def cond(carry):
-            i, _, _, done = carry
+            i, _, _, _, done = carry
             return (i < max_windows) & ~done.all()
 
         def body(carry):
-            i, root, q, done = carry
+            i, root, q, contacts, done = carry
             first = jnp.argmin(done)  # the first frame not yet infilled
             s = jnp.clip(first - self.context, 0, N - WINDOW)
             win = Motion(jax.lax.dynamic_slice_in_dim(root, s, WINDOW), jax.lax.dynamic_slice_in_dim(q, s, WINDOW), FEATURE_FPS)
             known_frames = jax.lax.dynamic_slice_in_dim(done, s, WINDOW)
-            new = self._window(win, known_frames, jax.random.fold_in(key, i))
+            new, new_contacts = self._window(win, known_frames, jax.random.fold_in(key, i))
             t = s + jnp.arange(WINDOW)
             take = ~known_frames & ((t < s + WINDOW - self.end_margin) | (s + WINDOW >= N))
             root_w = jnp.where(take[:, None], new.root, win.root)
             q_w = jnp.where(take[:, None, None], new.rotations, win.rotations)
             root = jax.lax.dynamic_update_slice_in_dim(root, root_w, s, 0)
             q = jax.lax.dynamic_update_slice_in_dim(q, q_w, s, 0)
+            c_w = jnp.where((known_frames | take)[:, None], new_contacts, jax.lax.dynamic_slice_in_dim(contacts, s, WINDOW))
+            contacts = jax.lax.dynamic_update_slice_in_dim(contacts, c_w, s, 0)
             done = jax.lax.dynamic_update_slice_in_dim(done, known_frames | take, s, 0)
-            return i + 1, root, q, done
+            return i + 1, root, q, contacts, done
 
-        _, root, q, _ = jax.lax.while_loop(cond, body, (jnp.int32(0), motion.root, motion.rotations, ~free))
-        return Motion(root[:n], q[:n], FEATURE_FPS)
+        init = (jnp.int32(0), motion.root, motion.rotations, jnp.zeros((N, 4), motion.root.dtype), ~free)
+        _, root, q, contacts, _ = jax.lax.while_loop(cond, body, init)
+        out = Motion(root, q, FEATURE_FPS)
+        if self.foot_lock:
+            out = lock_feet(out, contacts, ~free)
+        return Motion(out.root[:n], out.rotations[:n], FEATURE_FPS)
 
-    def _window(self, win: Motion, known_frames: jax.Array, key: jax.Array) -> Motion:
-        """One window infilled: `win` holds the known frames and the seed elsewhere."""
+    def _window(self, win: Motion, known_frames: jax.Array, key: jax.Array) -> tuple[Motion, jax.Array]:
+        """One window infilled, and its (WINDOW, 4) foot contacts (the model's on the free frames):
+        `win` holds the known frames and the seed elsewhere."""
         from .sampling import infill_window  # Flax, needed only to trace (see `meojax.kernels`)
 
         x = self.normalizer.normalize(encode(win))
         x = infill_window(self.params, self.body, self.root, x, known_frames, key,
                           steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage, smooth=self.smooth)
-        out = decode(self.normalizer.denormalize(x), *start_of(win))
+        features = self.normalizer.denormalize(x)
+        out = decode(features, *start_of(win))
         # warp the decoded window through its known frames (step 4 of the module docstring)
-        return spline_infill(InfillProblem(out, win, known_frames, ~known_frames))
+        return spline_infill(InfillProblem(out, win, known_frames, ~known_frames)), features[:, SLICES["contacts"]]
 
 
 jax.tree_util.register_dataclass(
     DiffusionInfill, data_fields=["params", "normalizer"],
-    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin", "smooth"],
+    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin", "smooth", "foot_lock"],
 )
+
+
+SETTINGS = {"smooth": float, "blend": float, "eta": float, "foot_lock": lambda v: bool(int(v))}
+"""Sampler settings an infill name may set after ':' (`from_name`)."""
 
 
 def from_name(name: str, weights=None) -> DiffusionInfill:
     """The infill names `apply` accepts for the diffusion engine: "diffusion" (two-stage, default
     steps), "diffusion-single" (the single-stage ablation), either with "-unfiltered" (the
-    models' own samples, `smooth=0`) and with ":STEPS" ("diffusion:1000" runs the paper's
-    1000-step ancestral sampler, eta = 1). `weights`: a folder of exported weights
+    models' own samples, `smooth=0`), then any of ":STEPS" ("diffusion:1000" runs the paper's
+    1000-step ancestral sampler, eta = 1) and ":NAME=VALUE" for the `SETTINGS`
+    ("diffusion:smooth=1:foot_lock=0"). `weights`: a folder of exported weights
     (`meojax train --export-to DIR`) instead of the shipped ones."""
-    base, _, steps = name.partition(":")
+    base, *parts = name.split(":")
     unfiltered = base.endswith("-unfiltered")
     base = base.removesuffix("-unfiltered")
     if base not in ("diffusion", "diffusion-single"):
         raise MeojaxError(f"unknown infill {name!r}: use 'spline', 'diffusion', 'diffusion-single' (each diffusion name may end in "
-                          "-unfiltered and in :STEPS)")
+                          "-unfiltered, :STEPS and :NAME=VALUE)")
     settings = {"two_stage": base == "diffusion"}
     if unfiltered:
         settings["smooth"] = 0.0
-    if steps:
-        if not steps.isdigit() or not 1 <= int(steps) <= 1000:
-            raise MeojaxError(f"infill {name!r}: the step count after ':' must be a whole number from 1 to 1000")
-        settings["steps"] = int(steps)
-        if int(steps) == 1000:
-            settings["eta"] = 1.0
+    for part in parts:
+        key, eq, value = part.partition("=")
+        if not eq:
+            if not part.isdigit() or not 1 <= int(part) <= 1000:
+                raise MeojaxError(f"infill {name!r}: the step count after ':' must be a whole number from 1 to 1000")
+            settings["steps"] = int(part)
+            if int(part) == 1000:
+                settings.setdefault("eta", 1.0)
+            continue
+        if key not in SETTINGS:
+            raise MeojaxError(f"infill {name!r}: unknown setting {key!r}; use one of {', '.join(SETTINGS)}")
+        try:
+            settings[key] = SETTINGS[key](value)
+        except ValueError:
+            raise MeojaxError(f"infill {name!r}: {key} must be a number, got {value!r}") from None
     return DiffusionInfill.load(weights, **settings)

@@ -19,14 +19,14 @@ seed (the spline infill) noised to the new level, x_prev <- (1 - w) x_prev + w q
 with w = blend * t / (num_steps - 1) falling to zero; the prototype's weight (0.1 t / 999).
 
 Both stages end by warping the model's prediction through the known frames (`warp_to_known`).
-Before that, `smooth` > 0 filters what the stage changed from its seed along time with a
-Gaussian (`smooth_in_time`, sigma `smooth` frames): the change is zero on the known frames, so
-the filtered change eases into them, and what is left of the seed inside the free frames is the
-seed's own detail. The denoiser acts as a regressor from the context (see the model card): its
-samples miss the source's fast detail and jitter at the distal joints, while the seed is the
-source itself, displaced by the spline. With the filter the model supplies the slow part of the
-change and the source keeps the rest. These functions default to no filter; `DiffusionInfill`
-uses `DEFAULT_SMOOTH`.
+With `smooth` > 0 the warped window is then filtered along time by a Gaussian (`smooth_in_time`,
+sigma `smooth` frames), the known frames included, and warped again (`_meet_context`): the
+model's per-frame output jitters (its unfiltered samples are about twice as jerky as real motion,
+and the mean of several samples is as jerky, so the jitter is the network's, not the noise's).
+The filter takes it out; the known frames come back exact, and since the filtered window already
+runs into them, with their own curvature, the seams stay smooth. (Filtering only the change from
+the seed, as an earlier release did, kept the seed's kinks at the seams: the seed is an
+interpolation.) These functions default to no filter; `DiffusionInfill` uses `DEFAULT_SMOOTH`.
 """
 
 from __future__ import annotations
@@ -66,11 +66,20 @@ def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax
     """Stage 1: `known` (T, D) with its root channels filled in on the unknown frames by the root
     model's one regression pass; known frames, and every body channel, are kept."""
     pred = root_prediction(params, Denoiser(config), known, known_frames)
-    if smooth > 0:
-        pred = known + smooth_in_time(jnp.where(known_frames[:, None], 0.0, pred - known), smooth)
-    pred = warp_to_known(pred, known, known_frames)
+    pred = _meet_context(pred, known, known_frames[:, None], smooth)
     fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
     return jnp.where(fill, pred, known)
+
+
+def _meet_context(pred: jax.Array, known: jax.Array, mask: jax.Array, smooth: float) -> jax.Array:
+    """A stage's prediction (T, D) warped through its context (`known` where `mask` (T, D) or
+    (T, 1) is set, imputed exactly); with `smooth`, then filtered along time and warped again:
+    the filter sees a window that already runs into its context, so it smears no step there."""
+    known_frames = jnp.broadcast_to(mask, pred.shape).all(axis=-1)
+    x = jnp.where(mask, known, warp_to_known(pred, known, known_frames))
+    if smooth > 0:
+        x = jnp.where(mask, known, warp_to_known(smooth_in_time(x, smooth), known, known_frames))
+    return x
 
 
 def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) -> jax.Array:
@@ -136,9 +145,7 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
 
     x_T = jax.random.normal(k_init, known.shape)
     x, _ = jax.lax.scan(step, x_T, (ts, t_prev, jax.random.split(k_steps, steps)))
-    if smooth > 0:
-        x = seed + smooth_in_time(jnp.where(mask, 0.0, x - seed), smooth)
-    return jnp.where(mask, known, warp_to_known(x, known, mask.all(axis=-1)))
+    return _meet_context(x, known, mask, smooth)
 
 
 def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
