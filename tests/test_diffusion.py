@@ -72,12 +72,13 @@ def _tiny_infiller(**settings) -> D.DiffusionInfill:
 @pytest.mark.parametrize("keys", [(40,), (5,), (20, 70, 110)])
 def test_a_sampler_that_changes_nothing_gives_back_the_spline_seed(monkeypatch, fps, keys):
     """Encoding, windows (one, at the clip's start, several), decoding, drift correction and the
-    resampling round trip add nothing of their own."""
+    resampling round trip add nothing of their own (the foot lock, which changes what it is asked
+    to, is off; `test_contacts.py` has its laws)."""
     monkeypatch.setattr(sampling, "infill_window", lambda params, body, root, x, kf, key, **kw: x)
     m = _walk(fps)
     keys = tuple(min(int(k * fps / 30), m.num_frames - 1) for k in keys)
     p = _problem(m, keys, margin=int(12 * fps / 30))
-    out = jax.jit(_tiny_infiller())(p, jax.random.key(0))
+    out = jax.jit(_tiny_infiller(foot_lock=False))(p, jax.random.key(0))
     np.testing.assert_allclose(joint_positions(out), joint_positions(spline_infill(p)), atol=2e-5)
 
 
@@ -91,7 +92,7 @@ def test_root_drift_is_spread_over_the_free_run(monkeypatch):
     monkeypatch.setattr(sampling, "infill_window", runaway)
     m = _walk()
     p = _problem(m, (40,))
-    out = _tiny_infiller()(p, jax.random.key(0))
+    out = _tiny_infiller(foot_lock=False)(p, jax.random.key(0))
     near = slice(20, 61)  # the window and a little around it
     steps = np.linalg.norm(np.diff(np.asarray(out.root[near]), axis=0), axis=-1)
     src_steps = np.linalg.norm(np.diff(np.asarray(m.root[near]), axis=0), axis=-1)
