@@ -234,7 +234,8 @@ def window_positions(x: jax.Array, normalizer: Normalizer, *, root_only: bool = 
     over the origin facing +Z, in `POSITION_UNIT`s: `features.decode` then forward kinematics, on
     rotation matrices (no quaternions), which is cheaper to differentiate. `root_only`: the
     pelvis alone, (T, 1, 3)."""
-    f = {name: v[:, sl] for name, sl in SLICES.items() for v in [normalizer.denormalize(x)]}
+    features = normalizer.denormalize(x)
+    f = {name: features[:, sl] for name, sl in SLICES.items()}
     root = _root_path(f)
     if root_only:
         return root[:, None] / POSITION_UNIT
