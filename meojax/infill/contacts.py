@@ -11,11 +11,10 @@ step and the foot roll over the toe, as in real walking):
 - otherwise the run's middle frame, where the model put it.
 
 Inside the free frames the ankle is moved toward its anchor by turning the leg about its hip
-(`swing_leg`; the knee's bend and the foot's world orientation kept), with weight 1 on planted frames falling
-linearly to 0 over `ease` frames on either side, so the foot is eased onto and off its plant
-instead of popping. Known frames and
-frames with weight 0 are left bit-identical. One pure function of fixed shapes: jittable and
-vmappable.
+(`swing_leg`; the knee's bend and the foot's world orientation kept), with weight 1 on planted
+frames falling linearly to 0 over `ease` frames on either side, so the foot is eased onto and off
+its plant instead of popping. Known frames and frames with weight 0 are left bit-identical. One
+pure function of fixed shapes: jittable and vmappable.
 """
 
 from __future__ import annotations
@@ -49,25 +48,39 @@ def _anchors(planted: jax.Array, known: jax.Array) -> jax.Array:
     return jnp.where(planted, anchor, t)
 
 
-def _ease_weights(planted: jax.Array, frames: int) -> jax.Array:
-    """Float[Array, "T"]: 1 on planted frames, falling linearly to 0 over `frames` on either side."""
+def _planted_around(planted: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(last, next): each frame's nearest planted frame at or before it, and at or after it
+    (far outside the clip where there is none)."""
     T = planted.shape[0]
     t = jnp.arange(T)
-    last = jax.lax.cummax(jnp.where(planted, t, -2 * T))
-    nxt = jax.lax.cummin(jnp.where(planted, t, 3 * T), reverse=True)
+    return (jax.lax.cummax(jnp.where(planted, t, -2 * T)),
+            jax.lax.cummin(jnp.where(planted, t, 3 * T), reverse=True))
+
+
+def _ease_weights(planted: jax.Array, frames: int) -> jax.Array:
+    """Float[Array, "T"]: 1 on planted frames, falling linearly to 0 over `frames` on either side."""
+    t = jnp.arange(planted.shape[0])
+    last, nxt = _planted_around(planted)
     distance = jnp.minimum(t - last, nxt - t).astype(jnp.float32)
     return jnp.clip(1.0 - distance / (frames + 1), 0.0, 1.0)
 
 
-def swing_leg(q: jax.Array, root: jax.Array, chain: tuple[int, int, int], goal: jax.Array) -> jax.Array:
+def _nearest_planted(planted: jax.Array) -> jax.Array:
+    """Int[Array, "T"] the nearest planted frame to each frame (itself when planted; 0 if none)."""
+    t = jnp.arange(planted.shape[0])
+    last, nxt = _planted_around(planted)
+    return jnp.clip(jnp.where(t - last <= nxt - t, last, nxt), 0, planted.shape[0] - 1)
+
+
+def swing_leg(q: jax.Array, R: jax.Array, P: jax.Array, chain: tuple[int, int, int], goal: jax.Array) -> jax.Array:
     """(T, 22, 4) rotations with each frame's leg turned about its hip so that the ankle points at
-    `goal` (T, 3), the knee's bend and the foot's world orientation kept. The ankle moves on a
-    sphere about the hip: for the few centimetres a lock moves it, sideways to a leg that is
-    nearly straight, it lands within d^2 / 2L of the goal (2 mm for 5 cm on a 0.8 m leg), its
-    height changing by about d tan(the leg's lean), and the knee cannot flip, where a two-bone
-    solve of a nearly straight leg may turn its bend plane over."""
+    `goal` (T, 3), the knee's bend and the foot's world orientation kept; `R`, `P` are the frames'
+    world rotations and positions (`forward_kinematics`). The ankle moves on a sphere about the
+    hip: for the few centimetres a lock moves it, sideways to a leg that is nearly straight, it
+    lands within d^2 / 2L of the goal (2 mm for 5 cm on a 0.8 m leg), its height changing by about
+    d tan(the leg's lean), and the knee cannot flip, where a two-bone solve of a nearly straight
+    leg may turn its bend plane over."""
     hip, knee, ankle = chain
-    R, P = forward_kinematics(SMPL22, q, root)
     turn = rot.quat_between(P[:, ankle] - P[:, hip], goal - P[:, hip])  # world, (T, 4)
     parent = rot.matrix_to_quat(R[:, SMPL22.parents[hip]])
     local = lambda frame, world: rot.quat_multiply(rot.quat_conjugate(frame), rot.quat_multiply(world, frame))  # noqa: E731
@@ -82,27 +95,19 @@ def lock_feet(motion: Motion, contacts: jax.Array, known: jax.Array, *, ease: in
     """`motion` (T frames) with each planted ankle held over its run's anchor on the free frames
     (not `known`): its horizontal position, by turning the leg about the hip (`swing_leg`), the
     foot's world orientation as it was, so that the heel may lift and the foot roll at the end of
-    a step."""
+    a step. The legs are solved from one forward-kinematics pass: turning one leg moves nothing of
+    the other."""
     q, root = motion.rotations, motion.root
-    _, P = forward_kinematics(SMPL22, q, root)
+    R, P = forward_kinematics(SMPL22, q, root)
     planted = contacts[:, :2] > 0.5
+    out = q
     for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
         ankle = chain[2]
         # a frame in a ramp takes the anchor of the run it ramps to
         anchor = _anchors(planted[:, k], known)[_nearest_planted(planted[:, k])]
         weight = jnp.where(known, 0.0, _ease_weights(planted[:, k], ease))
         shift = (P[anchor, ankle] - P[:, ankle]) * jnp.array([1.0, 0.0, 1.0])
-        solved = swing_leg(q, root, chain, P[:, ankle] + weight[:, None] * shift)
-        q = jnp.where((weight > 0)[:, None, None], solved, q)
-        _, P = forward_kinematics(SMPL22, q, root)
-    return Motion(root, q, motion.fps)
-
-
-def _nearest_planted(planted: jax.Array) -> jax.Array:
-    """Int[Array, "T"] the nearest planted frame to each frame (itself when planted; 0 if none)."""
-    T = planted.shape[0]
-    t = jnp.arange(T)
-    last = jax.lax.cummax(jnp.where(planted, t, -2 * T))
-    nxt = jax.lax.cummin(jnp.where(planted, t, 3 * T), reverse=True)
-    pick = jnp.where(t - last <= nxt - t, last, nxt)
-    return jnp.clip(pick, 0, T - 1)
+        solved = swing_leg(q, R, P, chain, P[:, ankle] + weight[:, None] * shift)
+        joints = jnp.zeros(SMPL22.num_joints, bool).at[jnp.array([chain[0], ankle])].set(True)
+        out = jnp.where((weight > 0)[:, None, None] & joints[None, :, None], solved, out)
+    return Motion(root, out, motion.fps)

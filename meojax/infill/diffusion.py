@@ -19,7 +19,7 @@ see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
    so after a free run the root has drifted from the known frames; and where a clip is unlike
    the training data (a pelvis far higher or lower than Bandai's), the sample may not meet its
    context. The warp makes every seam continuous; for a sample that meets it, it changes nothing;
-5. the feet the body model says are planted are held where they land by IK on the free frames,
+5. the feet the body model says are planted are held where they land on the free frames,
    eased on and off (`contacts.lock_feet`; the labels on known frames are the motion's own);
 6. what sampling changed is resampled back onto the seed, and `enforce_constraints` copies the
    known and untouched frames exactly.
@@ -78,7 +78,7 @@ class DiffusionInfill:
     known frames holding their values, before the warp (`sampling.smooth_in_time`); 0: none, the
     models' own samples."""
     foot_lock: bool = True
-    """Hold the feet the model says are planted by IK on the free frames (`contacts.lock_feet`)."""
+    """Hold the feet the model says are planted on the free frames (`contacts.lock_feet`)."""
 
     @staticmethod
     def load(directory=None, **settings) -> "DiffusionInfill":

@@ -160,15 +160,10 @@ class _Devices:
         return jax.tree.map(lambda a: np.asarray(a.addressable_data(0)), tree)
 
 
-def _from_weights(directory: Path, state, body: ModelConfig, root: ModelConfig):
+def _from_weights(directory: Path):
     """(params, normaliser, step) of exported weights, to start a fine-tune from."""
     w = W.load(directory)
-    if (w.body.width, w.body.depth, w.root.width, w.root.depth) != (body.width, body.depth, root.width, root.depth):
-        raise MeojaxError(f"--init-from {directory}: its models have other shapes than this run's")
-    params = jax.tree.map(jnp.asarray, w.params)
-    if jax.tree.structure(params) != jax.tree.structure(state.params):
-        raise MeojaxError(f"--init-from {directory}: its models have other shapes than this run's")
-    return params, w.normalizer, int(w.meta.get("steps", 0))
+    return w.params, w.normalizer, int(w.meta.get("steps", 0))
 
 
 def run(cfg: RunConfig) -> None:
@@ -218,7 +213,7 @@ def run(cfg: RunConfig) -> None:
     elif base_path is not None:
         shapes = lambda tree: jax.tree.map(jnp.shape, tree)  # noqa: E731
         if base_path.is_dir():  # exported weights: their EMA parameters start both trees
-            params, normalizer, base_step = _from_weights(base_path, state, body, root)
+            params, normalizer, base_step = _from_weights(base_path)
             ema, base_history = params, None
         else:
             base_state, normalizer, _, _ = _restore(base_path, state)

@@ -339,14 +339,14 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
     alphas_cumprod = cosine_schedule(body.num_steps)
 
     def losses(params, x0, key, train=True):
-        """{"body", "root"}: x_0 losses; {"body_smooth", "root_smooth"}: the derivative terms;
-        {"body_geometry", "root_geometry"}: the geometric terms."""
+        """{"body_loss", "root_loss"}: x_0 losses; {"body_smooth", "root_smooth"}: the derivative
+        terms; {"body_geometry", "root_geometry"}: the geometric terms."""
         keys = jax.random.split(key, (x0.shape[0], 2))
         body = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train, normalizer))(x0, keys[:, 0])
         root = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, train, normalizer))(x0, keys[:, 1])
         out = {}
         for m, parts in (("body", body), ("root", root)):
-            out |= {m: jnp.mean(parts[0]), f"{m}_smooth": jnp.mean(parts[1]), f"{m}_geometry": jnp.mean(parts[2])}
+            out |= {f"{m}_{name}": jnp.mean(part) for name, part in zip(("loss", "smooth", "geometry"), parts)}
         return out
 
     def total(params, x0, key):
@@ -361,14 +361,11 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
         k_flip, k_loss = jax.random.split(key)
         x0 = encode_batch(root_w, rot_w, k_flip)
         grads, l = jax.grad(total, has_aux=True)(state.params, x0, k_loss)
-        params, ema, opt_state, metrics = {}, {}, {}, {}
+        params, ema, opt_state, metrics = {}, {}, {}, dict(l)
         for m in MODELS:
             updates, opt_state[m] = optimizer.update(grads[m], state.opt_state[m], state.params[m])
             params[m] = optax.apply_updates(state.params[m], updates)
             ema[m] = optax.incremental_update(params[m], state.ema_params[m], 1.0 - config.ema_decay)
-            metrics[f"{m}_loss"] = l[m]
-            metrics[f"{m}_smooth"] = l[f"{m}_smooth"]
-            metrics[f"{m}_geometry"] = l[f"{m}_geometry"]
             metrics[f"{m}_grad_norm"] = optax.tree.norm(grads[m])
         return TrainState(state.step + 1, params, ema, opt_state), metrics
 
@@ -376,8 +373,7 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
         """The losses of `params` on a batch of raw windows, unmirrored, with the masks, steps and
         noise drawn from `key` (fix it to compare checkpoints)."""
         x0 = jax.vmap(lambda r, q: window_features(r, q, jnp.bool_(False), normalizer))(root_w, rot_w)
-        l = losses(params, x0, key, train=False)
-        return {f"{m}_{part}": l[m if part == "loss" else f"{m}_{part}"] for m in MODELS for part in ("loss", "smooth", "geometry")}
+        return losses(params, x0, key, train=False)
 
     train_step.eval_losses = eval_losses
     return train_step
