@@ -15,6 +15,7 @@ from .errors import DSLError as DSLError
 from .errors import EditError as EditError
 from .errors import MeojaxError as MeojaxError
 from .errors import MotionFormatError as MotionFormatError
+from .errors import SessionError as SessionError
 from .errors import TranslationError as TranslationError
 
 __version__ = "0.1.0"
@@ -31,7 +32,7 @@ _LAZY = {
     "JOINTS": ".skeleton", "SMPL22": ".skeleton",
 }
 
-__all__ = sorted([*_LAZY, "DSLError", "EditError", "MeojaxError", "MotionFormatError", "TranslationError"])
+__all__ = sorted([*_LAZY, "DSLError", "EditError", "MeojaxError", "MotionFormatError", "SessionError", "TranslationError"])
 
 
 __getattr__, __dir__ = lazy_attributes(__name__, _LAZY)

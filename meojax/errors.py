@@ -3,6 +3,12 @@
 from __future__ import annotations
 
 
+def shown(text: object, limit: int = 40) -> str:
+    """`text` as a message quotes it: cut to `limit` characters, so that a message stays a line."""
+    text = str(text)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
+
+
 class MeojaxError(Exception):
     """Base of every error caused by user input (bad file, bad program, bad request)."""
 
@@ -17,7 +23,14 @@ class MotionFormatError(MeojaxError, ValueError):
 
 
 class DSLError(MeojaxError, ValueError):
-    """An MEO program that does not parse or check, with its position."""
+    """An MEO program that does not parse or check, with its position.
+
+    `errors` holds every problem found, in source order, each a DSLError of its own; the error
+    itself stands for the first of them (its line, column, message and suggestion). `str()` gives
+    each problem on its own line."""
+
+    MAX_REPORTED = 20
+    """Problems reported at most; a program with more stops being checked there."""
 
     def __init__(self, message: str, line: int = 0, column: int = 0, suggestion: str | None = None):
         self.message = message
@@ -26,11 +39,30 @@ class DSLError(MeojaxError, ValueError):
         self.suggestion = suggestion
         where = f"line {line}, column {column}: " if line else ""
         hint = f" ({suggestion})" if suggestion else ""
-        super().__init__(f"{where}{message}{hint}")
+        self.text = f"{where}{message}{hint}"
+        """This problem alone, on one line."""
+        self.errors: tuple[DSLError, ...] = (self,)
+        super().__init__(self.text)
+
+    @classmethod
+    def of(cls, errors: "list[DSLError]") -> "DSLError":
+        """One error for several problems: the first in the source, carrying all of them."""
+        ordered = sorted(errors, key=lambda e: (e.line, e.column))
+        first = ordered[0]
+        combined = cls(first.message, first.line, first.column, first.suggestion)
+        combined.errors = tuple(ordered)
+        return combined
+
+    def __str__(self) -> str:
+        return "\n".join(e.text for e in self.errors)
 
 
 class TranslationError(MeojaxError):
     """An instruction that could not be turned into a valid program."""
+
+
+class SessionError(MeojaxError):
+    """A session directory that cannot be opened or written (a damaged index, a full disk)."""
 
 
 class EditError(MeojaxError, ValueError):

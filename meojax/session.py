@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 import time
 from pathlib import Path
 from typing import Any
@@ -36,7 +37,7 @@ import numpy as np
 from .constraints import compile_program, resolve
 from .constraints.plan import Plan
 from .engine import apply
-from .errors import MeojaxError, TranslationError
+from .errors import MeojaxError, SessionError, TranslationError, shown
 from .io import load as load_motion
 from .io import save as save_motion
 from .io._atomic import atomic_write_bytes
@@ -104,7 +105,7 @@ class Session:
         self._turn_records: list[dict] = []
         if self.directory is not None:
             if (self.directory / INDEX).exists():
-                raise MeojaxError(f"{self.directory} already holds a session: resume it with "
+                raise SessionError(f"{self.directory} already holds a session: resume it with "
                                   f"Session.open({str(self.directory)!r}) or choose another directory")
             self.directory.mkdir(parents=True, exist_ok=True)
         self._commit("motion_0", motion, origin=None, edited=(), turn=None, record=None)
@@ -278,9 +279,12 @@ class Session:
                 _finish_seconds(record, time.perf_counter() - started)
             index = self._index(extra=(name, motion, origin, edited, turn, record))
             atomic_write_bytes(d / INDEX, (json.dumps(index, indent=1) + "\n").encode())
-        except BaseException:
+        except BaseException as error:
             for path in written:  # not named by the index: remove what this step left
                 path.unlink(missing_ok=True)
+            if isinstance(error, OSError):
+                raise SessionError(f"{d}: could not write {name} ({error.strerror or error}); "
+                                   "the session is as it was before this step") from None
             raise
         return motion
 
@@ -328,38 +332,102 @@ class Session:
         d = Path(directory)
         path = d / INDEX
         try:
-            index = json.loads(path.read_text())
+            index = json.loads(path.read_bytes().decode("utf-8"))
         except FileNotFoundError:
-            raise MeojaxError(f"{d} holds no session ({INDEX} is missing): start one with "
-                              f"Session(motion, directory={str(d)!r})") from None
-        except (OSError, ValueError) as error:
-            raise MeojaxError(f"{path}: not a readable session index ({error})") from None
-        if index.get("format") != INDEX_FORMAT:
-            raise MeojaxError(f"{path}: not a meojax session index")
-        if int(index.get("version", 0)) > INDEX_VERSION:
-            raise MeojaxError(f"{path}: written by a newer meojax (session version {index['version']}); upgrade meojax")
+            raise SessionError(f"{d} holds no session ({INDEX} is missing): start one with "
+                               f"Session(motion, directory={str(d)!r})") from None
+        except OSError as error:
+            raise SessionError(f"{path}: cannot read the session index ({error.strerror})") from None
+        except (ValueError, RecursionError) as error:  # not UTF-8, not JSON, nested too deep
+            raise SessionError(f"{path}: not a readable session index ({shown(error, 80)})") from None
+        _check_index(path, index)
         self = cls.__new__(cls)
         if translator is None:
             from .translate.offline import OfflineTranslator
             translator = OfflineTranslator()
-        recorded = index.get("infill", "diffusion")
-        self.context = index.get("context", "")
+        recorded = index["infill"]
+        self.context = index["context"]
         self.translator = translator
-        self.infill = infill if infill is not None else (recorded if isinstance(recorded, str) and recorded.startswith(("spline", "diffusion")) else "diffusion")
-        self.seed = int(index.get("seed", 0))
+        self.infill = infill if infill is not None else (recorded if recorded.startswith(("spline", "diffusion")) else "diffusion")
+        self.seed = index["seed"]
         self.directory = d
         self._motions, self._origin, self._edited = {}, {}, {}
         for name in index["names"]:
             entry = index["motions"][name]
-            self._motions[name] = load_motion(d / entry["file"])
+            try:
+                self._motions[name] = load_motion(d / f"{name}.npz")
+            except MeojaxError as error:
+                raise SessionError(f"{path}: {name} cannot be read back: {error}") from None
+            if any(f >= self._motions[name].num_frames for f in entry["edited_frames"]):
+                raise SessionError(f"{path}: the session index is damaged: {name}'s edited_frames "
+                                   f"go past its {self._motions[name].num_frames} frames")
             self._origin[name] = entry["origin"]
-            self._edited[name] = tuple(int(f) for f in entry["edited_frames"])
+            self._edited[name] = tuple(entry["edited_frames"])
         self._turns, self._turn_records = [], []
         for t in index["turns"]:
             self._turns.append(Turn(t["instruction"], t["program"], t["loaded"], t["saved"]))
             self._turn_records.append({"seconds": dict(t["seconds"]), "preserve": list(t["preserve"]),
                                        "keyframes": list(t["keyframes"]), "preserved": list(t["preserved"])})
+        _remove_leftovers(d, index["names"])
         return self
+
+
+def _check_index(path: Path, index) -> None:
+    """SessionError unless `index` has the shape `Session._index` writes: motion_0 ... motion_N in
+    order, an entry for each (its file is always `motion_K.npz` in the session's directory), and
+    one turn for each motion after the first, naming motions of the session."""
+    def need(ok: bool, what: str) -> None:
+        if not ok:
+            raise SessionError(f"{path}: the session index is damaged: {what}")
+
+    def frames(value) -> bool:
+        return isinstance(value, list) and all(isinstance(f, int) and not isinstance(f, bool) and f >= 0 for f in value)
+
+    need(isinstance(index, dict), f"it holds a {type(index).__name__}, not an object")
+    if index.get("format") != INDEX_FORMAT:
+        raise SessionError(f"{path}: not a meojax session index")
+    version = index.get("version")
+    need(isinstance(version, int) and not isinstance(version, bool) and version >= 1, "its version is not a number")
+    if version > INDEX_VERSION:
+        raise SessionError(f"{path}: written by a newer meojax (session version {version}); upgrade meojax")
+    for key, kind in (("context", str), ("infill", str), ("seed", int), ("names", list), ("motions", dict), ("turns", list)):
+        need(isinstance(index.get(key), kind), f"'{key}' is missing or not a {kind.__name__}")
+    names = index["names"]
+    need(bool(names) and names == [f"motion_{k}" for k in range(len(names))],
+         "'names' must be motion_0, motion_1, ... in order")
+    for k, name in enumerate(names):
+        entry = index["motions"].get(name)
+        need(isinstance(entry, dict), f"{name} has no entry in 'motions'")
+        need(entry.get("origin") is None or entry.get("origin") in names[:k], f"{name}'s origin is not an earlier motion")
+        need(frames(entry.get("edited_frames")), f"{name}'s edited_frames is not a list of frame numbers")
+    turns = index["turns"]
+    need(len(turns) == len(names) - 1, f"{len(turns)} turns for {len(names)} motions (one per motion after motion_0)")
+    for k, turn in enumerate(turns, 1):
+        need(isinstance(turn, dict), f"turn {k} is not an object")
+        for key in ("instruction", "program"):
+            need(isinstance(turn.get(key), str), f"turn {k}'s {key} is missing or not text")
+        need(turn.get("saved") == names[k], f"turn {k} must save {names[k]}")
+        need(turn.get("loaded") in names[:k], f"turn {k} must load an earlier motion")
+        seconds = turn.get("seconds")
+        need(isinstance(seconds, dict) and all(isinstance(v, (int, float)) for v in seconds.values()),
+             f"turn {k}'s seconds is not an object of numbers")
+        for key in ("preserve", "keyframes", "preserved"):
+            need(frames(turn.get(key)), f"turn {k}'s {key} is not a list of frame numbers")
+
+
+_LEFTOVER = re.compile(r"\.(motion_\d+\.(npz|meo)|session\.json)\..*\.tmp|motion_(\d+)\.(npz|meo)")
+
+
+def _remove_leftovers(d: Path, names: list[str]) -> None:
+    """Remove what an interrupted step left: temporary files of the atomic writes, and motion files
+    the index does not name (a step that wrote its motion but died before its index)."""
+    for path in d.iterdir():
+        match = _LEFTOVER.fullmatch(path.name)
+        if match and (match.group(3) is None or f"motion_{match.group(3)}" not in names):
+            try:
+                path.unlink()
+            except OSError:
+                pass  # leftovers only cost space; a read-only session still opens
 
 
 def _finish_seconds(record: dict, save: float) -> None:

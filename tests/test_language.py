@@ -664,8 +664,9 @@ def moments(defined):
     return st.one_of(anchors(defined), extrema)
 
 
-def amounts(unit: str, smallest: float):
-    exact = st.floats(min_value=smallest, max_value=1000, allow_nan=False, exclude_min=True)
+def amounts(unit: str):
+    low, high = vocabulary.AMOUNT_LIMITS[unit]
+    exact = st.floats(min_value=low, max_value=high, allow_nan=False, exclude_min=True)
     return st.one_of(
         st.none(), st.sampled_from(vocabulary.AMOUNT_LEVELS).map(NamedAmount),
         exact.map(lambda value: ExactAmount(value, unit)),
@@ -683,16 +684,16 @@ def edits(defined):
             joint, relation, target, None if relation == "on" else amount, timing
         ),
         effectors, st.sampled_from(vocabulary.RELATIONS),
-        st.one_of(st.just(Ground()), st.sampled_from(JOINTS).map(Joint)), amounts("cm", 0), timings,
+        st.one_of(st.just(Ground()), st.sampled_from(JOINTS).map(Joint)), amounts("cm"), timings,
     ).filter(lambda place: place.target != place.joint)
     return st.one_of(
         st.builds(lambda jd, a, t: Rotate(Joint(jd[0]), Direction(jd[1]), a, t),
-                  st.sampled_from(rotatable), amounts("deg", 0), timings),
+                  st.sampled_from(rotatable), amounts("deg"), timings),
         st.builds(Translate, effectors, st.sampled_from(vocabulary.TRANSLATE_DIRECTIONS).map(Direction),
-                  amounts("cm", 0), timings),
+                  amounts("cm"), timings),
         places,
         st.builds(Fix, effectors, ranges),
-        st.builds(Speed, st.sampled_from(vocabulary.TEMPOS), amounts("x", 1), ranges),
+        st.builds(Speed, st.sampled_from(vocabulary.TEMPOS), amounts("x"), ranges),
         st.builds(Pause, st.builds(At, moment), st.integers(1, 300)),
         st.builds(Mirror, st.sampled_from(tuple(vocabulary.LIMBS)), st.one_of(st.none(), ranges)),
     )

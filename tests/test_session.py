@@ -15,7 +15,7 @@ from _shared import need_data
 
 import meojax as mj
 import meojax.session as session_module
-from meojax.errors import DSLError, EditError, MeojaxError, TranslationError
+from meojax.errors import DSLError, EditError, MeojaxError, SessionError, TranslationError
 from meojax.session import EditResult, Session
 from meojax.translate import OfflineTranslator, TranslationRequest, Turn
 
@@ -208,7 +208,7 @@ def test_a_crash_while_writing_leaves_the_last_finished_step(kick, tmp_path, mon
         real(path, data)
 
     monkeypatch.setattr(session_module, "atomic_write_bytes", crash_on_index)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(SessionError, match="could not write motion_2 [(]disk full[)]; the session is as it was"):
         s.edit("higher")
     assert s.names == ["motion_0", "motion_1"] and len(s.history) == 1
     assert snapshot(d) == before  # the step's own files are gone again
@@ -225,8 +225,10 @@ def test_open_ignores_what_a_killed_process_left(kick, tmp_path):
     # a process killed mid-step: the next motion written, a temporary index never renamed
     (d / "motion_2.npz").write_bytes(b"half a file")
     (d / ".session.json.abc123.tmp").write_text('{"names": ["motion_0"')
+    (d / ".motion_2.npz.x7.tmp").write_bytes(b"half")
     resumed = Session.open(d)
     assert_same_session(s, resumed)
+    assert sorted(p.name for p in d.iterdir()) == ["motion_0.npz", "motion_1.meo", "motion_1.npz", "session.json"]
     r = resumed.edit("higher")
     assert r.saved == "motion_2"
     assert same_motion(mj.load(d / "motion_2.npz"), resumed["motion_2"])

@@ -95,7 +95,12 @@ def chat(session, read=input, write=print) -> None:
                 write("type the program; it ends with its `save` line")
                 lines = []
                 while not (lines and lines[-1].strip().startswith("save")):
-                    lines.append(read(". "))
+                    try:
+                        lines.append(read(". "))
+                    except EOFError:  # the input ended inside the program: nothing runs
+                        write("")
+                        write("error: the input ended before the program's `save` line; nothing ran")
+                        return
                 write("editing ...")
                 r = session.run("\n".join(lines) + "\n")
                 last_program = r.program

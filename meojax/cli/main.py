@@ -15,12 +15,15 @@ from ..errors import MeojaxError, MotionFormatError
 def _read_mapping(path: str | None):
     if path is None:
         return None
+    wanted = 'the joint map must be a JSON object of SMPL joint -> source joint name, e.g. {"left_knee": "LeftLeg"}'
     try:
-        mapping = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise MotionFormatError(path, f"the joint map must be a JSON object of SMPL joint -> source joint ({e})") from None
+        mapping = json.loads(Path(path).read_bytes().decode("utf-8"))
+    except OSError as e:
+        raise MotionFormatError(path, f"cannot read the joint map ({e.strerror})") from None
+    except (ValueError, RecursionError) as e:  # not UTF-8, not JSON, nested too deep
+        raise MotionFormatError(path, f"{wanted} ({str(e)[:100]})") from None
     if not isinstance(mapping, dict):
-        raise MotionFormatError(path, "the joint map must be a JSON object of SMPL joint -> source joint")
+        raise MotionFormatError(path, wanted)
     return mapping
 
 
@@ -57,13 +60,15 @@ def _read_program(path: str):
     from ..language import parse
 
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_bytes().decode("utf-8")
     except OSError as e:
         raise MeojaxError(f"{path}: cannot read the program ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise MeojaxError(f"{path}: not a text file (byte {e.start} is not UTF-8): an MEO program is UTF-8 text") from None
     try:
         return parse(text)
-    except DSLError as e:
-        raise MeojaxError(f"{path}, {e}") from None
+    except DSLError as e:  # every problem, each on its line, after the file's name
+        raise MeojaxError("\n".join(f"{path}, {problem.text}" for problem in e.errors)) from None
 
 
 def infill_option(name: str, weights: str | None):
@@ -117,8 +122,15 @@ def cmd_train(args) -> None:
     run(config_from_args(args))
 
 
+class _Parser(argparse.ArgumentParser):
+    """Argparse, whose usage errors are one line (with where to read more) and exit status 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} -h)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="meojax", description="Edit character animation with words.")
+    ap = _Parser(prog="meojax", description="Edit character animation with words.")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -246,7 +258,8 @@ def main(argv: list[str] | None = None) -> int:
     except MeojaxError as e:
         if args.debug:
             raise
-        print(f"meojax: error: {e}", file=sys.stderr)
+        for line in str(e).splitlines() or [type(e).__name__]:
+            print(f"meojax: error: {line}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("meojax: interrupted", file=sys.stderr)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meojax.errors import EditError
+from meojax.limits import MAX_FRAMES
 from meojax.kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from meojax.motion import facing_from_positions
 from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS, SMPL22
@@ -341,7 +342,14 @@ def resolve_positions(
     context = _Context(positions, fps, facing, moments)
     constraints = tuple(_resolve_constraint(node, context) for node in graph.constraints)
     _check_retimes(constraints)
-    return Plan(moments=moments, constraints=constraints, num_frames=len(positions), fps=float(fps))
+    plan = Plan(moments=moments, constraints=constraints, num_frames=len(positions), fps=float(fps))
+    if plan.result_num_frames > MAX_FRAMES:
+        longer = [c for c in constraints if c.length_change > 0]
+        raise EditError(
+            f"the edited motion would have {plan.result_num_frames} frames (made longer by line"
+            f"{'s' if len(longer) > 1 else ''} {', '.join(str(c.line) for c in longer)}); "
+            f"meojax edits motions of up to {MAX_FRAMES} frames: pause for fewer frames or slow down less")
+    return plan
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import math
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import MotionFormatError
+from ..limits import MAX_FPS, MAX_FRAMES, MIN_FPS
 
 _CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 
@@ -49,6 +49,11 @@ class BVHData:
         return self.names[j].endswith("/End Site")
 
 
+MAX_VALUE = 1e6
+"""The largest magnitude of a BVH number: an offset or position in any unit a rig uses (a
+kilometre in millimetres), an angle of thousands of turns."""
+
+
 def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
     """Parse a BVH file (or its `text`, with `path` naming it in errors)."""
     if text is None:
@@ -80,8 +85,8 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
             v = float(tok)
         except ValueError:
             raise MotionFormatError(path, f"expected a number in {what}, found {tok!r}") from None
-        if not math.isfinite(v):
-            raise MotionFormatError(path, f"{what} has a non-finite value {tok!r}")
+        if not abs(v) <= MAX_VALUE:
+            raise MotionFormatError(path, f"{what} has the value {tok!r}; a BVH holds numbers up to {MAX_VALUE:g}")
         return v
 
     while i < len(tokens):
@@ -167,11 +172,16 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
         raise MotionFormatError(path, "the MOTION section needs 'Frames: N' and 'Frame Time: T' lines") from None
     if declared <= 0:
         raise MotionFormatError(path, "the motion has zero frames")
-    if not (frame_time > 0 and math.isfinite(frame_time)):
-        raise MotionFormatError(path, f"Frame Time must be a positive number of seconds, found {meta['frame time']!r}")
+    if declared > MAX_FRAMES:
+        raise MotionFormatError(path, f"the file declares {declared} frames; meojax reads motions of up to {MAX_FRAMES} frames")
+    if not 1 / MAX_FPS <= frame_time <= 1 / MIN_FPS:
+        raise MotionFormatError(path, f"Frame Time must be {1 / MAX_FPS:g} to {1 / MIN_FPS:g} seconds "
+                                      f"({MIN_FPS:g} to {MAX_FPS:g} fps), found {meta['frame time'][:40]!r}")
+    if not num_channels:
+        raise MotionFormatError(path, "the hierarchy has no CHANNELS: the file moves nothing")
     body = "\n".join(lines[k:])
     try:
-        values = np.loadtxt(io.StringIO(body), dtype=np.float64, ndmin=2) if num_channels else np.zeros((declared, 0))
+        values = np.loadtxt(io.StringIO(body), dtype=np.float64, ndmin=2)
     except ValueError:
         rows = (line.split() for line in body.splitlines() if line.strip())
         for frame, row in enumerate(rows):
@@ -184,9 +194,9 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
     if values.shape[1] != num_channels:
         raise MotionFormatError(path, f"each frame must hold {num_channels} values (the channels of the hierarchy), found {values.shape[1]}")
     values = values[:declared]
-    if not np.isfinite(values).all():
-        bad = int(np.argwhere(~np.isfinite(values))[0, 0])
-        raise MotionFormatError(path, f"frame {bad} holds NaN or infinite values")
+    if not (np.abs(values) <= MAX_VALUE).all():  # also NaN
+        bad = int(np.argwhere(~(np.abs(values) <= MAX_VALUE))[0, 0])
+        raise MotionFormatError(path, f"frame {bad} holds NaN, infinite or huge values (more than {MAX_VALUE:g})")
     return BVHData(tuple(names), tuple(parents), np.asarray(offsets, np.float64), tuple(channels), frame_time, values)
 
 

@@ -36,6 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import MotionFormatError
+from ..limits import MAX_FRAMES
 from ..kinematics.reference import quat_to_matrix_np
 from ..motion import Motion
 from ..skeleton import FOOT_CONTACT_HEIGHT
@@ -246,16 +247,24 @@ def _axis_angle_matrix(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * K + (1 - c) * (K @ K)
 
 
+MAX_VALUE = 1e6
+"""The largest magnitude of a number in a clip (metres, radians, quaternion parts, seconds)."""
+
+
 def read_frames(path: Path) -> tuple[np.ndarray, float]:
     """The (T, 44) frame table of a DeepMimic clip and its frame rate; MotionFormatError if malformed."""
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_bytes().decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise MotionFormatError(path, f"not a text file (byte {e.start} is not UTF-8)") from None
     except OSError as e:
         raise MotionFormatError(path, f"cannot read the file ({e.strerror or e})") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
         raise MotionFormatError(path, f"not valid JSON (line {e.lineno}, column {e.colno}: {e.msg})") from None
+    except RecursionError:
+        raise MotionFormatError(path, "nested too deeply to be a DeepMimic clip") from None
     if not isinstance(data, dict) or "Frames" not in data:
         raise MotionFormatError(path, "not a DeepMimic clip: expected a JSON object with a 'Frames' list")
     frames = data["Frames"]
@@ -273,9 +282,11 @@ def read_frames(path: Path) -> tuple[np.ndarray, float]:
         if bad is not None:
             raise MotionFormatError(path, f"frame {i}, value {bad} is {f[bad]!r}, not a number")
     F = np.asarray(frames, np.float64)
-    if not np.isfinite(F).all():
-        i, k = np.argwhere(~np.isfinite(F))[0]
-        raise MotionFormatError(path, f"frame {i}, value {k} is {F[i, k]} (NaN or infinite)")
+    if not (np.abs(F) <= MAX_VALUE).all():  # also NaN
+        i, k = np.argwhere(~(np.abs(F) <= MAX_VALUE))[0]
+        raise MotionFormatError(path, f"frame {i}, value {k} is {F[i, k]:g}: a clip holds finite numbers up to {MAX_VALUE:g}")
+    if len(F) > MAX_FRAMES:
+        raise MotionFormatError(path, f"{len(F)} frames: meojax reads motions of up to {MAX_FRAMES} frames")
     col = 4
     for name, n in FRAME_LAYOUT:
         if n == 4:

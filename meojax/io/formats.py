@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 import io
+import math
+import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import MotionFormatError
+from ..errors import MotionFormatError, shown
+from ..limits import MAX_FILE_BYTES, MAX_FPS, MAX_FRAMES, MIN_FPS
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
 from ._atomic import atomic_write_bytes
 from .bvh import BVHData, bvh_world_transforms, read_bvh, write_bvh
 from .names import detect_map
-from .retarget import RetargetReport, SourceMotion, retarget
+from .retarget import RetargetReport, SkeletonError, SourceMotion, retarget
 
 NPZ_FORMAT = "meojax-motion"
 NPZ_VERSION = 1
@@ -31,21 +34,83 @@ def load(source: str | Path, *, mapping: Mapping[str, str] | None = None, scale:
 
 
 def load_with_report(source, *, mapping=None, scale=None) -> tuple[Motion, RetargetReport | None]:
-    """`load`, plus the retargeting report for formats that are retargeted (BVH, DeepMimic)."""
+    """`load`, plus the retargeting report for formats that are retargeted (BVH, DeepMimic).
+
+    Whatever the file holds, the result is a motion of at most `MAX_FRAMES` frames at a frame
+    rate in [MIN_FPS, MAX_FPS], finite, with unit quaternions; anything else is a
+    MotionFormatError that names the file."""
     text = str(source)
     if text.startswith("deepmimic:"):
         from .deepmimic import load_deepmimic
 
-        return load_deepmimic(text.split(":", 1)[1])
+        name = text.split(":", 1)[1]
+        motion, report = _reading(name, lambda: load_deepmimic(name))
+        return checked_motion(text, motion), report
     path = Path(text)
     suffix = path.suffix.lower()
     if suffix not in (".bvh", ".npz"):
-        raise MotionFormatError(path, f"unknown format {suffix or '(no extension)'}: use .bvh, .npz or deepmimic:NAME")
-    if not path.exists():
-        raise MotionFormatError(path, "no such file")
+        raise MotionFormatError(shown(path, 200), f"unknown format {shown(suffix) or '(no extension)'}: use .bvh, .npz or deepmimic:NAME")
+    check_file(path)
     if suffix == ".bvh":
-        return load_bvh(path, mapping=mapping, scale=scale)
-    return _load_npz(path), None
+        motion, report = _reading(path, lambda: load_bvh(path, mapping=mapping, scale=scale))
+    else:
+        motion, report = _reading(path, lambda: _load_npz(path)), None
+    return checked_motion(path, motion), report
+
+
+def check_file(path: Path) -> None:
+    """MotionFormatError unless `path` names a readable file of at most `MAX_FILE_BYTES`."""
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        raise MotionFormatError(shown(path, 200), "no such file") from None
+    except OSError as e:  # a name too long, a folder that is a file, no permission
+        raise MotionFormatError(shown(path, 200), f"cannot read it ({e.strerror})") from None
+    if not path.is_file():
+        raise MotionFormatError(path, "not a file")
+    if size > MAX_FILE_BYTES:
+        raise MotionFormatError(path, f"{size:,} bytes: motion files of more than {MAX_FILE_BYTES:,} bytes are not read")
+
+
+def _reading(path, read):
+    """`read()`, with what a damaged file can raise in the libraries beneath named as the file's
+    problem (the readers raise MotionFormatError themselves for everything they check)."""
+    try:
+        return read()
+    except MotionFormatError:
+        raise
+    except UnicodeDecodeError as e:
+        raise MotionFormatError(path, f"not a text file (byte {e.start} is not UTF-8)") from None
+    except RecursionError:
+        raise MotionFormatError(path, "nested too deeply to be a motion file") from None
+    except SkeletonError as e:
+        raise MotionFormatError(path, f"cannot retarget its skeleton: {e}") from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError, TypeError, OverflowError,
+            np.linalg.LinAlgError) as e:
+        raise MotionFormatError(path, f"damaged or not a motion file ({type(e).__name__}: {shown(e, 120)})") from None
+
+
+MAX_ROOT_DISTANCE = 1e4
+"""Metres from the origin a loaded root may be (10 km: further is a unit error, not a take)."""
+
+
+def checked_motion(path, motion: Motion) -> Motion:
+    """`motion` if meojax can work with it; else a MotionFormatError that names the file."""
+    root, q = np.asarray(motion.root, np.float64), np.asarray(motion.rotations, np.float64)
+    fps = motion.fps
+    if not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
+        raise MotionFormatError(path, f"a frame rate of {fps:g} fps: meojax reads motions of {MIN_FPS:g} to {MAX_FPS:g} fps")
+    if not 1 <= motion.num_frames <= MAX_FRAMES:
+        raise MotionFormatError(path, f"{motion.num_frames} frames: meojax reads motions of 1 to {MAX_FRAMES} frames")
+    if not (np.isfinite(root).all() and np.isfinite(q).all()):
+        raise MotionFormatError(path, "the motion holds NaN or infinite values")
+    if np.abs(root).max() > MAX_ROOT_DISTANCE:
+        raise MotionFormatError(path, f"the root goes {np.abs(root).max():.3g} m from the origin (more than "
+                                      f"{MAX_ROOT_DISTANCE:g} m): the units are wrong")
+    norms = np.linalg.norm(np.asarray(motion.rotations, np.float32), axis=-1)
+    if not np.allclose(norms, 1.0, atol=1e-3):
+        raise MotionFormatError(path, "the rotations are not unit quaternions")
+    return motion
 
 
 def bvh_source(bvh: BVHData) -> SourceMotion:
@@ -68,16 +133,65 @@ def load_bvh(path, *, mapping=None, scale=None, text: str | None = None) -> tupl
 
 
 def _load_npz(path: Path) -> Motion:
-    try:
-        data = np.load(path, allow_pickle=False)
-        keys = set(data.files)
-    except Exception as e:  # a zip that is not one, a truncated file
-        raise MotionFormatError(path, f"not a readable .npz file ({e})") from None
-    if "format" in keys:
+    data = _npz_arrays(path)
+    if "format" in data:
         return _load_meojax_npz(path, data)
-    if {"poses", "trans"} <= keys:
+    if {"poses", "trans"} <= data.keys():
         return _load_amass(path, data)
-    raise MotionFormatError(path, f"an .npz must be a meojax motion (keys format, root, rotations, fps) or AMASS (keys poses, trans, mocap_framerate); found {', '.join(sorted(keys)) or 'no arrays'}")
+    raise MotionFormatError(path, f"an .npz must be a meojax motion (keys format, root, rotations, fps) or AMASS (keys poses, trans, mocap_framerate); found {shown(', '.join(sorted(data)), 120) or 'no arrays'}")
+
+
+def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an .npz, each read only after its header is checked against the bytes the
+    archive holds for it (so a header cannot ask for more memory than the file gives), and only
+    if numeric (or, for `format`, text); never a pickle."""
+    arrays = {}
+    try:
+        archive = zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, OSError, ValueError) as e:
+        raise MotionFormatError(path, f"not a readable .npz file ({shown(e, 120)})") from None
+    with archive:
+        members = [m for m in archive.infolist() if m.filename.endswith(".npy")]
+        if sum(m.file_size for m in members) > MAX_FILE_BYTES:
+            raise MotionFormatError(path, f"its arrays unpack to more than {MAX_FILE_BYTES:,} bytes")
+        for member in members:
+            name = member.filename[:-4]
+            with archive.open(member) as f:
+                version = np.lib.format.read_magic(f)
+                if version not in _NPY_HEADERS:
+                    raise MotionFormatError(path, f"'{shown(name)}' is in .npy format {version}; meojax reads 1.0 and 2.0")
+                shape, fortran, dtype = _NPY_HEADERS[version](f)
+                if dtype.hasobject:
+                    raise MotionFormatError(path, f"'{shown(name)}' is an array of Python objects, which meojax never unpickles")
+                if dtype.kind not in "biufU":
+                    raise MotionFormatError(path, f"'{shown(name)}' holds {dtype} values, neither real numbers nor text")
+                expected = math.prod(shape) * dtype.itemsize
+                if expected != member.file_size - f.tell():
+                    raise MotionFormatError(path, f"'{shown(name)}' claims {shape} values that the file does not hold: it is damaged")
+                a = np.frombuffer(f.read(), dtype=dtype)  # exactly the bytes the header was checked against
+                arrays[name] = a.reshape(shape[::-1]).transpose() if fortran else a.reshape(shape)
+    return arrays
+
+
+_NPY_HEADERS = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
+
+
+def _number(path, data, name: str, default: float | None = None) -> float:
+    if name not in data:
+        if default is None:
+            raise MotionFormatError(path, f"missing '{name}'")
+        return default
+    a = data[name]
+    if a.size != 1 or a.dtype.kind not in "biuf":
+        raise MotionFormatError(path, f"'{name}' must be one number, found {a.dtype} of shape {a.shape}")
+    return float(a.reshape(()))
+
+
+def _float_array(path, data, name: str) -> np.ndarray:
+    a = data[name]
+    if a.dtype.kind not in "iuf":
+        raise MotionFormatError(path, f"'{name}' holds {a.dtype} values, not numbers")
+    return _finite(path, name, a.astype(np.float64))
 
 
 def _finite(path, name, a: np.ndarray) -> np.ndarray:
@@ -86,21 +200,35 @@ def _finite(path, name, a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _fps(path, fps: float) -> float:
+    if not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
+        raise MotionFormatError(path, f"fps is {fps:g}: a frame rate must be {MIN_FPS:g} to {MAX_FPS:g} frames per second")
+    return fps
+
+
+def _unit_quaternions(path, name: str, q: np.ndarray) -> np.ndarray:
+    norms = np.linalg.norm(q, axis=-1)
+    if (norms < 1e-6).any():
+        frame, joint = np.argwhere(norms < 1e-6)[0][:2]
+        raise MotionFormatError(path, f"'{name}' holds a zero quaternion (frame {frame}, joint {joint}), which is no rotation")
+    return q
+
+
 def _load_meojax_npz(path, data) -> Motion:
-    if str(data["format"]) != NPZ_FORMAT:
-        raise MotionFormatError(path, f"format is {str(data['format'])!r}, expected {NPZ_FORMAT!r}")
-    version = int(data["version"]) if "version" in data.files else 0
+    if data["format"].dtype.kind != "U" or str(data["format"]) != NPZ_FORMAT:
+        raise MotionFormatError(path, f"format is {shown(data['format'])!r}, expected {NPZ_FORMAT!r}")
+    version = int(_number(path, data, "version", 0))
     if version > NPZ_VERSION:
         raise MotionFormatError(path, f"written by a newer meojax (format version {version}); upgrade meojax to read it")
-    missing = [k for k in ("root", "rotations", "fps") if k not in data.files]
+    missing = [k for k in ("root", "rotations", "fps") if k not in data]
     if missing:
         raise MotionFormatError(path, f"missing arrays: {', '.join(missing)}")
-    root, q = _finite(path, "root", data["root"]), _finite(path, "rotations", data["rotations"])
+    root, q = _float_array(path, data, "root"), _float_array(path, data, "rotations")
     if root.ndim != 2 or root.shape[1] != 3 or q.shape != (root.shape[0], len(JOINTS), 4):
         raise MotionFormatError(path, f"expected root (T, 3) and rotations (T, 22, 4), found {root.shape} and {q.shape}")
     if root.shape[0] == 0:
         raise MotionFormatError(path, "the motion has zero frames")
-    return motion_from_arrays(root, q, float(data["fps"]))
+    return motion_from_arrays(root, _unit_quaternions(path, "rotations", q), _fps(path, _number(path, data, "fps")))
 
 
 # AMASS is Z up; meojax is Y up: (x, y, z) -> (x, z, -y)
@@ -116,13 +244,14 @@ def _load_amass(path, data) -> Motion:
     from ..kinematics import forward_kinematics
     from ..rotations import axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 
-    poses = _finite(path, "poses", np.asarray(data["poses"], np.float64))
-    trans = _finite(path, "trans", np.asarray(data["trans"], np.float64))
+    poses, trans = _float_array(path, data, "poses"), _float_array(path, data, "trans")
     if poses.ndim != 2 or poses.shape[1] < 66 or trans.shape != (poses.shape[0], 3):
         raise MotionFormatError(path, f"AMASS needs poses (T, >=66) and trans (T, 3), found {poses.shape} and {trans.shape}")
     if poses.shape[0] == 0:
         raise MotionFormatError(path, "the motion has zero frames")
-    fps = float(data["mocap_framerate"]) if "mocap_framerate" in data.files else 120.0
+    fps = _fps(path, _number(path, data, "mocap_framerate", 120.0))
+    if poses.shape[0] > MAX_FRAMES:
+        raise MotionFormatError(path, f"{poses.shape[0]} frames: meojax reads motions of up to {MAX_FRAMES} frames")
     q = np.array(axis_angle_to_quat(jnp.asarray(poses[:, :66].reshape(-1, 22, 3))))
     R0 = _Z_UP_TO_Y_UP @ np.asarray(quat_to_matrix(jnp.asarray(q[:, 0])))
     q[:, 0] = np.asarray(matrix_to_quat(jnp.asarray(R0)))

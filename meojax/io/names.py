@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
-from ..errors import MotionFormatError
+from ..errors import MotionFormatError, shown
 from ..skeleton import JOINTS
 
 Candidates = Sequence[str] | None
@@ -93,10 +93,14 @@ def detect_map(path, names: Sequence[str], mapping: Mapping[str, str] | None = N
     """The SMPL map for a file's joint names: the user's `mapping` (SMPL name -> source name) if
     given, else the known rig that covers most joints. Raises if a required joint stays unmapped."""
     if mapping is not None:
-        unknown = [j for j in mapping if j not in JOINTS]
+        wrong = [j for j, v in mapping.items() if not (v is None or isinstance(v, str))]
+        if wrong:
+            raise MotionFormatError(path, f"the mapping gives {shown(wrong[0])} {shown(repr(mapping[wrong[0]]))}: "
+                                    "each SMPL joint maps to a joint name of the file (a string), or null")
+        unknown = [shown(j) for j in mapping if j not in JOINTS]
         if unknown:
             raise MotionFormatError(path, f"the mapping names {', '.join(unknown)}, which are not SMPL joints (see mj.JOINTS)")
-        absent = [v for v in mapping.values() if v is not None and v not in names]
+        absent = [shown(v) for v in mapping.values() if v is not None and v not in names]
         if absent:
             raise MotionFormatError(path, f"the mapping names {', '.join(absent)}, which the file does not have")
         rig, resolved = "user", {j: mapping.get(j) for j in JOINTS}

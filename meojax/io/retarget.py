@@ -22,6 +22,10 @@ from ..motion import Motion, motion_from_arrays
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
 
 
+class SkeletonError(ValueError):
+    """A source skeleton that cannot be retargeted; the loader names the file."""
+
+
 @dataclasses.dataclass(frozen=True)
 class SourceMotion:
     """A motion on a source skeleton, already through the source's own forward kinematics."""
@@ -165,7 +169,10 @@ def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: f
         def leg(side):
             h, k, a = (rest[mapped[JOINTS.index(f"{side}_{b}")]] for b in ("hip", "knee", "ankle"))
             return np.linalg.norm(k - h) + np.linalg.norm(a - k)
-        scale = sk.leg_length / (0.5 * (leg("left") + leg("right")))
+        legs = 0.5 * (leg("left") + leg("right"))
+        if not legs > 1e-9 * max(np.abs(rest).max(), 1.0):
+            raise SkeletonError("its legs have no length in the rest pose (the hip, knee and ankle OFFSETs are zero)")
+        scale = sk.leg_length / legs
 
     # Calibration: G[j] takes the source joint's rest frame to the canonical T-pose frame.
     G: list[np.ndarray | None] = [None] * sk.num_joints
@@ -183,10 +190,10 @@ def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: f
             # canonical bone's continuation; without one, inherit the nearest mapped ancestor's calibration
             cont = next((rest[c] - rest[s] for c in src_children[s] if np.linalg.norm(rest[c] - rest[s]) > 1e-9), None)
             p = sk.parents[j]
-            while G[p] is None:
+            while p >= 0 and G[p] is None:
                 p = sk.parents[p]
             if cont is None:
-                G[j] = G[p]
+                G[j] = G[p] if p >= 0 else np.eye(3)
             else:
                 r = np.array([0.0, 1.0, 0.0]) if JOINTS[j] == "head" else _unit(rest_can[j] - rest_can[sk.parents[j]])
                 G[j] = _swing(_unit(cont), r)

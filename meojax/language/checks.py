@@ -2,9 +2,9 @@
 runs"), made on the syntax tree.
 
 Each failure is a DSLError at the offending node, with a one-line message that a language model can
-repair its program from, and a suggestion where one exists. Only the first failure is reported:
-first the program's frame (load, save, at least one edit), then each statement in source order,
-each from left to right.
+repair its program from, and a suggestion where one exists. Every statement is checked (the first
+problem of each, from left to right), and so is the program's frame (load, save, at least one
+edit); the error raised carries them all in source order (`DSLError.errors`).
 """
 
 from __future__ import annotations
@@ -13,15 +13,16 @@ import difflib
 import re
 from collections.abc import Sequence
 
-from meojax.errors import DSLError
+from meojax.errors import DSLError, shown
+from meojax.limits import MAX_FRAMES
 
 from .ast import (
-    After, At, Before, Between, Edit, ExactAmount, Extremum, Fix, FromTo, Joint, Let, Load, Moment,
+    After, At, Before, Between, Edit, ExactAmount, Extremum, Fix, FrameAt, FromTo, Joint, Let, Load, Moment,
     NamedMoment, Node, Pause, Place, Program, Rotate, Save, Shifted, Speed, Starting, Timing,
     Translate,
 )
 from .vocabulary import (
-    AMOUNT_UNITS, BODY_DISTANCE_QUERIES, CONTACT_RELATIONS, EDIT_STATEMENTS, EFFECTORS, JOINT_WORDS,
+    AMOUNT_LIMITS, AMOUNT_UNITS, BODY_DISTANCE_QUERIES, CONTACT_RELATIONS, EDIT_STATEMENTS, EFFECTORS, JOINT_WORDS,
     QUERIES, RANGE_TIMINGS, RESERVED, ROTATABLE, ROTATE_DIRECTIONS,
     STATEMENT_TIMINGS, TRANSLATE_DIRECTIONS,
 )
@@ -36,15 +37,23 @@ _UNIT_EXAMPLES = {"cm": "by 12cm", "deg": "by 30deg", "x": "by 1.5x"}
 
 
 def check(program: Program, *, session_names: Sequence[str] | None = None) -> None:
-    """Raise DSLError at the first problem of `program`; `session_names` as for `parse`."""
-    _check_frame(program, None if session_names is None else tuple(session_names))
+    """Raise DSLError carrying every problem of `program`; `session_names` as for `parse`."""
+    errors = list(_frame_errors(program, None if session_names is None else tuple(session_names)))
     lets: dict[str, Let] = {}
     for statement in program.statements:
+        if len(errors) >= DSLError.MAX_REPORTED:
+            break
+        try:
+            if isinstance(statement, Let):
+                _check_let(statement, lets, program)
+            elif not isinstance(statement, (Load, Save)):
+                _check_edit(statement, lets, program)
+        except DSLError as error:
+            errors.append(error)
         if isinstance(statement, Let):
-            _check_let(statement, lets, program)
-            lets[statement.name] = statement
-        elif not isinstance(statement, (Load, Save)):
-            _check_edit(statement, lets, program)
+            lets.setdefault(statement.name, statement)  # defined, even if wrongly: no echo later
+    if errors:
+        raise DSLError.of(errors)
 
 
 def join_or(words: Sequence[str]) -> str:
@@ -58,7 +67,11 @@ def did_you_mean(word: str, candidates: Sequence[str]) -> str | None:
     Only those about as near as the nearest are named: `rigth_ankle` gets right_ankle alone, while
     `elbow` gets left_elbow and right_elbow.
     """
-    ratios = {c: difflib.SequenceMatcher(None, word.lower(), c).ratio() for c in candidates}
+    ratios = {}
+    for c in candidates:
+        matcher = difflib.SequenceMatcher(None, word.lower(), c)
+        if matcher.real_quick_ratio() >= 0.6:  # an upper bound from the lengths alone: cheap
+            ratios[c] = matcher.ratio()
     best = max(ratios.values(), default=0.0)
     ranked = sorted(ratios, key=ratios.__getitem__, reverse=True)
     near = [c for c in ranked if ratios[c] >= max(0.6, best - 0.1)][:3]
@@ -76,46 +89,46 @@ def _listing(words: Sequence[str]) -> str:
 # Load and save -------------------------------------------------------------------------------
 
 
-def _check_frame(program: Program, session_names: tuple[str, ...] | None) -> None:
+def _frame_errors(program: Program, session_names: tuple[str, ...] | None):
+    """The problems of the program's frame: one load first, one save last, at least one edit."""
     statements = program.statements
     available = (INPUT_MOTION,) if session_names is None else session_names
     latest = available[-1] if available else INPUT_MOTION
     next_free = _next_free(available)
     if not statements:
-        raise _error(program, "empty program",
-                     f"write load {latest}, one or more edits, then save {next_free}")
+        yield _error(program, "empty program", f"write load {latest}, one or more edits, then save {next_free}")
+        return
     loads = [s for s in statements if isinstance(s, Load)]
     saves = [s for s in statements if isinstance(s, Save)]
     first, last = statements[0], statements[-1]
 
     if not loads:
-        raise _error(first, "the program must start with load",
-                     f"add `load {latest}` as the first line")
-    if len(loads) > 1:
-        raise _error(loads[1], f"load repeated: the first load is on line {loads[0].line}",
+        yield _error(first, "the program must start with load", f"add `load {latest}` as the first line")
+    elif len(loads) > 1:
+        yield _error(loads[1], f"load repeated: the first load is on line {loads[0].line}",
                      "a program edits one motion: keep one load, as the first line")
-    if loads[0] is not first:
-        raise _error(loads[0], "load must be the first statement", f"move it above line {first.line}")
+    elif loads[0] is not first:
+        yield _error(loads[0], "load must be the first statement", f"move it above line {first.line}")
     if not saves:
-        raise _error(last, "the program must end with save", f"add `save {next_free}` as the last line")
-    if len(saves) > 1:
-        raise _error(saves[1], f"save repeated: the first save is on line {saves[0].line}",
+        yield _error(last, "the program must end with save", f"add `save {next_free}` as the last line")
+    elif len(saves) > 1:
+        yield _error(saves[1], f"save repeated: the first save is on line {saves[0].line}",
                      "a program saves one motion: keep one save, as the last line")
-    if saves[0] is not last:
-        raise _error(saves[0], "save must be the last statement", f"move it below line {last.line}")
+    elif saves[0] is not last:
+        yield _error(saves[0], "save must be the last statement", f"move it below line {last.line}")
 
-    load, save = loads[0], saves[0]
-    if load.name not in available:
+    if loads and (load := loads[0]).name not in available:
+        name = shown(load.name)
         if session_names is None:
-            raise _error(load, f"there is no {load.name} outside a session: the input motion is "
+            yield _error(load, f"there is no {name} outside a session: the input motion is "
                          f"{INPUT_MOTION}", f"write `load {INPUT_MOTION}`")
-        have = f"the session has {_listing(available)}" if available else "the session is empty"
-        raise _error(load, f"there is no motion named {load.name} in this session", have)
-    if save.name != next_free:
-        raise _error(save, f"save must name the next free motion, {next_free}",
-                     f"write `save {next_free}`")
-    if not program.edits:
-        raise _error(save, "the program makes no edit",
+        else:
+            have = f"the session has {_listing(available)}" if available else "the session is empty"
+            yield _error(load, f"there is no motion named {name} in this session", have)
+    if saves and saves[0].name != next_free:
+        yield _error(saves[0], f"save must name the next free motion, {next_free}", f"write `save {next_free}`")
+    if loads and saves and not program.edits:
+        yield _error(saves[-1], "the program makes no edit",
                      f"add at least one of {_listing(EDIT_STATEMENTS)} between load and save")
 
 
@@ -132,13 +145,13 @@ def _check_let(let: Let, lets: dict[str, Let], program: Program) -> None:
         raise _error(let, f"'{let.name}' is a word of the language and cannot name a moment",
                      f"choose another name, such as {let.name}_moment")
     if let.name in lets:
-        raise _error(let, f"'{let.name}' is already defined on line {lets[let.name].line}",
+        raise _error(let, f"'{shown(let.name)}' is already defined on line {lets[let.name].line}",
                      "choose another name, or remove one of the two")
     if not isinstance(let.moment, Moment):
         timing = let.moment
         if isinstance(timing, (At, Starting)):
             raise _error(timing, f"let names a moment, not a timing: '{timing.keyword}' does not "
-                         "belong here", f"write `let {let.name} = {timing.moment.to_text()}`")
+                         "belong here", f"write `let {shown(let.name)} = {timing.moment.to_text()}`")
         raise _error(timing, "a range where let needs a moment",
                      "name each end with its own let, then write `from A to B` in the edit")
     _check_moments(let, lets, program)
@@ -147,6 +160,12 @@ def _check_let(let: Let, lets: dict[str, Let], program: Program) -> None:
 def _check_moments(statement: Let | Edit, lets: dict[str, Let], program: Program) -> None:
     """Every name the statement uses is bound by an earlier let; every search fits its joint."""
     for moment in _moments_in(statement):
+        if isinstance(moment, FrameAt) and moment.frame >= MAX_FRAMES:
+            raise _error(moment, f"frame {moment.frame} is past the longest motion meojax edits "
+                         f"({MAX_FRAMES} frames)", f"frame numbers go from 0 to {MAX_FRAMES - 1}")
+        if isinstance(moment, Shifted) and abs(moment.offset) >= MAX_FRAMES:
+            raise _error(moment, f"a shift of {abs(moment.offset)} frames is longer than the longest "
+                         f"motion meojax edits ({MAX_FRAMES} frames)", f"shift by at most {MAX_FRAMES - 1} frames")
         if isinstance(moment, NamedMoment) and moment.name not in lets:
             raise _undefined(moment, statement, program)
         if (isinstance(moment, Extremum) and moment.joint.name == "pelvis"
@@ -186,19 +205,19 @@ def _timing_moments(timing: Timing | None) -> list[Moment]:
 
 
 def _undefined(moment: NamedMoment, statement: Let | Edit, program: Program) -> DSLError:
-    name = moment.name
+    name = shown(moment.name)
     all_lets = [s for s in program.statements if isinstance(s, Let)]
-    binding = next((let for let in all_lets if let.name == name), None)
+    binding = next((let for let in all_lets if let.name == moment.name), None)
     if binding is statement:
         return _error(moment, f"'{name}' is defined in terms of itself",
                       "define it from start, middle, end, a frame, a search or an earlier name")
     if binding is not None:
         return _error(moment, f"'{name}' is used before its let on line {binding.line}",
                       f"move that let above line {statement.line}")
-    if name in JOINT_WORDS:
+    if moment.name in JOINT_WORDS:
         return _error(moment, f"'{name}' is a joint, not a moment",
                       f"search it: when {name} {' / '.join(QUERIES)}")
-    suggestion = did_you_mean(name, [*(let.name for let in all_lets), "start", "middle", "end"])
+    suggestion = did_you_mean(moment.name, [*(let.name for let in all_lets), "start", "middle", "end"])
     return _error(moment, f"'{name}' is not defined",
                   suggestion or f"name it first, e.g. `let {name} = when right_wrist highest`")
 
@@ -233,6 +252,9 @@ def _check_edit(edit: Edit, lets: dict[str, Let], program: Program) -> None:
     _check_moments(edit, lets, program)
     if isinstance(edit, Pause) and edit.frames < 1:
         raise _error(edit, "pause for 0 frames changes nothing", "pause for 1 frame or more")
+    if isinstance(edit, Pause) and edit.frames > MAX_FRAMES:
+        raise _error(edit, f"a pause of {edit.frames} frames is longer than the longest motion meojax "
+                     f"edits ({MAX_FRAMES} frames)", f"pause for at most {MAX_FRAMES} frames")
 
 
 def _check_rotation(rotate: Rotate) -> None:
@@ -263,9 +285,13 @@ def _check_exact_amount(edit: Rotate | Translate | Place | Speed, amount: ExactA
     if amount.unit != unit:
         raise _error(amount, f"'{amount.unit}' does not fit {edit.keyword}",
                      f"{edit.keyword} amounts are in {unit}, e.g. {_UNIT_EXAMPLES[unit]}")
+    low, high = AMOUNT_LIMITS[unit]
     if amount.value <= 0:
         raise _error(amount, "an exact amount must be more than 0",
                      "to go the other way, use the opposite direction or tempo")
+    if not amount.value <= high:  # also NaN and infinity
+        raise _error(amount, f"{edit.keyword} amounts go up to {high:g}{unit}",
+                     f"write an amount more than {low:g}{unit} and at most {high:g}{unit}")
     if isinstance(edit, Speed) and amount.value <= 1:
         if amount.value == 1:
             suggestion = "by 1x changes nothing: give a factor above 1"

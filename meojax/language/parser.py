@@ -5,14 +5,16 @@ from __future__ import annotations
 
 import functools
 import re
+import unicodedata
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import UnexpectedInput, UnexpectedToken
+from lark.exceptions import UnexpectedInput, UnexpectedToken, VisitError
 from lark.tree import Meta
 
-from meojax.errors import DSLError
+from meojax.errors import DSLError, shown
+from meojax.limits import MAX_PROGRAM_CHARACTERS
 
 from . import ast
 from .checks import check, did_you_mean, join_or
@@ -51,7 +53,8 @@ def parse(text: str, *, session_names: Sequence[str] | None = None) -> ast.Progr
     `save` the next free `motion_N`. None: outside a session, where the only motion is the input,
     `motion_0`.
 
-    Raises DSLError (line, column, message, suggestion) at the first problem found.
+    Raises DSLError (line, column, message, suggestion) at the first problem in the source,
+    carrying every problem found (`DSLError.errors`).
     """
     program = parse_syntax(text)
     check(program, session_names=session_names)
@@ -60,11 +63,34 @@ def parse(text: str, *, session_names: Sequence[str] | None = None) -> ast.Progr
 
 def parse_syntax(text: str) -> ast.Program:
     """The syntax tree of `text`, without the checks of `parse` (for tools that inspect programs)."""
+    if len(text) > MAX_PROGRAM_CHARACTERS:
+        raise DSLError(f"the program is {len(text):,} characters long; MEO programs are at most "
+                       f"{MAX_PROGRAM_CHARACTERS:,}", 1, 1, "a program is a few lines: load, edits, save")
     try:
         tree = grammar().parse(text)
     except UnexpectedInput as error:
-        raise _syntax_error(error, text) from None
-    return _ToAst().transform(tree)
+        raise _syntax_errors(error, text) from None
+    try:
+        return _ToAst().transform(tree)
+    except VisitError as error:  # a number no statement could use
+        if isinstance(error.orig_exc, DSLError):
+            raise error.orig_exc from None
+        raise
+
+
+def _syntax_errors(error: UnexpectedInput, text: str) -> DSLError:
+    """The parse error of every line that has one (a statement is one line, so each line parses
+    alone), up to `DSLError.MAX_REPORTED`; `error` is the first, from parsing the whole text."""
+    errors = [_syntax_error(error, text)]
+    for number, line in enumerate(text.split("\n")[error.line:], error.line + 1):
+        if len(errors) >= DSLError.MAX_REPORTED:
+            break
+        try:
+            grammar().parse(line)
+        except UnexpectedInput as later:
+            one = _syntax_error(later, line)
+            errors.append(DSLError(one.message, number, one.column, one.suggestion))
+    return DSLError.of(errors)
 
 
 # Tree -> dataclasses -------------------------------------------------------------------------
@@ -115,7 +141,7 @@ class _ToAst(Transformer):
 
     def pause(self, meta, children):
         timing, frames = children
-        return ast.Pause(timing, int(frames), **_at(meta))
+        return ast.Pause(timing, _whole(frames), **_at(meta))
 
     def mirror(self, meta, children):
         limb, timing = children
@@ -138,7 +164,7 @@ class _ToAst(Transformer):
 
     def exact_amount(self, meta, children):
         value, unit = children
-        return ast.ExactAmount(float(value), str(unit), **_at(meta))
+        return ast.ExactAmount(float(_number(value)), str(unit), **_at(meta))
 
     def at(self, meta, children):
         return ast.At(children[0], **_at(meta))
@@ -159,7 +185,7 @@ class _ToAst(Transformer):
 
     def shifted(self, meta, children):
         moment, sign, frames = children
-        return ast.Shifted(moment, int(frames) if sign == "+" else -int(frames), **_at(meta))
+        return ast.Shifted(moment, _whole(frames) if sign == "+" else -_whole(frames), **_at(meta))
 
     def start_moment(self, meta, children):
         return ast.Start(**_at(meta))
@@ -172,7 +198,7 @@ class _ToAst(Transformer):
 
     def frame_at(self, meta, children):
         (frame,) = children
-        return ast.FrameAt(int(frame), **_at(meta))
+        return ast.FrameAt(_whole(frame), **_at(meta))
 
     def named_moment(self, meta, children):
         (name,) = children
@@ -187,6 +213,23 @@ class _ToAst(Transformer):
     def between(self, meta, children):
         start, end = children
         return ast.Between(start, end, **_at(meta))
+
+
+_MAX_DIGITS = 15
+"""Digits a number may have before its decimal point (every range of the language fits in far
+fewer)."""
+
+
+def _number(token: Token) -> str:
+    digits = len(token.split(".")[0])
+    if digits > _MAX_DIGITS:
+        raise DSLError(f"a number of {digits} digits", token.line, token.column,
+                       f"numbers have at most {_MAX_DIGITS} digits before the decimal point")
+    return str(token)
+
+
+def _whole(token: Token) -> int:
+    return int(_number(token))
 
 
 # Parse failures -> DSLError ------------------------------------------------------------------
@@ -223,7 +266,7 @@ _PHRASES: tuple[tuple[frozenset[str], str], ...] = (
      "a moment (start, middle, end, frame N, when J ..., or a name from let)"),
     (frozenset({"_BEFORE", "_AFTER", "_BETWEEN"}), "a restriction (before M, after M, between M1 and M2)"),
 )
-_WORD_OR_CHARACTER = re.compile(r"\w+|\S")
+_WORD_OR_CHARACTER = re.compile(r"\w+|.", re.DOTALL)
 
 
 def _syntax_error(error: UnexpectedInput, text: str) -> DSLError:
@@ -240,12 +283,16 @@ def _syntax_error(error: UnexpectedInput, text: str) -> DSLError:
             f"incomplete statement: expected {_describe(expected)}", line, _end_of_code(text, line)
         )
     found = _WORD_OR_CHARACTER.match(text, position).group()
+    if not found.isprintable() or (found.isspace() and found != " "):
+        name = unicodedata.name(found, "a control character").lower()
+        return DSLError(f"unexpected character U+{ord(found):04X} ({name})", line, column,
+                        "separate words with plain spaces and statements with line breaks")
     candidates = [word for terminal in sorted(expected) for word in _words(terminal)]
     if kind == "SIGN" and "_BEFORE" in expected:  # `when J highest + 5`
         return DSLError(f"expected {_describe(expected)}, found '{found}'", line, column,
                         "to shift a search, name it first: let m = when ..., then m + 5")
     if kind is not None and kind != "NAME":  # a word or sign of the language, out of place
-        message = f"expected {_describe(expected)}, found {_found(kind, found)}"
+        message = f"expected {_describe(expected)}, found {_found(kind, shown(found))}"
         return DSLError(message, line, column, did_you_mean(found, candidates))
     if not re.fullmatch(r"\w+", found):
         return DSLError(f"unexpected '{found}'", line, column, f"expected {_describe(expected)}")
@@ -253,10 +300,10 @@ def _syntax_error(error: UnexpectedInput, text: str) -> DSLError:
     categories = [t for t in expected if t in _CATEGORIES]
     noun = _CATEGORIES[categories[0]][0] if len(categories) == 1 and len(expected) <= 2 else "word"
     if found != found.lower():
-        suggestion = f"the language is lower case: write {found.lower()}"
+        suggestion = f"the language is lower case: write {shown(found.lower())}"
     else:
         suggestion = did_you_mean(found, candidates) or f"expected {_describe(expected)}"
-    return DSLError(f"unknown {noun} '{found}'", line, column, suggestion)
+    return DSLError(f"unknown {noun} '{shown(found)}'", line, column, suggestion)
 
 
 def _words(terminal: str) -> tuple[str, ...]:

@@ -97,6 +97,11 @@ UNITS: tuple[str, ...] = ("cm", "deg", "x")
 AMOUNT_UNITS: dict[str, str] = {"rotate": "deg", "translate": "cm", "place": "cm", "speed": "x"}
 """Statement -> the one unit its exact amounts are written in."""
 
+AMOUNT_LIMITS: dict[str, tuple[float, float]] = {"cm": (0.0, 500.0), "deg": (0.0, 360.0), "x": (1.0, 20.0)}
+"""Unit -> (low, high): an exact amount must be more than low and at most high. 5 m is more than any
+joint can move; 360 degrees is a whole turn; a segment 20 times faster or slower is the most a
+retime can ask before the segment shrinks to a frame or outgrows the motion."""
+
 # Statements and timings ----------------------------------------------------------------------
 
 EDIT_STATEMENTS: tuple[str, ...] = (
