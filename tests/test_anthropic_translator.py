@@ -464,3 +464,17 @@ def test_the_stub_stops_by_itself():
             AnthropicTranslator(api_key=KEY, base_url=address, max_retries=0, timeout=1).translate(
                 request(), feedback_for(("motion_0",)))
     assert stub.requests == []
+
+
+def test_a_valid_reply_that_quotes_the_key_is_kept_without_it():
+    quoting = GOOD_REPLY.replace("```meo\n", f"```meo\n# the key was {KEY}\n", 1)
+    assert KEY in quoting
+    with StubAnthropic([text(quoting)]) as stub:
+        program = translator(stub).translate(request(), feedback_for(("motion_0",)))
+    assert KEY not in program and "[API key]" in program
+    parse(program)
+
+
+def test_a_password_in_the_address_stays_out_of_the_repr():
+    chosen = AnthropicTranslator(api_key=KEY, base_url="https://user:hunter2@proxy.example/v1")
+    assert "hunter2" not in repr(chosen) and "proxy.example/v1" in repr(chosen)

@@ -9,7 +9,7 @@ import os
 import sys
 from pathlib import Path
 
-from ..errors import MeojaxError, MotionFormatError
+from ..errors import MeojaxError, MotionFormatError, shown
 
 
 def _read_mapping(path: str | None):
@@ -260,6 +260,12 @@ def main(argv: list[str] | None = None) -> int:
             raise
         for line in str(e).splitlines() or [type(e).__name__]:
             print(f"meojax: error: {line}", file=sys.stderr)
+        return 2
+    except OSError as e:  # the file system refused: a full disk, a folder one may not write in
+        if args.debug:
+            raise
+        where = f"{shown(e.filename, 200)}: " if e.filename else ""
+        print(f"meojax: error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("meojax: interrupted", file=sys.stderr)

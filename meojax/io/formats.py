@@ -144,13 +144,18 @@ def _load_npz(path: Path) -> Motion:
 def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
     """The arrays of an .npz, each read only after its header is checked against the bytes the
     archive holds for it (so a header cannot ask for more memory than the file gives), and only
-    if numeric (or, for `format`, text); never a pickle."""
-    arrays = {}
+    if numbers or text; never a pickle."""
     try:
-        archive = zipfile.ZipFile(path)
-    except (zipfile.BadZipFile, OSError, ValueError) as e:
-        raise MotionFormatError(path, f"not a readable .npz file ({shown(e, 120)})") from None
-    with archive:
+        return _read_npz(path)
+    except MotionFormatError:
+        raise
+    except Exception as e:  # damaged bytes reach zipfile, zlib and struct in many ways
+        raise MotionFormatError(path, f"not a readable .npz file ({type(e).__name__}: {shown(e, 120)})") from None
+
+
+def _read_npz(path: Path) -> dict[str, np.ndarray]:
+    arrays = {}
+    with zipfile.ZipFile(path) as archive:
         members = [m for m in archive.infolist() if m.filename.endswith(".npy")]
         if sum(m.file_size for m in members) > MAX_FILE_BYTES:
             raise MotionFormatError(path, f"its arrays unpack to more than {MAX_FILE_BYTES:,} bytes")

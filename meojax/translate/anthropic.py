@@ -6,7 +6,7 @@ whole history. The reply's program is taken from its ```meo block (or the whole 
 `feedback`, which parses and checks it; a rejected program goes back to the model with the error,
 at most `max_tries` times in all. A reply of one line `UNDO` / `GO BACK TO motion_K` (going back
 with no edit, which no program can say) raises `NavigationRequest` for the session to handle. The
-reply is only ever parsed, never executed.
+reply is only ever parsed, never executed, and never kept with the API key in it.
 
 Transport failures (no connection, timeout, rate limit, overload, server error) are retried by the
 SDK (`max_retries`), then reported as a one-line `TranslationError`. The API key never appears in
@@ -74,7 +74,8 @@ class AnthropicTranslator:
         self.__client: anthropic.Anthropic | None = None
 
     def __repr__(self) -> str:  # never the key
-        return (f"AnthropicTranslator(model={self.model!r}, base_url={self.base_url!r}, "
+        base_url = _without_userinfo(self.base_url) if self.base_url else None  # nor a password in it
+        return (f"AnthropicTranslator(model={self.model!r}, base_url={base_url!r}, "
                 f"max_tries={self.max_tries}, timeout={self.timeout:g}, "
                 f"max_retries={self.max_retries})")
 
@@ -89,7 +90,7 @@ class AnthropicTranslator:
         messages: list[dict[str, Any]] = [{"role": "user", "content": user_message(request)}]
         attempts: list[tuple[str, str]] = []
         for _ in range(self.max_tries):
-            reply = self._ask(client, messages, attempts)
+            reply = self._redact(self._ask(client, messages, attempts))  # a reply may quote the key
             going_back, target = navigation_of(reply)
             if going_back:
                 if target is None or target in request.names:
@@ -104,7 +105,7 @@ class AnthropicTranslator:
                 return program
             attempts.append((program, error))
             # the conversation goes back to the API (and into the SDK's debug log): never the key
-            messages += [{"role": "assistant", "content": self._redact(reply) or "(empty reply)"},
+            messages += [{"role": "assistant", "content": reply or "(empty reply)"},
                          {"role": "user", "content": self._redact(repair_message(error))}]
         tries = "try" if self.max_tries == 1 else "tries"
         raise self._error(
