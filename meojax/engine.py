@@ -32,7 +32,7 @@ from .constraints.plan import (
     RotateTarget, TranslateTarget, motion_positions,
 )
 from .edits import apply_warp, frame_map, pause, retime
-from .edits.spatial import CONTACT_MARGIN, limit_of, mirror_limb, move_effector, rotate_toward_limit
+from .edits.spatial import CONTACT_MARGIN, hold_effector, limit_of, mirror_limb, move_effector, rotate_toward_limit
 from .errors import EditError, MeojaxError
 from .infill import InfillProblem, Infiller, SplineInfill, window_margin
 from .infill.diffusion import from_name
@@ -341,7 +341,7 @@ def _apply_constraint(cs: list[ResolvedConstraint], q, root, P_src, P_now):
             goals[b, batch_frames[b]] = t.position
         else:
             raise AssertionError(f"unhandled constraint {ci.kind}")
-    new_q, new_root = _move_all(q[bi, fi], root[bi, fi], goals[bi, fi], joint=joint)
+    new_q, new_root = _move_all(q[bi, fi], root[bi, fi], goals[bi, fi], joint=joint, hold=isinstance(c.target, FixTarget))
     return batch_frames, _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
 
 
@@ -392,9 +392,10 @@ def _mirror_all(q, joints):
     return jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
 
 
-@kernel("engine.move", static_argnames=("joint",), label=lambda *args: "an inverse-kinematics kernel")
-def _move_all(q, root, goals, *, joint):
-    return jax.vmap(lambda a, b, g: move_effector(a, b, joint, g))(q, root, goals)
+@kernel("engine.move", static_argnames=("joint", "hold"), label=lambda *args: "an inverse-kinematics kernel")
+def _move_all(q, root, goals, *, joint, hold=False):
+    move = hold_effector if hold else move_effector
+    return jax.vmap(lambda a, b, g: move(a, b, joint, g))(q, root, goals)
 
 
 # --------------------------------------------------------------------------- important frames, feet

@@ -22,7 +22,7 @@ import pytest
 import meojax as mj
 from meojax import engine
 from meojax import rotations as rot
-from meojax.constraints.plan import FixTarget, TranslateTarget, motion_positions
+from meojax.constraints.plan import TranslateTarget, motion_positions
 from meojax.engine import apply
 from meojax.io.formats import load_bvh
 from meojax.metrics.fidelity import Check, fidelity_checks
@@ -118,37 +118,6 @@ def outcome(example: int, clip_name: str) -> Outcome:
     return Outcome(None, result, tuple(fidelity_checks(result, motion)))
 
 
-def _leg_length(P: np.ndarray, side: str) -> float:
-    hip, knee, ankle = (P[0, J[f"{side}_{n}"]] for n in ("hip", "knee", "ankle"))
-    return float(np.linalg.norm(knee - hip) + np.linalg.norm(ankle - knee))
-
-
-def _out_of_reach(check: Check, result: engine.ApplyResult, clip_name: str) -> str | None:
-    """Why a failed check asks for the physically impossible, or None where it does not.
-
-    The one known case: `fix` on an ankle of a clip that walks. The engine keeps the other foot on
-    its source path (its steps are the motion), so the fix can hold only while the two ankles are
-    at most the legs' span apart (both legs straight plus the hips' width). A walk takes the other
-    foot further from the planted one than that, and from then on the planted foot is dragged
-    along (the body walks away from the planted foot). Anything else that fails is a real failure.
-    """
-    c = next(c for c in result.plan.constraints if c.line == check.line)
-    name = c.joints[0]
-    if not isinstance(c.target, FixTarget) or name not in ("left_ankle", "right_ankle"):
-        return None
-    P = _positions(clip_name)
-    other = "right" if name.startswith("left") else "left"
-    first, last = c.frames
-    apart = np.linalg.norm(P[first:last + 1, J[f"{other}_ankle"]] - c.target.position, axis=-1)
-    span = _leg_length(P, "left") + _leg_length(P, "right") + float(np.linalg.norm(P[0, J["left_hip"]] - P[0, J["right_hip"]]))
-    if apart.max() <= span:
-        return None
-    beyond = first + int(np.argmax(apart > span))
-    return (f"`{check.statement}` drifts {check.measured * 100:.1f} cm (bound {check.bound * 100:.0f} cm): from frame "
-            f"{beyond} of {P.shape[0]} the source puts the {other} ankle more than the legs' span "
-            f"({span:.2f} m) from the planted {name}, up to {apart.max():.2f} m: the body walks away from the planted foot")
-
-
 def _assert_refusal_is_right(message: str, program: str, motion: mj.Motion) -> None:
     """A refusal must name the frames, and (for these programs, whose only moments that can fall
     outside a clip are written frame numbers) the program must name a frame the clip lacks."""
@@ -185,9 +154,6 @@ def test_example_on_clip(example, clip_name):
     assert result.motion.num_frames == result.plan.result_num_frames
     assert out.checks[-1].statement == "unchanged frames"
     failed = [c for c in out.checks if not c.passed]
-    reasons = [_out_of_reach(c, result, clip_name) for c in failed]
-    if failed and all(reasons):
-        pytest.xfail("; ".join(reasons))
     assert not failed, "\n".join(
         f"line {c.line} `{c.statement}`: {c.measured:.4g} {c.what} (bound {c.bound:.4g})" for c in failed)
 

@@ -8,6 +8,8 @@ covers. They are what the engine calls to turn a resolved plan into keyframes:
 - `move_effector`: a wrist, ankle, foot or head moved to a world target by IK (two-bone for limbs,
   damped least squares up the spine for the head), or the pelvis translated (moved down, the
   feet stay where they are: a crouch);
+- `hold_effector`: a joint held exactly where `fix` wants it, the body pulled after a limb that
+  cannot reach;
 - `mirror_limb`: a limb takes the mirrored local rotations of the opposite limb.
 """
 
@@ -131,6 +133,33 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
         crouched = _keep_ankles(quats, target, ankles)
         return jnp.where(target[1] < root[1], crouched, quats), target
     raise ValueError(f"joint {SK.names[joint]} is not an effector")
+
+
+HOLD_SLACK = 0.995
+"""A held limb reaches at most this fraction of its length (a locked knee or elbow would leave the
+transitions no give)."""
+
+
+def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Put `joint` exactly at the world `target`, as `fix` asks: its goal is the hard constraint.
+
+    A wrist or ankle beyond its limb's reach pulls the body after it (the root translates, taking
+    the other limbs along: contacts the statement did not ask for give way) until the limb
+    reaches, then two-bone IK puts it there. A foot moves its ankle by the same offset; the head
+    and pelvis move as in `move_effector`. Returns (quats, root)."""
+    _, P = forward_kinematics(SK, quats, root)
+    if joint in FOOT_TO_ANKLE:
+        ankle = FOOT_TO_ANKLE[joint]
+        joint, target = ankle, P[ankle] + (target - P[joint])
+    if joint not in LIMB_CHAINS:
+        return move_effector(quats, root, joint, target)
+    chain = LIMB_CHAINS[joint]
+    offsets = SK.offsets_array
+    reach = HOLD_SLACK * float(np.linalg.norm(offsets[chain[1]]) + np.linalg.norm(offsets[chain[2]]))
+    to_target = target - P[chain[0]]
+    distance = jnp.linalg.norm(to_target)
+    root = root + to_target / jnp.maximum(distance, 1e-9) * jnp.maximum(distance - reach, 0.0)
+    return two_bone_ik(SK, quats, root, chain, target), root
 
 
 # --------------------------------------------------------------------------- mirroring
