@@ -205,17 +205,10 @@ def _prefetch(infiller, B: int, n: int, fps: float, rng: np.ndarray) -> None:
 
 
 def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
-    """Apply the plan's `speed` and `pause` statements, last segment first so that earlier frame
-    numbers stay valid; returns the motion, its keyframes and the input -> output frame map."""
+    """Apply the plan's `speed` and `pause` statements; returns the motion, its keyframes and the
+    input -> output frame map."""
     to_output = np.arange(plan.num_frames)
-    for c in sorted((c for c in plan.constraints if isinstance(c.target, (RetimeTarget, PauseTarget))), key=lambda c: -c.frames[0]):
-        n = motion.num_frames
-        if isinstance(c.target, RetimeTarget):
-            first, last = c.frames
-            factor = c.target.factor if c.target.tempo == "faster" else 1.0 / c.target.factor
-            warp = retime(n, first, last, factor)
-        else:
-            warp = pause(n, c.frames[0], c.target.frames)
+    for warp, n in _warps(plan):
         motion = apply_warp(motion, warp)
         mapping = np.asarray(frame_map(warp, n))
         to_output = mapping[to_output]
@@ -223,6 +216,30 @@ def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
         # session keeps those in later edits; pinning a whole retimed segment would stiffen them)
         keyframes = mapping[keyframes]
     return motion, keyframes, to_output
+
+
+def output_frames(plan: Plan) -> np.ndarray:
+    """(input frames,) the frame of the edited motion that each input frame becomes, from the plan
+    alone: what `ApplyResult.frame_map` holds."""
+    to_output = np.arange(plan.num_frames)
+    for warp, n in _warps(plan):
+        to_output = np.asarray(frame_map(warp, n))[to_output]
+    return to_output
+
+
+def _warps(plan: Plan):
+    """The plan's `speed` and `pause` statements as time warps, last segment first so that earlier
+    frame numbers stay valid: (warp, frames before it)."""
+    n = plan.num_frames
+    for c in sorted((c for c in plan.constraints if isinstance(c.target, (RetimeTarget, PauseTarget))), key=lambda c: -c.frames[0]):
+        if isinstance(c.target, RetimeTarget):
+            first, last = c.frames
+            factor = c.target.factor if c.target.tempo == "faster" else 1.0 / c.target.factor
+            warp = retime(n, first, last, factor)
+        else:
+            warp = pause(n, c.frames[0], c.target.frames)
+        yield warp, n
+        n = int(warp.shape[0])
 
 
 def make_infiller(infill) -> Infiller:

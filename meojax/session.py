@@ -29,6 +29,7 @@ import dataclasses
 import json
 import re
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -150,17 +151,20 @@ class Session:
 
     # ------------------------------------------------------------------ steps
 
-    def edit(self, instruction: str) -> EditResult:
+    def edit(self, instruction: str, progress: Callable[[str], None] | None = None) -> EditResult:
         """Translate `instruction` into a program and run it; the result is the next motion.
+        `progress` hears each step as it starts ("translating", "editing").
 
         Raises TranslationError, DSLError or EditError (and changes nothing) when it cannot.
         """
         started = time.perf_counter()
+        if progress:
+            progress("translating")
         try:
             text = self.translate(instruction)
         except NavigationRequest as nav:
             return self._navigate(nav.target, instruction, time.perf_counter() - started)
-        return self._run(text, instruction, time.perf_counter() - started)
+        return self._run(text, instruction, time.perf_counter() - started, progress)
 
     def translate(self, instruction: str) -> str:
         """The program `edit(instruction)` would run, without running it (nothing changes).
@@ -173,10 +177,10 @@ class Session:
             raise TranslationError(f"the translator returned {type(text).__name__}, not program text")
         return text
 
-    def run(self, program_text: str, instruction: str = "") -> EditResult:
+    def run(self, program_text: str, instruction: str = "", progress: Callable[[str], None] | None = None) -> EditResult:
         """Run a program typed by hand (it must `load` a motion of the session and `save` the next
         name), exactly as `edit` runs a translated one."""
-        return self._run(program_text, instruction, 0.0)
+        return self._run(program_text, instruction, 0.0, progress)
 
     def undo(self, instruction: str = "undo") -> EditResult:
         """Bring back the motion before the newest one in its chain of edits, as the next motion."""
@@ -197,9 +201,11 @@ class Session:
             return str(error)
         return None
 
-    def _run(self, text: str, instruction: str, translated: float) -> EditResult:
+    def _run(self, text: str, instruction: str, translated: float, progress=None) -> EditResult:
         started = time.perf_counter()
         program: Program = parse(text, session_names=tuple(self._motions))
+        if progress:
+            progress("editing")
         source = self._motions[program.loaded]
         preserve = self._edited[program.loaded]
         result = apply(program, source, infill=self.infill, seed=self.seed, preserve=preserve)

@@ -90,6 +90,18 @@ def cmd_chat(args) -> None:
     chat(session)
 
 
+def cmd_studio(args) -> None:
+    from ..studio.server import Studio, bind, serve, url, warn_if_exposed
+    from .chat import make_translator, open_session
+
+    translator = make_translator(args.llm)
+    session = open_session(args.source, args.context or "", args.session, translator, lambda s: _load(s, args))
+    sock = bind(args.host, args.port)
+    warn_if_exposed(args.host)
+    print(f"meojax studio: {url(sock)} (Ctrl-C stops it)", flush=True)
+    serve(Studio(session, translator=translator), sock)
+
+
 def _frames_text(frames: list[int]) -> str:
     if not frames:
         return "none"
@@ -165,6 +177,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="do not announce kernels compiled for the first time")
     p.set_defaults(func=cmd_chat)
 
+    p = sub.add_parser("studio", help="edit in the browser: see the motion, talk to it, compare versions")
+    p.add_argument("source", nargs="?", help="the motion to start from (not needed to resume a --session)")
+    p.add_argument("--session", help="a directory that keeps every step (resumed if it holds a session)")
+    p.add_argument("--context", help="what the motion shows")
+    p.add_argument("--llm", choices=("offline", "anthropic"), default="offline")
+    p.add_argument("--port", type=int, default=0, help="the port to listen on (default: a free one)")
+    p.add_argument("--host", default="127.0.0.1", help="the address to listen on (default loopback only)")
+    p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.add_argument("--quiet", action="store_true", help="do not announce kernels compiled for the first time")
+    p.set_defaults(func=cmd_studio)
+
     p = sub.add_parser("explain", help="what a program will do to a motion: frames, joints, targets")
     p.add_argument("source")
     p.add_argument("-p", "--program", required=True)
@@ -222,7 +245,7 @@ def cmd_warmup(args) -> int:
     return 0
 
 
-COMPILE_CACHED = ("edit", "chat", "eval", "warmup")
+COMPILE_CACHED = ("edit", "chat", "studio", "eval", "warmup")
 """Commands that keep their compiled kernels on disk between runs (`use_compile_cache`); not
 `bench`, which times compiling, nor `train`, which compiles once per run."""
 
