@@ -35,10 +35,47 @@ FILES = sorted(BENCHMARK.glob("*.meo"))
 SMALL = ("dm_kick_arms_out", "dm_kick_faster", "dm_walk_pause")
 
 
-def need_cache() -> Path:
-    if not CACHE.exists():
-        pytest.skip(f"needs the dataset cache {CACHE}: build it with `python experiments/build_dataset.py`")
-    return CACHE
+SMALL_CACHE_TRAIN_CLIPS = 40
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory) -> Path:
+    """The dataset cache `experiments/build_dataset.py` writes, if it is there; else one built here
+    from ../shared/data/bandai the same way, of the clips the benchmark names and the first
+    `SMALL_CACHE_TRAIN_CLIPS` training clips (12 s here, where the whole dataset takes 6 minutes)."""
+    if CACHE.exists():
+        return CACHE
+    import tarfile
+
+    from meojax.io.dataset import build, is_validation
+
+    bandai = need_data("bandai")
+    named = {line.split("bandai:", 1)[1].strip() for f in FILES for line in f.read_text().splitlines()
+             if line.startswith("# source: bandai:")}
+    named |= {n + ".bvh" for n in named}
+    train = []
+
+    def wanted(name: str) -> bool:
+        if not name.endswith(".bvh"):
+            return False
+        if Path(name).name in named:
+            return True
+        if len(train) < SMALL_CACHE_TRAIN_CLIPS and not is_validation(name, 0.1):
+            train.append(name)
+            return True
+        return False
+
+    def clips():  # each tarball read once, as a stream
+        for tar_path in sorted(bandai.glob("*.tar.gz")):
+            with tarfile.open(tar_path, "r|gz") as tf:
+                for member in tf:
+                    if wanted(member.name):
+                        yield member.name, tf.extractfile(member).read().decode(), "{}"
+
+    dataset, _ = build(clips(), fps=30.0, validation_fraction=0.1)
+    path = tmp_path_factory.mktemp("dataset") / "bandai.npz"
+    dataset.save(path)
+    return path
 
 
 def nodes(node):
@@ -106,17 +143,16 @@ def test_the_benchmark_mixes_sources_and_statement_counts():
     assert counts == {1, 2, 3}
 
 
-def test_every_program_fits_its_motion():
+def test_every_program_fits_its_motion(cache):
     """Every source exists (Bandai ones among the validation clips) and every program resolves on
     it: each moment a frame of the motion, each search over a non-empty set of frames."""
     need_data("deepmimic")
-    need_cache()
     from meojax.constraints import compile_program, resolve
     from meojax.io.dataset import MotionDataset
 
-    items = load_benchmark(BENCHMARK, dataset=CACHE)
+    items = load_benchmark(BENCHMARK, dataset=cache)
     assert len(items) == len(FILES)
-    ds = MotionDataset.open(CACHE)
+    ds = MotionDataset.open(cache)
     validation = {n for n, v in zip(ds.names, ds.validation) if v}
     for item in items:
         if item.source_name.startswith("bandai:"):
@@ -259,8 +295,7 @@ def test_a_pair_without_a_source_is_refused(tmp_path):
         load_benchmark(tmp_path)
 
 
-def test_bandai_sources_and_the_cached_reference_set(tmp_path):
-    cache = need_cache()
+def test_bandai_sources_and_the_cached_reference_set(tmp_path, cache):
     (tmp_path / "p.meo").write_text("# source: bandai:dataset-1_bow_proud_001\nload motion_0\npause at middle for 5 frames\nsave motion_1\n")
     (item,) = load_benchmark(tmp_path, dataset=cache)
     assert item.motion.num_frames == 137 and item.motion.fps == 30.0
@@ -281,8 +316,7 @@ def test_bandai_sources_and_the_cached_reference_set(tmp_path):
     np.testing.assert_array_equal(reference_features(cache, clips=12, cache=features_file), first)
 
 
-def test_reference_windows_are_real_stretches_of_the_asked_lengths():
-    cache = need_cache()
+def test_reference_windows_are_real_stretches_of_the_asked_lengths(cache):
     w = reference_windows([30, 12, 30], cache, per_length=2)
     assert w.lengths == (12, 12, 30, 30, 30, 30) and w.geometric.shape == (6, 32) and w.kinetic.shape == (6, 66)
     again = reference_windows([12, 30, 30], cache, per_length=2)
