@@ -119,13 +119,14 @@ def test_seeded_and_vmap_equals_loop():
     problems = [_problem(m, (30,)), _problem(m, (80,))]
     batch = jax.tree.map(lambda *a: jnp.stack(a), *problems)
     keys = jax.random.split(jax.random.key(3), 2)
-    many = jax.jit(jax.vmap(inf))(batch, keys)
+    batched, single = jax.jit(jax.vmap(inf)), jax.jit(inf)  # each compiled once
+    many = batched(batch, keys)
     for b, p in enumerate(problems):
-        one = jax.jit(inf)(p, keys[b])
+        one = single(p, keys[b])
         np.testing.assert_allclose(many.rotations[b], one.rotations, atol=2e-5)
-    again = jax.jit(jax.vmap(inf))(batch, keys)
+    again = batched(batch, keys)
     np.testing.assert_array_equal(np.asarray(again.root), np.asarray(many.root))
-    other = jax.jit(jax.vmap(inf))(batch, jax.random.split(jax.random.key(4), 2))
+    other = batched(batch, jax.random.split(jax.random.key(4), 2))
     assert not np.array_equal(np.asarray(other.rotations), np.asarray(many.rotations))
 
 

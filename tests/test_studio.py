@@ -70,8 +70,9 @@ def wait_for_job(base, timeout=300) -> dict:
 
 def test_the_api_runs_a_step_and_the_stack_shows_how_it_was_made(server):
     base, studio = server
+    after = f"motion_{len(studio.session)}"
     status, body = request(base, "api/run", {"program": "load motion_0\nlet kick = when right_ankle highest\n"
-                                                      "translate right_ankle up by 10cm at kick\nsave motion_1\n"})
+                                                      f"translate right_ankle up by 10cm at kick\nsave {after}\n"})
     assert status == 202
     job = wait_for_job(base)
     assert job["state"] == "done", job

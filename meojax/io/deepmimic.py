@@ -284,7 +284,7 @@ def read_frames(path: Path) -> tuple[np.ndarray, float]:
     F = np.asarray(frames, np.float64)
     if not (np.abs(F) <= MAX_VALUE).all():  # also NaN
         i, k = np.argwhere(~(np.abs(F) <= MAX_VALUE))[0]
-        raise MotionFormatError(path, f"frame {i}, value {k} is {F[i, k]:g}: a clip holds finite numbers up to {MAX_VALUE:g}")
+        raise MotionFormatError(path, f"frame {i}, value {k} is {F[i, k]:g}: NaN or infinite, or beyond ±{MAX_VALUE:g}")
     if len(F) > MAX_FRAMES:
         raise MotionFormatError(path, f"{len(F)} frames: meojax reads motions of up to {MAX_FRAMES} frames")
     col = 4
