@@ -1,11 +1,24 @@
 import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))  # tests import their shared helpers from _shared
 
 # the CLI keeps compiled kernels in ~/.cache/meojax; the tests, which call it in-process, do not
 os.environ.setdefault("MEOJAX_COMPILE_CACHE", "0")
+
+
+def pytest_configure(config):
+    """Compiled code is shared by the test workers, and the processes tests start, through JAX's
+    persistent compilation cache in a folder of this run only: many tests compile the same
+    kernels. Set here, before JAX is imported and the workers start, so all of them inherit it."""
+    if hasattr(config, "workerinput") or "JAX_COMPILATION_CACHE_DIR" in os.environ:
+        return  # a worker (it inherited the folder), or a cache chosen outside
+    folder = tempfile.mkdtemp(prefix="meojax-tests-jax-")
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = folder
+    config.add_cleanup(lambda: shutil.rmtree(folder, ignore_errors=True))
 
 
 import pytest

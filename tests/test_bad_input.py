@@ -411,3 +411,36 @@ def test_chat_input_that_ends_inside_a_program_runs_nothing():
     chat(session, read=read, write=said.append)
     assert session.names == ["motion_0"]
     assert any("ended before the program's `save` line" in line for line in said)
+
+
+def test_a_session_killed_mid_step_opens_with_every_finished_step(tmp_path):
+    """SIGKILL a process while it adds steps to a session as fast as it can (undo / go back: each
+    writes a motion file and the index); every time, `Session.open` gets a session whose every motion
+    reads back, no leftovers stay, and the next step works."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time as clock
+
+    d = tmp_path / "s"
+    Session(_motion(30), directory=d).goto("motion_0")
+    script = ("import sys, meojax as mj\n"
+              "s = mj.Session.open(sys.argv[1])\n"
+              "print('ready', flush=True)\n"
+              "while True:\n"
+              "    s.goto('motion_0')\n")
+    rng = np.random.default_rng(0)
+    for kill in range(5):
+        child = subprocess.Popen([sys.executable, "-c", script, str(d)], stdout=subprocess.PIPE, text=True)
+        assert child.stdout.readline().strip() == "ready"
+        clock.sleep(float(rng.uniform(0.05, 0.6)))
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait()
+        resumed = Session.open(d)
+        assert resumed.names == [f"motion_{k}" for k in range(len(resumed))]
+        assert all(resumed[name].num_frames == 30 for name in resumed.names)
+        left = {p.name for p in d.iterdir()} - {"session.json"} - {f"{n}.npz" for n in resumed.names} - {f"{n}.meo" for n in resumed.names}
+        assert not left, left
+    resumed.goto("motion_0")
+    assert Session.open(d).names == resumed.names
