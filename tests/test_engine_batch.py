@@ -31,8 +31,12 @@ def test_batch_equals_one_by_one():
         np.testing.assert_allclose(mj.joint_positions(r.motion), mj.joint_positions(single.motion), atol=1e-3)  # 1 mm: batched damped least squares rounds differently
 
 
-def test_sharded_batch_on_four_cpu_devices():
+def test_sharded_batch_on_four_cpu_devices(tmp_path):
+    """Four copies of a clip, split over four CPU devices (a process of its own, where XLA makes
+    the four), each equal to the clip edited alone here."""
     need_data("deepmimic")
+    reference = tmp_path / "reference.npy"
+    np.save(reference, np.asarray(mj.joint_positions(mj.apply(PROGRAM, mj.load("deepmimic:punch")).motion)))
     script = textwrap.dedent(f"""
         import jax, numpy as np, meojax as mj
         from jax.sharding import Mesh, NamedSharding, PartitionSpec
@@ -41,9 +45,9 @@ def test_sharded_batch_on_four_cpu_devices():
         motions = [mj.load("deepmimic:punch")] * 4
         sharding = NamedSharding(Mesh(np.array(jax.devices()), ("batch",)), PartitionSpec("batch"))
         out = apply_batch({PROGRAM!r}, motions, sharding=sharding)
-        ref = mj.apply({PROGRAM!r}, motions[0])
+        ref = np.load({str(reference)!r})
         for r in out:
-            np.testing.assert_allclose(mj.joint_positions(r.motion), mj.joint_positions(ref.motion), atol=1e-3)  # 1 mm: batched damped least squares rounds differently
+            np.testing.assert_allclose(mj.joint_positions(r.motion), ref, atol=1e-3)  # 1 mm: batched damped least squares rounds differently
         print("ok")""")
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4")
     done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
