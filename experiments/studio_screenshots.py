@@ -6,7 +6,9 @@ Starts `meojax studio` on deepmimic:kick in this process, drives the page in hea
 (selenium, Debian's chromium and chromium-driver), types the paper's Figure 1 conversation, and
 writes studio-kick.png (the session after three edits), studio-compare.png (motion_3 against
 motion_0 as a ghost) and studio-error.png (a broken program); prints one JSON row per instruction:
-the seconds from pressing Enter to the new motion playing, as the page measures them.
+the seconds from pressing Enter to the new motion playing, as the page measures them. With
+--cache DIR it keeps compiled kernels there as `meojax studio` does: the first run compiles them,
+a second run loads them.
 """
 
 from __future__ import annotations
@@ -43,7 +45,12 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "images")
     ap.add_argument("--infill", default="diffusion")
+    ap.add_argument("--cache", type=Path, help="keep compiled kernels here, as `meojax studio` does in ~/.cache/meojax")
     args = ap.parse_args()
+    if args.cache:
+        from meojax import kernels
+
+        kernels.enable(args.cache)
     args.out.mkdir(parents=True, exist_ok=True)
     studio = Studio(Session(mj.load("deepmimic:kick"), context=CONTEXT, infill=args.infill))
     sock = bind()
@@ -63,7 +70,7 @@ def main() -> None:
             wait(b, f"return window.studio.viewed === 'motion_{k}' && !window.studio.busy")
             seconds = b.execute_script("return window.studio.lastStepSeconds")
             print(json.dumps({"instruction": text, "motion": f"motion_{k}", "infill": args.infill,
-                              "seconds_to_playing": round(seconds, 2), "first_edit": k == 1}))
+                              "seconds_to_playing": round(seconds, 2), "kernel_store": str(args.cache)}))
         b.execute_script("const s = document.getElementById('scrub'); s.value = 20; s.dispatchEvent(new Event('input'));")
         time.sleep(0.5)
         b.save_screenshot(str(args.out / "studio-kick.png"))
@@ -74,7 +81,7 @@ def main() -> None:
         editor = b.find_element("id", "program")
         editor.clear()
         editor.send_keys("load motion_3\nlet kick = when right_ankle highest\nrotate lft_elbow flex at kick\n"
-                         "translate right_wrist up by 900cm at kick + 3\nsave motion_4")
+                         "translate right_wrist upp at kick + 3\nsave motion_4")
         wait(b, "return document.querySelector('#underlay mark[data-line]')")
         time.sleep(0.3)
         b.save_screenshot(str(args.out / "studio-error.png"))

@@ -31,12 +31,14 @@ scene.background = new THREE.Color(0xfafafa);
 const camera = new THREE.PerspectiveCamera(40, 1, 0.05, 200);
 camera.position.set(2.6, 1.7, 3.4);
 const controls = new OrbitControls(camera, canvas);
+state.view = { camera, controls }; // for the tests
 controls.target.set(0, 0.9, 0);
 scene.add(new THREE.HemisphereLight(0xffffff, 0x888888, 2.2));
 const sun = new THREE.DirectionalLight(0xffffff, 1.6);
 sun.position.set(3, 6, 4);
 scene.add(sun);
-const grid = new THREE.GridHelper(40, 80, 0x999999, 0xdddddd);
+const GRID_M = 0.5; // the floor grid: 12 m across in 0.5 m squares, kept under the figure
+const grid = new THREE.GridHelper(12, 24, 0x607d8b, 0xb0bec5);
 scene.add(grid);
 
 class Figure {
@@ -101,6 +103,7 @@ function draw() {
   const shift = target.clone().sub(controls.target).multiplyScalar(0.15);
   controls.target.add(shift);
   camera.position.add(shift);
+  grid.position.set(Math.round(controls.target.x / GRID_M) * GRID_M, 0, Math.round(controls.target.z / GRID_M) * GRID_M);
   controls.update();
   renderer.render(scene, camera);
   state.drawn = (state.drawn || 0) + 1;
@@ -158,7 +161,7 @@ function renderStack() {
     li.dataset.name = e.name;
     li.className = (e.name === state.viewed ? "viewed " : "") + (e.name === state.compared ? "compared" : "");
     const said = e.instruction ? `“${e.instruction}”` : e.parent ? "a program typed by hand" : "the original motion";
-    li.innerHTML = `<button class="compare" title="compare with the motion in view">⧉</button>
+    li.innerHTML = `<button class="compare" title="compare with the motion in view">compare</button>
       <div class="name"></div><div class="said"></div><div class="parent"></div>
       <details><summary>program</summary><pre></pre></details>
       <div class="downloads"><a href="/api/motion/${e.name}/download?format=bvh" download>BVH</a><a href="/api/motion/${e.name}/download?format=npz" download>npz</a></div>`;
@@ -253,6 +256,7 @@ async function step(start) {
     log(r.program.trim());
     log(`${r.saved} ← ${r.loaded} in ${(r.seconds.total ?? 0).toFixed(1)} s`);
     await refresh(r.saved);
+    if ($("program").value === state.template) setTemplate();
     state.frame = state.time = 0; state.playing = true; playButton();
     state.lastStepSeconds = (performance.now() - began) / 1000;
     status(`${r.saved} is playing (${state.lastStepSeconds.toFixed(1)} s from asking)`);
@@ -344,14 +348,19 @@ $("upload").addEventListener("change", async () => {
 
 // ---------------------------------------------------------------------------------- start
 
+function setTemplate() { // an example program for the newest motion, until the user types their own
+  state.template = `load ${state.session.latest}\n# one or more edits, e.g.\nrotate right_knee flex at middle\nsave motion_${state.session.names.length}\n`;
+  $("program").value = state.template;
+  explainNow();
+}
+
 async function start() {
   state.skeleton = await api("/api/skeleton");
   figure = new Figure(state.skeleton, false);
   ghost = new Figure(state.skeleton, true);
   await refresh();
   const latest = entry(state.session.latest);
-  $("program").value = `load ${state.session.latest}\n# one or more edits, e.g.\nrotate right_knee flex at middle\nsave motion_${state.session.names.length}\n`;
-  explainNow();
+  setTemplate();
   resize();
   status(latest ? "ready" : "");
   state.ready = true;
