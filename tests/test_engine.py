@@ -1,20 +1,11 @@
-"""The engine end to end: every example program of docs/meo-dsl.md on real clips, held to the
-fidelity tests of "What each statement must achieve"; properties of IK, retimes, pauses and the
-frames an edit leaves alone; bad input; and the `edit` / `explain` commands.
-
-Compile time dominates: `apply` compiles its infill and foot kernels once per padded length bucket
-(64, 128, 256, ...) and its IK kernels once per joint and power-of-two count of edited frames. So
-the clips here fall in two buckets (64 and 128: the Bandai clips are cut to 128 frames), the clips
-and edited motions are cached per module, and the property tests reuse the joints, frame counts
-and buckets that the matrix compiles.
+"""The engine end to end: properties of IK, retimes, pauses and the frames an edit leaves alone; bad
+input; and the `edit` / `explain` commands. (The example programs of the language reference on
+real clips: test_engine_examples.py.)
 """
 
 from __future__ import annotations
 
 import functools
-import re
-import tarfile
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -24,170 +15,11 @@ from meojax import engine
 from meojax import rotations as rot
 from meojax.constraints.plan import TranslateTarget, motion_positions
 from meojax.engine import apply
-from meojax.io.formats import load_bvh
-from meojax.metrics.fidelity import Check, fidelity_checks
 from meojax.motion import concatenate
 from meojax.skeleton import JOINT_INDEX as J
 
-from _shared import DATA, need_data
-
-DOC = DATA.parent / "docs" / "meo-dsl.md"
-BANDAI_FRAMES = 128  # the long Bandai clips are cut to this (the 128 bucket, shared with punch and jump)
-MIN_PASS_RATE = 0.95
-
-
-# --------------------------------------------------------------------------- the example programs
-
-
-def _examples() -> list[str]:
-    """The fenced blocks of the language reference that hold a program, as programs on a fresh
-    session: `load motion_N` -> `load motion_0`, `save motion_N` -> `save motion_1`."""
-    if not DOC.exists():
-        return []
-    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", DOC.read_text(), re.M | re.S)
-    programs = [b for b in blocks if re.search(r"^\s*load motion", b, re.M)]
-    programs = [re.sub(r"\bload motion_\d+", "load motion_0", p) for p in programs]
-    return [re.sub(r"\bsave motion_\d+", "save motion_1", p) for p in programs]
-
-
-def _example_id(i: int, program: str) -> str:
-    """ex08-fix-left_ankle-throughout: the index and the first edit statement's first words."""
-    for line in program.splitlines():
-        words = line.split("#")[0].split()
-        if words and words[0] not in ("load", "save", "let"):
-            return f"ex{i:02d}-" + "-".join(words[:3])
-    return f"ex{i:02d}"
-
-
-EXAMPLES = _examples()
-EXAMPLE_IDS = [_example_id(i, p) for i, p in enumerate(EXAMPLES)]
-
-DEEPMIMIC = ("kick", "punch", "jump", "walk")
-BANDAI = ("kick_normal_001", "punch_normal_001", "walk_normal_001", "dance-short_normal_001")
-CLIPS = tuple(f"deepmimic:{n}" for n in DEEPMIMIC) + tuple(f"bandai:{n}" for n in BANDAI)
-
-
-@functools.lru_cache(maxsize=None)
-def _bandai_texts() -> dict[str, tuple[str, str]]:
-    """The chosen Bandai clips' BVH text by short name, from one pass over the tarball."""
-    out = {}
-    with tarfile.open(need_data("bandai", "dataset-1.tar.gz")) as tf:
-        for member in tf:
-            for name in BANDAI:
-                if member.name.endswith(f"dataset-1_{name}.bvh"):
-                    out[name] = (member.name, tf.extractfile(member).read().decode())
-    missing = set(BANDAI) - set(out)
-    assert not missing, f"dataset-1 has no clip named {sorted(missing)}"
-    return out
-
-
-@functools.lru_cache(maxsize=None)
-def clip(name: str) -> mj.Motion:
-    """A test clip by name: deepmimic:NAME as shipped, bandai:NAME's first BANDAI_FRAMES frames."""
-    kind, short = name.split(":")
-    if kind == "deepmimic":
-        need_data("deepmimic")
-        return mj.load(name)
-    path, text = _bandai_texts()[short]
-    motion, _ = load_bvh(path, text=text)
-    return motion[:BANDAI_FRAMES]
-
-
-@functools.lru_cache(maxsize=None)
-def _positions(name: str) -> np.ndarray:
-    return motion_positions(clip(name))
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """One example program run on one clip: a refusal, or the result and its checks."""
-
-    refusal: str | None
-    result: engine.ApplyResult | None = None
-    checks: tuple[Check, ...] = ()
-
-
-@functools.lru_cache(maxsize=None)
-def outcome(example: int, clip_name: str) -> Outcome:
-    """Cached, so that the matrix tests and the summary share one run per pair."""
-    motion = clip(clip_name)
-    try:
-        result = apply(EXAMPLES[example], motion)
-    except mj.EditError as e:
-        return Outcome(str(e))
-    return Outcome(None, result, tuple(fidelity_checks(result, motion)))
-
-
-def _assert_refusal_is_right(message: str, program: str, motion: mj.Motion) -> None:
-    """A refusal must name the frames, and (for these programs, whose only moments that can fall
-    outside a clip are written frame numbers) the program must name a frame the clip lacks."""
-    assert re.search(r"\bframes? \d+", message), message
-    written = [int(f) for f in re.findall(r"\bframe (\d+)", program)]
-    assert written and max(written) >= motion.num_frames, (
-        f"refused, though every frame it names is inside the {motion.num_frames}-frame motion: {message}")
-    assert f"0-{motion.num_frames - 1}" in message, message
-
-
-def _assert_finite(motion: mj.Motion) -> None:
-    assert np.isfinite(np.asarray(motion.root)).all() and np.isfinite(np.asarray(motion.rotations)).all()
-    assert np.isfinite(motion_positions(motion)).all()
-
-
-def test_the_reference_has_its_examples():
-    if not DOC.exists():
-        pytest.skip(f"needs {DOC} (the language reference is not on this machine)")
-    assert len(EXAMPLES) >= 13, f"found {len(EXAMPLES)} example programs in {DOC}"
-    for program in EXAMPLES:
-        mj.parse(program)  # each example parses after the renaming
-
-
-@pytest.mark.parametrize("clip_name", CLIPS)
-@pytest.mark.parametrize("example", range(len(EXAMPLES)), ids=EXAMPLE_IDS)
-def test_example_on_clip(example, clip_name):
-    out = outcome(example, clip_name)
-    motion = clip(clip_name)
-    if out.refusal is not None:  # a correct refusal: the pair is not applicable
-        _assert_refusal_is_right(out.refusal, EXAMPLES[example], motion)
-        return
-    result = out.result
-    _assert_finite(result.motion)
-    assert result.motion.num_frames == result.plan.result_num_frames
-    assert out.checks[-1].statement == "unchanged frames"
-    failed = [c for c in out.checks if not c.passed]
-    assert not failed, "\n".join(
-        f"line {c.line} `{c.statement}`: {c.measured:.4g} {c.what} (bound {c.bound:.4g})" for c in failed)
-
-
-def test_pass_rate_summary():
-    """Over the whole matrix: applicable checks passed / total, at least MIN_PASS_RATE."""
-    if not EXAMPLES:
-        pytest.skip(f"needs {DOC} (the language reference is not on this machine)")
-    passed = total = refused = pairs = 0
-    failures = []
-    for example in range(len(EXAMPLES)):
-        for clip_name in CLIPS:
-            try:
-                out = outcome(example, clip_name)
-            except pytest.skip.Exception:  # that clip's data is not on this machine
-                continue
-            pairs += 1
-            if out.refusal is not None:
-                refused += 1
-                continue
-            total += len(out.checks)
-            passed += sum(c.passed for c in out.checks)
-            failures += [f"  {EXAMPLE_IDS[example]} on {clip_name}: `{c.statement}` {c.measured:.4g} {c.what} "
-                         f"(bound {c.bound:.4g})" for c in out.checks if not c.passed]
-    if not total:
-        pytest.skip("none of the clips is on this machine")
-    rate = passed / total
-    summary = (f"fidelity: {passed}/{total} applicable checks passed ({rate:.1%}) over {pairs - refused} "
-               f"pairs; {refused} of {pairs} pairs refused with EditError (a frame outside the clip)")
-    print("\n" + "\n".join([summary, *failures]))
-    assert rate >= MIN_PASS_RATE, "\n".join([summary, *failures])
-
-
-# --------------------------------------------------------------------------- properties
+from _clips import assert_finite, clip, positions
+from _shared import need_data
 
 
 def _limb(joint: str) -> tuple[str, str, str]:
@@ -209,7 +41,7 @@ def test_fk_after_an_edit_reaches_the_ik_target(clip_name, joint, directions):
     """FK of the edited motion puts the joint within 1 cm of the plan's target at the keyframe,
     wherever the target is within the limb's reach from its source pose."""
     motion = clip(clip_name)
-    P = _positions(clip_name)
+    P = positions(clip_name)
     root_j, mid_j, end_j = (J[n] for n in _limb(joint))
     length = np.linalg.norm(P[0, mid_j] - P[0, root_j]) + np.linalg.norm(P[0, end_j] - P[0, mid_j])
     reached = 0
@@ -412,7 +244,7 @@ def test_cli_edit_and_explain(tmp_path, capsys):
     assert out.exists()
     edited = mj.load(out)
     assert edited.num_frames == 47
-    _assert_finite(edited)
+    assert_finite(edited)
     assert main(["explain", "deepmimic:kick", "-p", str(program)]) == 0
     text = capsys.readouterr().out
     assert "wrote" in text and "Motion: 47 frames" in text and "line 4: translate right_ankle up a_lot at kick" in text
