@@ -19,8 +19,10 @@ edit keeps them; a retime moves them through the engine's `frame_map`.
 With a `directory`, every step is persisted whole or not at all: `motion_K.npz`, `motion_K.meo`,
 then `session.json` (the index: context, names, turns, preserved frames), each by temp file and
 rename, the index last. A crash mid-step leaves the previous index, which names only finished
-motions; `Session.open(directory)` resumes exactly. Nothing about the translator is written but
-its class name (never an API key).
+motions; `Session.open(directory)` resumes exactly (it checks the index, reads only the
+session's own `motion_K` files, and removes what an interrupted step left). Nothing about the
+translator is written but its class name (never an API key). A write that fails is a
+`SessionError`, and the session stays as it was.
 """
 
 from __future__ import annotations

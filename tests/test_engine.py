@@ -15,10 +15,11 @@ from meojax import engine
 from meojax import rotations as rot
 from meojax.constraints.plan import TranslateTarget, motion_positions
 from meojax.engine import apply
+from meojax.metrics.fidelity import fidelity_checks
 from meojax.motion import concatenate
 from meojax.skeleton import JOINT_INDEX as J
 
-from _clips import assert_finite, clip, positions
+from _clips import BANDAI, assert_finite, clip, positions
 from _shared import need_data
 
 

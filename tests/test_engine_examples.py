@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import pytest
 
 import meojax as mj
-from meojax.engine import apply
+from meojax.engine import ApplyResult, apply
 from meojax.metrics.fidelity import Check, fidelity_checks
 
 from _clips import CLIPS, assert_finite, clip
@@ -57,7 +57,7 @@ class Outcome:
     """One example program run on one clip: a refusal, or the result and its checks."""
 
     refusal: str | None
-    result: engine.ApplyResult | None = None
+    result: ApplyResult | None = None
     checks: tuple[Check, ...] = ()
 
 

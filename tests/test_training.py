@@ -75,14 +75,23 @@ def test_geometric_loss_laws():
     assert float(TR.geometric_loss(slide, x0, norm, TR.TrainConfig())) == 0.0
 
 
-def test_fine_tune_from_exported_weights(tmp_path):
+@pytest.fixture(scope="module")
+def base_run(tmp_path_factory):
+    """A two-step run of tiny models, exported (shared: each run costs its compilations)."""
+    from meojax.infill.trainer import run
+
+    d = tmp_path_factory.mktemp("base")
+    cfg = _tiny_run(d, out=d / "run", export_to=d / "weights", steps=2)
+    run(cfg)
+    return cfg
+
+
+def test_fine_tune_from_exported_weights(tmp_path, base_run):
     from meojax.infill.trainer import RunConfig, run
 
-    base = _tiny_run(tmp_path, out=tmp_path / "base", export_to=tmp_path / "w0", steps=2)
-    run(base)
-    tune = RunConfig(**{**base.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 4,
+    tune = RunConfig(**{**base_run.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 4,
                         "warmup_steps": 1, "gap_prob": 0.5, "position_weight": 1.0, "foot_weight": 1.0,
-                        "init_from": str(tmp_path / "w0")})
+                        "init_from": str(base_run.export_to)})
     run(tune)
     history = json.loads((tmp_path / "tune" / "history.json").read_text())
     assert [h["step"] for h in history] == [4]
@@ -97,13 +106,10 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def test_two_processes_train_as_one(tmp_path):
+def test_two_processes_train_as_one(tmp_path, base_run):
     """Data-parallel over two CPU processes (`--coordinator`, `--num-processes`, `--process-id`):
     the same losses and weights as the run in one process, written once."""
-    from meojax.infill.trainer import run
-
-    one = _tiny_run(tmp_path, out=tmp_path / "one", export_to=tmp_path / "w1", steps=2)
-    run(one)
+    one = base_run
     settings = {k: str(v) if isinstance(v, Path) else v for k, v in one.__dict__.items()}
     settings |= {"out": str(tmp_path / "two"), "export_to": str(tmp_path / "w2"), "coordinator": f"127.0.0.1:{_free_port()}",
                  "num_processes": 2}
@@ -116,7 +122,7 @@ def test_two_processes_train_as_one(tmp_path):
     outputs = [p.communicate(timeout=600)[0] for p in procs]
     assert [p.returncode for p in procs] == [0, 0], outputs
     assert '"devices": 2, "processes": 2' in outputs[0] and "exported" not in outputs[1]
-    h1 = json.loads((tmp_path / "one" / "history.json").read_text())
+    h1 = json.loads((one.out / "history.json").read_text())
     h2 = json.loads((tmp_path / "two" / "history.json").read_text())
     for a, b in zip(h1, h2):
         for k in a:
@@ -124,6 +130,6 @@ def test_two_processes_train_as_one(tmp_path):
                 assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-7), k
     from meojax.infill import checkpoint
 
-    w1, w2 = checkpoint.read_msgpack((tmp_path / "w1" / "infill.msgpack").read_bytes()), \
+    w1, w2 = checkpoint.read_msgpack((one.export_to / "infill.msgpack").read_bytes()), \
         checkpoint.read_msgpack((tmp_path / "w2" / "infill.msgpack").read_bytes())
     jax.tree.map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6), w1, w2)
