@@ -128,6 +128,7 @@ def test_eval_inbetween_on_clips_writes_every_setting_gap_and_engine(tmp_path, c
     assert {(r["past"], r["future"], r["gap"], r["engine"]) for r in rows} == {
         (p, f, g, e) for p, f in ib.SETTINGS for g in ib.GAPS for e in ("slerp", "zero-velocity", "spline")}
     assert all(r["windows"] == 3 for r in rows)
-    assert all(r["l2p_vs_slerp"] == pytest.approx(1.0, rel=1e-3) for r in rows if r["engine"] in ("slerp", "spline"))  # spline: SLERP, by construction
+    same = {(r["past"], r["future"], r["gap"], r["engine"]): (r["l2p_vs_slerp"], r["l2p"]) for r in rows if r["engine"] in ("slerp", "spline")}
+    assert all(ratio == pytest.approx(1.0, rel=1e-3) for ratio, _ in same.values()), same  # spline: SLERP, by construction
     assert all(r["l2p_vs_slerp"] > 1.0 for r in rows if r["engine"] == "zero-velocity")
     assert data["normalisation"]["source"].startswith("the given clips")
