@@ -18,8 +18,8 @@ class MotionFormatError(MeojaxError, ValueError):
 
     def __init__(self, path: object, problem: str):
         self.path = str(path)
-        self.problem = problem
-        super().__init__(f"{self.path}: {problem}")
+        self.problem = shown(" ".join(str(problem).split()), 500)  # one line, whatever the file held
+        super().__init__(f"{shown(self.path, 300)}: {self.problem}")
 
 
 class DSLError(MeojaxError, ValueError):

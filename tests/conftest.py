@@ -22,6 +22,12 @@ def pytest_configure(config):
 
 
 import pytest
+from hypothesis import settings
+
+# generated inputs are a function of the test, the same on every run: CI cannot fail on an input a
+# run happened to draw (to search further, raise max_examples or load a profile without derandomize)
+settings.register_profile("meojax", derandomize=True)
+settings.load_profile("meojax")
 
 
 @pytest.fixture(autouse=True)

@@ -155,7 +155,7 @@ def _assert_loads_or_names_the_file(path, limit_bytes: int) -> None:
     try:
         motion = mj.load(path)
     except MotionFormatError as error:
-        assert str(path) in str(error) and "\n" not in str(error) and len(str(error)) < 600
+        assert str(path) in str(error) and "\n" not in str(error) and len(str(error)) < 1000
     else:
         root, q = np.asarray(motion.root), np.asarray(motion.rotations)
         assert np.isfinite(root).all() and np.isfinite(q).all()

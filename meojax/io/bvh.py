@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MotionFormatError
+from ..errors import MotionFormatError, shown
 from ..limits import MAX_FPS, MAX_FRAMES, MIN_FPS
 
 _CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
@@ -84,9 +84,9 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
         try:
             v = float(tok)
         except ValueError:
-            raise MotionFormatError(path, f"expected a number in {what}, found {tok!r}") from None
+            raise MotionFormatError(path, f"expected a number in {what}, found {shown(tok)!r}") from None
         if not abs(v) <= MAX_VALUE:
-            raise MotionFormatError(path, f"{what} has the value {tok!r}; a BVH holds numbers up to {MAX_VALUE:g}")
+            raise MotionFormatError(path, f"{what} has the value {shown(tok)!r}; a BVH holds numbers up to {MAX_VALUE:g}")
         return v
 
     while i < len(tokens):
@@ -94,7 +94,7 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
         if tok in ("ROOT", "JOINT"):
             need(2, tok)
             if (tok == "ROOT") != (not stack) :
-                raise MotionFormatError(path, f"{tok} {tokens[i + 1]} is at the wrong level (one ROOT, JOINTs inside it)")
+                raise MotionFormatError(path, f"{tok} {shown(tokens[i + 1])} is at the wrong level (one ROOT, JOINTs inside it)")
             names.append(tokens[i + 1])
             parents.append(stack[-1] if stack else -1)
             offsets.append((0.0, 0.0, 0.0))
@@ -126,7 +126,7 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
             need(4, "an OFFSET")
             if not stack:
                 raise MotionFormatError(path, "OFFSET outside any joint")
-            what = f"the OFFSET of {names[stack[-1]]}"
+            what = f"the OFFSET of {shown(names[stack[-1]])}"
             offsets[stack[-1]] = tuple(number(t, what) for t in tokens[i + 1 : i + 4])
             i += 4
         elif tok == "CHANNELS":
@@ -137,18 +137,18 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
             try:
                 n = int(tokens[i + 1])
             except ValueError:
-                raise MotionFormatError(path, f"CHANNELS of {names[j]} must give a count, found {tokens[i + 1]!r}") from None
-            need(2 + n, f"the CHANNELS of {names[j]}")
+                raise MotionFormatError(path, f"CHANNELS of {shown(names[j])} must give a count, found {shown(tokens[i + 1])!r}") from None
+            need(2 + n, f"the CHANNELS of {shown(names[j])}")
             chans = tuple(tokens[i + 2 : i + 2 + n])
             for c in chans:
                 if c not in _CHANNELS:
-                    raise MotionFormatError(path, f"unknown channel {c!r} on joint {names[j]} (known: {', '.join(_CHANNELS)})")
+                    raise MotionFormatError(path, f"unknown channel {shown(c)!r} on joint {shown(names[j])} (known: {', '.join(_CHANNELS)})")
             if len(set(chans)) != len(chans):
-                raise MotionFormatError(path, f"joint {names[j]} repeats a channel")
+                raise MotionFormatError(path, f"joint {shown(names[j])} repeats a channel")
             channels[j] = chans
             i += 2 + n
         else:
-            raise MotionFormatError(path, f"unexpected {tok!r} in the hierarchy")
+            raise MotionFormatError(path, f"unexpected {shown(tok)!r} in the hierarchy")
     if stack:
         raise MotionFormatError(path, "the hierarchy is not closed (missing '}')")
     if not names:

@@ -184,7 +184,9 @@ def app(studio: Studio, *, allowed_hosts: list[str] | None = None) -> Starlette:
 
 
 def bind(host: str = "127.0.0.1", port: int = 0) -> socket.socket:
-    """A listening socket (port 0: a free one); MeojaxError if the port is taken."""
+    """A listening socket (port 0: a free one); MeojaxError if the port is taken or not a port."""
+    if not 0 <= port <= 65535:
+        raise MeojaxError(f"--port {port} is not a port: give 1 to 65535, or 0 for a free one")
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -192,7 +194,7 @@ def bind(host: str = "127.0.0.1", port: int = 0) -> socket.socket:
         sock.bind((host, port))
     except OSError as error:
         sock.close()
-        raise MeojaxError(f"cannot listen on {host}:{port} ({error.strerror}); choose another --port") from None
+        raise MeojaxError(f"cannot listen on {host}:{port} ({error.strerror}); choose another --host or --port") from None
     sock.listen(64)
     return sock
 
