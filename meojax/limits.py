@@ -13,5 +13,9 @@ MIN_FPS, MAX_FPS = 1.0, 1000.0
 MAX_PROGRAM_CHARACTERS = 100_000
 """An MEO program is a few lines; a text longer than this is not one."""
 
+MAX_FILE_NUMBER = 1e6
+"""The largest magnitude of a number in a motion file: an offset or position in any unit a rig uses
+(a kilometre in millimetres), an angle of thousands of turns."""
+
 MAX_FILE_BYTES = 2**31
 """The largest motion file a loader reads (2 GiB), and the most a compressed array may unpack to."""

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MotionFormatError, shown
-from ..limits import MAX_FPS, MAX_FRAMES, MIN_FPS
+from ..limits import MAX_FILE_NUMBER, MAX_FPS, MAX_FRAMES, MIN_FPS
 
 _CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 
@@ -49,11 +49,6 @@ class BVHData:
         return self.names[j].endswith("/End Site")
 
 
-MAX_VALUE = 1e6
-"""The largest magnitude of a BVH number: an offset or position in any unit a rig uses (a
-kilometre in millimetres), an angle of thousands of turns."""
-
-
 def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
     """Parse a BVH file (or its `text`, with `path` naming it in errors)."""
     if text is None:
@@ -85,8 +80,8 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
             v = float(tok)
         except ValueError:
             raise MotionFormatError(path, f"expected a number in {what}, found {shown(tok)!r}") from None
-        if not abs(v) <= MAX_VALUE:
-            raise MotionFormatError(path, f"{what} has the value {shown(tok)!r}; a BVH holds numbers up to {MAX_VALUE:g}")
+        if not abs(v) <= MAX_FILE_NUMBER:
+            raise MotionFormatError(path, f"{what} has the value {shown(tok)!r}; a BVH holds numbers up to {MAX_FILE_NUMBER:g}")
         return v
 
     while i < len(tokens):
@@ -194,9 +189,9 @@ def read_bvh(path: str | Path, text: str | None = None) -> BVHData:
     if values.shape[1] != num_channels:
         raise MotionFormatError(path, f"each frame must hold {num_channels} values (the channels of the hierarchy), found {values.shape[1]}")
     values = values[:declared]
-    if not (np.abs(values) <= MAX_VALUE).all():  # also NaN
-        bad = int(np.argwhere(~(np.abs(values) <= MAX_VALUE))[0, 0])
-        raise MotionFormatError(path, f"frame {bad} holds NaN, infinite or huge values (more than {MAX_VALUE:g})")
+    if not (np.abs(values) <= MAX_FILE_NUMBER).all():  # also NaN
+        bad = int(np.argwhere(~(np.abs(values) <= MAX_FILE_NUMBER))[0, 0])
+        raise MotionFormatError(path, f"frame {bad} holds NaN, infinite or huge values (more than {MAX_FILE_NUMBER:g})")
     return BVHData(tuple(names), tuple(parents), np.asarray(offsets, np.float64), tuple(channels), frame_time, values)
 
 

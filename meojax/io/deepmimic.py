@@ -36,7 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import MotionFormatError
-from ..limits import MAX_FRAMES
+from ..limits import MAX_FILE_NUMBER, MAX_FRAMES
 from ..kinematics.reference import quat_to_matrix_np
 from ..motion import Motion
 from ..skeleton import FOOT_CONTACT_HEIGHT
@@ -247,10 +247,6 @@ def _axis_angle_matrix(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * K + (1 - c) * (K @ K)
 
 
-MAX_VALUE = 1e6
-"""The largest magnitude of a number in a clip (metres, radians, quaternion parts, seconds)."""
-
-
 def read_frames(path: Path) -> tuple[np.ndarray, float]:
     """The (T, 44) frame table of a DeepMimic clip and its frame rate; MotionFormatError if malformed."""
     try:
@@ -282,9 +278,9 @@ def read_frames(path: Path) -> tuple[np.ndarray, float]:
         if bad is not None:
             raise MotionFormatError(path, f"frame {i}, value {bad} is {f[bad]!r}, not a number")
     F = np.asarray(frames, np.float64)
-    if not (np.abs(F) <= MAX_VALUE).all():  # also NaN
-        i, k = np.argwhere(~(np.abs(F) <= MAX_VALUE))[0]
-        raise MotionFormatError(path, f"frame {i}, value {k} is {F[i, k]:g}: NaN or infinite, or beyond ±{MAX_VALUE:g}")
+    if not (np.abs(F) <= MAX_FILE_NUMBER).all():  # also NaN
+        i, k = np.argwhere(~(np.abs(F) <= MAX_FILE_NUMBER))[0]
+        raise MotionFormatError(path, f"frame {i}, value {k} is {F[i, k]:g}: NaN or infinite, or beyond ±{MAX_FILE_NUMBER:g}")
     if len(F) > MAX_FRAMES:
         raise MotionFormatError(path, f"{len(F)} frames: meojax reads motions of up to {MAX_FRAMES} frames")
     col = 4

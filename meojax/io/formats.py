@@ -79,10 +79,6 @@ def _reading(path, read):
         return read()
     except MotionFormatError:
         raise
-    except UnicodeDecodeError as e:
-        raise MotionFormatError(path, f"not a text file (byte {e.start} is not UTF-8)") from None
-    except RecursionError:
-        raise MotionFormatError(path, "nested too deeply to be a motion file") from None
     except SkeletonError as e:
         raise MotionFormatError(path, f"cannot retarget its skeleton: {e}") from None
     except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError, TypeError, OverflowError,
@@ -97,9 +93,7 @@ MAX_ROOT_DISTANCE = 1e4
 def checked_motion(path, motion: Motion) -> Motion:
     """`motion` if meojax can work with it; else a MotionFormatError that names the file."""
     root, q = np.asarray(motion.root, np.float64), np.asarray(motion.rotations, np.float64)
-    fps = motion.fps
-    if not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
-        raise MotionFormatError(path, f"a frame rate of {fps:g} fps: meojax reads motions of {MIN_FPS:g} to {MAX_FPS:g} fps")
+    _fps(path, motion.fps)
     if not 1 <= motion.num_frames <= MAX_FRAMES:
         raise MotionFormatError(path, f"{motion.num_frames} frames: meojax reads motions of 1 to {MAX_FRAMES} frames")
     if not (np.isfinite(root).all() and np.isfinite(q).all()):
@@ -107,8 +101,7 @@ def checked_motion(path, motion: Motion) -> Motion:
     if np.abs(root).max() > MAX_ROOT_DISTANCE:
         raise MotionFormatError(path, f"the root goes {np.abs(root).max():.3g} m from the origin (more than "
                                       f"{MAX_ROOT_DISTANCE:g} m): the units are wrong")
-    norms = np.linalg.norm(np.asarray(motion.rotations, np.float32), axis=-1)
-    if not np.allclose(norms, 1.0, atol=1e-3):
+    if not np.allclose(np.linalg.norm(q, axis=-1), 1.0, atol=1e-3):
         raise MotionFormatError(path, "the rotations are not unit quaternions")
     return motion
 

@@ -15,7 +15,6 @@ import re
 import socket
 import sys
 import tempfile
-import threading
 from pathlib import Path
 
 from starlette.applications import Starlette
@@ -29,13 +28,15 @@ from starlette.staticfiles import StaticFiles
 from ..errors import MeojaxError
 from ..session import Session
 from . import views
-from .worker import Busy, Worker
+from .worker import Busy, Worker, error_fields
 
 STATIC = Path(__file__).resolve().parent / "static"
 MAX_UPLOAD_BYTES = 64 * 2**20
 """The largest motion file the page may upload (64 MiB: hours of mocap)."""
 _NAME = re.compile(r"motion_\d+")
 _LOOPBACK = ("127.0.0.1", "localhost", "::1")
+_LOOPBACK_HOSTS = ["127.0.0.1", "localhost", "[::1]", "::1"]
+"""Host headers a loopback server answers (no DNS rebinding)."""
 
 
 class Studio:
@@ -46,7 +47,6 @@ class Studio:
         self.translator = translator if translator is not None else session.translator
         self.worker = Worker()
         self.plans: dict = {}
-        self._lock = threading.Lock()  # the session is replaced (upload) or read while a step runs
 
     def name(self, name: str) -> str:
         if not _NAME.fullmatch(name) or name not in self.session:
@@ -168,8 +168,7 @@ def app(studio: Studio, *, allowed_hosts: list[str] | None = None) -> Starlette:
 
     async def user_error(request, error: MeojaxError):
         status = 409 if isinstance(error, Busy) else 400
-        return JSONResponse({"error": " ".join(str(error).split("\n")[0].split()),
-                             "errors": str(error).splitlines()}, status_code=status)
+        return JSONResponse(error_fields(error), status_code=status)
 
     routes = [
         Route("/", page), Route("/api/session", session), Route("/api/skeleton", skeleton),
@@ -199,17 +198,13 @@ def bind(host: str = "127.0.0.1", port: int = 0) -> socket.socket:
     return sock
 
 
-def serve(studio: Studio, sock: socket.socket, *, log_level: str = "warning"):
+def serve(studio: Studio, sock: socket.socket, *, log_level: str = "warning") -> None:
     """Serve `studio` on the bound `sock` until interrupted (uvicorn)."""
     import uvicorn
 
-    host = sock.getsockname()[0]
-    loopback = host in _LOOPBACK
-    hosts = [f"{h}" for h in ("127.0.0.1", "localhost", "[::1]", "::1")] if loopback else None
+    hosts = _LOOPBACK_HOSTS if sock.getsockname()[0] in _LOOPBACK else None
     config = uvicorn.Config(app(studio, allowed_hosts=hosts), log_level=log_level, lifespan="off")
-    server = uvicorn.Server(config)
-    server.run(sockets=[sock])
-    return server
+    uvicorn.Server(config).run(sockets=[sock])
 
 
 def url(sock: socket.socket) -> str:

@@ -21,6 +21,12 @@ class Busy(MeojaxError):
     """A step is already running."""
 
 
+def error_fields(error: BaseException) -> dict:
+    """A user error as the API reports it: its first line, and every line (a program's problems)."""
+    lines = str(error).splitlines() or [type(error).__name__]
+    return {"error": " ".join(lines[0].split()), "errors": lines}
+
+
 class Worker:
     def __init__(self):
         self._lock = threading.Lock()
@@ -61,9 +67,7 @@ class Worker:
         try:
             result = step(say)
         except MeojaxError as error:
-            final = {"state": "failed", "error": " ".join(str(error).split("\n")[0].split())}
-            if "\n" in str(error):  # a program with several problems: each of them
-                final["errors"] = str(error).splitlines()
+            final = {"state": "failed", **error_fields(error)}
         except Exception as error:  # a bug: say so, and keep serving
             final = {"state": "failed", "error": f"internal error ({type(error).__name__}: {error}); please report it"}
         else:
