@@ -46,7 +46,7 @@ class Studio:
         self.session = session
         self.translator = translator if translator is not None else session.translator
         self.worker = Worker()
-        self.plans: dict = {}
+        self.marks: dict = {}
 
     def name(self, name: str) -> str:
         if not _NAME.fullmatch(name) or name not in self.session:
@@ -57,7 +57,7 @@ class Studio:
         s = self.session
         return {"names": s.names, "latest": s.latest, "context": s.context,
                 "directory": str(s.directory) if s.directory else None,
-                "translator": type(s.translator).__name__, "stack": views.stack(s, self.plans),
+                "translator": type(s.translator).__name__, "stack": views.stack(s, self.marks),
                 "job": self.worker.state()}
 
     def say(self, text: str) -> int:
@@ -89,7 +89,7 @@ class Studio:
             except MeojaxError as error:  # the loader's message names the temporary file
                 raise MeojaxError(str(error).replace(str(path), Path(filename).name[:80])) from None
         self.session = Session(motion, context="", translator=self.translator, infill=self.session.infill)
-        self.plans = {}
+        self.marks = {}
         return self.summary()
 
     def download(self, name: str, fmt: str) -> tuple[bytes, str]:

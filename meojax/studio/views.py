@@ -12,7 +12,7 @@ import functools
 import numpy as np
 
 from ..constraints import compile_program, resolve
-from ..constraints.plan import PauseTarget, Plan, RetimeTarget, motion_positions
+from ..constraints.plan import PauseTarget, RetimeTarget, motion_positions
 from ..engine import output_frames
 from ..errors import DSLError, MeojaxError
 from ..language import parse
@@ -20,10 +20,10 @@ from ..session import Session
 from ..skeleton import JOINTS, SMPL22
 
 
-def stack(session: Session, plans: dict) -> list[dict]:
+def stack(session: Session, marks: dict) -> list[dict]:
     """One entry per motion, oldest first: how it was made, and the frames the timeline marks
     (keyframes, transition windows and the moments `explain` names, as frames of this motion).
-    `plans`: the caller's cache of each step's plan (they never change)."""
+    `marks`: the caller's cache of each motion's marks, by name (a step's never change)."""
     made = {turn.saved: turn for turn in session.history}
     entries = []
     for k, name in enumerate(session.names):
@@ -34,18 +34,24 @@ def stack(session: Session, plans: dict) -> list[dict]:
                  "moments": []}
         if turn is not None:
             entry.update(instruction=turn.instruction, program=turn.program, parent=turn.loaded)
-            marks = _marks(_plan(session, turn.program, tuple(session.names[:k]), turn.loaded, plans))
-            if marks is None:  # undo / go back: no program ran
+            if name not in marks:
+                marks[name] = _marks(session, turn, tuple(session.names[:k]))
+            if marks[name] is None:  # undo / go back: no program ran
                 entry["navigation"] = True
             else:
-                entry.update(marks)
+                entry.update(marks[name])
         entries.append(entry)
     return entries
 
 
-def _marks(plan: Plan | None) -> dict | None:
-    if plan is None:
+def _marks(session: Session, turn, names: tuple[str, ...]) -> dict | None:
+    """A step's plan on the motion it loaded, as frames of the motion it made (None: no program
+    ran, an undo / go back)."""
+    try:
+        program = parse(turn.program, session_names=names)
+    except DSLError:  # the comment-only text of an undo / go back
         return None
+    plan = resolve(compile_program(program), session[turn.loaded])
     to_output = output_frames(plan)
     windows = [[int(to_output[a]), int(to_output[b])] for a, b in plan.window()]
     moments = [{"name": n, "frame": int(to_output[m.frame]), "why": m.explanation}
@@ -53,19 +59,6 @@ def _marks(plan: Plan | None) -> dict | None:
     posed = [c for c in plan.constraints if not isinstance(c.target, (RetimeTarget, PauseTarget))]
     keyframes = sorted({int(to_output[f]) for c in posed for f in range(c.span[0], c.span[1] + 1)})
     return {"windows": windows, "moments": moments, "keyframes": keyframes}
-
-
-def _plan(session: Session, program: str, names: tuple[str, ...], loaded: str, plans: dict) -> Plan | None:
-    """The plan a step's program resolved to on the motion it loaded (None: no program ran)."""
-    key = (program, names)
-    if key not in plans:
-        try:
-            parsed = parse(program, session_names=names)
-        except DSLError:  # the comment-only text of an undo / go back
-            plans[key] = None
-        else:
-            plans[key] = resolve(compile_program(parsed), session[loaded])
-    return plans[key]
 
 
 def motion(session: Session, name: str) -> dict:
