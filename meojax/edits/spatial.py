@@ -109,6 +109,14 @@ def _reach_with_limb(quats, root, joint: int, target):
     return jnp.where(far, helped, solved), jnp.where(far, helped_root, root)
 
 
+def _ankle_for_foot(P: jax.Array, joint: int, target: jax.Array) -> tuple[int, jax.Array]:
+    """A foot (toe base) goal as its ankle's goal, moved by the same offset; other joints as given."""
+    if joint in FOOT_TO_ANKLE:
+        ankle = FOOT_TO_ANKLE[joint]
+        return ankle, P[ankle] + (target - P[joint])
+    return joint, target
+
+
 def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Put `joint` at the world `target`; returns the new (quats, root).
 
@@ -118,9 +126,7 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     the feet with it (a jump).
     """
     _, P = forward_kinematics(SK, quats, root)
-    if joint in FOOT_TO_ANKLE:
-        ankle = FOOT_TO_ANKLE[joint]
-        joint, target = ankle, P[ankle] + (target - P[joint])
+    joint, target = _ankle_for_foot(P, joint, target)
     if joint in LIMB_CHAINS:
         return _reach_with_limb(quats, root, joint, target)
     if joint == _J["head"]:
@@ -148,9 +154,7 @@ def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     reaches, then two-bone IK puts it there. A foot moves its ankle by the same offset; the head
     and pelvis move as in `move_effector`. Returns (quats, root)."""
     _, P = forward_kinematics(SK, quats, root)
-    if joint in FOOT_TO_ANKLE:
-        ankle = FOOT_TO_ANKLE[joint]
-        joint, target = ankle, P[ankle] + (target - P[joint])
+    joint, target = _ankle_for_foot(P, joint, target)
     if joint not in LIMB_CHAINS:
         return move_effector(quats, root, joint, target)
     chain = LIMB_CHAINS[joint]
