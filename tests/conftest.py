@@ -30,6 +30,18 @@ settings.register_profile("meojax", derandomize=True)
 settings.load_profile("meojax")
 
 
+HEAVY_FIRST = ("test_training.py", "test_engine_examples.py", "test_diffusion.py", "test_diffusion_groundwork.py",
+               "test_engine_batch.py", "test_ik.py", "test_kernels.py", "test_engine.py", "test_offline_translator.py")
+"""The modules that compile the most (their share of a run, largest first). The workers take whole
+modules in collection order (`--dist loadfile`), so these go first and the light ones fill in
+behind them: the workers finish together instead of one running a heavy module alone at the end."""
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each module keeps its order
+
+
 @pytest.fixture(autouse=True)
 def _no_kernel_store_left_on():
     """A test that turns the kernel store on (the CLI's `use_compile_cache`) leaves it off."""

@@ -6,7 +6,6 @@ sampler's promises (known entries exact, seeded, vmap = loop), the shipped weigh
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import jax
@@ -115,7 +114,7 @@ def test_frames_outside_windows_are_bit_identical_and_known_frames_exact(smooth)
 
 def test_seeded_and_vmap_equals_loop():
     m = _walk()
-    inf = _tiny_infiller(steps=3, blend=0.0)
+    inf = _tiny_infiller(steps=3)  # the infiller above: its one-problem program is compiled already
     problems = [_problem(m, (30,)), _problem(m, (80,))]
     batch = jax.tree.map(lambda *a: jnp.stack(a), *problems)
     keys = jax.random.split(jax.random.key(3), 2)
@@ -133,7 +132,7 @@ def test_seeded_and_vmap_equals_loop():
 def test_a_clip_shorter_than_a_window():
     m = _walk(frames=40)
     assert m.num_frames < WINDOW
-    out = _tiny_infiller(steps=2)(_problem(m, (20,), margin=8), jax.random.key(0))
+    out = jax.jit(_tiny_infiller(steps=2))(_problem(m, (20,), margin=8), jax.random.key(0))
     assert out.num_frames == 40 and np.isfinite(np.asarray(out.root)).all()
 
 
@@ -306,61 +305,3 @@ def test_a_run_exports_into_the_package_only_from_the_default_folder():
     add_arguments(ap)
     assert config_from_args(ap.parse_args([])).export_to is None
     assert config_from_args(ap.parse_args(["--export-to", "w", "--out", "r"])).export_dir == Path("w")
-
-
-def test_training_runs_resumes_and_exports(tmp_path):
-    from meojax.infill.trainer import RunConfig, run
-
-    cfg = _tiny_run(tmp_path, out=tmp_path / "run", export_to=tmp_path / "weights", steps=4)
-    run(cfg)
-    history = json.loads((tmp_path / "run" / "history.json").read_text())
-    assert [h["step"] for h in history] == [2, 4]
-    assert (tmp_path / "run" / "loss_curves.png").stat().st_size > 0
-    run(RunConfig(**{**cfg.__dict__, "steps": 6}))  # resumes at step 4
-    history = json.loads((tmp_path / "run" / "history.json").read_text())
-    assert [h["step"] for h in history] == [2, 4, 6]
-    inf = D.DiffusionInfill.load(tmp_path / "weights", steps=2)
-    assert inf.body.width == 32
-    out = inf(_problem(_walk(), (40,)), jax.random.key(0))
-    assert np.isfinite(np.asarray(out.root)).all()
-    with pytest.raises(MeojaxError, match="other settings"):
-        run(RunConfig(**{**cfg.__dict__, "body_width": 64, "steps": 8}))
-
-
-def test_a_fine_tune_starts_from_another_run(tmp_path):
-    """`init_from`: the weights, step count and history of the base run, a fresh optimiser and
-    the smoothness terms; it resumes as its own run, and refuses a step count it has passed or
-    models of other shapes (another output parameterisation is allowed)."""
-    from meojax.infill.trainer import RunConfig, _settings_match, run
-
-    base = _tiny_run(tmp_path, out=tmp_path / "base", export_to=tmp_path / "w0", steps=2)
-    run(base)
-    tune = RunConfig(**{**base.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 4, "warmup_steps": 1,
-                        "velocity_weight": 1.0, "acceleration_weight": 2.0, "init_from": str(tmp_path / "base" / "checkpoint.msgpack")})
-    run(tune)
-    history = json.loads((tmp_path / "tune" / "history.json").read_text())
-    assert [h["step"] for h in history] == [2, 4]
-    assert history[0]["val_body_smooth"] == 0.0 and history[1]["val_body_smooth"] > 0.0
-    meta = json.loads((tmp_path / "w1" / "infill.json").read_text())
-    assert meta["steps"] == 4 and meta["fine_tuned_from_step"] == 2 and meta["train"]["velocity_weight"] == 1.0
-    run(RunConfig(**{**tune.__dict__, "steps": 6}))  # resumes the fine-tune at step 4
-    assert [h["step"] for h in json.loads((tmp_path / "tune" / "history.json").read_text())] == [2, 4, 6]
-    with pytest.raises(MeojaxError, match="not past"):
-        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "again", "steps": 2}))
-    with pytest.raises(MeojaxError, match="other shapes"):
-        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "wide", "body_width": 64}))
-    with pytest.raises(MeojaxError, match="other shapes"):
-        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "deep", "body_depth": tune.body_depth + 1}))
-    # the same shapes with another output parameterisation may start from it
-    # (and a run outside the default folder exports into its own, not over the shipped weights)
-    shipped = (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes()
-    run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": None, "body_precondition": True}))
-    assert json.loads((tmp_path / "pre" / "weights" / "infill.json").read_text())["body"]["precondition"] is True
-    assert (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes() == shipped
-    # a checkpoint from before the smoothness terms and preconditioning resumes when they are left off
-    old = {"train": {"batch_size": 4}, "body": {"width": 8}, "root": {"width": 8}}
-    current = {"train": {"batch_size": 4, "velocity_weight": 0.0}, "body": {"width": 8, "precondition": False},
-               "root": {"width": 8, "precondition": False}, "init_from": ""}
-    assert _settings_match(old, current)
-    assert not _settings_match(old, {**current, "train": {"batch_size": 4, "velocity_weight": 1.0}})
-    assert not _settings_match(old, {**current, "body": {"width": 8, "precondition": True}})

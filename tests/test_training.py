@@ -1,10 +1,11 @@
-"""Training the infill models for in-betweening: gap masks, the geometric losses, fine-tunes from
-exported weights, and the same run over two processes (`jax.distributed`, on the CPU)."""
+"""Training the infill models: a run in parts, fine-tunes from checkpoints and exported weights,
+gap masks, the geometric losses, and the same run over two processes (`jax.distributed`, on the CPU)."""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
 import subprocess
 import sys
@@ -15,8 +16,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+import meojax.infill.diffusion as D
+from meojax.errors import MeojaxError
+from meojax.infill import checkpoint
 from meojax.infill import features as F
 from meojax.infill import training as TR
+from meojax.infill.trainer import RunConfig, _settings_match, run
 from meojax.kinematics import joint_positions
 
 from test_diffusion import _tiny_run, _walk
@@ -77,27 +82,82 @@ def test_geometric_loss_laws():
 
 @pytest.fixture(scope="module")
 def base_run(tmp_path_factory):
-    """A two-step run of tiny models, exported (shared: each run costs its compilations)."""
-    from meojax.infill.trainer import run
-
+    """The first two steps of a four-step run of tiny models (`stop_after`), checkpointed and
+    exported (shared: each new training program costs its compilation)."""
     d = tmp_path_factory.mktemp("base")
-    cfg = _tiny_run(d, out=d / "run", export_to=d / "weights", steps=2)
+    cfg = _tiny_run(d, out=d / "run", export_to=d / "weights", steps=4, stop_after=2)
     run(cfg)
     return cfg
 
 
-def test_fine_tune_from_exported_weights(tmp_path, base_run):
-    from meojax.infill.trainer import RunConfig, run
+def _steps(run_dir: Path) -> list[int]:
+    return [h["step"] for h in json.loads((run_dir / "history.json").read_text())]
 
-    tune = RunConfig(**{**base_run.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 4,
-                        "warmup_steps": 1, "gap_prob": 0.5, "position_weight": 1.0, "foot_weight": 1.0,
-                        "init_from": str(base_run.export_to)})
+
+def test_a_run_in_two_parts_is_the_run_in_one(tmp_path, base_run):
+    """`stop_after` checkpoints and exports; the same command resumes on the same schedule, to the
+    same weights as the run without a stop; the exported weights infill; other shapes are refused."""
+    assert _steps(base_run.out) == [2] and (base_run.out / "loss_curves.png").stat().st_size > 0
+    assert json.loads((base_run.export_to / "infill.json").read_text())["steps"] == 2
+    parts = RunConfig(**{**base_run.__dict__, "out": tmp_path / "parts", "export_to": tmp_path / "w_parts", "stop_after": 0})
+    shutil.copytree(base_run.out, parts.out)  # a copy: the other tests start from the base as it is
+    run(parts)
+    assert _steps(parts.out) == [2, 4]
+    whole = RunConfig(**{**parts.__dict__, "out": tmp_path / "whole", "export_to": tmp_path / "w_whole"})
+    run(whole)
+    assert _steps(whole.out) == [2, 4]
+    w_parts, w_whole = (checkpoint.read_msgpack((d / "infill.msgpack").read_bytes()) for d in (parts.export_to, whole.export_to))
+    jax.tree.map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7), w_parts, w_whole)
+    inf = D.DiffusionInfill.load(parts.export_to, steps=2)  # what `infill=` names and the engine run
+    assert inf.body.width == 32
+    jax.tree.map(lambda a, b: np.testing.assert_array_equal(np.asarray(a), b), inf.params, w_parts["params"])
+    with pytest.raises(MeojaxError, match="other settings"):
+        run(RunConfig(**{**parts.__dict__, "body_width": 64, "steps": 8}))
+
+
+def test_a_fine_tune_starts_from_a_checkpoint_or_exported_weights(tmp_path, base_run):
+    """`init_from`: the weights, step count and history of the base run (a checkpoint) or its
+    exported EMA weights, a fresh optimiser and the fine-tuning terms (smoothness, gap masks, the
+    geometric losses); it resumes as its own run, and refuses a step count it has passed or models
+    of other shapes (another output parameterisation is allowed)."""
+    tune = RunConfig(**{**base_run.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 6, "stop_after": 2,
+                        "warmup_steps": 1, "velocity_weight": 1.0, "acceleration_weight": 2.0, "gap_prob": 0.5,
+                        "position_weight": 1.0, "foot_weight": 1.0, "init_from": str(base_run.out / "checkpoint.msgpack")})
     run(tune)
-    history = json.loads((tmp_path / "tune" / "history.json").read_text())
-    assert [h["step"] for h in history] == [4]
-    assert history[0]["val_body_geometry"] > 0.0 and history[0]["val_root_geometry"] > 0.0
-    meta = json.loads((tmp_path / "w1" / "infill.json").read_text())
-    assert meta["fine_tuned_from_step"] == 2 and meta["train"]["gap_prob"] == 0.5
+    history = json.loads((tune.out / "history.json").read_text())
+    assert [h["step"] for h in history] == [2, 4]
+    assert history[0]["val_body_smooth"] == 0.0 and history[1]["val_body_smooth"] > 0.0
+    assert history[1]["val_body_geometry"] > 0.0 and history[1]["val_root_geometry"] > 0.0
+    meta = json.loads((tune.export_to / "infill.json").read_text())
+    assert meta["steps"] == 4 and meta["fine_tuned_from_step"] == 2
+    assert meta["train"]["velocity_weight"] == 1.0 and meta["train"]["gap_prob"] == 0.5
+    run(RunConfig(**{**tune.__dict__, "stop_after": 0}))  # resumes the fine-tune at step 4
+    assert _steps(tune.out) == [2, 4, 6]
+    # from exported weights: no history comes with them
+    from_weights = RunConfig(**{**tune.__dict__, "out": tmp_path / "from_w", "export_to": tmp_path / "w2",
+                                "init_from": str(base_run.export_to)})
+    run(from_weights)
+    assert _steps(from_weights.out) == [4]
+    assert json.loads((from_weights.export_to / "infill.json").read_text())["fine_tuned_from_step"] == 2
+    with pytest.raises(MeojaxError, match="not past"):
+        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "again", "steps": 2}))
+    with pytest.raises(MeojaxError, match="other shapes"):
+        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "wide", "body_width": 64}))
+    with pytest.raises(MeojaxError, match="other shapes"):
+        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "deep", "body_depth": tune.body_depth + 1}))
+    # the same shapes with another output parameterisation may start from it
+    # (and a run outside the default folder exports into its own, not over the shipped weights)
+    shipped = (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes()
+    run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": None, "body_precondition": True}))
+    assert json.loads((tmp_path / "pre" / "weights" / "infill.json").read_text())["body"]["precondition"] is True
+    assert (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes() == shipped
+    # a checkpoint from before the smoothness terms and preconditioning resumes when they are left off
+    old = {"train": {"batch_size": 4}, "body": {"width": 8}, "root": {"width": 8}}
+    current = {"train": {"batch_size": 4, "velocity_weight": 0.0}, "body": {"width": 8, "precondition": False},
+               "root": {"width": 8, "precondition": False}, "init_from": ""}
+    assert _settings_match(old, current)
+    assert not _settings_match(old, {**current, "train": {"batch_size": 4, "velocity_weight": 1.0}})
+    assert not _settings_match(old, {**current, "body": {"width": 8, "precondition": True}})
 
 
 def _free_port() -> int:
@@ -128,8 +188,6 @@ def test_two_processes_train_as_one(tmp_path, base_run):
         for k in a:
             if k.startswith(("train_", "val_")):
                 assert b[k] == pytest.approx(a[k], rel=1e-4, abs=1e-7), k
-    from meojax.infill import checkpoint
-
     w1, w2 = checkpoint.read_msgpack((one.export_to / "infill.msgpack").read_bytes()), \
         checkpoint.read_msgpack((tmp_path / "w2" / "infill.msgpack").read_bytes())
     jax.tree.map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6), w1, w2)

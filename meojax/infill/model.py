@@ -18,6 +18,7 @@ root model, one regression pass from x_t = 0, is never preconditioned.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import flax.linen as nn
@@ -102,6 +103,7 @@ class Denoiser(nn.Module):
         return jnp.where(mask > 0, x_t, jnp.sqrt(a) * x_t + jnp.sqrt(1.0 - a) * out)
 
 
+@functools.partial(jax.jit, static_argnums=0)  # one program, not an eager call per layer
 def init_params(config: ModelConfig, key: jax.Array):
     """The denoiser's initial parameters for one window of `config.window` frames."""
     T, D = config.window, config.feature_dim

@@ -23,6 +23,9 @@ class RunConfig:
     """Export the weights of the last checkpoint (to `export_dir`) and stop."""
     steps: int = 12_000
     """Optimiser steps in all (also the learning-rate decay length)."""
+    stop_after: int = 0
+    """Train at most this many steps in this call, then checkpoint, export and stop; the next call
+    resumes on the same schedule (a run of `steps` split over sessions); 0: run to `steps`."""
     batch_size: int = 64
     learning_rate: float = 5e-4
     warmup_steps: int = 500

@@ -2,9 +2,11 @@
 
     meojax train [--steps 12000] [--out cache/infill]      (or python experiments/train_infill.py)
 
-Resumes from `<out>/checkpoint.msgpack` when it exists, so it can run in several parts (stop it
-with Ctrl-C; the last checkpoint is at most `eval_every` steps old; the step count may be raised
-between parts). `--init-from OTHER/checkpoint.msgpack` starts a new run (a fine-tune, e.g. with
+Resumes from `<out>/checkpoint.msgpack` when it exists, so it can run in several parts:
+`--stop-after N` trains N steps of the `--steps` schedule, checkpoints, exports and stops, and the
+same command goes on from there (or stop it with Ctrl-C; the last checkpoint is at most
+`eval_every` steps old). The step count may be raised between parts (the decay then spans the new
+count). `--init-from OTHER/checkpoint.msgpack` starts a new run (a fine-tune, e.g. with
 the smoothness or geometric terms of `training`) from another run's weights, normaliser, step
 count and history, with a fresh optimiser whose warm-up and decay span the steps from there to
 `--steps`; `--init-from meojax/infill/weights` (any folder of exported weights) starts one from
@@ -298,9 +300,10 @@ def run(cfg: RunConfig) -> None:
     start = int(devices.get(state.step))
     t_start = time.perf_counter()
     t_before = history[-1]["seconds"] if history else 0.0  # training time of earlier parts
+    end = min(cfg.steps, start + cfg.stop_after) if cfg.stop_after > 0 else cfg.steps
     bar = tqdm(total=cfg.steps, initial=start, desc="training", unit="step", mininterval=5.0, disable=not devices.main)
     try:
-        for step in range(start, cfg.steps):
+        for step in range(start, end):
             rng = np.random.default_rng([cfg.seed, step])
             r, q = devices.put(_gather(ds, rng.choice(train_starts, cfg.batch_size)), devices.batch)
             state, metrics = train_step(state, r, q)
@@ -308,7 +311,7 @@ def run(cfg: RunConfig) -> None:
                 running[k].append(metrics[k])
             bar.update(1)
             done = step + 1
-            if done % cfg.eval_every == 0 or done == cfg.steps:
+            if done % cfg.eval_every == 0 or done == end:
                 val = validate()
                 row = {"step": done, "seconds": round(t_before + time.perf_counter() - t_start, 1)}
                 row.update({f"train_{k}": float(np.mean(devices.get(v))) for k, v in running.items()})
