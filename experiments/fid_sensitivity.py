@@ -8,6 +8,10 @@ Prints one JSON row per run: whole-clip FID_g, foot skate and jerk, and the tran
 FID_g and FID_k of `meojax.evaluation` (each pair's changed stretches against real windows of the
 same lengths), then the sources' figures. Whole-clip features are fractions of frames, so a few
 infilled frames move them little; on the windows the infill is all there is.
+
+Each row also names the windows FID_k leans on most (`influence`: how far FID_k falls when that
+window alone is left out, the pair it belongs to): a few dozen windows in 66 dimensions make a
+covariance that one window can swing.
 """
 
 from __future__ import annotations
@@ -15,13 +19,27 @@ from __future__ import annotations
 import argparse
 import json
 
-from meojax.evaluation import Engine, evaluate, load_benchmark, reference_features, reference_windows
+import numpy as np
+
+from meojax.evaluation import Engine, Segments, evaluate, load_benchmark, reference_features, reference_windows
 from meojax.infill.base import enforce_constraints
+from meojax.metrics.kinetic import fid_k
+
+INFLUENTIAL = 3
 
 
 def paste_keyframes(problem, key):
     """The keyframes on the source: every free frame left as it was."""
     return enforce_constraints(problem, problem.source)
+
+
+def influence(pairs, attribute: str, reference: Segments) -> list[tuple[str, float]]:
+    """The windows whose leaving out lowers FID_k most: (pair, FID_k - FID_k without it)."""
+    owners = [p.item for p in pairs for _ in (getattr(p, attribute).lengths if getattr(p, attribute) else ())]
+    k = Segments.concat([getattr(p, attribute) for p in pairs if getattr(p, attribute)]).kinetic
+    whole = fid_k(k, reference.kinetic)
+    drop = [whole - fid_k(np.delete(k, i, axis=0), reference.kinetic) for i in range(len(k))]
+    return [(owners[i], round(float(drop[i]), 2)) for i in np.argsort(drop)[::-1][:INFLUENTIAL]]
 
 
 def main(pattern: str, seeds: list[int]) -> None:
@@ -33,11 +51,14 @@ def main(pattern: str, seeds: list[int]) -> None:
     for label, engine, seed in runs:
         result = evaluate(items, [engine], reference_features=reference, seed=seed, window_reference=reference_windows)
         e = next(iter(result.engines.values()))
+        ok = [p for p in result.pairs if p.error is None]
+        windows = reference_windows(Segments.concat([p.source_segments for p in ok if p.source_segments]).lengths)
         print(json.dumps({"run": label, "pairs": e.completed, "fid_g": round(e.fid_g, 4), "foot_skate": round(e.foot_skate, 4),
                           "jerk": round(e.jerk, 1), "segments": e.segments, "window_fid_g": round(e.window_fid_g, 4),
-                          "window_fid_k": round(e.window_fid_k, 2)}), flush=True)
+                          "window_fid_k": round(e.window_fid_k, 2), "influence": influence(ok, "segments", windows)}), flush=True)
     print(json.dumps({"run": "sources", "fid_g": round(result.fid_g_source, 4), "window_fid_g": round(result.window_fid_g_source, 4),
-                      "window_fid_k": round(result.window_fid_k_source, 2), "real_windows": result.window_reference_count}), flush=True)
+                      "window_fid_k": round(result.window_fid_k_source, 2), "real_windows": result.window_reference_count,
+                      "influence": influence(ok, "source_segments", windows)}), flush=True)
 
 
 if __name__ == "__main__":

@@ -59,10 +59,10 @@ def test_a_sliding_planted_foot_is_held_and_the_rest_left_alone():
     np.testing.assert_array_equal(q[untouched], q0[untouched])
     right = [j for j in range(22) if j in RIGHT_LEG]
     np.testing.assert_array_equal(q[:, right], q0[:, right])
-    # eased off, not popped: each ramp frame releases a fifth of the hold, so no frame-to-frame
-    # step of the ankle grows by more than a fifth of the largest hold (15 cm as the leg swings off)
+    # eased off, not popped: each ramp frame releases 1 / (EASE_FRAMES + 1) of the hold, so no
+    # frame-to-frame step of the ankle grows by more than that share of the largest hold on the ramp
     step = lambda P: np.linalg.norm(np.diff(P[16:48, ankle], axis=0), axis=-1)  # noqa: E731
-    hold = np.linalg.norm((P0[39:43, ankle] - P0[29, ankle])[:, xz], axis=-1).max()
+    hold = np.linalg.norm((P0[39:39 + C.EASE_FRAMES, ankle] - P0[29, ankle])[:, xz], axis=-1).max()
     assert (step(P) - step(P0)).max() < hold / (C.EASE_FRAMES + 1) + 2e-3
     # batched
     both = jax.vmap(C.lock_feet)(jax.tree.map(lambda a: jnp.stack([a, a]), slid), jnp.stack([contacts] * 2),

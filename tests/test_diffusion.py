@@ -232,8 +232,10 @@ def test_infill_names():
     assert raw.smooth == 0.0 and not raw.two_stage and raw.steps == 5 and D.from_name("diffusion-unfiltered").two_stage
     tuned = D.from_name("diffusion:20:smooth=1.5:foot_lock=0")
     assert tuned.steps == 20 and tuned.smooth == 1.5 and not tuned.foot_lock and D.from_name("diffusion").foot_lock
+    assert D.from_name("diffusion:foot_ease=3").foot_ease == 3 and D.from_name("diffusion").foot_ease == D.EASE_FRAMES
     for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion", "diffusion-unfiltered-single", "diffusion:smooth=a",
-                "diffusion:width=3"):
+                "diffusion:width=3", "diffusion:smooth=nan", "diffusion:smooth=-1", "diffusion:blend=2", "diffusion:foot_ease=-1",
+                "diffusion:foot_ease=1.5", "diffusion:foot_lock=2"):
         with pytest.raises(MeojaxError):
             D.from_name(bad)
 

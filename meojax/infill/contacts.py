@@ -27,8 +27,10 @@ from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics
 from ..motion import Motion
 from ..skeleton import SMPL22
 
-EASE_FRAMES = 4
-"""Frames over which a lock is eased on and off (0.13 s at 30 fps)."""
+EASE_FRAMES = 2
+"""Frames over which a lock is eased on and off (0.07 s at 30 fps; chosen on the in-betweening
+benchmark, where 4 frames made the gap's motion jerkier and its error larger, and 1 let the feet
+slide more: see the model card)."""
 
 
 def _anchors(planted: jax.Array, known: jax.Array) -> jax.Array:

@@ -41,7 +41,7 @@ from ..errors import MeojaxError
 from ..motion import Motion, resample
 from . import checkpoint
 from .base import InfillProblem, check_problem, enforce_constraints
-from .contacts import lock_feet
+from .contacts import EASE_FRAMES, lock_feet
 from .features import FEATURE_FPS, SLICES, WINDOW, Normalizer, decode, encode, start_of
 from .config import ModelConfig
 from .spline import spline_infill
@@ -79,11 +79,13 @@ class DiffusionInfill:
     models' own samples."""
     foot_lock: bool = True
     """Hold the feet the model says are planted on the free frames (`contacts.lock_feet`)."""
+    foot_ease: int = EASE_FRAMES
+    """Frames over which each hold is eased on and off."""
 
     @staticmethod
     def load(directory=None, **settings) -> "DiffusionInfill":
         """The weights in `directory` (default: the ones shipped in the package), with sampler
-        `settings` (steps, eta, blend, two_stage, context, end_margin, smooth)."""
+        `settings` (steps, eta, blend, two_stage, context, end_margin, smooth, foot_lock, foot_ease)."""
         w = checkpoint.load(directory) if directory is not None else checkpoint.load()
         return DiffusionInfill(w.params, w.normalizer, w.body, w.root, **settings)
 
@@ -157,7 +159,7 @@ class DiffusionInfill:
         _, root, q, contacts, _ = jax.lax.while_loop(cond, body, init)
         out = Motion(root, q, FEATURE_FPS)
         if self.foot_lock:
-            out = lock_feet(out, contacts, ~free)
+            out = lock_feet(out, contacts, ~free, ease=self.foot_ease)
         return Motion(out.root[:n], out.rotations[:n], FEATURE_FPS)
 
     def _window(self, win: Motion, known_frames: jax.Array, key: jax.Array) -> tuple[Motion, jax.Array]:
@@ -176,12 +178,12 @@ class DiffusionInfill:
 
 jax.tree_util.register_dataclass(
     DiffusionInfill, data_fields=["params", "normalizer"],
-    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin", "smooth", "foot_lock"],
+    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin", "smooth", "foot_lock", "foot_ease"],
 )
 
 
-SETTINGS = {"smooth": float, "blend": float, "eta": float, "foot_lock": lambda v: bool(int(v))}
-"""Sampler settings an infill name may set after ':' (`from_name`)."""
+SETTINGS = {"smooth": (float, 0, 10), "blend": (float, 0, 1), "eta": (float, 0, 1), "foot_lock": (int, 0, 1), "foot_ease": (int, 0, 30)}
+"""Sampler settings an infill name may set after ':' (`from_name`): (type, lowest, highest)."""
 
 
 def from_name(name: str, weights=None) -> DiffusionInfill:
@@ -211,8 +213,13 @@ def from_name(name: str, weights=None) -> DiffusionInfill:
             continue
         if key not in SETTINGS:
             raise MeojaxError(f"infill {name!r}: unknown setting {key!r}; use one of {', '.join(SETTINGS)}")
+        kind, lo, hi = SETTINGS[key]
         try:
-            settings[key] = SETTINGS[key](value)
+            number = kind(value)
         except ValueError:
-            raise MeojaxError(f"infill {name!r}: {key} must be a number, got {value!r}") from None
+            number = None
+        if number is None or not lo <= number <= hi:  # (nan fails both comparisons)
+            what = "a whole number" if kind is int else "a number"
+            raise MeojaxError(f"infill {name!r}: {key} must be {what} from {lo} to {hi}, got {value!r}") from None
+        settings[key] = bool(number) if key == "foot_lock" else number
     return DiffusionInfill.load(weights, **settings)
