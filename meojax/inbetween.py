@@ -52,6 +52,8 @@ BATCH = 64
 STATS_WINDOWS = 2000
 """Training windows the z-normalisation statistics are taken over (at most)."""
 DEFAULT_ENGINES = ("zero-velocity", "slerp", "spline", "diffusion")
+STD_FLOOR = 1e-3
+"""Metres: the least standard deviation a coordinate is z-normalised by (real motion's are centimetres)."""
 
 PUBLISHED = {  # L2P on LaFAN1 as a ratio to interpolation, at gaps 5 / 15 / 30 / 45 (docs/inbetweening.md)
     "RMI (Harvey 2020)": (0.62, 0.52, 0.55, 0.65),
@@ -207,7 +209,9 @@ def statistics(clips: Sequence[tuple[str, object]], past: int = 10, *, source: s
     R, P = _global(w.root[::step], w.rotations[::step])
     P, _ = _canonical(R, P, P, past - 1)
     flat = P.reshape(-1, len(SMPL22.names), 3)
-    return Statistics(flat.mean(0), np.maximum(flat.std(0), 1e-6), len(w.root[::step]), source)
+    # a coordinate that barely varies (a synthetic clip's) is scaled as if it varied by STD_FLOOR:
+    # dividing by less would blow float32 rounding of the positions up into the figure
+    return Statistics(flat.mean(0), np.maximum(flat.std(0), STD_FLOOR), len(w.root[::step]), source)
 
 
 def figures(truth_root, truth_q, root, q, past: int, gap: int, stats: Statistics) -> dict:

@@ -18,6 +18,10 @@ def pytest_configure(config):
         return  # a worker (it inherited the folder), or a cache chosen outside
     folder = tempfile.mkdtemp(prefix="meojax-tests-jax-")
     os.environ["JAX_COMPILATION_CACHE_DIR"] = folder
+    # every program, however small: the eager operations of many tests compile one each, in every
+    # worker and subprocess, and add up
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
+    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "-1")
     config.add_cleanup(lambda: shutil.rmtree(folder, ignore_errors=True))
 
 
@@ -28,18 +32,6 @@ from hypothesis import settings
 # run happened to draw (to search further, raise max_examples or load a profile without derandomize)
 settings.register_profile("meojax", derandomize=True)
 settings.load_profile("meojax")
-
-
-HEAVY_FIRST = ("test_training.py", "test_engine_examples.py", "test_diffusion.py", "test_diffusion_groundwork.py",
-               "test_engine_batch.py", "test_ik.py", "test_kernels.py", "test_engine.py", "test_offline_translator.py")
-"""The modules that compile the most (their share of a run, largest first). The workers take whole
-modules in collection order (`--dist loadfile`), so these go first and the light ones fill in
-behind them: the workers finish together instead of one running a heavy module alone at the end."""
-
-
-def pytest_collection_modifyitems(items):
-    rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: each module keeps its order
 
 
 @pytest.fixture(autouse=True)
