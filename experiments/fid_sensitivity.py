@@ -33,10 +33,14 @@ def paste_keyframes(problem, key):
     return enforce_constraints(problem, problem.source)
 
 
-def influence(pairs, attribute: str, reference: Segments) -> list[tuple[str, float]]:
-    """The windows whose leaving out lowers FID_k most: (pair, FID_k - FID_k without it)."""
-    owners = [p.item for p in pairs for _ in (getattr(p, attribute).lengths if getattr(p, attribute) else ())]
-    k = Segments.concat([getattr(p, attribute) for p in pairs if getattr(p, attribute)]).kinetic
+def influence(pairs, attribute: str, reference: Segments | None) -> list[tuple[str, float]]:
+    """The windows whose leaving out lowers FID_k most: (pair, FID_k - FID_k without it); none
+    without a `reference`."""
+    if reference is None:
+        return []
+    parts = [(p.item, getattr(p, attribute)) for p in pairs if getattr(p, attribute)]
+    owners = [item for item, segments in parts for _ in segments.lengths]
+    k = Segments.concat([segments for _, segments in parts]).kinetic
     whole = fid_k(k, reference.kinetic)
     drop = [whole - fid_k(np.delete(k, i, axis=0), reference.kinetic) for i in range(len(k))]
     return [(owners[i], round(float(drop[i]), 2)) for i in np.argsort(drop)[::-1][:INFLUENTIAL]]
@@ -48,11 +52,17 @@ def main(pattern: str, seeds: list[int]) -> None:
     runs = [(f"diffusion seed {s}", "diffusion", s) for s in seeds]
     runs += [("spline", "spline", 0), ("paste keyframes", Engine("paste keyframes", paste_keyframes), 0)]
     result = None
+    drawn = []  # the real windows each run measured against
+
+    def window_reference(lengths):
+        drawn.append(reference_windows(lengths))
+        return drawn[-1]
+
     for label, engine, seed in runs:
-        result = evaluate(items, [engine], reference_features=reference, seed=seed, window_reference=reference_windows)
+        result = evaluate(items, [engine], reference_features=reference, seed=seed, window_reference=window_reference)
         e = next(iter(result.engines.values()))
         ok = [p for p in result.pairs if p.error is None]
-        windows = reference_windows(Segments.concat([p.source_segments for p in ok if p.source_segments]).lengths)
+        windows = drawn[-1] if drawn else None  # (fewer than two stretches: no window figures)
         print(json.dumps({"run": label, "pairs": e.completed, "fid_g": round(e.fid_g, 4), "foot_skate": round(e.foot_skate, 4),
                           "jerk": round(e.jerk, 1), "segments": e.segments, "window_fid_g": round(e.window_fid_g, 4),
                           "window_fid_k": round(e.window_fid_k, 2), "influence": influence(ok, "segments", windows)}), flush=True)

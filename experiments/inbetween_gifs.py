@@ -49,7 +49,6 @@ def main(gap: int, kinds: list[str], out_dir: Path) -> None:
     ds = open_dataset(DEFAULT_DATASET, wanted_by="the in-betweening GIFs")
     names = {ds.names[c]: c for c in range(ds.num_clips) if ds.validation[c]}
     engines = {"SLERP": make_infiller("slerp"), "meojax diffusion": make_infiller("diffusion")}
-    out_dir.mkdir(parents=True, exist_ok=True)
     for kind in kinds:
         name = next((n for n in sorted(names) if f"_{kind}_" in n), None)
         if name is None:

@@ -96,7 +96,8 @@ def _steps(run_dir: Path) -> list[int]:
 
 def test_a_run_in_two_parts_is_the_run_in_one(tmp_path, base_run):
     """`stop_after` checkpoints and exports; the same command resumes on the same schedule, to the
-    same weights as the run without a stop; the exported weights infill; other shapes are refused."""
+    same weights as the run without a stop; the exported weights are what the engine loads; other
+    shapes are refused."""
     assert _steps(base_run.out) == [2] and (base_run.out / "loss_curves.png").stat().st_size > 0
     assert json.loads((base_run.export_to / "infill.json").read_text())["steps"] == 2
     parts = RunConfig(**{**base_run.__dict__, "out": tmp_path / "parts", "export_to": tmp_path / "w_parts", "stop_after": 0})

@@ -182,8 +182,9 @@ jax.tree_util.register_dataclass(
 )
 
 
-SETTINGS = {"smooth": (float, 0, 10), "blend": (float, 0, 1), "eta": (float, 0, 1), "foot_lock": (int, 0, 1), "foot_ease": (int, 0, 30)}
-"""Sampler settings an infill name may set after ':' (`from_name`): (type, lowest, highest)."""
+SETTINGS = {"smooth": (float, 0, 10), "blend": (float, 0, 1), "eta": (float, 0, 1), "foot_lock": (bool, 0, 1), "foot_ease": (int, 0, 30)}
+"""Sampler settings an infill name may set after ':' (`from_name`): (type, lowest, highest); a
+bool is written as the whole number 0 or 1."""
 
 
 def from_name(name: str, weights=None) -> DiffusionInfill:
@@ -215,11 +216,11 @@ def from_name(name: str, weights=None) -> DiffusionInfill:
             raise MeojaxError(f"infill {name!r}: unknown setting {key!r}; use one of {', '.join(SETTINGS)}")
         kind, lo, hi = SETTINGS[key]
         try:
-            number = kind(value)
+            number = (float if kind is float else int)(value)
         except ValueError:
             number = None
         if number is None or not lo <= number <= hi:  # (nan fails both comparisons)
-            what = "a whole number" if kind is int else "a number"
-            raise MeojaxError(f"infill {name!r}: {key} must be {what} from {lo} to {hi}, got {value!r}") from None
-        settings[key] = bool(number) if key == "foot_lock" else number
+            what = "a number" if kind is float else "a whole number"
+            raise MeojaxError(f"infill {name!r}: {key} must be {what} from {lo} to {hi}, got {value!r}")
+        settings[key] = kind(number)
     return DiffusionInfill.load(weights, **settings)
