@@ -1,3 +1,4 @@
+import os
 from pathlib import Path
 
 import pytest
@@ -11,3 +12,9 @@ def need_data(*parts: str) -> Path:
     if not p.exists():
         pytest.skip(f"needs {p} (the shared motion data is not on this machine)")
     return p
+
+
+def xla_flags(*extra: str) -> str:
+    """XLA_FLAGS for a process a test starts: this run's (conftest's), less any device count, plus `extra`."""
+    kept = [f for f in os.environ.get("XLA_FLAGS", "").split() if "host_platform_device_count" not in f]
+    return " ".join(kept + list(extra))

@@ -11,11 +11,21 @@ os.environ.setdefault("MEOJAX_COMPILE_CACHE", "0")
 
 
 def pytest_configure(config):
-    """Compiled code is shared by the test workers, and the processes tests start, through JAX's
-    persistent compilation cache in a folder of this run only: many tests compile the same
-    kernels. Set here, before JAX is imported and the workers start, so all of them inherit it."""
-    if hasattr(config, "workerinput") or "JAX_COMPILATION_CACHE_DIR" in os.environ:
-        return  # a worker (it inherited the folder), or a cache chosen outside
+    """Set before JAX is imported and the workers start, so that all of them, and the processes
+    tests start, inherit it: how XLA compiles, and a compilation cache that they share."""
+    if hasattr(config, "workerinput"):
+        return  # a worker: it inherited both
+    # compiling, not running, is most of the suite's time: XLA's CPU backend without LLVM's
+    # optimisation passes compiles in about half the time. The programs compute the same up to
+    # rounding (an edit of the kick: rotations within 1e-5 of the optimised build's), and what a
+    # test compares bit for bit is built the same way on both sides. Unless a level is chosen outside.
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_backend_optimization_level" not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_backend_optimization_level=0".strip()
+    # JAX's persistent compilation cache in a folder of this run only (unless one is chosen
+    # outside): many tests compile the same kernels
+    if "JAX_COMPILATION_CACHE_DIR" in os.environ:
+        return
     folder = tempfile.mkdtemp(prefix="meojax-tests-jax-")
     os.environ["JAX_COMPILATION_CACHE_DIR"] = folder
     # every program, however small: the eager operations of many tests compile one each, in every

@@ -11,7 +11,7 @@ import meojax as mj
 from meojax.engine import apply_batch
 from meojax.motion import resample
 
-from _shared import need_data
+from _shared import need_data, xla_flags
 
 PROGRAM = """load motion_0
 let top = when right_wrist highest
@@ -49,6 +49,6 @@ def test_sharded_batch_on_four_cpu_devices(tmp_path):
         for r in out:
             np.testing.assert_allclose(mj.joint_positions(r.motion), ref, atol=1e-3)  # 1 mm: batched damped least squares rounds differently
         print("ok")""")
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4")
+    env = dict(os.environ, XLA_FLAGS=xla_flags("--xla_force_host_platform_device_count=4"))
     done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0 and "ok" in done.stdout, done.stderr[-2000:]

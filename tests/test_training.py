@@ -24,6 +24,7 @@ from meojax.infill import training as TR
 from meojax.infill.trainer import RunConfig, _settings_match, run
 from meojax.kinematics import joint_positions
 
+from _shared import xla_flags
 from test_diffusion import _tiny_run, _walk
 
 
@@ -177,7 +178,7 @@ def test_two_processes_train_as_one(tmp_path, base_run):
     code = ("import json, sys; from pathlib import Path; from meojax.infill.trainer import RunConfig, run; "
             "s = json.loads(sys.argv[1]); s.update({k: Path(s[k]) for k in ('dataset', 'out', 'export_to')}); "
             "run(RunConfig(**s))")
-    env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": ""}
+    env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": xla_flags()}
     procs = [subprocess.Popen([sys.executable, "-c", code, json.dumps({**settings, "process_id": i})], env=env,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for i in range(2)]
     outputs = [p.communicate(timeout=600)[0] for p in procs]
