@@ -52,7 +52,11 @@ def enable(directory: str | Path) -> None:
     settings = {"jax_compilation_cache_dir": str(directory / "jax"),
                 "jax_persistent_cache_min_compile_time_secs": 0.0,  # the small kernels add up
                 "jax_persistent_cache_min_entry_size_bytes": -1,
-                "jax_compilation_cache_max_size": CACHE_MAX_BYTES}
+                "jax_compilation_cache_max_size": CACHE_MAX_BYTES,
+                # keyed on the program with its source locations: keyed on the program stripped of
+                # them, two different small programs of one process were seen to share an entry (one
+                # in-betweening engine's kernel run for another's, in 2 of 20 runs; none in 10 with this)
+                "jax_compilation_cache_include_metadata_in_key": True}
     if "jax" in sys.modules:
         import jax
 

@@ -1,7 +1,5 @@
 import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))  # tests import their shared helpers from _shared
@@ -11,28 +9,19 @@ os.environ.setdefault("MEOJAX_COMPILE_CACHE", "0")
 
 
 def pytest_configure(config):
-    """Set before JAX is imported and the workers start, so that all of them, and the processes
-    tests start, inherit it: how XLA compiles, and a compilation cache that they share."""
+    """How XLA compiles in this run: set before JAX is imported and the workers start, so that
+    all of them, and the processes tests start, inherit it."""
     if hasattr(config, "workerinput"):
-        return  # a worker: it inherited both
+        return  # a worker: it inherited it
     # compiling, not running, is most of the suite's time: XLA's CPU backend without LLVM's
     # optimisation passes compiles in about half the time. The programs compute the same up to
     # rounding (an edit of the kick: rotations within 1e-5 of the optimised build's), and what a
     # test compares bit for bit is built the same way on both sides. Unless a level is chosen outside.
+    # (No JAX compilation cache shared by the run: its keys differ between processes, so workers
+    # did not share entries, and within one process two small programs were seen to share one.)
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_backend_optimization_level" not in flags:
         os.environ["XLA_FLAGS"] = f"{flags} --xla_backend_optimization_level=0".strip()
-    # JAX's persistent compilation cache in a folder of this run only (unless one is chosen
-    # outside): many tests compile the same kernels
-    if "JAX_COMPILATION_CACHE_DIR" in os.environ:
-        return
-    folder = tempfile.mkdtemp(prefix="meojax-tests-jax-")
-    os.environ["JAX_COMPILATION_CACHE_DIR"] = folder
-    # every program, however small: the eager operations of many tests compile one each, in every
-    # worker and subprocess, and add up
-    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
-    os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "-1")
-    config.add_cleanup(lambda: shutil.rmtree(folder, ignore_errors=True))
 
 
 import pytest
