@@ -52,11 +52,7 @@ def enable(directory: str | Path) -> None:
     settings = {"jax_compilation_cache_dir": str(directory / "jax"),
                 "jax_persistent_cache_min_compile_time_secs": 0.0,  # the small kernels add up
                 "jax_persistent_cache_min_entry_size_bytes": -1,
-                "jax_compilation_cache_max_size": CACHE_MAX_BYTES,
-                # keyed on the program with its source locations: keyed on the program stripped of
-                # them, two different small programs of one process were seen to share an entry (one
-                # in-betweening engine's kernel run for another's, in 2 of 20 runs; none in 10 with this)
-                "jax_compilation_cache_include_metadata_in_key": True}
+                "jax_compilation_cache_max_size": CACHE_MAX_BYTES}
     if "jax" in sys.modules:
         import jax
 
@@ -136,7 +132,16 @@ class Kernel:
         import jax
 
         self.fn, self.name, self.static_argnames, self.label = fn, name, tuple(static_argnames), label
-        self._jit = jax.jit(fn, static_argnames=static_argnames)
+        # jax.jit tells calls apart by their arguments' pytree structure, but JAX compares the
+        # structures of two field-less dataclasses of different types as equal (their hashes
+        # differ), so two such infillers could share one compiled program when their hashes met in
+        # jit's table (one in-betweening baseline's answer was returned for another's, about one
+        # process in ten). The structure's text names every type: it goes along as a static argument.
+        def plain(*args, _structure, **kw):
+            return fn(*args, **kw)
+
+        plain.__name__ = plain.__qualname__ = fn.__name__  # the compiled program's name
+        self._jit = jax.jit(plain, static_argnames=(*static_argnames, "_structure"))
         self._calls: dict = {}
         functools.update_wrapper(self, fn)
 
@@ -144,12 +149,17 @@ class Kernel:
         import jax
 
         if _STORE is None:
-            return self._jit(*args, **static)
+            return self._plain(args, static)
         leaves, treedef = _flatten(args)
         if any(isinstance(l, jax.core.Tracer) or (isinstance(l, jax.Array) and len(l.sharding.device_set) > 1) for l in leaves):
-            return self._jit(*args, **static)  # inside a trace, or sharded: exported kernels are for one device
+            return self._plain(args, static)  # inside a trace, or sharded: exported kernels are for one device
         call = self._call_for(leaves, treedef, static)
         return call(*leaves)
+
+    def _plain(self, args: tuple, static: dict):
+        import jax
+
+        return self._jit(*args, _structure=str(jax.tree.structure(args)), **static)
 
     def prefetch(self, *args, **static) -> None:
         """Start loading (or exporting and compiling) the kernel for arguments shaped like
@@ -210,7 +220,7 @@ class Kernel:
             try:
                 blob = exported.serialize()
             except (ValueError, TypeError):  # an output structure the store cannot keep
-                return lambda *xs: self._jit(*jax.tree.unflatten(treedef, xs), **static)
+                return lambda *xs: self._plain(jax.tree.unflatten(treedef, xs), static)
             from .io._atomic import atomic_write_bytes
 
             try:

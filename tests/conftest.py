@@ -17,8 +17,8 @@ def pytest_configure(config):
     # optimisation passes compiles in about half the time. The programs compute the same up to
     # rounding (an edit of the kick: rotations within 1e-5 of the optimised build's), and what a
     # test compares bit for bit is built the same way on both sides. Unless a level is chosen outside.
-    # (No JAX compilation cache shared by the run: its keys differ between processes, so workers
-    # did not share entries, and within one process two small programs were seen to share one.)
+    # (No JAX compilation cache shared by the run's processes: for the in-betweening programs
+    # checked, its keys differed between processes, so the workers did not share entries.)
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_backend_optimization_level" not in flags:
         os.environ["XLA_FLAGS"] = f"{flags} --xla_backend_optimization_level=0".strip()

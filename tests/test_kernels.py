@@ -201,3 +201,17 @@ def test_a_typed_key_gives_what_its_seed_gives():
     program = "load motion_0\ntranslate right_wrist up by 15cm at frame 25\nsave motion_1"
     typed, seeded = mj.apply(program, clip, key=jax.random.key(3)), mj.apply(program, clip, seed=3)
     np.testing.assert_array_equal(np.asarray(typed.motion.rotations), np.asarray(seeded.motion.rotations))
+
+
+def test_field_less_pytrees_of_different_types_get_their_own_programs():
+    """JAX compares the structures of two field-less dataclasses of different types as equal (the
+    in-betweening baselines and the spline are such), so jit's cache could hand one type's
+    program to another; a kernel keeps them apart. 64 types: without that, 5-9 of them got
+    another's answer in every run."""
+    import dataclasses
+
+    k = kernels.Kernel(lambda infiller, x: infiller(x), "test.fieldless")
+    types = [jax.tree_util.register_dataclass(dataclasses.dataclass(frozen=True)(
+        type(f"Fieldless{i}", (), {"__call__": lambda self, x, _i=i: x + _i}))) for i in range(64)]
+    x = np.zeros(3, np.float32)
+    assert [float(k(t(), x)[0]) for t in types] == [float(i) for i in range(64)]
