@@ -52,17 +52,18 @@ def main(pattern: str, seeds: list[int]) -> None:
     runs = [(f"diffusion seed {s}", "diffusion", s) for s in seeds]
     runs += [("spline", "spline", 0), ("paste keyframes", Engine("paste keyframes", paste_keyframes), 0)]
     result = None
-    drawn = []  # the real windows each run measured against
+    drawn = {}  # the real windows the current run measured against
 
     def window_reference(lengths):
-        drawn.append(reference_windows(lengths))
-        return drawn[-1]
+        drawn["windows"] = reference_windows(lengths)
+        return drawn["windows"]
 
     for label, engine, seed in runs:
+        drawn.clear()  # none drawn (fewer than two stretches): no window figures, not the last run's
         result = evaluate(items, [engine], reference_features=reference, seed=seed, window_reference=window_reference)
         e = next(iter(result.engines.values()))
         ok = [p for p in result.pairs if p.error is None]
-        windows = drawn[-1] if drawn else None  # (fewer than two stretches: no window figures)
+        windows = drawn.get("windows")
         print(json.dumps({"run": label, "pairs": e.completed, "fid_g": round(e.fid_g, 4), "foot_skate": round(e.foot_skate, 4),
                           "jerk": round(e.jerk, 1), "segments": e.segments, "window_fid_g": round(e.window_fid_g, 4),
                           "window_fid_k": round(e.window_fid_k, 2), "influence": influence(ok, "segments", windows)}), flush=True)
