@@ -6,6 +6,7 @@ sampler's promises (known entries exact, seeded, vmap = loop), the shipped weigh
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 import jax
@@ -20,8 +21,9 @@ from meojax import rotations as rot
 from meojax.errors import MeojaxError
 from meojax.infill import InfillProblem, spline_infill
 from meojax.infill import checkpoint
-from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, SLICES, WINDOW, Normalizer
-from meojax.infill.model import ModelConfig, init_params
+from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, ROOT_MODEL_DIM, ROOT_POSITION, SLICES, WINDOW, Normalizer
+from meojax.infill.features import encode
+from meojax.infill.model import Denoiser, ModelConfig, init_params
 from meojax.infill.sampling import ddim_timesteps, sample_body, smooth_in_time, warp_to_known
 from meojax.kinematics import joint_positions
 from meojax.motion import Motion, resample
@@ -30,6 +32,8 @@ from meojax.skeleton import JOINT_INDEX
 from _shared import need_data
 
 TINY = ModelConfig(width=32, depth=1, heads=2, num_steps=50)
+TINY_ROOT = dataclasses.replace(TINY, feature_dim=ROOT_MODEL_DIM)
+"""A root model with the position channels, as the shipped one."""
 
 
 def _walk(fps: float = 30.0, frames: int = 120) -> Motion:
@@ -59,9 +63,9 @@ def _problem(m: Motion, keys=(40,), margin=12) -> InfillProblem:
 
 
 def _tiny_infiller(**settings) -> D.DiffusionInfill:
-    params = {"body": init_params(TINY, jax.random.key(0)), "root": init_params(TINY, jax.random.key(1))}
+    params = {"body": init_params(TINY, jax.random.key(0)), "root": init_params(TINY_ROOT, jax.random.key(1))}
     norm = Normalizer(jnp.zeros(FEATURE_DIM), jnp.ones(FEATURE_DIM))
-    return D.DiffusionInfill(params, norm, TINY, TINY, **settings)
+    return D.DiffusionInfill(params, norm, TINY, TINY_ROOT, **settings)
 
 
 # --------------------------------------------------------------------------- windows, oracle
@@ -137,6 +141,34 @@ def test_a_clip_shorter_than_a_window():
 
 
 # --------------------------------------------------------------------------- sampler
+
+
+def test_the_root_stage_with_positions_steps_along_its_warped_path():
+    """A root model with the position channels: the known frames are kept, the body channels too,
+    and on the free frames the velocities are the steps of the position it predicted, warped
+    through the known frames' positions (which it read), so the path decodes to that position."""
+    from meojax.infill import sampling
+    from meojax.infill.features import root_offset_target, root_path, velocity_from_position, with_root_position
+
+    m = _walk(frames=WINDOW)
+    norm = Normalizer.fit([np.asarray(encode(m))])
+    known = norm.normalize(encode(m))
+    known_frames = jnp.zeros(WINDOW, bool).at[:16].set(True).at[46:].set(True)
+    params = init_params(TINY_ROOT, jax.random.key(3))
+    out = sampling.infill_root(params, TINY_ROOT, known, known_frames, normalizer=norm)
+    np.testing.assert_array_equal(np.asarray(out)[np.asarray(known_frames)], np.asarray(known)[np.asarray(known_frames)])
+    np.testing.assert_array_equal(np.asarray(out)[:, ~ROOT_FEATURES], np.asarray(known)[:, ~ROOT_FEATURES])
+    x = with_root_position(known, norm)
+    pred = root_path(sampling.root_prediction(params, Denoiser(TINY_ROOT), x, known_frames), x, known_frames)
+    warped = sampling._meet_context(pred, x, known_frames[:, None], 0.0)
+    path = np.asarray(warped[:, ROOT_POSITION])
+    decoded = np.cumsum(np.asarray(norm.denormalize(out))[:, SLICES["root_velocity"]], axis=0)
+    np.testing.assert_allclose(decoded[16:46], path[16:46], atol=1e-5)
+    np.testing.assert_allclose(path[known_frames], np.asarray(x[:, ROOT_POSITION])[known_frames], atol=1e-6)
+    # the conversions are each other's inverses: positions and velocities, offsets and positions
+    np.testing.assert_allclose(np.asarray(velocity_from_position(x, norm)), np.asarray(known), atol=1e-4)  # float32 sums
+    np.testing.assert_allclose(np.asarray(root_path(root_offset_target(x, known_frames), x, known_frames)), np.asarray(x), atol=1e-5)
+    np.testing.assert_array_equal(np.asarray(root_offset_target(x, known_frames))[known_frames][:, ROOT_POSITION], 0.0)
 
 
 def test_ddim_timesteps():

@@ -162,6 +162,49 @@ def test_a_fine_tune_starts_from_a_checkpoint_or_exported_weights(tmp_path, base
     assert not _settings_match(old, {**current, "body": {"width": 8, "precondition": True}})
 
 
+def test_widening_a_root_model_keeps_what_it_computes():
+    """`widen_root`: a root model without the position channels, widened, predicts the same root
+    channels whatever the positions say, and predicts positions of zero, until it is trained."""
+    from meojax.infill.model import Denoiser, ModelConfig, init_params
+
+    old = ModelConfig(width=32, depth=1, heads=2, num_steps=50)
+    new = ModelConfig(**{**old.__dict__, "feature_dim": F.ROOT_MODEL_DIM})
+    params = init_params(old, jax.random.key(0))
+    wide = TR.widen_root(params)
+    assert jax.tree.map(jnp.shape, wide) == jax.tree.map(jnp.shape, init_params(new, jax.random.key(1)))
+    x = jax.random.normal(jax.random.key(2), (F.WINDOW, F.FEATURE_DIM))
+    known = jnp.arange(F.WINDOW) % 3 == 0
+    before = TR.root_prediction(params, Denoiser(old), x, known)
+    positions = 5 * jax.random.normal(jax.random.key(3), (F.WINDOW, 2))
+    after = TR.root_prediction(wide, Denoiser(new), jnp.concatenate([x, positions], -1), known)
+    np.testing.assert_allclose(np.asarray(after[:, : F.FEATURE_DIM]), np.asarray(before), rtol=1e-5, atol=1e-5)
+    np.testing.assert_array_equal(np.asarray(after[:, F.ROOT_POSITION]), 0.0)
+
+
+def test_train_only_one_model_keeps_the_other(tmp_path, base_run):
+    """`train_only`: a fine-tune of the root model alone leaves the body's weights exactly as they
+    started and records no training figures for it; weights whose root model predates the
+    position channels start the fine-tune widened (`widen_root`)."""
+    from meojax.infill.model import ModelConfig, init_params
+
+    base = checkpoint.load(base_run.export_to)
+    old_root = ModelConfig(**{**base.root.__dict__, "feature_dim": F.FEATURE_DIM})
+    checkpoint.save(tmp_path / "old", {"body": base.params["body"], "root": init_params(old_root, jax.random.key(0))},
+                    base.normalizer, base.body, old_root, {"steps": 2})
+    tune = RunConfig(**{**base_run.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w", "steps": 4, "stop_after": 0,
+                        "warmup_steps": 1, "train_only": "root", "init_from": str(tmp_path / "old")})
+    run(tune)
+    out = checkpoint.load(tune.export_to)
+    jax.tree.map(lambda a, b: np.testing.assert_array_equal(np.asarray(a), np.asarray(b)), out.params["body"], base.params["body"])
+    assert out.root.feature_dim == F.ROOT_MODEL_DIM
+    assert out.params["root"]["output_projection"]["bias"].shape == (F.ROOT_MODEL_DIM,)
+    assert np.abs(np.asarray(out.params["root"]["output_projection"]["bias"])[F.ROOT_POSITION]).max() > 0  # it learnt
+    history = json.loads((tune.out / "history.json").read_text())
+    assert history[-1]["train_body_loss"] is None and history[-1]["train_root_loss"] > 0 and history[-1]["val_body_loss"] > 0
+    with pytest.raises(MeojaxError, match="--train-only"):
+        run(RunConfig(**{**tune.__dict__, "out": tmp_path / "bad", "train_only": "feet"}))
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -169,7 +169,8 @@ class DiffusionInfill:
 
         x = self.normalizer.normalize(encode(win))
         x = infill_window(self.params, self.body, self.root, x, known_frames, key,
-                          steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage, smooth=self.smooth)
+                          steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage, smooth=self.smooth,
+                          normalizer=self.normalizer)
         features = self.normalizer.denormalize(x)
         out = decode(features, *start_of(win))
         # warp the decoded window through its known frames (step 4 of the module docstring)

@@ -61,6 +61,22 @@ model (paper 4.3.6) infills and the body model then takes as known."""
 for _name in ("root_height", "root_velocity", "heading", "pelvis"):
     ROOT_FEATURES[SLICES[_name]] = True
 
+ROOT_POSITION = slice(FEATURE_DIM, FEATURE_DIM + 2)
+"""Where a root model's two extra channels live (`ROOT_MODEL_DIM`). The velocities say how the
+pelvis moves on each known frame, not where the known frames after a gap are, so a root model
+without more would have to guess the distance a gap covers. In its input these channels hold the
+pelvis's planar position (x, z) relative to frame 0, in frame 0's heading frame, in
+`ROOT_POSITION_SCALE`s (`with_root_position`); in its output, the position's offset from the
+smooth path through the known frames' positions (`root_reference`), in `ROOT_OFFSET_SCALE`s:
+the change from an interpolation, as the Delta-interpolator (Oreshkin et al. 2023) predicts,
+which is zero on the known frames and small on the free ones."""
+ROOT_MODEL_DIM = FEATURE_DIM + 2
+"""Channels of a root model with the position channels."""
+ROOT_POSITION_SCALE = 1.0
+"""Metres per unit of the input position channels (a window's pelvis moves a few metres at most)."""
+ROOT_OFFSET_SCALE = 0.1
+"""Metres per unit of the predicted offset from `root_reference`."""
+
 _UP = np.array([0.0, 1.0, 0.0], np.float32)
 
 
@@ -181,6 +197,45 @@ class Normalizer:
     @staticmethod
     def from_dict(d: dict) -> "Normalizer":
         return Normalizer(jnp.asarray(d["mean"]), jnp.asarray(d["std"]))
+
+
+def with_root_position(x: jax.Array, normalizer: Normalizer) -> jax.Array:
+    """(T, ROOT_MODEL_DIM) a window of normalised features (T, FEATURE_DIM) with the pelvis's planar
+    position appended (`ROOT_POSITION`): the running sum of its velocity, frame 0 at the origin."""
+    velocity = normalizer.denormalize(x)[:, SLICES["root_velocity"]]
+    return jnp.concatenate([x, jnp.cumsum(velocity, axis=0) / ROOT_POSITION_SCALE], axis=-1)
+
+
+def root_reference(position: jax.Array, known_frames: jax.Array) -> jax.Array:
+    """(T, 2) the path the root model's offsets are from: the cubic Hermite spline through the
+    `position` (T, 2) of the `known_frames` (T,), as the spline infill interpolates (its tangents
+    the slopes between the neighbouring known frames); on known frames, the position itself."""
+    from .spline import hermite_displacement
+
+    return hermite_displacement(position, known_frames, known_frames)
+
+
+def root_offset_target(x: jax.Array, known_frames: jax.Array) -> jax.Array:
+    """What a root model should predict for a window `with_root_position` (T, ROOT_MODEL_DIM):
+    the position channels replaced by the offset of the position from `root_reference`."""
+    position = x[:, ROOT_POSITION] * ROOT_POSITION_SCALE
+    return x.at[:, ROOT_POSITION].set((position - root_reference(position, known_frames)) / ROOT_OFFSET_SCALE)
+
+
+def root_path(pred: jax.Array, x: jax.Array, known_frames: jax.Array) -> jax.Array:
+    """A root model's prediction (T, ROOT_MODEL_DIM) for the window `x` (`with_root_position`, its
+    positions read on `known_frames`) with the offsets turned back into positions, as in `x`."""
+    reference = root_reference(x[:, ROOT_POSITION] * ROOT_POSITION_SCALE, known_frames)
+    return pred.at[:, ROOT_POSITION].set((reference + pred[:, ROOT_POSITION] * ROOT_OFFSET_SCALE) / ROOT_POSITION_SCALE)
+
+
+def velocity_from_position(x: jax.Array, normalizer: Normalizer) -> jax.Array:
+    """(T, FEATURE_DIM) the inverse of `with_root_position`: the velocity channels rewritten as the
+    frame-to-frame steps of the position channels (frame 0's kept), which are dropped."""
+    position = x[:, ROOT_POSITION] * ROOT_POSITION_SCALE
+    sl = SLICES["root_velocity"]
+    step = jnp.concatenate([x[:1, sl] * normalizer.std[sl] + normalizer.mean[sl], position[1:] - position[:-1]], axis=0)
+    return x[:, :FEATURE_DIM].at[:, sl].set((step - normalizer.mean[sl]) / normalizer.std[sl])
 
 
 _encode_batch = jax.jit(jax.vmap(lambda root, q: encode(Motion(root, q, FEATURE_FPS))))

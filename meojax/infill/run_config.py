@@ -42,6 +42,9 @@ class RunConfig:
     init_from: str = ""
     """Where a fine-tune starts: another run's checkpoint file, or a folder of exported weights
     (`meojax/infill/weights` for the shipped ones); empty: from scratch."""
+    train_only: str = ""
+    """"body" or "root": train that model alone, the other kept as it starts (`--init-from`);
+    empty: both."""
     body_width: int = 128
     body_depth: int = 4
     body_precondition: bool = False

@@ -36,7 +36,7 @@ import math
 import jax
 import jax.numpy as jnp
 
-from .features import ROOT_FEATURES
+from .features import ROOT_FEATURES, ROOT_MODEL_DIM, Normalizer, root_path, velocity_from_position, with_root_position
 from .model import Denoiser, ModelConfig, cosine_schedule, impute
 from .spline import hermite_displacement
 from .training import root_prediction
@@ -62,11 +62,23 @@ def smooth_in_time(x: jax.Array, sigma: float) -> jax.Array:
     return sum(w[i] * padded[i : i + T] for i in range(2 * r + 1))
 
 
-def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array, *, smooth: float = 0.0) -> jax.Array:
+def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array, *, smooth: float = 0.0,
+                normalizer: Normalizer | None = None) -> jax.Array:
     """Stage 1: `known` (T, D) with its root channels filled in on the unknown frames by the root
-    model's one regression pass; known frames, and every body channel, are kept."""
-    pred = root_prediction(params, Denoiser(config), known, known_frames)
-    pred = _meet_context(pred, known, known_frames[:, None], smooth)
+    model's one regression pass; known frames, and every body channel, are kept. A root model with
+    the position channels (`features.ROOT_MODEL_DIM`; it needs the `normalizer`) reads where the
+    known frames are and predicts where the free ones go (its offsets from the spline through the
+    known positions, `features.root_path`): the position is warped through the
+    known frames like any channel, and the velocities on the free frames are its steps, so the
+    path arrives where the known frames after a gap are, without drift."""
+    with_position = config.feature_dim == ROOT_MODEL_DIM
+    x = with_root_position(known, normalizer) if with_position else known
+    pred = root_prediction(params, Denoiser(config), x, known_frames)
+    if with_position:
+        pred = root_path(pred, x, known_frames)
+    pred = _meet_context(pred, x, known_frames[:, None], smooth)
+    if with_position:
+        pred = velocity_from_position(pred, normalizer)
     fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
     return jnp.where(fill, pred, known)
 
@@ -150,14 +162,15 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
 
 def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
                   key: jax.Array, *, steps: int, eta: float = 0.0, blend: float = 0.1, two_stage: bool = True,
-                  smooth: float = 0.0) -> jax.Array:
+                  smooth: float = 0.0, normalizer: Normalizer | None = None) -> jax.Array:
     """One window, both stages: `known` (T, D) normalised features whose rows on `known_frames`
     (T,) are given and whose other rows hold the seed (the spline infill). Two-stage: the root
     model fills the root channels, then the body is sampled with them known. Single-stage (the
-    ablation): the body model samples root and body together."""
+    ablation): the body model samples root and body together. `normalizer`: the features', for
+    a root model with the position channels."""
     mask = jnp.broadcast_to(known_frames[:, None], known.shape)
     x = known
     if two_stage:
-        x = infill_root(params["root"], root, known, known_frames, smooth=smooth)
+        x = infill_root(params["root"], root, known, known_frames, smooth=smooth, normalizer=normalizer)
         mask = mask | jnp.asarray(ROOT_FEATURES)[None, :]
     return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend, smooth=smooth)

@@ -41,12 +41,12 @@ from ..errors import MeojaxError
 from ..io._atomic import atomic_write_bytes
 from ..io.dataset import MotionDataset
 from . import checkpoint as W
-from .features import FEATURE_FPS, WINDOW, Normalizer
+from .features import FEATURE_DIM, FEATURE_FPS, ROOT_MODEL_DIM, WINDOW, Normalizer
 from .model import ModelConfig, parameter_count
 from .run_config import RunConfig as RunConfig
 from .run_config import add_arguments as add_arguments
 from .run_config import config_from_args as config_from_args
-from .training import TrainConfig, init_state, make_train_step, raw_features
+from .training import MODELS, TrainConfig, init_state, make_train_step, raw_features, widen_root
 
 
 LOSSES = ("body_loss", "root_loss", "body_smooth", "root_smooth", "body_geometry", "root_geometry")
@@ -174,7 +174,9 @@ def run(cfg: RunConfig) -> None:
     if abs(ds.fps - FEATURE_FPS) > 1e-6:
         raise MeojaxError(f"the dataset is at {ds.fps:g} fps; the infiller trains at {FEATURE_FPS:g}")
     body = ModelConfig(width=cfg.body_width, depth=cfg.body_depth, precondition=cfg.body_precondition)
-    root = ModelConfig(width=cfg.root_width, depth=cfg.root_depth)
+    root = ModelConfig(width=cfg.root_width, depth=cfg.root_depth, feature_dim=ROOT_MODEL_DIM)
+    if cfg.train_only not in ("", *MODELS):
+        raise MeojaxError(f"--train-only {cfg.train_only!r}: use one of {', '.join(MODELS)}")
     train_starts, val_starts = _window_starts(ds, False), _window_starts(ds, True)
     ckpt, hist_path = cfg.out / "checkpoint.msgpack", cfg.out / "history.json"
     if cfg.export_only and not ckpt.exists():
@@ -189,7 +191,8 @@ def run(cfg: RunConfig) -> None:
         return TrainConfig(batch_size=cfg.batch_size, learning_rate=cfg.learning_rate, warmup_steps=cfg.warmup_steps,
                            total_steps=max(cfg.steps - base_step, 1), velocity_weight=cfg.velocity_weight,
                            acceleration_weight=cfg.acceleration_weight, gap_prob=cfg.gap_prob,
-                           position_weight=cfg.position_weight, foot_weight=cfg.foot_weight)
+                           position_weight=cfg.position_weight, foot_weight=cfg.foot_weight,
+                           train_models=(cfg.train_only,) if cfg.train_only else MODELS)
 
     log = print if devices.main else (lambda *_: None)
 
@@ -221,6 +224,9 @@ def run(cfg: RunConfig) -> None:
             base_state, normalizer, _, _ = _restore(base_path, state)
             params, ema, base_step = base_state.params, base_state.ema_params, int(base_state.step)
             base_history = base_path.with_name("history.json")
+        if params["root"]["output_projection"]["bias"].shape[0] == FEATURE_DIM:  # a root model without positions
+            params, ema = ({**p, "root": widen_root(p["root"])} for p in (params, ema))
+            log(f"{base_path}: its root model is widened to read and predict the root's position (training.widen_root)")
         if shapes(params) != shapes(state.params):
             raise MeojaxError(f"--init-from {base_path}: its models have other shapes than this run's")
         train_cfg = make_config(base_step)
@@ -308,13 +314,14 @@ def run(cfg: RunConfig) -> None:
             r, q = devices.put(_gather(ds, rng.choice(train_starts, cfg.batch_size)), devices.batch)
             state, metrics = train_step(state, r, q)
             for k in running:
-                running[k].append(metrics[k])
+                if k in metrics:  # (a model kept as it is has no training figures)
+                    running[k].append(metrics[k])
             bar.update(1)
             done = step + 1
             if done % cfg.eval_every == 0 or done == end:
                 val = validate()
                 row = {"step": done, "seconds": round(t_before + time.perf_counter() - t_start, 1)}
-                row.update({f"train_{k}": float(np.mean(devices.get(v))) for k, v in running.items()})
+                row.update({f"train_{k}": float(np.mean(devices.get(v))) if v else None for k, v in running.items()})
                 row.update({f"val_{k}": v for k, v in val.items()})
                 history.append(row)
                 running = {k: [] for k in running}

@@ -54,7 +54,7 @@ from .. import rotations as rot
 from ..kinematics.fk import forward_kinematics_matrices
 from ..motion import Motion, mirror
 from ..skeleton import FOOT_JOINTS, SMPL22
-from .features import FEATURE_DIM, FEATURE_FPS, ROOT_FEATURES, SLICES, Normalizer, encode
+from .features import FEATURE_DIM, FEATURE_FPS, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, encode, root_offset_target, with_root_position
 from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample
 
 
@@ -101,6 +101,8 @@ class TrainConfig:
     """Weight of the joint-position loss through forward kinematics (`geometric_loss`)."""
     foot_weight: float = 0.0
     """Weight of the foot-velocity loss on the frames where the truth's feet are planted."""
+    train_models: tuple[str, ...] = ("body", "root")
+    """The models the steps update; the others keep their weights (and cost nothing to train)."""
 
 
 @jax.tree_util.register_dataclass
@@ -301,18 +303,49 @@ def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.
     return model.apply({"params": params}, jnp.zeros_like(cond), jnp.zeros((), jnp.int32), cond * mask, mask, train=train, rngs=rngs)
 
 
+def root_channels(config: ModelConfig) -> np.ndarray:
+    """Bool mask of the channels a root model of `config` predicts: `ROOT_FEATURES`, and the
+    position channels when it has them (`features.ROOT_MODEL_DIM`)."""
+    if config.feature_dim not in (FEATURE_DIM, ROOT_MODEL_DIM):
+        raise ValueError(f"a root model has {FEATURE_DIM} or {ROOT_MODEL_DIM} channels, not {config.feature_dim}")
+    return np.concatenate([ROOT_FEATURES, np.ones(config.feature_dim - FEATURE_DIM, bool)])
+
+
+def widen_root(params: dict) -> dict:
+    """A root model's parameters without the position channels (`FEATURE_DIM`) made into one with
+    them (`ROOT_MODEL_DIM`): the new inputs' weights are zero, so the old channels come out as
+    they did (Net2Net's function-preserving widening, Chen et al. 2016), and the new outputs, the
+    offsets from `features.root_reference`, start at zero; a fine-tune starts from the model as it
+    was, its path the spline through the known positions."""
+    extra = ROOT_MODEL_DIM - FEATURE_DIM
+    kernel = params["input_projection"]["kernel"]  # rows: [x_t, cond, mask], FEATURE_DIM each
+    blocks = jnp.split(kernel, 3, axis=0)
+    zeros = jnp.zeros((extra, kernel.shape[1]), kernel.dtype)
+    out = params["output_projection"]
+    return {**params,
+            "input_projection": {**params["input_projection"], "kernel": jnp.concatenate([b for blk in blocks for b in (blk, zeros)], axis=0)},
+            "output_projection": {"kernel": jnp.pad(out["kernel"], ((0, 0), (0, extra))), "bias": jnp.pad(out["bias"], (0, extra))}}
+
+
 def root_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, config: TrainConfig, train: bool = True,
               normalizer: Normalizer | None = None):
-    """The root model's losses on the root channels of one window x0 (T, D): (regression MSE,
-    smoothness terms, geometric terms of its pelvis path; these need the
-    `normalizer`)."""
+    """The root model's losses on the root channels of one window x0 (T, FEATURE_DIM): (regression
+    MSE, smoothness terms, geometric terms of its pelvis path). A model with the position channels
+    (`features.ROOT_MODEL_DIM`) reads the positions on the known frames and pays for its offsets
+    from `features.root_reference` like any root channel; it and the geometric terms need the
+    `normalizer`. (The geometric terms see the velocity channels' path.)"""
     k_mask, k_drop = jax.random.split(key)
     known_frames = random_known_frames(k_mask, config, x0.shape[0])
-    pred = root_prediction(params, model, x0, known_frames, train=train, rngs={"dropout": k_drop})
-    channels = jnp.asarray(ROOT_FEATURES, x0.dtype)
-    free_root = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
+    x_in = x0
+    if model.config.feature_dim == ROOT_MODEL_DIM:  # it reads positions and predicts offsets
+        x_in = with_root_position(x0, normalizer)
+        x0 = root_offset_target(x_in, known_frames)
+    pred = root_prediction(params, model, x_in, known_frames, train=train, rngs={"dropout": k_drop})
+    mask = root_channels(model.config)
+    channels = jnp.asarray(mask, x0.dtype)
+    free_root = ~known_frames[:, None] & jnp.asarray(mask)[None, :]
     geometry = (jnp.zeros((), x0.dtype) if normalizer is None
-                else geometric_loss(jnp.where(free_root, pred, x0), x0, normalizer, config, root_only=True))
+                else geometric_loss(jnp.where(free_root, pred, x0)[:, :FEATURE_DIM], x0[:, :FEATURE_DIM], normalizer, config, root_only=True))
     return (_weighted_mse(pred, x0, known_frames[:, None], config.known_weight, channels),
             smoothness_loss(pred, x0, known_frames[:, None], config, channels), geometry)
 
@@ -338,19 +371,21 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
     optimizer = make_optimizer(config)
     alphas_cumprod = cosine_schedule(body.num_steps)
 
-    def losses(params, x0, key, train=True):
+    def losses(params, x0, key, train=True, which=MODELS):
         """{"body_loss", "root_loss"}: x_0 losses; {"body_smooth", "root_smooth"}: the derivative
-        terms; {"body_geometry", "root_geometry"}: the geometric terms."""
+        terms; {"body_geometry", "root_geometry"}: the geometric terms; of the models in `which`."""
         keys = jax.random.split(key, (x0.shape[0], 2))
-        body = jax.vmap(lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train, normalizer))(x0, keys[:, 0])
-        root = jax.vmap(lambda x, k: root_loss(params["root"], models["root"], x, k, config, train, normalizer))(x0, keys[:, 1])
+        one = {"body": lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train, normalizer),
+               "root": lambda x, k: root_loss(params["root"], models["root"], x, k, config, train, normalizer)}
         out = {}
-        for m, parts in (("body", body), ("root", root)):
-            out |= {f"{m}_{name}": jnp.mean(part) for name, part in zip(("loss", "smooth", "geometry"), parts)}
+        for i, m in enumerate(MODELS):
+            if m in which:
+                parts = jax.vmap(one[m])(x0, keys[:, i])
+                out |= {f"{m}_{name}": jnp.mean(part) for name, part in zip(("loss", "smooth", "geometry"), parts)}
         return out
 
     def total(params, x0, key):
-        l = losses(params, x0, key)
+        l = losses(params, x0, key, which=config.train_models)
         return sum(l.values()), l
 
     def encode_batch(root_w, rot_w, key):
@@ -361,8 +396,8 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
         k_flip, k_loss = jax.random.split(key)
         x0 = encode_batch(root_w, rot_w, k_flip)
         grads, l = jax.grad(total, has_aux=True)(state.params, x0, k_loss)
-        params, ema, opt_state, metrics = {}, {}, {}, dict(l)
-        for m in MODELS:
+        params, ema, opt_state, metrics = dict(state.params), dict(state.ema_params), dict(state.opt_state), dict(l)
+        for m in config.train_models:
             updates, opt_state[m] = optimizer.update(grads[m], state.opt_state[m], state.params[m])
             params[m] = optax.apply_updates(state.params[m], updates)
             ema[m] = optax.incremental_update(params[m], state.ema_params[m], 1.0 - config.ema_decay)
