@@ -144,27 +144,35 @@ def test_a_clip_shorter_than_a_window():
 
 
 def test_the_root_stage_with_positions_steps_along_its_warped_path():
-    """A root model with the position channels: the known frames are kept, the body channels too,
-    and on the free frames the velocities are the steps of the position it predicted, warped
-    through the known frames' positions (which it read), so the path decodes to that position."""
+    """A root model with the position channels: the body channels are kept, and so are the root
+    channels of the known frames, but for the velocity of a known frame after a free one; the
+    velocities step along the position it predicted, warped through the known frames' positions
+    (which it read), so the path decodes to that position on every frame and lands on the known
+    frames after the gap, whatever the seed held in it."""
     from meojax.infill import sampling
     from meojax.infill.features import root_offset_target, root_path, velocity_from_position, with_root_position
 
     m = _walk(frames=WINDOW)
     norm = Normalizer.fit([np.asarray(encode(m))])
-    known = norm.normalize(encode(m))
+    truth = norm.normalize(encode(m))
+    # a seed off the motion's path in the gap, on it elsewhere: its step into frame 46 is wrong
+    known = norm.normalize(encode(m.replace(root=m.root.at[16:46].add(jnp.array([0.3, 0.0, -0.2])))))
     known_frames = jnp.zeros(WINDOW, bool).at[:16].set(True).at[46:].set(True)
     params = init_params(TINY_ROOT, jax.random.key(3))
-    out = sampling.infill_root(params, TINY_ROOT, known, known_frames, normalizer=norm)
-    np.testing.assert_array_equal(np.asarray(out)[np.asarray(known_frames)], np.asarray(known)[np.asarray(known_frames)])
-    np.testing.assert_array_equal(np.asarray(out)[:, ~ROOT_FEATURES], np.asarray(known)[:, ~ROOT_FEATURES])
+    out = np.asarray(sampling.infill_root(params, TINY_ROOT, known, known_frames, normalizer=norm))
+    kept = np.asarray(known_frames).copy()
+    kept[46] = False
+    np.testing.assert_array_equal(out[kept], np.asarray(known)[kept])
+    np.testing.assert_array_equal(out[46, ~np.isin(np.arange(FEATURE_DIM), np.arange(FEATURE_DIM)[SLICES["root_velocity"]])],
+                                  np.asarray(known)[46, ~np.isin(np.arange(FEATURE_DIM), np.arange(FEATURE_DIM)[SLICES["root_velocity"]])])
+    np.testing.assert_array_equal(out[:, ~ROOT_FEATURES], np.asarray(known)[:, ~ROOT_FEATURES])
     x = with_root_position(known, norm)
     pred = root_path(sampling.root_prediction(params, Denoiser(TINY_ROOT), x, known_frames), x, known_frames)
-    warped = sampling._meet_context(pred, x, known_frames[:, None], 0.0)
-    path = np.asarray(warped[:, ROOT_POSITION])
-    decoded = np.cumsum(np.asarray(norm.denormalize(out))[:, SLICES["root_velocity"]], axis=0)
-    np.testing.assert_allclose(decoded[16:46], path[16:46], atol=1e-5)
-    np.testing.assert_allclose(path[known_frames], np.asarray(x[:, ROOT_POSITION])[known_frames], atol=1e-6)
+    path = np.asarray(sampling._meet_context(pred, x, known_frames[:, None], 0.0)[:, ROOT_POSITION])
+    decoded = np.cumsum(np.asarray(norm.denormalize(jnp.asarray(out)))[:, SLICES["root_velocity"]], axis=0)
+    np.testing.assert_allclose(decoded, path, atol=1e-4)
+    truth_path = np.asarray(with_root_position(truth, norm)[:, ROOT_POSITION])
+    np.testing.assert_allclose(decoded[46:], truth_path[46:], atol=1e-4)
     # the conversions are each other's inverses: positions and velocities, offsets and positions
     np.testing.assert_allclose(np.asarray(velocity_from_position(x, norm)), np.asarray(known), atol=1e-4)  # float32 sums
     np.testing.assert_allclose(np.asarray(root_path(root_offset_target(x, known_frames), x, known_frames)), np.asarray(x), atol=1e-5)

@@ -35,8 +35,9 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
-from .features import ROOT_FEATURES, ROOT_MODEL_DIM, Normalizer, root_path, velocity_from_position, with_root_position
+from .features import ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, root_path, velocity_from_position, with_root_position
 from .model import Denoiser, ModelConfig, cosine_schedule, impute
 from .spline import hermite_displacement
 from .training import root_prediction
@@ -68,18 +69,26 @@ def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax
     model's one regression pass; known frames, and every body channel, are kept. A root model with
     the position channels (`features.ROOT_MODEL_DIM`; it needs the `normalizer`) reads where the
     known frames are and predicts where the free ones go (its offsets from the spline through the
-    known positions, `features.root_path`): the position is warped through the
-    known frames like any channel, and the velocities on the free frames are its steps, so the
-    path arrives where the known frames after a gap are, without drift."""
+    known positions, `features.root_path`): the position is warped through the known frames
+    like any channel, and the velocities on the free frames, and on each known frame just after
+    them, are the path's steps, so it arrives where the known frames after a gap are, without
+    drift. (A known frame's velocity is its step from the frame before; after a free frame the
+    window holds the seed's step there, not the motion's.)"""
     with_position = config.feature_dim == ROOT_MODEL_DIM
     x = with_root_position(known, normalizer) if with_position else known
     pred = root_prediction(params, Denoiser(config), x, known_frames)
     if with_position:
         pred = root_path(pred, x, known_frames)
     pred = _meet_context(pred, x, known_frames[:, None], smooth)
+    fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
     if with_position:
         pred = velocity_from_position(pred, normalizer)
-    fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
+        # a known frame after a free one: its velocity is the step from that free frame, which
+        # the window holds the seed's value of; the step from the path is the one that lands on it
+        entering = known_frames & ~jnp.concatenate([jnp.ones(1, bool), known_frames[:-1]])
+        velocity = np.zeros(pred.shape[-1], bool)
+        velocity[SLICES["root_velocity"]] = True
+        fill = fill | (entering[:, None] & jnp.asarray(velocity)[None, :])
     return jnp.where(fill, pred, known)
 
 
