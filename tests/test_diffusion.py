@@ -21,8 +21,7 @@ from meojax import rotations as rot
 from meojax.errors import MeojaxError
 from meojax.infill import InfillProblem, spline_infill
 from meojax.infill import checkpoint
-from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, ROOT_MODEL_DIM, ROOT_POSITION, SLICES, WINDOW, Normalizer
-from meojax.infill.features import encode
+from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, ROOT_MODEL_DIM, ROOT_POSITION, SLICES, WINDOW, Normalizer, encode
 from meojax.infill.model import Denoiser, ModelConfig, init_params
 from meojax.infill.sampling import ddim_timesteps, sample_body, smooth_in_time, warp_to_known
 from meojax.kinematics import joint_positions
