@@ -33,6 +33,7 @@ from .. import rotations as rot
 from ..kinematics import forward_kinematics
 from ..motion import Motion, facing_angle
 from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_JOINTS, SMPL22
+from .spline import hermite_displacement
 
 FEATURE_FPS = 30.0
 """The model's internal frame rate; clips at another rate are resampled (`motion.resample`)."""
@@ -210,8 +211,6 @@ def root_reference(position: jax.Array, known_frames: jax.Array) -> jax.Array:
     """(T, 2) the path the root model's offsets are from: the cubic Hermite spline through the
     `position` (T, 2) of the `known_frames` (T,), as the spline infill interpolates (its tangents
     the slopes between the neighbouring known frames); on known frames, the position itself."""
-    from .spline import hermite_displacement
-
     return hermite_displacement(position, known_frames, known_frames)
 
 
@@ -232,10 +231,9 @@ def root_path(pred: jax.Array, x: jax.Array, known_frames: jax.Array) -> jax.Arr
 def velocity_from_position(x: jax.Array, normalizer: Normalizer) -> jax.Array:
     """(T, FEATURE_DIM) the inverse of `with_root_position`: the velocity channels rewritten as the
     frame-to-frame steps of the position channels (frame 0's kept), which are dropped."""
-    position = x[:, ROOT_POSITION] * ROOT_POSITION_SCALE
+    step = jnp.diff(x[:, ROOT_POSITION] * ROOT_POSITION_SCALE, axis=0)
     sl = SLICES["root_velocity"]
-    step = jnp.concatenate([x[:1, sl] * normalizer.std[sl] + normalizer.mean[sl], position[1:] - position[:-1]], axis=0)
-    return x[:, :FEATURE_DIM].at[:, sl].set((step - normalizer.mean[sl]) / normalizer.std[sl])
+    return x[:, :FEATURE_DIM].at[1:, sl].set((step - normalizer.mean[sl]) / normalizer.std[sl])
 
 
 _encode_batch = jax.jit(jax.vmap(lambda root, q: encode(Motion(root, q, FEATURE_FPS))))

@@ -35,7 +35,6 @@ import math
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from .features import ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, root_path, velocity_from_position, with_root_position
 from .model import Denoiser, ModelConfig, cosine_schedule, impute
@@ -86,9 +85,8 @@ def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax
         # a known frame after a free one: its velocity is the step from that free frame, which
         # the window holds the seed's value of; the step from the path is the one that lands on it
         entering = known_frames & ~jnp.concatenate([jnp.ones(1, bool), known_frames[:-1]])
-        velocity = np.zeros(pred.shape[-1], bool)
-        velocity[SLICES["root_velocity"]] = True
-        fill = fill | (entering[:, None] & jnp.asarray(velocity)[None, :])
+        sl = SLICES["root_velocity"]
+        fill = fill.at[:, sl].set(fill[:, sl] | entering[:, None])
     return jnp.where(fill, pred, known)
 
 

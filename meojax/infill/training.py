@@ -318,12 +318,11 @@ def widen_root(params: dict) -> dict:
     offsets from `features.root_reference`, start at zero; a fine-tune starts from the model as it
     was, its path the spline through the known positions."""
     extra = ROOT_MODEL_DIM - FEATURE_DIM
-    kernel = params["input_projection"]["kernel"]  # rows: [x_t, cond, mask], FEATURE_DIM each
-    blocks = jnp.split(kernel, 3, axis=0)
-    zeros = jnp.zeros((extra, kernel.shape[1]), kernel.dtype)
+    kernel = params["input_projection"]["kernel"].reshape(3, FEATURE_DIM, -1)  # rows: [x_t, cond, mask]
+    kernel = jnp.pad(kernel, ((0, 0), (0, extra), (0, 0))).reshape(3 * ROOT_MODEL_DIM, -1)
     out = params["output_projection"]
     return {**params,
-            "input_projection": {**params["input_projection"], "kernel": jnp.concatenate([b for blk in blocks for b in (blk, zeros)], axis=0)},
+            "input_projection": {**params["input_projection"], "kernel": kernel},
             "output_projection": {"kernel": jnp.pad(out["kernel"], ((0, 0), (0, extra))), "bias": jnp.pad(out["bias"], (0, extra))}}
 
 
