@@ -178,6 +178,34 @@ def test_the_root_stage_with_positions_steps_along_its_warped_path():
     np.testing.assert_array_equal(np.asarray(root_offset_target(x, known_frames))[known_frames][:, ROOT_POSITION], 0.0)
 
 
+def test_mirror_averaging_makes_each_stage_mirror_equivariant():
+    """With `mirror`, an (untrained, lopsided) model's root stage and body prediction for a
+    mirrored window are the mirror images of those for the window; without it they are not."""
+    m = _walk(frames=WINDOW)
+    windows = [np.asarray(encode(m)), np.asarray(encode(mj.motion.mirror(m)))]
+    norm = Normalizer.fit(windows)  # over windows and their mirror images, as the trainer's
+    x = norm.normalize(encode(m))
+    flip = lambda a: sampling.mirror_normalised(a, norm)  # noqa: E731
+    np.testing.assert_allclose(flip(flip(x)), x, atol=1e-5)
+    known_frames = jnp.zeros(WINDOW, bool).at[:16].set(True).at[46:].set(True)
+    root_params = init_params(TINY_ROOT, jax.random.key(3))
+
+    def root(a, mirror):
+        return sampling.infill_root(root_params, TINY_ROOT, a, known_frames, normalizer=norm, mirror=mirror)
+
+    np.testing.assert_allclose(root(flip(x), True), flip(root(x, True)), atol=1e-4)
+    assert np.abs(root(flip(x), False) - flip(root(x, False))).max() > 1e-2
+    body_params = init_params(TINY, jax.random.key(4))
+    mask = jnp.broadcast_to(known_frames[:, None], x.shape) | jnp.asarray(ROOT_FEATURES)[None, :]
+
+    def body(a, mirror):
+        fn = lambda b, c, k: Denoiser(TINY).apply({"params": body_params}, b, jnp.int32(20), c, k)  # noqa: E731
+        return sampling._predict(fn, a, a * mask, mask, norm if mirror else None)
+
+    np.testing.assert_allclose(body(flip(x), True), flip(body(x, True)), atol=1e-4)
+    assert np.abs(body(flip(x), False) - flip(body(x, False))).max() > 1e-2
+
+
 def test_ddim_timesteps():
     np.testing.assert_array_equal(ddim_timesteps(1000, 1), [999])
     ts = np.asarray(ddim_timesteps(1000, 10))
@@ -272,9 +300,10 @@ def test_infill_names():
     tuned = D.from_name("diffusion:20:smooth=1.5:foot_lock=0")
     assert tuned.steps == 20 and tuned.smooth == 1.5 and not tuned.foot_lock and D.from_name("diffusion").foot_lock
     assert D.from_name("diffusion:foot_ease=3").foot_ease == 3 and D.from_name("diffusion").foot_ease == D.EASE_FRAMES
+    assert not D.from_name("diffusion:mirror=0").mirror and D.from_name("diffusion:mirror=1").mirror
     for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion", "diffusion-unfiltered-single", "diffusion:smooth=a",
                 "diffusion:width=3", "diffusion:smooth=nan", "diffusion:smooth=-1", "diffusion:blend=2", "diffusion:foot_ease=-1",
-                "diffusion:foot_ease=1.5", "diffusion:foot_lock=2"):
+                "diffusion:foot_ease=1.5", "diffusion:foot_lock=2", "diffusion:mirror=2"):
         with pytest.raises(MeojaxError):
             D.from_name(bad)
 

@@ -142,6 +142,18 @@ def test_mirror_augmentation_mirrors():
     assert not np.allclose(plain, flipped)
 
 
+def test_mirror_features_is_the_mirror_image_in_feature_space():
+    """encode and mirror commute through `mirror_features`, an involution that moves every
+    channel (position channels included), on a walk whose contacts change."""
+    m = _walk()[:40]
+    f = F.encode(m)
+    np.testing.assert_allclose(F.mirror_features(f), F.encode(mj.motion.mirror(m)), atol=1e-5)
+    np.testing.assert_array_equal(F.mirror_features(F.mirror_features(f)), f)
+    x = jnp.concatenate([f, jnp.ones((len(f), 2))], -1)
+    np.testing.assert_array_equal(F.mirror_features(x)[:, F.ROOT_POSITION], np.tile([-1.0, 1.0], (len(f), 1)))
+    assert sorted(F.MIRROR_PERM) == list(range(F.FEATURE_DIM)) and not np.allclose(F.mirror_features(f), f)
+
+
 def test_contacts_see_planted_feet():
     """A walk plants each foot on some frames and lifts it on others (ankles included)."""
     c = np.asarray(F.foot_contacts(_walk()))

@@ -10,8 +10,9 @@ see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
 3. windows are placed one after another, each `context` frames before the first free frame not
    yet infilled: the window is encoded relative to its first frame, its known frames (the edit's
    keyframes, the untouched source, and frames infilled by earlier windows) given, the rest
-   sampled (`sampling.infill_window`); the free frames up to `end_margin` before its end are
-   kept (the rest wait for the next window, which sees these as context). It is a
+   sampled (`sampling.infill_window`, each prediction averaged with its mirror image's); the
+   free frames up to `end_margin` before its end are kept (the rest wait for the next window,
+   which sees these as context). It is a
    `lax.while_loop`, so a clip costs as many windows as its edits need;
 4. the decoded window is warped through its known frames: whatever it misses there is spread
    over the free runs as a smooth displacement (`spline.spline_infill` with the decoded window
@@ -81,11 +82,14 @@ class DiffusionInfill:
     """Hold the feet the model says are planted on the free frames (`contacts.lock_feet`)."""
     foot_ease: int = EASE_FRAMES
     """Frames over which each hold is eased on and off."""
+    mirror: bool = True
+    """Average each model prediction with the mirror image of its prediction for the mirrored
+    window (`sampling.mirror_normalised`); False: one prediction, half the model's work."""
 
     @staticmethod
     def load(directory=None, **settings) -> "DiffusionInfill":
         """The weights in `directory` (default: the ones shipped in the package), with sampler
-        `settings` (steps, eta, blend, two_stage, context, end_margin, smooth, foot_lock, foot_ease)."""
+        `settings` (steps, eta, blend, two_stage, context, end_margin, smooth, foot_lock, foot_ease, mirror)."""
         w = checkpoint.load(directory) if directory is not None else checkpoint.load()
         return DiffusionInfill(w.params, w.normalizer, w.body, w.root, **settings)
 
@@ -170,7 +174,7 @@ class DiffusionInfill:
         x = self.normalizer.normalize(encode(win))
         x = infill_window(self.params, self.body, self.root, x, known_frames, key,
                           steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage, smooth=self.smooth,
-                          normalizer=self.normalizer)
+                          normalizer=self.normalizer, mirror=self.mirror)
         features = self.normalizer.denormalize(x)
         out = decode(features, *start_of(win))
         # warp the decoded window through its known frames (step 4 of the module docstring)
@@ -179,11 +183,12 @@ class DiffusionInfill:
 
 jax.tree_util.register_dataclass(
     DiffusionInfill, data_fields=["params", "normalizer"],
-    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin", "smooth", "foot_lock", "foot_ease"],
+    meta_fields=["body", "root", "steps", "eta", "blend", "two_stage", "context", "end_margin", "smooth", "foot_lock", "foot_ease", "mirror"],
 )
 
 
-SETTINGS = {"smooth": (float, 0, 10), "blend": (float, 0, 1), "eta": (float, 0, 1), "foot_lock": (bool, 0, 1), "foot_ease": (int, 0, 30)}
+SETTINGS = {"smooth": (float, 0, 10), "blend": (float, 0, 1), "eta": (float, 0, 1), "foot_lock": (bool, 0, 1), "foot_ease": (int, 0, 30),
+            "mirror": (bool, 0, 1)}
 """Sampler settings an infill name may set after ':' (`from_name`): (type, lowest, highest); a
 bool is written as the whole number 0 or 1."""
 
@@ -193,7 +198,7 @@ def from_name(name: str, weights=None) -> DiffusionInfill:
     steps), "diffusion-single" (the single-stage ablation), either with "-unfiltered" (the
     models' own samples, `smooth=0`), then any of ":STEPS" ("diffusion:1000" runs the paper's
     1000-step ancestral sampler, eta = 1) and ":NAME=VALUE" for the `SETTINGS`
-    ("diffusion:smooth=1:foot_lock=0"). `weights`: a folder of exported weights
+    ("diffusion:smooth=1:foot_lock=0", "diffusion:mirror=0"). `weights`: a folder of exported weights
     (`meojax train --export-to DIR`) instead of the shipped ones."""
     base, *parts = name.split(":")
     unfiltered = base.endswith("-unfiltered")

@@ -81,6 +81,33 @@ ROOT_OFFSET_SCALE = 0.1
 _UP = np.array([0.0, 1.0, 0.0], np.float32)
 
 
+def _mirror_map() -> tuple[np.ndarray, np.ndarray]:
+    """(perm, sign) with encode(mirror(m)) == encode(m)[:, perm] * sign (`mirror_features`): the
+    reflection x -> -x in frame 0's heading frame. Planar velocity and heading's sine flip; a 6D
+    rotation (its matrix's first two columns c0, c1) reflected as M R M with M = diag(-1, 1, 1)
+    becomes (c0x, -c0y, -c0z, -c1x, c1y, c1z); the left and right joints and contacts swap."""
+    from ..skeleton import MIRROR
+
+    sixd = np.array([1.0, -1.0, -1.0, -1.0, 1.0, 1.0])
+    perm, sign = np.arange(FEATURE_DIM), np.ones(FEATURE_DIM)
+    sign[SLICES["root_velocity"]] = (-1.0, 1.0)
+    sign[SLICES["heading"]] = (-1.0, 1.0)
+    sign[SLICES["pelvis"]] = sixd
+    j0 = SLICES["joints"].start
+    for j in range(1, NUM_JOINTS):
+        dst = j0 + 6 * (j - 1)
+        src = j0 + 6 * (MIRROR[j] - 1)
+        perm[dst : dst + 6] = np.arange(src, src + 6)
+        sign[dst : dst + 6] = sixd
+    c = SLICES["contacts"].start
+    perm[c : c + 4] = c + np.array([1, 0, 3, 2])  # FOOT_JOINTS: left, right ankle; left, right toe
+    return perm, sign
+
+
+MIRROR_PERM, MIRROR_SIGN = _mirror_map()
+"""The mirror image in feature space (`mirror_features`)."""
+
+
 def _yaw_quat(yaw: jax.Array) -> jax.Array:
     """Rotation by `yaw` about +Y, (..., 4); maps +Z to (sin yaw, 0, cos yaw)."""
     return rot.axis_angle_to_quat(yaw[..., None] * _UP)
@@ -198,6 +225,14 @@ class Normalizer:
     @staticmethod
     def from_dict(d: dict) -> "Normalizer":
         return Normalizer(jnp.asarray(d["mean"]), jnp.asarray(d["std"]))
+
+
+def mirror_features(features: jax.Array) -> jax.Array:
+    """(..., FEATURE_DIM) features of the motion's left-right mirror image (`motion.mirror`); with
+    the position channels (`ROOT_MODEL_DIM`), their x flips too. An involution."""
+    if features.shape[-1] == ROOT_MODEL_DIM:
+        return jnp.concatenate([mirror_features(features[..., :FEATURE_DIM]), features[..., ROOT_POSITION] * jnp.array([-1.0, 1.0])], -1)
+    return features[..., MIRROR_PERM] * MIRROR_SIGN.astype(np.float32)
 
 
 def with_root_position(x: jax.Array, normalizer: Normalizer) -> jax.Array:

@@ -27,6 +27,13 @@ The filter takes it out; the known frames come back exact, and since the filtere
 runs into them, with their own curvature, the seams stay smooth. (Filtering only the change from
 the seed, as an earlier release did, kept the seed's kinks at the seams: the seed is an
 interpolation.) These functions default to no filter; `DiffusionInfill` uses `DEFAULT_SMOOTH`.
+
+Mirror averaging (`mirror`, on in `DiffusionInfill`): each model prediction, the root model's pass
+and every DDIM step's x_0, is the mean of the prediction for the window and the mirror image of
+the prediction for the window's mirror image (`mirror_normalised`). The models were trained on
+windows and their mirror images alike, so the two are equally good guesses, and their errors
+partly cancel: on the in-betweening benchmark it lowers the error at every gap, and the jerk and
+foot sliding with it, for twice the model's work. The sampler is then exactly mirror-equivariant.
 """
 
 from __future__ import annotations
@@ -36,7 +43,8 @@ import math
 import jax
 import jax.numpy as jnp
 
-from .features import ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, root_path, velocity_from_position, with_root_position
+from .features import (FEATURE_DIM, MIRROR_PERM, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, mirror_features, root_path,
+                       velocity_from_position, with_root_position)
 from .model import Denoiser, ModelConfig, cosine_schedule, impute
 from .spline import hermite_displacement
 from .training import root_prediction
@@ -62,8 +70,33 @@ def smooth_in_time(x: jax.Array, sigma: float) -> jax.Array:
     return sum(w[i] * padded[i : i + T] for i in range(2 * r + 1))
 
 
+def mirror_normalised(x: jax.Array, normalizer: Normalizer) -> jax.Array:
+    """(T, D) normalised features (D = FEATURE_DIM, or ROOT_MODEL_DIM with the position channels,
+    whose scale has no mean) of the mirror image (`features.mirror_features`)."""
+    body = normalizer.normalize(mirror_features(normalizer.denormalize(x[:, :FEATURE_DIM])))
+    return jnp.concatenate([body, mirror_features(x)[:, FEATURE_DIM:]], -1) if x.shape[-1] > FEATURE_DIM else body
+
+
+def _mirror_mask(mask: jax.Array) -> jax.Array:
+    if mask.shape[-1] == 1:
+        return mask
+    perm = jnp.concatenate([jnp.asarray(MIRROR_PERM), jnp.arange(FEATURE_DIM, mask.shape[-1])])
+    return mask[:, perm]
+
+
+def _predict(model_fn, x: jax.Array, cond: jax.Array, mask: jax.Array, normalizer: Normalizer | None) -> jax.Array:
+    """`model_fn(x, cond, mask)`, or with a `normalizer` its mean with the mirror image of its
+    prediction for the mirrored window: the models were trained on windows and their mirror
+    images alike, so the two predictions are equally good guesses whose errors partly cancel."""
+    pred = model_fn(x, cond, mask)
+    if normalizer is None:
+        return pred
+    mirrored = model_fn(mirror_normalised(x, normalizer), mirror_normalised(cond, normalizer), _mirror_mask(mask))
+    return 0.5 * (pred + mirror_normalised(mirrored, normalizer))
+
+
 def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array, *, smooth: float = 0.0,
-                normalizer: Normalizer | None = None) -> jax.Array:
+                normalizer: Normalizer | None = None, mirror: bool = False) -> jax.Array:
     """Stage 1: `known` (T, D) with its root channels filled in on the unknown frames by the root
     model's one regression pass; known frames, and every body channel, are kept. A root model with
     the position channels (`features.ROOT_MODEL_DIM`; it needs the `normalizer`) reads where the
@@ -75,7 +108,8 @@ def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax
     window holds the seed's step there, not the motion's.)"""
     with_position = config.feature_dim == ROOT_MODEL_DIM
     x = with_root_position(known, normalizer) if with_position else known
-    pred = root_prediction(params, Denoiser(config), x, known_frames)
+    root_fn = lambda _, cond, mask: root_prediction(params, Denoiser(config), cond, mask[:, 0])  # noqa: E731
+    pred = _predict(root_fn, x, x, known_frames[:, None], normalizer if mirror else None)
     if with_position:
         pred = root_path(pred, x, known_frames)
     pred = _meet_context(pred, x, known_frames[:, None], smooth)
@@ -137,7 +171,8 @@ def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) ->
 
 
 def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, seed: jax.Array, key: jax.Array,
-                *, steps: int, eta: float = 0.0, blend: float = 0.1, smooth: float = 0.0) -> jax.Array:
+                *, steps: int, eta: float = 0.0, blend: float = 0.1, smooth: float = 0.0, mirror: bool = False,
+                normalizer: Normalizer | None = None) -> jax.Array:
     """Stage 2: a window (T, D) that equals `known` where `mask` (T, D) is set and is sampled by
     DDIM elsewhere, blended toward `seed` (T, D; the spline infill) as in the module docstring."""
     model = Denoiser(config)
@@ -151,7 +186,8 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
         t, tp, k = inputs
         k_z, k_seed = jax.random.split(k)
         x_in, cond = impute(x, known, mask)
-        x0 = jnp.where(mask, known, model.apply({"params": params}, x_in, t, cond, mask))
+        x0 = jnp.where(mask, known, _predict(lambda x, c, m: model.apply({"params": params}, x, t, c, m), x_in, cond, mask,
+                                              normalizer if mirror else None))
         a_t = alphas[t]
         a_p = jnp.where(tp >= 0, alphas[jnp.maximum(tp, 0)], 1.0)
         eps = (x - jnp.sqrt(a_t) * x0) / jnp.sqrt(1.0 - a_t)
@@ -169,7 +205,7 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
 
 def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
                   key: jax.Array, *, steps: int, eta: float = 0.0, blend: float = 0.1, two_stage: bool = True,
-                  smooth: float = 0.0, normalizer: Normalizer | None = None) -> jax.Array:
+                  smooth: float = 0.0, normalizer: Normalizer | None = None, mirror: bool = False) -> jax.Array:
     """One window, both stages: `known` (T, D) normalised features whose rows on `known_frames`
     (T,) are given and whose other rows hold the seed (the spline infill). Two-stage: the root
     model fills the root channels, then the body is sampled with them known. Single-stage (the
@@ -178,6 +214,7 @@ def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax
     mask = jnp.broadcast_to(known_frames[:, None], known.shape)
     x = known
     if two_stage:
-        x = infill_root(params["root"], root, known, known_frames, smooth=smooth, normalizer=normalizer)
+        x = infill_root(params["root"], root, known, known_frames, smooth=smooth, normalizer=normalizer, mirror=mirror)
         mask = mask | jnp.asarray(ROOT_FEATURES)[None, :]
-    return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend, smooth=smooth)
+    return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend, smooth=smooth, mirror=mirror,
+                       normalizer=normalizer)
