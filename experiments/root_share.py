@@ -6,10 +6,11 @@ its L2P as a ratio to SLERP's beside the same answer with the pelvis's path repl
 - by a cubic Hermite curve through the known positions with the known frames' velocities as
   tangents (no model: what knowing where the known frames are buys by itself).
 
-    python experiments/root_share.py [--weights DIR ...] [--gaps 15 30 45]
+    python experiments/root_share.py [--weights DIR ...] [--gaps 15 30 45] [--mirror 0]
 
 `--weights` defaults to the shipped weights; pass an older export (`git show` it into a folder)
-to compare root models. Prints one JSON row per weights folder and gap.
+to compare root models, and `--mirror 0` for single predictions, as the engine made them before
+mirror averaging (`sampling.mirror_normalised`). Prints one JSON row per weights folder and gap.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--weights", nargs="+", default=[None], help="exported weights folders (default: the shipped ones)")
     ap.add_argument("--gaps", nargs="+", type=int, default=[15, 30, 45])
+    ap.add_argument("--mirror", type=int, choices=(0, 1), default=1, help="average each prediction with its mirror image's (default 1)")
     args = ap.parse_args()
     ds = open_dataset(DEFAULT_DATASET, wanted_by="experiments/root_share.py")
     clips = [(ds.names[c], ds.clip(c)) for c in range(ds.num_clips) if ds.validation[c]]
@@ -52,7 +54,7 @@ def main() -> None:
     w = inbetween.windows(clips, PAST, FUTURE)
     slerp = make_infiller("slerp")
     for weights in args.weights:
-        engine = DiffusionInfill.load(weights)
+        engine = DiffusionInfill.load(weights, mirror=bool(args.mirror))
         for gap in args.gaps:
             L = PAST + gap + FUTURE
             truth_root, truth_q = w.root[:, :L], w.rotations[:, :L]
@@ -64,7 +66,7 @@ def main() -> None:
             root, q = inbetween.run_engine(engine, truth_root, truth_q, PAST, gap)
             hermite = root.copy()
             hermite[..., [0, 2]] = hermite_root(truth_root, gap)[..., [0, 2]]  # the engine's height kept
-            print(json.dumps({"weights": weights or "shipped", "gap": gap, "windows": len(truth_root),
+            print(json.dumps({"weights": weights or "shipped", "mirror": args.mirror, "gap": gap, "windows": len(truth_root),
                               "engine": round(l2p(root, q) / base, 3),
                               "engine_body_truth_root": round(l2p(truth_root, q) / base, 3),
                               "engine_body_hermite_root_path": round(l2p(hermite, q) / base, 3)}), flush=True)
