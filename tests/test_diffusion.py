@@ -132,6 +132,22 @@ def test_seeded_and_vmap_equals_loop():
     assert not np.array_equal(np.asarray(other.rotations), np.asarray(many.rotations))
 
 
+def test_a_window_takes_a_free_run_whole_where_it_can():
+    """16 frames of context before the first free frame; a run too long for 16 on both sides but
+    not for `end_margin` (8) is taken whole, the rest split between its sides; a longer one a
+    window at a time; the first window of a clip starts at 0."""
+    def start(first, run, N=200, context=16, end_margin=8):
+        done = np.ones(N, bool)
+        done[first:first + run] = False
+        return int(D.window_start(jnp.asarray(done), context, end_margin))
+
+    assert start(50, 30) == 34  # 16 before, 18 after
+    assert start(50, 45) == 40 and 40 + WINDOW - (50 + 45) == 9  # 10 before, 9 after
+    assert start(50, 48) == 42 and 42 + WINDOW - (50 + 48) == 8
+    assert start(50, 49) == 34 and start(50, 120) == 34  # too long: 16 before, the rest later
+    assert start(5, 45) == 0 and start(190, 5) == 200 - WINDOW  # clipped to the clip
+
+
 def test_a_clip_shorter_than_a_window():
     m = _walk(frames=40)
     assert m.num_frames < WINDOW

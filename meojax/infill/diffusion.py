@@ -8,7 +8,8 @@ see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
 2. a clip at another frame rate is resampled to `FEATURE_FPS` (a frame there is free when both
    neighbouring source frames are and neither is known: the change tapers to zero at the edges);
 3. windows are placed one after another, each `context` frames before the first free frame not
-   yet infilled: the window is encoded relative to its first frame, its known frames (the edit's
+   yet infilled (fewer where that lets one window take a whole free run with its context on
+   both sides, `window_start`): the window is encoded relative to its first frame, its known frames (the edit's
    keyframes, the untouched source, and frames infilled by earlier windows) given, the rest
    sampled (`sampling.infill_window`, each prediction averaged with its mirror image's); the
    free frames up to `end_margin` before its end are kept (the rest wait for the next window,
@@ -143,8 +144,7 @@ class DiffusionInfill:
 
         def body(carry):
             i, root, q, contacts, done = carry
-            first = jnp.argmin(done)  # the first frame not yet infilled
-            s = jnp.clip(first - self.context, 0, N - WINDOW)
+            s = window_start(done, self.context, self.end_margin)
             win = Motion(jax.lax.dynamic_slice_in_dim(root, s, WINDOW), jax.lax.dynamic_slice_in_dim(q, s, WINDOW), FEATURE_FPS)
             known_frames = jax.lax.dynamic_slice_in_dim(done, s, WINDOW)
             new, new_contacts = self._window(win, known_frames, jax.random.fold_in(key, i))
@@ -179,6 +179,21 @@ class DiffusionInfill:
         out = decode(features, *start_of(win))
         # warp the decoded window through its known frames (step 4 of the module docstring)
         return spline_infill(InfillProblem(out, win, known_frames, ~known_frames)), features[:, SLICES["contacts"]]
+
+
+def window_start(done: jax.Array, context: int, end_margin: int) -> jax.Array:
+    """Where the next window starts, given the frames `done` (N,) (known, or infilled by earlier
+    windows; N >= WINDOW): `context` frames before the first frame not done. A free run too long
+    for `context` frames on both sides but short enough for `end_margin` on both is taken whole,
+    the rest of the window split between its sides (a 45-frame gap gets 10 frames before and 9
+    after, where 16 before would leave it 3 after); a longer run is taken a window at a time."""
+    N = done.shape[0]
+    t = jnp.arange(N)
+    first = jnp.argmin(done)
+    run = jnp.min(jnp.where(done & (t > first), t, N)) - first
+    spare = WINDOW - run
+    past = jnp.where((spare < 2 * context) & (spare >= 2 * end_margin), spare - spare // 2, context)
+    return jnp.clip(first - past, 0, N - WINDOW)
 
 
 jax.tree_util.register_dataclass(
