@@ -9,12 +9,12 @@ see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
    neighbouring source frames are and neither is known: the change tapers to zero at the edges);
 3. windows are placed one after another, each `context` frames before the first free frame not
    yet infilled (fewer where that lets one window take a whole free run with its context on
-   both sides, `window_start`): the window is encoded relative to its first frame, its known frames (the edit's
-   keyframes, the untouched source, and frames infilled by earlier windows) given, the rest
-   sampled (`sampling.infill_window`, each prediction averaged with its mirror image's); the
-   free frames up to `end_margin` before its end are kept (the rest wait for the next window,
-   which sees these as context). It is a
-   `lax.while_loop`, so a clip costs as many windows as its edits need;
+   both sides, `window_start`): the window is encoded relative to its first frame, its known
+   frames (the edit's keyframes, the untouched source, and frames infilled by earlier windows)
+   given, the rest sampled (`sampling.infill_window`, each prediction averaged with its mirror
+   image's); the free frames up to `end_margin` before its end are kept (the rest wait for the
+   next window, which sees these as context). It is a `lax.while_loop`, so a clip costs as many
+   windows as its edits need;
 4. the decoded window is warped through its known frames: whatever it misses there is spread
    over the free runs as a smooth displacement (`spline.spline_infill` with the decoded window
    as the source). Decoding integrates the root's planar velocity from the window's first frame,
