@@ -216,7 +216,7 @@ def test_mirror_averaging_makes_each_stage_mirror_equivariant():
 
     def body(a, mirror):
         fn = lambda b, c, k: Denoiser(TINY).apply({"params": body_params}, b, jnp.int32(20), c, k)  # noqa: E731
-        return sampling._predict(fn, a, a * mask, mask, norm if mirror else None)
+        return sampling._predict(fn, (a, a * mask), mask, norm if mirror else None)
 
     np.testing.assert_allclose(body(flip(x), True), flip(body(x, True)), atol=1e-4)
     assert np.abs(body(flip(x), False) - flip(body(x, False))).max() > 1e-2

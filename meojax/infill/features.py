@@ -32,7 +32,7 @@ import numpy as np
 from .. import rotations as rot
 from ..kinematics import forward_kinematics
 from ..motion import Motion, facing_angle
-from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_JOINTS, SMPL22
+from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_JOINTS, MIRROR, SMPL22
 from .spline import hermite_displacement
 
 FEATURE_FPS = 30.0
@@ -86,8 +86,6 @@ def _mirror_map() -> tuple[np.ndarray, np.ndarray]:
     reflection x -> -x in frame 0's heading frame. Planar velocity and heading's sine flip; a 6D
     rotation (its matrix's first two columns c0, c1) reflected as M R M with M = diag(-1, 1, 1)
     becomes (c0x, -c0y, -c0z, -c1x, c1y, c1z); the left and right joints and contacts swap."""
-    from ..skeleton import MIRROR
-
     sixd = np.array([1.0, -1.0, -1.0, -1.0, 1.0, 1.0])
     perm, sign = np.arange(FEATURE_DIM), np.ones(FEATURE_DIM)
     sign[SLICES["root_velocity"]] = (-1.0, 1.0)
@@ -100,7 +98,7 @@ def _mirror_map() -> tuple[np.ndarray, np.ndarray]:
         perm[dst : dst + 6] = np.arange(src, src + 6)
         sign[dst : dst + 6] = sixd
     c = SLICES["contacts"].start
-    perm[c : c + 4] = c + np.array([1, 0, 3, 2])  # FOOT_JOINTS: left, right ankle; left, right toe
+    perm[c : c + 4] = c + np.array([FOOT_JOINTS.index(MIRROR[j]) for j in FOOT_JOINTS])
     return perm, sign
 
 
@@ -227,12 +225,21 @@ class Normalizer:
         return Normalizer(jnp.asarray(d["mean"]), jnp.asarray(d["std"]))
 
 
+def mirror_permutation(dim: int) -> tuple[np.ndarray, np.ndarray]:
+    """(perm, sign) of the mirror image for `dim` channels: `MIRROR_PERM`, `MIRROR_SIGN`, and with
+    the position channels (`ROOT_MODEL_DIM`) their x flipped too."""
+    if dim == FEATURE_DIM:
+        return MIRROR_PERM, MIRROR_SIGN
+    if dim == ROOT_MODEL_DIM:
+        return np.concatenate([MIRROR_PERM, np.arange(FEATURE_DIM, dim)]), np.concatenate([MIRROR_SIGN, [-1.0, 1.0]])
+    raise ValueError(f"features have {FEATURE_DIM} or {ROOT_MODEL_DIM} channels, not {dim}")
+
+
 def mirror_features(features: jax.Array) -> jax.Array:
-    """(..., FEATURE_DIM) features of the motion's left-right mirror image (`motion.mirror`); with
-    the position channels (`ROOT_MODEL_DIM`), their x flips too. An involution."""
-    if features.shape[-1] == ROOT_MODEL_DIM:
-        return jnp.concatenate([mirror_features(features[..., :FEATURE_DIM]), features[..., ROOT_POSITION] * jnp.array([-1.0, 1.0])], -1)
-    return features[..., MIRROR_PERM] * MIRROR_SIGN.astype(np.float32)
+    """(..., FEATURE_DIM or ROOT_MODEL_DIM) features of the motion's left-right mirror image
+    (`motion.mirror`). An involution."""
+    perm, sign = mirror_permutation(features.shape[-1])
+    return features[..., perm] * sign.astype(np.float32)
 
 
 def with_root_position(x: jax.Array, normalizer: Normalizer) -> jax.Array:

@@ -43,7 +43,7 @@ import math
 import jax
 import jax.numpy as jnp
 
-from .features import (FEATURE_DIM, MIRROR_PERM, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, mirror_features, root_path,
+from .features import (FEATURE_DIM, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, mirror_features, mirror_permutation, root_path,
                        velocity_from_position, with_root_position)
 from .model import Denoiser, ModelConfig, cosine_schedule, impute
 from .spline import hermite_displacement
@@ -73,26 +73,22 @@ def smooth_in_time(x: jax.Array, sigma: float) -> jax.Array:
 def mirror_normalised(x: jax.Array, normalizer: Normalizer) -> jax.Array:
     """(T, D) normalised features (D = FEATURE_DIM, or ROOT_MODEL_DIM with the position channels,
     whose scale has no mean) of the mirror image (`features.mirror_features`)."""
-    body = normalizer.normalize(mirror_features(normalizer.denormalize(x[:, :FEATURE_DIM])))
-    return jnp.concatenate([body, mirror_features(x)[:, FEATURE_DIM:]], -1) if x.shape[-1] > FEATURE_DIM else body
+    d = FEATURE_DIM
+    y = mirror_features(x.at[:, :d].set(normalizer.denormalize(x[:, :d])))
+    return y.at[:, :d].set(normalizer.normalize(y[:, :d]))
 
 
-def _mirror_mask(mask: jax.Array) -> jax.Array:
-    if mask.shape[-1] == 1:
-        return mask
-    perm = jnp.concatenate([jnp.asarray(MIRROR_PERM), jnp.arange(FEATURE_DIM, mask.shape[-1])])
-    return mask[:, perm]
-
-
-def _predict(model_fn, x: jax.Array, cond: jax.Array, mask: jax.Array, normalizer: Normalizer | None) -> jax.Array:
-    """`model_fn(x, cond, mask)`, or with a `normalizer` its mean with the mirror image of its
-    prediction for the mirrored window: the models were trained on windows and their mirror
-    images alike, so the two predictions are equally good guesses whose errors partly cancel."""
-    pred = model_fn(x, cond, mask)
-    if normalizer is None:
+def _predict(model_fn, features: tuple[jax.Array, ...], mask: jax.Array, mirror: Normalizer | None) -> jax.Array:
+    """`model_fn(*features, mask)`; with `mirror` (the features' normalizer), its mean with the
+    mirror image of its prediction for the mirrored window: the models were trained on windows
+    and their mirror images alike, so the two predictions are equally good guesses whose errors
+    partly cancel. `mask` is (T, 1) or (T, D)."""
+    pred = model_fn(*features, mask)
+    if mirror is None:
         return pred
-    mirrored = model_fn(mirror_normalised(x, normalizer), mirror_normalised(cond, normalizer), _mirror_mask(mask))
-    return 0.5 * (pred + mirror_normalised(mirrored, normalizer))
+    mirrored_mask = mask if mask.shape[-1] == 1 else mask[:, mirror_permutation(mask.shape[-1])[0]]
+    mirrored = model_fn(*(mirror_normalised(f, mirror) for f in features), mirrored_mask)
+    return 0.5 * (pred + mirror_normalised(mirrored, mirror))
 
 
 def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array, *, smooth: float = 0.0,
@@ -108,8 +104,8 @@ def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax
     window holds the seed's step there, not the motion's.)"""
     with_position = config.feature_dim == ROOT_MODEL_DIM
     x = with_root_position(known, normalizer) if with_position else known
-    root_fn = lambda _, cond, mask: root_prediction(params, Denoiser(config), cond, mask[:, 0])  # noqa: E731
-    pred = _predict(root_fn, x, x, known_frames[:, None], normalizer if mirror else None)
+    root_fn = lambda cond, mask: root_prediction(params, Denoiser(config), cond, mask[:, 0])  # noqa: E731
+    pred = _predict(root_fn, (x,), known_frames[:, None], normalizer if mirror else None)
     if with_position:
         pred = root_path(pred, x, known_frames)
     pred = _meet_context(pred, x, known_frames[:, None], smooth)
@@ -186,7 +182,7 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
         t, tp, k = inputs
         k_z, k_seed = jax.random.split(k)
         x_in, cond = impute(x, known, mask)
-        x0 = jnp.where(mask, known, _predict(lambda x, c, m: model.apply({"params": params}, x, t, c, m), x_in, cond, mask,
+        x0 = jnp.where(mask, known, _predict(lambda x, c, m: model.apply({"params": params}, x, t, c, m), (x_in, cond), mask,
                                               normalizer if mirror else None))
         a_t = alphas[t]
         a_p = jnp.where(tp >= 0, alphas[jnp.maximum(tp, 0)], 1.0)
