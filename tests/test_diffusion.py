@@ -178,8 +178,9 @@ def test_the_root_stage_with_positions_steps_along_its_warped_path():
     kept = np.asarray(known_frames).copy()
     kept[46] = False
     np.testing.assert_array_equal(out[kept], np.asarray(known)[kept])
-    np.testing.assert_array_equal(out[46, ~np.isin(np.arange(FEATURE_DIM), np.arange(FEATURE_DIM)[SLICES["root_velocity"]])],
-                                  np.asarray(known)[46, ~np.isin(np.arange(FEATURE_DIM), np.arange(FEATURE_DIM)[SLICES["root_velocity"]])])
+    not_velocity = np.ones(FEATURE_DIM, bool)
+    not_velocity[SLICES["root_velocity"]] = False
+    np.testing.assert_array_equal(out[46, not_velocity], np.asarray(known)[46, not_velocity])
     np.testing.assert_array_equal(out[:, ~ROOT_FEATURES], np.asarray(known)[:, ~ROOT_FEATURES])
     x = with_root_position(known, norm)
     pred = root_path(sampling.root_prediction(params, Denoiser(TINY_ROOT), x, known_frames), x, known_frames)
