@@ -166,7 +166,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
         free[b, :T] = window & ~keep[b, :T]
 
     source = Motion(root=src_root, rotations=src_q, fps=fps)
-    problem = InfillProblem(source, Motion(root, q, fps), keep, free)
+    padding = np.arange(n)[None, :] >= np.asarray(lengths)[:, None]
+    problem = InfillProblem(source, Motion(root, q, fps), keep, free, padding)
     if sharding is not None:
         problem, keys = jax.device_put((problem, keys), sharding)
     out = Motion(*_run_infill(infiller, problem, keys), fps)
@@ -199,7 +200,7 @@ def prefetch(motions, *, infill: str | Infiller = "diffusion", seed: int = 0, ke
 def _prefetch(infiller, B: int, n: int, fps: float, rng: np.ndarray) -> None:
     q, root = np.zeros((B, n, len(SMPL22.names), 4), np.float32), np.zeros((B, n, 3), np.float32)
     mask = np.zeros((B, n), bool)
-    problem = InfillProblem(Motion(root, q, fps), Motion(root, q, fps), mask, mask)
+    problem = InfillProblem(Motion(root, q, fps), Motion(root, q, fps), mask, mask, mask)
     _run_infill.prefetch(infiller, problem, np.broadcast_to(rng, (B,) + rng.shape))
     _feet_kernel.prefetch(q, root, q, root, np.zeros((B, n, 2), np.float32), mask)
 

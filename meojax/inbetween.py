@@ -127,13 +127,14 @@ def run_engine(infiller, truth_root: np.ndarray, truth_q: np.ndarray, past: int,
     known[:, :past] = known[:, past + gap: L] = True
     free = np.zeros((BATCH, n), bool)
     free[:, past: past + gap] = True
+    padding = np.broadcast_to(np.arange(n) >= L, (BATCH, n))
     keys = np.broadcast_to(prng_key(seed), (BATCH, 2))
     out_root, out_q = np.empty_like(truth_root), np.empty_like(truth_q)
     for i in range(0, W, BATCH):
         idx = np.minimum(np.arange(i, i + BATCH), W - 1)
         pad = lambda a: np.stack([_pad(x, n) for x in a])  # noqa: E731 - as apply pads: the last frame repeated
         source = Motion(pad(src_root[idx]), pad(src_q[idx]), FPS)  # the truth on the known frames: also the target
-        root, q = _run_infill(infiller, InfillProblem(source, source, known, free), keys)
+        root, q = _run_infill(infiller, InfillProblem(source, source, known, free, padding), keys)
         take = min(BATCH, W - i)
         out_root[i: i + take] = np.asarray(root)[:take, :L]
         out_q[i: i + take] = np.asarray(q)[:take, :L]

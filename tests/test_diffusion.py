@@ -155,6 +155,55 @@ def test_a_clip_shorter_than_a_window():
     assert out.num_frames == 40 and np.isfinite(np.asarray(out.root)).all()
 
 
+@pytest.mark.parametrize("key_frame, sampled", [(80, True), (95, False)])
+def test_padding_after_a_known_last_frame_is_not_context(monkeypatch, key_frame, sampled):
+    """Frames past a clip's end (`InfillProblem.padding`, as `apply` pads clips to a length
+    bucket) are not context where the clip ends on a known frame: no window takes them as known
+    (up to `context` of them). Where a free run reaches the clip's end (a key at 95, free to
+    107), the held last frame stays what the run ends on. Either way they come out as the
+    source, and a sampler that changes nothing still gives back the spline seed."""
+    seen = []
+    def identity(params, body, root, x, known_frames, key, **kw):
+        jax.debug.callback(lambda k, p: seen.append((np.asarray(k), np.asarray(p))), known_frames, kw["padding"])
+        return x
+
+    monkeypatch.setattr(sampling, "infill_window", identity)
+    m = _walk(frames=100)
+    n = 128
+    padded = Motion(jnp.concatenate([m.root, jnp.repeat(m.root[-1:], n - 100, 0)]),
+                    jnp.concatenate([m.rotations, jnp.repeat(m.rotations[-1:], n - 100, 0)]), 30.0)
+    p = _problem(padded, (key_frame,))
+    p = p.replace(free=p.free & (jnp.arange(n) < 100), padding=jnp.arange(n) >= 100)
+    out = _tiny_infiller(foot_lock=False)(p, jax.random.key(0))
+    assert seen, "no window was sampled"
+    assert not any((known_frames & padding).any() for known_frames, padding in seen)
+    assert any(padding.any() for _, padding in seen) == sampled  # the last window runs past the clip's end
+    assert all(padding.sum() <= 16 for _, padding in seen)  # the held frames beyond `context` are its known edge
+    np.testing.assert_array_equal(np.asarray(out.root)[100:], np.asarray(padded.root)[100:])
+    np.testing.assert_allclose(joint_positions(out)[:100], joint_positions(spline_infill(p))[:100], atol=2e-5)
+
+
+def test_infill_window_hands_the_padding_to_the_root_stage_as_known(monkeypatch):
+    masks = {}
+    def root_stage(params, config, known, known_frames, **kw):
+        masks["root"] = known_frames
+        return known
+
+    def body_stage(params, config, known, mask, seed, key, **kw):
+        masks["body"] = mask
+        return known
+
+    monkeypatch.setattr(sampling, "infill_root", root_stage)
+    monkeypatch.setattr(sampling, "sample_body", body_stage)
+    t = jnp.arange(WINDOW)
+    known_frames, padding = t < 20, t >= 40
+    sampling.infill_window({"root": None, "body": None}, TINY, TINY_ROOT, jnp.zeros((WINDOW, FEATURE_DIM)), known_frames,
+                           jax.random.key(0), steps=2, padding=padding)
+    np.testing.assert_array_equal(masks["root"], known_frames | padding)
+    body = ~jnp.asarray(ROOT_FEATURES)
+    np.testing.assert_array_equal(np.asarray(masks["body"])[:, body].any(axis=1), known_frames)
+
+
 # --------------------------------------------------------------------------- sampler
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 
+import jax
 import numpy as np
 import pytest
 
@@ -125,6 +126,25 @@ def test_frames_far_from_the_edit_are_bit_identical(statement):
     assert np.array_equal(q[far], q0[far]) and np.array_equal(root[far], root0[far])
     changed = np.flatnonzero((q != q0).any(axis=(1, 2)) | (root != root0).any(axis=1))
     assert changed.size and first <= changed.min() and changed.max() <= last
+
+
+def test_the_infiller_is_told_which_frames_are_padding():
+    """Clips are padded to a length bucket with their last frame repeated; the problem says which
+    frames those are (`InfillProblem.padding`), so the infiller need not take them for motion."""
+    need_data("deepmimic")
+    motion = mj.load("deepmimic:kick")
+    seen = []
+
+    @jax.tree_util.register_static
+    class Record:
+        def __call__(self, problem, key):
+            jax.debug.callback(lambda p: seen.append(np.asarray(p)), problem.padding)
+            return problem.source
+
+    result = apply("load motion_0\ntranslate right_wrist up at frame 10\nsave motion_1\n", motion, infill=Record())
+    n = engine.length_bucket(motion.num_frames)
+    assert n > motion.num_frames and result.motion.num_frames == motion.num_frames
+    np.testing.assert_array_equal(np.concatenate(seen).reshape(-1, n)[0], np.arange(n) >= motion.num_frames)
 
 
 def test_a_planted_foot_stays_planted_however_the_infill_moved_the_leg():

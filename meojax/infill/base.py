@@ -37,6 +37,12 @@ class InfillProblem:
     """Bool[Array, "num_frames"] frames whose pose is given by `target`."""
     free: jax.Array
     """Bool[Array, "num_frames"] frames the infiller may change (the transition windows)."""
+    padding: jax.Array | None = None
+    """Bool[Array, "num_frames"] frames past the clip's end, added so that clips of many lengths
+    share one compiled kernel (`engine.length_bucket`): the clip's last frame repeated, neither
+    known nor free. They come out as `source` like any other frame, but they are not motion: an
+    infiller should not read them as the clip going on (the character standing still after its
+    last frame). None: no padding."""
 
     @property
     def num_frames(self) -> int:
@@ -66,6 +72,8 @@ def check_problem(problem: InfillProblem) -> None:
         "known": (problem.known.shape, (T,)),
         "free": (problem.free.shape, (T,)),
     }
+    if problem.padding is not None:
+        shapes["padding"] = (problem.padding.shape, (T,))
     for name, (got, want) in shapes.items():
         if tuple(got) != want:
             raise ValueError(f"InfillProblem.{name} has shape {tuple(got)}, expected {want} (num_frames = {T})")

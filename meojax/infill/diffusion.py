@@ -14,7 +14,10 @@ see `WINDOW` frames at `FEATURE_FPS`. So, for one `InfillProblem`:
    given, the rest sampled (`sampling.infill_window`, each prediction averaged with its mirror
    image's); the free frames up to `end_margin` before its end are kept (the rest wait for the
    next window, which sees these as context). It is a `lax.while_loop`, so a clip costs as many
-   windows as its edits need;
+   windows as its edits need. Frames past the end of a clip that ends on a known frame
+   (`InfillProblem.padding`; a clip shorter than a window is padded too) are not context: the
+   body samples the first `context` of them like free frames, so that it does not see the
+   character stop dead after its last frame, and they are thrown away (`sampling.infill_window`);
 4. the decoded window is warped through its known frames: whatever it misses there is spread
    over the free runs as a smooth displacement (`spline.spline_infill` with the decoded window
    as the source). Decoding integrates the root's planar velocity from the window's first frame,
@@ -102,6 +105,7 @@ class DiffusionInfill:
         seed = spline_infill(problem)
         fps = problem.source.fps
         free = problem.free & ~problem.known
+        padding = jnp.zeros_like(free) if problem.padding is None else problem.padding & ~free
         if abs(fps - FEATURE_FPS) > 1e-6:
             motion = resample(seed, FEATURE_FPS)
             n = motion.num_frames
@@ -114,9 +118,10 @@ class DiffusionInfill:
             for idx in (jnp.floor(u), jnp.ceil(u)):
                 pinned = pinned.at[jnp.clip(idx.astype(jnp.int32), 0, n - 1)].max(problem.known)
             free30 = free[lo] & free[hi] & ~pinned
+            padding30 = padding[lo] & ~free30  # from the first padding frame on
         else:
-            motion, free30 = seed, free
-        out = self._infill_30(motion, free30, key)
+            motion, free30, padding30 = seed, free, padding
+        out = self._infill_30(motion, free30, padding30, key)
         if abs(fps - FEATURE_FPS) > 1e-6:
             # bring back what sampling changed, not the resampled motion, so that resampling
             # there and back does not smooth the seed itself
@@ -126,15 +131,23 @@ class DiffusionInfill:
             out = Motion(seed.root + change.root[idx], rot.quat_multiply(change.rotations[idx], seed.rotations), fps)
         return enforce_constraints(problem, out)
 
-    def _infill_30(self, motion: Motion, free: jax.Array, key: jax.Array) -> Motion:
-        """Infill the `free` frames of a clip at `FEATURE_FPS` window by window."""
+    def _infill_30(self, motion: Motion, free: jax.Array, padding: jax.Array, key: jax.Array) -> Motion:
+        """Infill the `free` frames of a clip at `FEATURE_FPS` window by window (`padding`: the
+        frames past its end, see `InfillProblem.padding`)."""
         n = motion.num_frames
         pad = max(WINDOW - n, 0)
-        if pad:  # a clip shorter than a window: hold its last frame, known
+        if pad:  # a clip shorter than a window: padded with its last frame
             motion = Motion(jnp.concatenate([motion.root, jnp.repeat(motion.root[-1:], pad, 0)]),
                             jnp.concatenate([motion.rotations, jnp.repeat(motion.rotations[-1:], pad, 0)]), FEATURE_FPS)
             free = jnp.concatenate([free, jnp.zeros(pad, bool)])
+            padding = jnp.concatenate([padding, jnp.ones(pad, bool)])
         N = n + pad
+        # Padding is sampled where the clip ends on a known frame, up to `context` frames of it:
+        # the models were trained with known frames at both ends of every window, and the held
+        # last frame beyond is that edge. Where a free run reaches the clip's end, the held last
+        # frame is all that the run ends on (the spline's displacement, too, eases out there).
+        last = jnp.maximum(jnp.argmax(padding) - 1, 0)
+        padding = padding & (jnp.cumsum(padding) <= self.context) & ~free[last]
         keep = WINDOW - self.context - self.end_margin
         max_windows = math.ceil(N / keep) + 1
 
@@ -146,17 +159,18 @@ class DiffusionInfill:
             i, root, q, contacts, done = carry
             s = window_start(done, self.context, self.end_margin)
             win = Motion(jax.lax.dynamic_slice_in_dim(root, s, WINDOW), jax.lax.dynamic_slice_in_dim(q, s, WINDOW), FEATURE_FPS)
-            known_frames = jax.lax.dynamic_slice_in_dim(done, s, WINDOW)
-            new, new_contacts = self._window(win, known_frames, jax.random.fold_in(key, i))
+            pad_w = jax.lax.dynamic_slice_in_dim(padding, s, WINDOW)
+            known_frames = jax.lax.dynamic_slice_in_dim(done, s, WINDOW) & ~pad_w
+            new, new_contacts = self._window(win, known_frames, pad_w, jax.random.fold_in(key, i))
             t = s + jnp.arange(WINDOW)
-            take = ~known_frames & ((t < s + WINDOW - self.end_margin) | (s + WINDOW >= N))
+            take = ~known_frames & ~pad_w & ((t < s + WINDOW - self.end_margin) | (s + WINDOW >= N))
             root_w = jnp.where(take[:, None], new.root, win.root)
             q_w = jnp.where(take[:, None, None], new.rotations, win.rotations)
             root = jax.lax.dynamic_update_slice_in_dim(root, root_w, s, 0)
             q = jax.lax.dynamic_update_slice_in_dim(q, q_w, s, 0)
-            c_w = jnp.where((known_frames | take)[:, None], new_contacts, jax.lax.dynamic_slice_in_dim(contacts, s, WINDOW))
+            c_w = jnp.where((known_frames | pad_w | take)[:, None], new_contacts, jax.lax.dynamic_slice_in_dim(contacts, s, WINDOW))
             contacts = jax.lax.dynamic_update_slice_in_dim(contacts, c_w, s, 0)
-            done = jax.lax.dynamic_update_slice_in_dim(done, known_frames | take, s, 0)
+            done = jax.lax.dynamic_update_slice_in_dim(done, known_frames | pad_w | take, s, 0)
             return i + 1, root, q, contacts, done
 
         init = (jnp.int32(0), motion.root, motion.rotations, jnp.zeros((N, 4), motion.root.dtype), ~free)
@@ -166,19 +180,21 @@ class DiffusionInfill:
             out = lock_feet(out, contacts, ~free, ease=self.foot_ease)
         return Motion(out.root[:n], out.rotations[:n], FEATURE_FPS)
 
-    def _window(self, win: Motion, known_frames: jax.Array, key: jax.Array) -> tuple[Motion, jax.Array]:
-        """One window infilled, and its (WINDOW, 4) foot contacts (the model's on the free frames):
-        `win` holds the known frames and the seed elsewhere."""
+    def _window(self, win: Motion, known_frames: jax.Array, padding: jax.Array, key: jax.Array) -> tuple[Motion, jax.Array]:
+        """One window infilled, and its (WINDOW, 4) foot contacts (the model's on the free frames,
+        the motion's own elsewhere): `win` holds the known frames and the seed elsewhere;
+        `padding`, its frames past the clip's end (sampled, and thrown away by the caller)."""
         from .sampling import infill_window  # Flax, needed only to trace (see `meojax.kernels`)
 
-        x = self.normalizer.normalize(encode(win))
-        x = infill_window(self.params, self.body, self.root, x, known_frames, key,
+        given = self.normalizer.normalize(encode(win))
+        x = infill_window(self.params, self.body, self.root, given, known_frames, key,
                           steps=self.steps, eta=self.eta, blend=self.blend, two_stage=self.two_stage, smooth=self.smooth,
-                          normalizer=self.normalizer, mirror=self.mirror)
+                          normalizer=self.normalizer, mirror=self.mirror, padding=padding)
         features = self.normalizer.denormalize(x)
         out = decode(features, *start_of(win))
+        contacts = jnp.where(padding[:, None], self.normalizer.denormalize(given), features)[:, SLICES["contacts"]]
         # warp the decoded window through its known frames (step 4 of the module docstring)
-        return spline_infill(InfillProblem(out, win, known_frames, ~known_frames)), features[:, SLICES["contacts"]]
+        return spline_infill(InfillProblem(out, win, known_frames, ~known_frames)), contacts
 
 
 def window_start(done: jax.Array, context: int, end_margin: int) -> jax.Array:

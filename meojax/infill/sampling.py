@@ -201,16 +201,24 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
 
 def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
                   key: jax.Array, *, steps: int, eta: float = 0.0, blend: float = 0.1, two_stage: bool = True,
-                  smooth: float = 0.0, normalizer: Normalizer | None = None, mirror: bool = False) -> jax.Array:
+                  smooth: float = 0.0, normalizer: Normalizer | None = None, mirror: bool = False,
+                  padding: jax.Array | None = None) -> jax.Array:
     """One window, both stages: `known` (T, D) normalised features whose rows on `known_frames`
     (T,) are given and whose other rows hold the seed (the spline infill). Two-stage: the root
     model fills the root channels, then the body is sampled with them known. Single-stage (the
     ablation): the body model samples root and body together. `normalizer`: the features', for
-    a root model with the position channels."""
+    a root model with the position channels.
+
+    `padding` (T,): frames past the clip's end (`InfillProblem.padding`), holding its last frame.
+    The body samples them like free frames, so that it does not see the character stop dead
+    after the clip. The root model takes them as known: it was trained with known frames at both
+    ends of a window, and with nothing known after the clip it wanders (its path's error in
+    LaFAN1's setting, one known frame after a 30-frame gap, doubled)."""
     mask = jnp.broadcast_to(known_frames[:, None], known.shape)
     x = known
     if two_stage:
-        x = infill_root(params["root"], root, known, known_frames, smooth=smooth, normalizer=normalizer, mirror=mirror)
+        root_known = known_frames if padding is None else known_frames | padding
+        x = infill_root(params["root"], root, known, root_known, smooth=smooth, normalizer=normalizer, mirror=mirror)
         mask = mask | jnp.asarray(ROOT_FEATURES)[None, :]
     return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend, smooth=smooth, mirror=mirror,
                        normalizer=normalizer)
