@@ -147,6 +147,20 @@ def test_the_infiller_is_told_which_frames_are_padding():
     np.testing.assert_array_equal(np.concatenate(seen).reshape(-1, n)[0], np.arange(n) >= motion.num_frames)
 
 
+@pytest.mark.parametrize("infill", ["spline", "diffusion"])
+def test_an_edit_at_the_clips_end_holds_to_its_last_frame(infill):
+    """A clip padded to its length bucket does not snap back to its source pose after an edit
+    two frames before its end: the padding is the clip's last frame as edited."""
+    need_data("deepmimic")
+    motion = mj.load("deepmimic:kick")
+    T = motion.num_frames
+    assert engine.length_bucket(T) > T
+    result = apply(f"load motion_0\ntranslate right_wrist up by 20cm at frame {T - 3}\nsave motion_1\n", motion, infill=infill)
+    moved = np.linalg.norm(np.asarray(motion_positions(result.motion)) - np.asarray(motion_positions(motion)), axis=-1)[:, J["right_wrist"]]
+    assert moved[T - 3] == pytest.approx(0.2, abs=0.01)
+    assert moved[T - 1] > 0.9 * moved[T - 3]
+
+
 def test_a_planted_foot_stays_planted_however_the_infill_moved_the_leg():
     """The foot cleanup's law: wherever the source plants a foot inside the infilled frames (the
     engine's rule: lowest foot joint on the floor, ankle slower than 0.5 m/s), the cleaned motion

@@ -319,6 +319,23 @@ def test_windows_at_the_clip_edges_hold_the_displacement():
     assert np.all(np.abs(d_root[2:8]) >= np.abs(d_root[3:9]) - 1e-6)
 
 
+def test_padding_past_the_clips_end_changes_nothing_on_its_frames():
+    """A clip padded with its last frame (as `apply` pads to a length bucket) and told which
+    frames are padding infills its own frames exactly as the clip alone: the window at its end
+    still holds the displacement, rather than easing back to the source by the last frame."""
+    src = smooth_motion(seed=6)
+    problem = keyframe_problem(src, [T - 3], margin=5, seed=7)
+    n = T + 20
+    hold = lambda a: jnp.concatenate([a, jnp.repeat(a[-1:], n - T, 0)])  # noqa: E731
+    extend = lambda m: Motion(hold(m.root), hold(m.rotations), m.fps)  # noqa: E731
+    padded = InfillProblem(extend(problem.source), extend(problem.target), hold(problem.known) & (jnp.arange(n) < T),
+                           hold(problem.free) & (jnp.arange(n) < T), jnp.arange(n) >= T)
+    alone, out = _infill(problem), _infill(padded)
+    np.testing.assert_allclose(out.root[:T], alone.root[:T], atol=1e-6)
+    np.testing.assert_allclose(out.rotations[:T], alone.rotations[:T], atol=1e-6)
+    np.testing.assert_array_equal(out.root[T:], padded.source.root[T:])
+
+
 def test_catmull_rom_tangents_reproduce_a_linear_displacement_between_interior_keyframes():
     # keyframes 12, 16, 20, 24 whose displacement grows linearly in time: the tangents at 16 and 20
     # equal the secant slope, so on [16, 20] the displacement is exactly linear

@@ -106,6 +106,11 @@ class DiffusionInfill:
         fps = problem.source.fps
         free = problem.free & ~problem.known
         padding = jnp.zeros_like(free) if problem.padding is None else problem.padding & ~free
+        # the padding holds the clip's last frame as edited, not as it was: a window that runs
+        # past the end of an edit there does not take the source's last pose for its context
+        last = jnp.maximum(jnp.argmax(padding) - 1, 0)
+        seed = Motion(jnp.where(padding[:, None], seed.root[last], seed.root),
+                      jnp.where(padding[:, None, None], seed.rotations[last], seed.rotations), fps)
         if abs(fps - FEATURE_FPS) > 1e-6:
             motion = resample(seed, FEATURE_FPS)
             n = motion.num_frames
@@ -144,8 +149,9 @@ class DiffusionInfill:
         N = n + pad
         # Padding is sampled where the clip ends on a known frame, up to `context` frames of it:
         # the models were trained with known frames at both ends of every window, and the held
-        # last frame beyond is that edge. Where a free run reaches the clip's end, the held last
-        # frame is all that the run ends on (the spline's displacement, too, eases out there).
+        # last frame beyond is that edge. Where a free run reaches the clip's end, the seed's
+        # last frame held is what the run ends on (the body, with nothing after it, would walk
+        # on where the root stops).
         last = jnp.maximum(jnp.argmax(padding) - 1, 0)
         padding = padding & (jnp.cumsum(padding) <= self.context) & ~free[last]
         keep = WINDOW - self.context - self.end_margin

@@ -19,8 +19,9 @@ spacing), and m_k = 0 otherwise: at context frames, and at a keyframe with conte
 so the displacement eases out of the source and into and out of each isolated keyframe. The curve
 is C1 at every anchor and passes through every anchor's displacement. A run that touches the start
 or end of the clip has an anchor on one side only; the displacement holds that anchor's value out
-to the edge. Rotational displacements are interpolated in the tangent space at the identity (log
-map, exp map back), never as quaternion components.
+to the edge (frames past the clip's end, `InfillProblem.padding`, are no anchors). Rotational
+displacements are interpolated in the tangent space at the identity (log map, exp map back),
+never as quaternion components.
 
 Each frame finds its previous and next anchor with a cumulative max / min over the anchor mask, so
 the whole infill is a handful of gathers and element-wise ops: jittable for a static clip length,
@@ -94,6 +95,8 @@ def spline_infill(problem: InfillProblem) -> Motion:
     check_problem(problem)
     src = problem.source
     anchor = problem.known | ~problem.free
+    if problem.padding is not None:  # past the clip's end: a run to the end holds its displacement
+        anchor = anchor & ~problem.padding
     d_root, d_rot = displacement(problem)
     T = src.root.shape[0]
     d = jnp.concatenate([d_root, d_rot.reshape(T, -1)], axis=-1)  # one spline for all 69 channels
