@@ -108,7 +108,7 @@ class DiffusionInfill:
         padding = jnp.zeros_like(free) if problem.padding is None else problem.padding & ~free
         # the padding holds the clip's last frame as edited, not as it was: a window that runs
         # past the end of an edit there does not take the source's last pose for its context
-        last = jnp.maximum(jnp.argmax(padding) - 1, 0)
+        last = _last_frame(padding)
         seed = Motion(jnp.where(padding[:, None], seed.root[last], seed.root),
                       jnp.where(padding[:, None, None], seed.rotations[last], seed.rotations), fps)
         if abs(fps - FEATURE_FPS) > 1e-6:
@@ -152,8 +152,7 @@ class DiffusionInfill:
         # last frame beyond is that edge. Where a free run reaches the clip's end, the seed's
         # last frame held is what the run ends on (the body, with nothing after it, would walk
         # on where the root stops).
-        last = jnp.maximum(jnp.argmax(padding) - 1, 0)
-        padding = padding & (jnp.cumsum(padding) <= self.context) & ~free[last]
+        padding = padding & (jnp.cumsum(padding) <= self.context) & ~free[_last_frame(padding)]
         keep = WINDOW - self.context - self.end_margin
         max_windows = math.ceil(N / keep) + 1
 
@@ -165,18 +164,18 @@ class DiffusionInfill:
             i, root, q, contacts, done = carry
             s = window_start(done, self.context, self.end_margin)
             win = Motion(jax.lax.dynamic_slice_in_dim(root, s, WINDOW), jax.lax.dynamic_slice_in_dim(q, s, WINDOW), FEATURE_FPS)
+            done_w = jax.lax.dynamic_slice_in_dim(done, s, WINDOW)  # padding is always done, never known
             pad_w = jax.lax.dynamic_slice_in_dim(padding, s, WINDOW)
-            known_frames = jax.lax.dynamic_slice_in_dim(done, s, WINDOW) & ~pad_w
-            new, new_contacts = self._window(win, known_frames, pad_w, jax.random.fold_in(key, i))
+            new, new_contacts = self._window(win, done_w & ~pad_w, pad_w, jax.random.fold_in(key, i))
             t = s + jnp.arange(WINDOW)
-            take = ~known_frames & ~pad_w & ((t < s + WINDOW - self.end_margin) | (s + WINDOW >= N))
+            take = ~done_w & ((t < s + WINDOW - self.end_margin) | (s + WINDOW >= N))
             root_w = jnp.where(take[:, None], new.root, win.root)
             q_w = jnp.where(take[:, None, None], new.rotations, win.rotations)
             root = jax.lax.dynamic_update_slice_in_dim(root, root_w, s, 0)
             q = jax.lax.dynamic_update_slice_in_dim(q, q_w, s, 0)
-            c_w = jnp.where((known_frames | pad_w | take)[:, None], new_contacts, jax.lax.dynamic_slice_in_dim(contacts, s, WINDOW))
+            c_w = jnp.where((done_w | take)[:, None], new_contacts, jax.lax.dynamic_slice_in_dim(contacts, s, WINDOW))
             contacts = jax.lax.dynamic_update_slice_in_dim(contacts, c_w, s, 0)
-            done = jax.lax.dynamic_update_slice_in_dim(done, known_frames | pad_w | take, s, 0)
+            done = jax.lax.dynamic_update_slice_in_dim(done, done_w | take, s, 0)
             return i + 1, root, q, contacts, done
 
         init = (jnp.int32(0), motion.root, motion.rotations, jnp.zeros((N, 4), motion.root.dtype), ~free)
@@ -201,6 +200,11 @@ class DiffusionInfill:
         contacts = jnp.where(padding[:, None], self.normalizer.denormalize(given), features)[:, SLICES["contacts"]]
         # warp the decoded window through its known frames (step 4 of the module docstring)
         return spline_infill(InfillProblem(out, win, known_frames, ~known_frames)), contacts
+
+
+def _last_frame(padding: jax.Array) -> jax.Array:
+    """The clip's last frame: the one before the first frame of `padding` (0 when there is none)."""
+    return jnp.maximum(jnp.argmax(padding) - 1, 0)
 
 
 def window_start(done: jax.Array, context: int, end_margin: int) -> jax.Array:
