@@ -36,6 +36,7 @@ from .edits.spatial import CONTACT_MARGIN, hold_effector, limit_of, mirror_limb,
 from .errors import EditError, MeojaxError
 from .infill import InfillProblem, Infiller, SplineInfill, window_margin
 from .infill.diffusion import from_name
+from .io.trace import EditTrace, Goal
 from .kernels import kernel
 from .kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
 from .language import Program, parse
@@ -78,6 +79,9 @@ class ApplyResult:
     frame_map: np.ndarray
     """(input frames,) the frame of the edited motion that each input frame became (retimes and
     pauses move frames; without them this is the identity)."""
+    trace: EditTrace = EditTrace()
+    """The edit's time warps and world goals, for writing it back onto the source's own skeleton
+    (`meojax.io.save_onto`)."""
 
 
 def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "diffusion", seed: int = 0,
@@ -180,7 +184,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
         motion_b, keyframes, to_output = _retime(motion_b, plans[b], np.flatnonzero(known[b, :T]))
         if not (np.isfinite(np.asarray(motion_b.root)).all() and np.isfinite(np.asarray(motion_b.rotations)).all()):
             raise EditError("the infilled motion holds NaN values; please report this program and motion")
-        results.append(ApplyResult(motion_b, sorted(int(f) for f in keyframes), plans[b], program, preserved[b], to_output))
+        results.append(ApplyResult(motion_b, sorted(int(f) for f in keyframes), plans[b], program, preserved[b], to_output,
+                                   edit_trace(plans[b], to_output)))
     return results
 
 
@@ -217,6 +222,21 @@ def _retime(motion: Motion, plan: Plan, keyframes: np.ndarray):
         # session keeps those in later edits; pinning a whole retimed segment would stiffen them)
         keyframes = mapping[keyframes]
     return motion, keyframes, to_output
+
+
+def edit_trace(plan: Plan, to_output: np.ndarray) -> EditTrace:
+    """The plan's time warps and world goals (their frames in the edited motion)."""
+    goals = []
+    for c in plan.constraints:
+        t = c.target
+        if not isinstance(t, _GOAL_TARGETS):
+            continue
+        frames = tuple(sorted({int(to_output[f]) for f in _frames_of(c)}))
+        if isinstance(t, PlaceTarget) and t.target_position is not None:
+            goals.append(Goal(c.joints[0], frames, "place", t.target))
+        else:
+            goals.append(Goal(c.joints[0], frames, "fix" if isinstance(t, FixTarget) else "move"))
+    return EditTrace(tuple(np.asarray(w) for w, _ in _warps(plan)), tuple(goals))
 
 
 def output_frames(plan: Plan) -> np.ndarray:

@@ -1,0 +1,104 @@
+"""`EditTrace`: what an edit did besides its poses, so it can be written back onto a source's own
+skeleton: the time warps it applied (`speed`, `pause`) and the world goals it aimed joints at.
+
+Writers on a source's skeleton (`io.rig` for BVH, `io.amass`, `io.deepmimic`) read it with the
+edited motion. The warps are applied in order, as the engine applies them, so that a frame the
+edit left alone comes out of `warp_motion(source, trace)` bit for bit as it comes out of the edit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..motion import Motion
+
+
+@dataclasses.dataclass(frozen=True)
+class Goal:
+    """A joint the edit aimed at a place in the world, on frames of the edited motion."""
+
+    joint: str
+    """The SMPL joint that was aimed."""
+    frames: tuple[int, ...]
+    """Frames of the edited motion where the goal holds."""
+    kind: str
+    """``move`` (a displacement from where the joint was: `translate`, `place ... ground`), ``fix``
+    (held where it was at the first frame) or ``place`` (put in relation to another joint)."""
+    target: str | None = None
+    """For ``place``: the joint it is placed in relation to."""
+
+
+@dataclasses.dataclass(frozen=True)
+class EditTrace:
+    """The time warps and world goals of an edit (or of a session's chain of edits), in order."""
+
+    warps: tuple[np.ndarray, ...] = ()
+    """Each a (frames out,) float array: output frame u shows the motion before it at time
+    warps[k][u] (`edits.timewarp`). Applied first to last."""
+    goals: tuple[Goal, ...] = ()
+    """The goals, their frames in the final edited motion's timeline."""
+
+    def then(self, later: "EditTrace", frame_map: np.ndarray) -> "EditTrace":
+        """This edit followed by `later`, whose input was this edit's output; `frame_map` takes
+        this edit's output frames to `later`'s output frames."""
+        moved = tuple(dataclasses.replace(g, frames=tuple(sorted({int(frame_map[f]) for f in g.frames})))
+                      for g in self.goals)
+        return EditTrace(self.warps + later.warps, moved + later.goals)
+
+    @property
+    def retimed(self) -> bool:
+        return bool(self.warps)
+
+
+def warp_motion(motion: Motion, trace: EditTrace) -> Motion:
+    """`motion` through the trace's warps, exactly as the engine retimes an edit."""
+    from ..edits import apply_warp
+
+    for warp in trace.warps:
+        motion = apply_warp(motion, warp)
+    return motion
+
+
+def unchanged_frames(before: Motion, after: Motion) -> np.ndarray:
+    """(frames,) True where `after` holds `before`'s pose bit for bit (the edit left the frame alone)."""
+    if before.num_frames != after.num_frames:
+        raise ValueError(f"{before.num_frames} frames against {after.num_frames}: warp the source first")
+    same_root = (np.asarray(before.root) == np.asarray(after.root)).all(-1)
+    same_q = (np.asarray(before.rotations) == np.asarray(after.rotations)).all((-1, -2))
+    return same_root & same_q
+
+
+def resample_linear(values: np.ndarray, trace: EditTrace) -> np.ndarray:
+    """(frames, ...) values through the warps by linear interpolation (whole times exact)."""
+    out = np.asarray(values, np.float64)
+    for warp in trace.warps:
+        t = np.clip(np.asarray(warp, np.float64), 0, len(out) - 1)
+        i0 = np.clip(np.floor(t).astype(int), 0, max(len(out) - 2, 0))
+        i1 = np.minimum(i0 + 1, len(out) - 1)
+        w = (t - i0).reshape((-1,) + (1,) * (out.ndim - 1))
+        out = np.where(w == 0, out[i0], np.where(w == 1, out[i1], out[i0] * (1 - w) + out[i1] * w))
+    return out
+
+
+def resample_quaternions(q: np.ndarray, trace: EditTrace) -> np.ndarray:
+    """(frames, ..., 4) unit quaternions (w, x, y, z) through the warps by slerp (whole times exact)."""
+    out = np.asarray(q, np.float64)
+    for warp in trace.warps:
+        t = np.clip(np.asarray(warp, np.float64), 0, len(out) - 1)
+        i0 = np.clip(np.floor(t).astype(int), 0, max(len(out) - 2, 0))
+        i1 = np.minimum(i0 + 1, len(out) - 1)
+        w = (t - i0).reshape((-1,) + (1,) * (out.ndim - 1))
+        a, b = out[i0], out[i1]
+        b = np.where((a * b).sum(-1, keepdims=True) < 0, -b, b)
+        cos = np.clip((a * b).sum(-1, keepdims=True), -1.0, 1.0)
+        theta = np.arccos(cos)
+        s = np.sin(theta)
+        small = s < 1e-9
+        wa = np.where(small, 1 - w, np.sin((1 - w) * theta) / np.where(small, 1, s))
+        wb = np.where(small, w, np.sin(w * theta) / np.where(small, 1, s))
+        mixed = wa * a + wb * b
+        mixed /= np.linalg.norm(mixed, axis=-1, keepdims=True)
+        out = np.where(w == 0, a, np.where(w == 1, out[i1], mixed))
+    return out
