@@ -1,9 +1,14 @@
 """MEO text -> `Program`: Lark parses with grammar/meo.lark, a Transformer builds the dataclass tree,
-and a parse failure becomes a `DSLError` that says what was expected where."""
+and a parse failure becomes a `DSLError` that says what was expected where.
+
+The grammar is `grammar/meo.lark` at the top of the repository, its only copy in git; a built
+package carries it as `meojax/language/meo.lark` (setup.py copies it in), read from there outside
+a checkout (`GRAMMAR_PATH`)."""
 
 from __future__ import annotations
 
 import functools
+import importlib.resources
 import re
 import unicodedata
 from collections.abc import Iterable, Sequence
@@ -13,7 +18,7 @@ from lark import Lark, Token, Transformer, v_args
 from lark.exceptions import UnexpectedInput, UnexpectedToken, VisitError
 from lark.tree import Meta
 
-from meojax.errors import DSLError, shown
+from meojax.errors import DSLError, MeojaxError, shown
 from meojax.limits import MAX_PROGRAM_CHARACTERS
 
 from . import ast
@@ -23,7 +28,26 @@ from .vocabulary import (
     ROTATE_DIRECTIONS, STATEMENTS, TEMPOS, TRANSLATE_DIRECTIONS, UNITS,
 )
 
-GRAMMAR_PATH = Path(__file__).resolve().parents[2] / "grammar" / "meo.lark"
+
+def _grammar_path():
+    """grammar/meo.lark of the checkout this module is in (an editable install: edits to it count at
+    once), else the copy an installed package carries beside this module."""
+    root = Path(__file__).resolve().parents[2]
+    if (root / "pyproject.toml").is_file() and (root / "grammar" / "meo.lark").is_file():
+        return root / "grammar" / "meo.lark"
+    return importlib.resources.files(__package__) / "meo.lark"
+
+
+GRAMMAR_PATH = _grammar_path()
+"""The grammar file: a `Path` (a `Traversable` were the package zipped; `.read_text()` is all that
+meojax asks of it)."""
+
+
+def _grammar_text() -> str:
+    try:
+        return GRAMMAR_PATH.read_text(encoding="utf-8")
+    except OSError as e:
+        raise MeojaxError(f"the MEO grammar is missing ({GRAMMAR_PATH}: {e.strerror or e}): reinstall meojax") from None
 
 
 @functools.cache
@@ -35,13 +59,13 @@ def grammar(strict: bool = False) -> Lark:
     that builds it so). A grammar that passes it parses the same without it, so the one a
     program is parsed with skips the proof."""
     if strict:
-        return Lark.open(str(GRAMMAR_PATH), parser="lalr", strict=True, propagate_positions=True)
+        return Lark(_grammar_text(), parser="lalr", strict=True, propagate_positions=True)
     import lark.lexer
 
     proving = lark.lexer.has_interegular
     lark.lexer.has_interegular = False  # the collision proof; lark has no option for it
     try:
-        return Lark.open(str(GRAMMAR_PATH), parser="lalr", propagate_positions=True)
+        return Lark(_grammar_text(), parser="lalr", propagate_positions=True)
     finally:
         lark.lexer.has_interegular = proving
 
