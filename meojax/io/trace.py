@@ -102,3 +102,19 @@ def resample_quaternions(q: np.ndarray, trace: EditTrace) -> np.ndarray:
         mixed /= np.linalg.norm(mixed, axis=-1, keepdims=True)
         out = np.where(w == 0, a, np.where(w == 1, out[i1], mixed))
     return out
+
+
+def source_rows(num_frames: int, trace: EditTrace) -> np.ndarray:
+    """(frames out,) int: the source frame each output frame shows exactly (a whole-number time at
+    every warp, so `resample_linear` and `resample_quaternions` return that frame as it is), or -1
+    where it lies between frames. num_frames: the source's frames. Writers take these rows from the
+    source file itself, so that retiming changes no number of a frame it does not blend."""
+    rows = np.arange(num_frames)
+    for warp in trace.warps:
+        n = len(rows)
+        t = np.clip(np.asarray(warp, np.float64), 0, n - 1)
+        i0 = np.clip(np.floor(t).astype(int), 0, max(n - 2, 0))
+        i1 = np.minimum(i0 + 1, n - 1)
+        w = t - i0
+        rows = np.where(w == 0, rows[i0], np.where(w == 1, rows[i1], -1))
+    return rows
