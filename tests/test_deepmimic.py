@@ -10,6 +10,8 @@ import types
 import numpy as np
 import pytest
 
+from _shared import DATA
+
 import meojax as mj
 from meojax.kinematics.reference import quat_to_matrix_np
 from meojax.motion import snap_fps
@@ -29,10 +31,7 @@ UPRIGHT = ("walk", "run", "jump", "kick", "spinkick", "punch", "backflip", "cart
 
 @pytest.fixture(scope="module")
 def folder():
-    try:
-        return dm._find_data()
-    except MotionFormatError as e:
-        pytest.skip(f"no DeepMimic data on this machine ({e})")
+    return dm._find_data()  # the package's own copy: always there
 
 
 @pytest.fixture(scope="module")
@@ -93,6 +92,28 @@ def test_every_clip_loads(folder, clips):
         assert report.bone_angle_max_deg < 20.0, (name, report)
         assert 0.9 < report.scale < 1.05, (name, report)
         assert abs(report.contact_height_mean_m) < 0.02, (name, report)
+
+
+def test_the_package_ships_the_clips_with_their_licence(monkeypatch):
+    """The fifteen clips and humanoid.urdf are package data (pyproject.toml), with the zlib licence
+    beside them, so `deepmimic:NAME` works on any install (test_install checks the wheel)."""
+    monkeypatch.delenv("MEOJAX_DATA", raising=False)
+    assert dm._find_data() == dm.PACKAGE_DATA
+    assert dm._find_urdf(dm.PACKAGE_DATA / "humanoid3d_kick.txt") == dm.PACKAGE_DATA / "humanoid.urdf"
+    assert dm._clip_names(dm.PACKAGE_DATA) == sorted(CLIPS)
+    assert (dm.PACKAGE_DATA / "humanoid.urdf").is_file()
+    licence = (dm.PACKAGE_DATA / "LICENSE").read_text()
+    assert "zlib license" in licence and "pybullet" in licence and "This notice may not be removed" in licence
+
+
+def test_the_packaged_clips_are_pybullets_files_byte_for_byte():
+    shared = DATA / "deepmimic"
+    if not shared.is_dir():
+        pytest.skip(f"needs {shared} to compare with (the shared motion data is not on this machine)")
+    names = sorted(p.name for p in shared.iterdir())
+    assert sorted(p.name for p in dm.PACKAGE_DATA.iterdir() if p.name not in ("LICENSE", ".gitattributes")) == names
+    for name in names:
+        assert (dm.PACKAGE_DATA / name).read_bytes() == (shared / name).read_bytes(), name
 
 
 def test_load_by_format_name(clips):
@@ -285,12 +306,12 @@ def test_bad_urdf(tmp_path):
 
 def test_no_data_anywhere_says_where_it_looked(tmp_path, monkeypatch):
     monkeypatch.setenv("MEOJAX_DATA", str(tmp_path / "data"))
-    monkeypatch.setattr(dm, "_repo_data_dir", lambda: tmp_path / "shared" / "deepmimic")
+    monkeypatch.setattr(dm, "_package_data_dir", lambda: tmp_path / "package" / "deepmimic")
     monkeypatch.setattr(dm, "_pybullet_root", lambda: None)
     with pytest.raises(MotionFormatError) as e:
         dm.load_deepmimic("walk")
     msg = str(e.value)
-    assert str(tmp_path / "data" / "deepmimic") in msg and str(tmp_path / "shared" / "deepmimic") in msg
+    assert str(tmp_path / "data" / "deepmimic") in msg and str(tmp_path / "package" / "deepmimic") in msg
     assert "pip install pybullet" in msg and "pybullet_data" in msg
 
 
@@ -307,7 +328,7 @@ def test_meojax_data_is_honoured(tmp_path, monkeypatch, folder, urdf):
 
 
 def test_pybullet_data_fallback(tmp_path, monkeypatch, folder, urdf):
-    """Without the shared folder the clips come from pybullet_data (here a stand-in module), with
+    """Without the package's copy the clips come from pybullet_data (here a stand-in module), with
     the URDF from its humanoid/ folder."""
     root = tmp_path / "pybullet_data"
     (root / "data" / "motions").mkdir(parents=True)
@@ -318,7 +339,7 @@ def test_pybullet_data_fallback(tmp_path, monkeypatch, folder, urdf):
     fake.getDataPath = lambda: str(root)
     monkeypatch.setitem(sys.modules, "pybullet_data", fake)
     monkeypatch.delenv("MEOJAX_DATA", raising=False)
-    monkeypatch.setattr(dm, "_repo_data_dir", lambda: tmp_path / "absent")
+    monkeypatch.setattr(dm, "_package_data_dir", lambda: tmp_path / "absent")
     assert dm.available_clips() == ["kick"]
     m, report = dm.load_deepmimic("kick")
     assert m.num_frames == len(_frames(folder, "kick")) and report.bone_angle_mean_deg < 3.5

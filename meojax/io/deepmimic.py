@@ -20,8 +20,9 @@ foot boxes, on their soles. DeepMimic's floor is y = 0, so a foot flat on it has
 there; the motion is raised by `FOOT_CONTACT_HEIGHT`, where the canonical skeleton's lowest foot
 joint sits when the foot is planted.
 
-Clips are found in ``$MEOJAX_DATA/deepmimic``, then ``../shared/data/deepmimic`` beside the
-repository, then in the installed ``pybullet_data`` package (``pip install pybullet``).
+Clips are found in ``$MEOJAX_DATA/deepmimic``, then in the package's own copy
+(``meojax/io/data/deepmimic``: the fifteen clips and ``humanoid.urdf`` as pybullet ships them, with
+their zlib licence beside them), then in the installed ``pybullet_data`` package.
 """
 
 from __future__ import annotations
@@ -74,15 +75,18 @@ _HEAD_DIRECTION = np.array([0.048, 0.069, 0.0]) / np.linalg.norm([0.048, 0.069])
 # where the files are
 
 
-def _repo_data_dir() -> Path:
-    # meojax/io/deepmimic.py -> parents[2] is the repository root; the data sits beside it
-    return Path(__file__).resolve().parents[2].parent / "shared" / "data" / "deepmimic"
+PACKAGE_DATA = Path(__file__).resolve().parent / "data" / "deepmimic"
+"""The clips and humanoid.urdf that ship inside meojax (package data; LICENSE beside them)."""
+
+
+def _package_data_dir() -> Path:
+    return PACKAGE_DATA
 
 
 def _pybullet_root() -> Path | None:
     """The installed pybullet_data folder, or None (imported only when it is needed)."""
     try:
-        import pybullet_data  # noqa: PLC0415 -- optional: only where the shared data is absent
+        import pybullet_data  # noqa: PLC0415 -- optional: only where the package's copy is absent
     except ImportError:
         return None
     return Path(pybullet_data.getDataPath())
@@ -93,11 +97,11 @@ def _clip_names(folder: Path) -> list[str]:
 
 
 def _find_data() -> Path:
-    """The folder holding the humanoid3d_*.txt clips: $MEOJAX_DATA/deepmimic, ../shared/data/deepmimic,
-    then pybullet_data's data/motions."""
+    """The folder holding the humanoid3d_*.txt clips: $MEOJAX_DATA/deepmimic, the package's own
+    copy, then pybullet_data's data/motions."""
     looked = []
     env = os.environ.get("MEOJAX_DATA")
-    for folder in ([Path(env).expanduser() / "deepmimic"] if env else []) + [_repo_data_dir()]:
+    for folder in ([Path(env).expanduser() / "deepmimic"] if env else []) + [_package_data_dir()]:
         looked.append(str(folder))
         if folder.is_dir() and _clip_names(folder):
             return folder
@@ -109,8 +113,9 @@ def _find_data() -> Path:
             return folder
     else:
         looked.append("the pybullet_data package (not installed)")
-    raise MotionFormatError("deepmimic", f"no DeepMimic clips found: looked in {', '.join(looked)}; set MEOJAX_DATA "
-                                         "to a data folder holding deepmimic/, or `pip install pybullet`")
+    raise MotionFormatError("deepmimic", f"no DeepMimic clips found: looked in {', '.join(looked)}; reinstall meojax "
+                                         "(it ships them), set MEOJAX_DATA to a data folder holding deepmimic/, "
+                                         "or `pip install pybullet`")
 
 
 def _find_urdf(clip: Path) -> Path:
