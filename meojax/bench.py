@@ -220,6 +220,8 @@ def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120, infil
 
 
 REPO = Path(__file__).resolve().parents[1]
+"""The checkout: the startup bench's programs are its experiments/programs (an installed package
+has none, and that bench says so)."""
 BATCH_PROGRAM = REPO / "experiments" / "programs" / "raise_right_hand.meo"
 
 
@@ -257,8 +259,10 @@ def bench_startup(cfg: BenchConfig, clips: int = 40) -> list[dict]:
 
     from .cli.edit import expand_sources
 
-    tmp = Path(tempfile.mkdtemp(prefix="meojax-bench-"))
     kick = str(REPO / "experiments" / "programs" / "kick_higher.meo")
+    if not Path(kick).is_file():
+        return [{"bench": "startup", "skipped": f"needs {kick} (a checkout of meojax)"}]
+    tmp = Path(tempfile.mkdtemp(prefix="meojax-bench-"))
     edit = ["edit", "deepmimic:kick", "-p", kick, "-o", str(tmp / "k.bvh"), "--quiet"]
     clip_files = bandai_validation_clips(clips, tmp / "clips")
     batch = ["edit", str(tmp / "clips"), "-p", str(BATCH_PROGRAM), "-o", str(tmp / "out") + "/", "--quiet"]
