@@ -61,13 +61,16 @@ def warp_motion(motion: Motion, trace: EditTrace) -> Motion:
     return motion
 
 
-def unchanged_frames(before: Motion, after: Motion) -> np.ndarray:
-    """(frames,) True where `after` holds `before`'s pose bit for bit (the edit left the frame alone)."""
+def unchanged_frames(before: Motion, after: Motion, tolerance: float = 1e-6) -> np.ndarray:
+    """(frames,) True where `after` holds `before`'s pose: every root coordinate (metres) and
+    quaternion component within `tolerance` (an edit leaves frames outside its windows bit for bit
+    as they were; the tolerance forgives a session's float32 round trip through its files)."""
     if before.num_frames != after.num_frames:
         raise ValueError(f"{before.num_frames} frames against {after.num_frames}: warp the source first")
-    same_root = (np.asarray(before.root) == np.asarray(after.root)).all(-1)
-    same_q = (np.asarray(before.rotations) == np.asarray(after.rotations)).all((-1, -2))
-    return same_root & same_q
+    d_root = np.abs(np.asarray(before.root, np.float64) - np.asarray(after.root, np.float64)).max(-1)
+    qa, qb = np.asarray(before.rotations, np.float64), np.asarray(after.rotations, np.float64)
+    d_q = np.minimum(np.abs(qa - qb).max(-1), np.abs(qa + qb).max(-1)).max(-1)  # q and -q are one rotation
+    return (d_root <= tolerance) & (d_q <= tolerance)
 
 
 def resample_linear(values: np.ndarray, trace: EditTrace) -> np.ndarray:
