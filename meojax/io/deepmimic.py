@@ -308,8 +308,11 @@ def read_frames(path: Path) -> tuple[np.ndarray, float]:
     return F, fps
 
 
-def _source_motion(F: np.ndarray, fps: float, urdf: Path, path) -> SourceMotion:
-    names, parents, offsets, joint_rots, kinds, axes = _skeleton(urdf)
+def _forward(F: np.ndarray, skeleton) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The clip's frames (T, 44) through the URDF's forward kinematics, in DeepMimic's axes: local
+    rotations (T, J, 3, 3) (each joint's own, after its URDF origin rotation), world rotations
+    (T, J, 3, 3), world positions (T, J, 3) (file units), and the rest positions (J, 3)."""
+    names, parents, offsets, joint_rots, kinds, axes = skeleton
     T = len(F)
     local = np.broadcast_to(np.eye(3), (T, len(names), 3, 3)).copy()
     col = 4
@@ -319,8 +322,6 @@ def _source_motion(F: np.ndarray, fps: float, urdf: Path, path) -> SourceMotion:
             q = F[:, col:col + 4]
             local[:, j] = quat_to_matrix_np(q / np.linalg.norm(q, axis=-1, keepdims=True))
         else:
-            if kinds[j] not in ("revolute", "continuous"):
-                raise MotionFormatError(urdf, f"joint {name} must be revolute (the clip gives it one angle), found {kinds[j]}")
             local[:, j] = _axis_angle_matrix(axes[j], F[:, col])
         col += n
     assert col == FRAME_WIDTH
@@ -337,19 +338,40 @@ def _source_motion(F: np.ndarray, fps: float, urdf: Path, path) -> SourceMotion:
             P[:, j] = P[:, p] + R[:, p] @ offsets[j]
             rest_R[j] = rest_R[p] @ joint_rots[j]
             rest[j] = rest[p] + rest_R[p] @ offsets[j]
+    return local, R, P, rest
 
-    # re-express in SMPL's axes (rest faces +Z), then turn about Y so that frame 0 faces +Z
-    C = _TO_SMPL_AXES
-    R = C @ R @ C.T
-    P = P @ C.T
-    rest = rest @ C.T
+
+def _facing_turn(names, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The loader's turn about Y (3, 3) that makes frame 0 face +Z, and the point it turns about
+    (frame 0's pelvis on the floor), from world positions (T, J, 3) already in SMPL's axes."""
     i = names.index
     across = (P[0, i("left_hip")] - P[0, i("right_hip")]) + (P[0, i("left_shoulder")] - P[0, i("right_shoulder")])
     fwd = np.cross(across, [0.0, 1.0, 0.0])
     yaw = math.atan2(fwd[0], fwd[2]) if np.hypot(fwd[0], fwd[2]) > 1e-9 else 0.0
     c, s = math.cos(-yaw), math.sin(-yaw)
     Y = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-    origin = np.array([P[0, 0, 0], 0.0, P[0, 0, 2]])
+    return Y, np.array([P[0, 0, 0], 0.0, P[0, 0, 2]])
+
+
+def _check_hinges(skeleton, urdf) -> None:
+    names, kinds = skeleton[0], skeleton[4]
+    for name, n in FRAME_LAYOUT:
+        if n == 1 and kinds[names.index(name)] not in ("revolute", "continuous"):
+            raise MotionFormatError(urdf, f"joint {name} must be revolute (the clip gives it one angle), found {kinds[names.index(name)]}")
+
+
+def _source_motion(F: np.ndarray, fps: float, urdf: Path, path) -> SourceMotion:
+    skeleton = _skeleton(urdf)
+    _check_hinges(skeleton, urdf)
+    names, parents = skeleton[0], skeleton[1]
+    _, R, P, rest = _forward(F, skeleton)
+
+    # re-express in SMPL's axes (rest faces +Z), then turn about Y so that frame 0 faces +Z
+    C = _TO_SMPL_AXES
+    R = C @ R @ C.T
+    P = P @ C.T
+    rest = rest @ C.T
+    Y, origin = _facing_turn(names, P)
     P = (P - origin) @ Y.T + origin
     R = Y @ R
     return SourceMotion(names, parents, rest, R, P, fps)
@@ -370,13 +392,18 @@ def load_deepmimic_file(path: str | Path, urdf: str | Path | None = None) -> tup
 def load_deepmimic(name: str) -> tuple[Motion, RetargetReport]:
     """A DeepMimic clip by name (``"walk"``, ``"kick"``, ...; see `available_clips`) or by path to
     its file, retargeted onto SMPL-22, with the retargeting report."""
+    return load_deepmimic_file(clip_path(name))
+
+
+def clip_path(name: str) -> Path:
+    """The file of a DeepMimic clip named as `load_deepmimic` takes it (a name or a path)."""
     if name.endswith((".txt", ".json")) or "/" in name or os.sep in name:
         p = Path(name).expanduser()
         if not p.is_file():
             raise MotionFormatError(p, "no such file")
-        return load_deepmimic_file(p)
+        return p
     folder = _find_data()
     clip = folder / f"{PREFIX}{name}.txt"
     if not name or not clip.is_file():
         raise MotionFormatError(f"deepmimic:{name}", f"unknown DeepMimic clip; available: {', '.join(_clip_names(folder))}")
-    return load_deepmimic_file(clip)
+    return clip
