@@ -206,6 +206,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_eval_parser(sub)
 
+    from .blender import add_blender_parser
+
+    add_blender_parser(sub)
+
     p = sub.add_parser("bench", help="speed figures as JSON rows")
     p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, edit, edit_batch, sampler, startup)")
     p.add_argument("--repeats", type=int, default=10)
