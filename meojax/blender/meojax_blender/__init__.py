@@ -271,7 +271,7 @@ def write_bvh(context, obj, filepath: str, frame_start: int, frame_end: int) -> 
         for pose in sampled:
             parent_pos, parent_rot = pose[b.parent.name]
             offset = parent_rot.inverted() @ (pose[b.name][0] - parent_pos)
-            if (offset - rest_offset).length > 1e-5 * size:
+            if (offset - rest_offset).length > 1e-4 * size:  # float32 pose matrices drift by ~1e-5
                 moving.add(b.name)
                 break
 
@@ -303,7 +303,7 @@ def write_bvh(context, obj, filepath: str, frame_start: int, frame_end: int) -> 
                 joint(child, depth + 1)
         else:
             tail = to_bvh @ b.tail_local - rest_head[b.name]
-            lines += [f"{pad}  End Site", pad + "  {", f"{pad}    OFFSET {_fmt(tail.x)} {_fmt(tail.y)} {_fmt(tail.z)}", pad + "  }"]
+            lines.extend([f"{pad}  End Site", pad + "  {", f"{pad}    OFFSET {_fmt(tail.x)} {_fmt(tail.y)} {_fmt(tail.z)}", pad + "  }"])
         lines.append(pad + "}")
 
     for root in roots:
