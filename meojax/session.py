@@ -44,6 +44,7 @@ from .errors import MeojaxError, SessionError, TranslationError, shown
 from .io import load as load_motion
 from .io import save as save_motion
 from .io._atomic import atomic_write_bytes
+from .io.trace import EditTrace, Goal
 from .language import Program, parse
 from .motion import Motion
 from .translate.base import NavigationRequest, TranslationRequest, Translator, Turn, describe_motion
@@ -53,6 +54,8 @@ __all__ = ["EditResult", "Session"]
 INDEX = "session.json"
 INDEX_FORMAT = "meojax-session"
 INDEX_VERSION = 1
+SOURCE = "source"
+"""A persisted session's copy of the file motion_0 was read from: ``source.bvh`` and the like."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -80,6 +83,9 @@ class EditResult:
     frame_map: list[int] = dataclasses.field(default_factory=list)
     """The frame of the new motion that each frame of the loaded motion became (a retime or
     pause moves frames; otherwise the identity)."""
+    trace: EditTrace = EditTrace()
+    """The time warps and world goals that lead from motion_0 to the new motion (for writing it
+    onto the source's own skeleton: `Session.export`)."""
 
     @property
     def navigation(self) -> bool:
@@ -91,7 +97,8 @@ class Session:
     """An editing session over one motion: the undo stack, the history, and optional persistence."""
 
     def __init__(self, motion: Motion, context: str = "", translator: Translator | None = None,
-                 directory: str | Path | None = None, infill: Any = "diffusion", *, seed: int = 0):
+                 directory: str | Path | None = None, infill: Any = "diffusion", *, seed: int = 0,
+                 source: str | Path | None = None):
         if translator is None:
             from .translate.offline import OfflineTranslator
             translator = OfflineTranslator()
@@ -101,9 +108,13 @@ class Session:
         self.infill = infill
         self.seed = seed
         self.directory = Path(directory) if directory is not None else None
+        self.source = str(source) if source is not None else None
+        """The file (or ``deepmimic:NAME``) motion_0 was read from, if given: `export` writes on
+        its skeleton. A persisted session keeps a copy of the file (``source.<suffix>``)."""
         self._motions: dict[str, Motion] = {}
         self._origin: dict[str, str | None] = {}
         self._edited: dict[str, tuple[int, ...]] = {}
+        self._traces: dict[str, EditTrace] = {}
         self._turns: list[Turn] = []
         self._turn_records: list[dict] = []
         if self.directory is not None:
@@ -111,7 +122,15 @@ class Session:
                 raise SessionError(f"{self.directory} already holds a session: resume it with "
                                   f"Session.open({str(self.directory)!r}) or choose another directory")
             self.directory.mkdir(parents=True, exist_ok=True)
-        self._commit("motion_0", motion, origin=None, edited=(), turn=None, record=None)
+            if self.source is not None and not self.source.startswith("deepmimic:"):
+                copy = self.directory / f"{SOURCE}{Path(self.source).suffix.lower()}"
+                try:
+                    atomic_write_bytes(copy, Path(self.source).read_bytes())
+                except OSError as error:
+                    raise SessionError(f"{self.directory}: could not keep a copy of {self.source} "
+                                       f"({error.strerror or error})") from None
+                self.source = str(copy)
+        self._commit("motion_0", motion, origin=None, edited=(), turn=None, record=None, trace=EditTrace())
 
     # ------------------------------------------------------------------ the stack
 
@@ -141,6 +160,18 @@ class Session:
 
     def __len__(self) -> int:
         return len(self._motions)
+
+    def trace(self, name: str) -> EditTrace:
+        """The time warps and world goals that lead from motion_0 to motion `name`."""
+        self[name]
+        return self._traces[name]
+
+    def export(self, name: str, path: str | Path, *, skeleton: str = "auto") -> None:
+        """Write motion `name` to `path`: on the source's own skeleton when `path` is in the
+        source's format (see `io.rig.save_edit`; skeleton ``canonical`` for SMPL-22)."""
+        from .io.rig import save_edit
+
+        save_edit(self[name], path, self.source, trace=self._traces[name], skeleton=skeleton)
 
     def edited_frames(self, name: str) -> tuple[int, ...]:
         """Frames of motion `name` that edits in its lineage set (what later edits preserve)."""
@@ -216,12 +247,13 @@ class Session:
         edited = tuple(int(f) for f in np.union1d(moved, result.keyframes).astype(int))
         turn = Turn(instruction=instruction, program=text, loaded=program.loaded, saved=program.saved)
         seconds = {"translate": translated, "apply": applied}
+        trace = self._traces[program.loaded].then(result.trace, np.asarray(result.frame_map))
         motion = self._commit(program.saved, result.motion, origin=program.loaded, edited=edited, turn=turn,
                               record=dict(seconds=seconds, preserve=list(preserve), keyframes=list(result.keyframes),
-                                          preserved=list(result.preserved)))
+                                          preserved=list(result.preserved)), trace=trace)
         return EditResult(instruction, text, program.loaded, program.saved, motion, result.plan,
                           list(result.keyframes), list(result.preserved), self._turn_records[-1]["seconds"],
-                          [int(f) for f in np.asarray(result.frame_map)])
+                          [int(f) for f in np.asarray(result.frame_map)], trace)
 
     def _navigate(self, target: str | None, instruction: str, translated: float) -> EditResult:
         current = self.latest
@@ -244,27 +276,29 @@ class Session:
         seconds = {"translate": translated, "apply": 0.0}
         motion = self._commit(saved, self._motions[target], origin=self._origin[target],
                               edited=self._edited[target], turn=turn, copy_of=target,
-                              record=dict(seconds=seconds, preserve=[], keyframes=[], preserved=[]))
+                              record=dict(seconds=seconds, preserve=[], keyframes=[], preserved=[]),
+                              trace=self._traces[target])
         return EditResult(instruction, program, target, saved, motion, None, [], [],
-                          self._turn_records[-1]["seconds"], list(range(motion.num_frames)))
+                          self._turn_records[-1]["seconds"], list(range(motion.num_frames)), self._traces[target])
 
     def _commit(self, name: str, motion: Motion, *, origin: str | None, edited: tuple[int, ...],
-                turn: Turn | None, record: dict | None, copy_of: str | None = None) -> Motion:
+                turn: Turn | None, record: dict | None, trace: EditTrace, copy_of: str | None = None) -> Motion:
         """Add motion `name`: on disk first (index last), then in memory, so a failure anywhere
         leaves both as they were. `copy_of`: the motion `name` repeats (undo / go back)."""
         if self.directory is not None:
-            motion = self._write_step(name, motion, origin, edited, turn, record, copy_of)
+            motion = self._write_step(name, motion, origin, edited, turn, record, copy_of, trace)
         elif record is not None:
             _finish_seconds(record, 0.0)
         self._motions[name] = motion
         self._origin[name] = origin
         self._edited[name] = edited
+        self._traces[name] = trace
         if turn is not None:
             self._turns.append(turn)
             self._turn_records.append(record)
         return motion
 
-    def _write_step(self, name, motion, origin, edited, turn, record, copy_of) -> Motion:
+    def _write_step(self, name, motion, origin, edited, turn, record, copy_of, trace) -> Motion:
         d = self.directory
         started = time.perf_counter()
         written: list[Path] = []
@@ -285,7 +319,7 @@ class Session:
             motion = self._motions[copy_of] if copy_of is not None else load_motion(npz)
             if record is not None:
                 _finish_seconds(record, time.perf_counter() - started)
-            index = self._index(extra=(name, motion, origin, edited, turn, record))
+            index = self._index(extra=(name, motion, origin, edited, turn, record, trace))
             atomic_write_bytes(d / INDEX, (json.dumps(index, indent=1) + "\n").encode())
         except BaseException as error:
             for path in written:  # not named by the index: remove what this step left
@@ -298,25 +332,32 @@ class Session:
 
     def _index(self, extra=None) -> dict:
         names = list(self._motions)
-        motions = {n: self._motion_entry(n, self._motions[n], self._origin[n], self._edited[n]) for n in names}
+        motions = {n: self._motion_entry(n, self._motions[n], self._origin[n], self._edited[n], self._traces[n]) for n in names}
         turns = [self._turn_entry(t, r) for t, r in zip(self._turns, self._turn_records)]
         if extra is not None:
-            name, motion, origin, edited, turn, record = extra
+            name, motion, origin, edited, turn, record, trace = extra
             names.append(name)
-            motions[name] = self._motion_entry(name, motion, origin, edited)
+            motions[name] = self._motion_entry(name, motion, origin, edited, trace)
             if turn is not None:
                 turns.append(self._turn_entry(turn, record))
         return {
             "format": INDEX_FORMAT, "version": INDEX_VERSION, "context": self.context,
             "infill": self.infill if isinstance(self.infill, str) else type(self.infill).__name__,
             "seed": self.seed, "translator": type(self.translator).__name__,
-            "names": names, "motions": motions, "turns": turns,
+            "source": self._source_entry(), "names": names, "motions": motions, "turns": turns,
         }
 
+    def _source_entry(self) -> str | None:
+        if self.source is None or self.source.startswith("deepmimic:"):
+            return self.source
+        return Path(self.source).name  # the session's own copy
+
     @staticmethod
-    def _motion_entry(name, motion, origin, edited) -> dict:
+    def _motion_entry(name, motion, origin, edited, trace: EditTrace) -> dict:
         return {"file": f"{name}.npz", "num_frames": motion.num_frames, "fps": motion.fps,
-                "origin": origin, "edited_frames": [int(f) for f in edited]}
+                "origin": origin, "edited_frames": [int(f) for f in edited],
+                "trace": {"warps": [[float(t) for t in w] for w in trace.warps],
+                          "goals": [dataclasses.asdict(g) for g in trace.goals]}}
 
     @staticmethod
     def _turn_entry(turn: Turn, record: dict) -> dict:
@@ -359,7 +400,9 @@ class Session:
         self.infill = infill if infill is not None else (recorded if recorded.startswith(("spline", "diffusion")) else "diffusion")
         self.seed = index["seed"]
         self.directory = d
-        self._motions, self._origin, self._edited = {}, {}, {}
+        self._motions, self._origin, self._edited, self._traces = {}, {}, {}, {}
+        source = index.get("source")
+        self.source = source if not isinstance(source, str) or source.startswith("deepmimic:") else str(d / Path(source).name)
         for name in index["names"]:
             entry = index["motions"][name]
             try:
@@ -371,6 +414,7 @@ class Session:
                                    f"go past its {self._motions[name].num_frames} frames")
             self._origin[name] = entry["origin"]
             self._edited[name] = tuple(entry["edited_frames"])
+            self._traces[name] = _read_trace(path, name, entry.get("trace"))
         self._turns, self._turn_records = [], []
         for t in index["turns"]:
             self._turns.append(Turn(t["instruction"], t["program"], t["loaded"], t["saved"]))
@@ -378,6 +422,19 @@ class Session:
                                        "keyframes": list(t["keyframes"]), "preserved": list(t["preserved"])})
         _remove_leftovers(d, index["names"])
         return self
+
+
+def _read_trace(path: Path, name: str, entry) -> EditTrace:
+    """An index entry's trace (sessions written before traces were kept have none: an empty one)."""
+    if entry is None:
+        return EditTrace()
+    try:
+        warps = tuple(np.asarray(w, np.float32) for w in entry["warps"])
+        goals = tuple(Goal(str(g["joint"]), tuple(int(f) for f in g["frames"]), str(g["kind"]),
+                           None if g.get("target") is None else str(g["target"])) for g in entry["goals"])
+    except (KeyError, TypeError, ValueError) as error:
+        raise SessionError(f"{path}: the session index is damaged: {name}'s trace ({shown(error, 60)})") from None
+    return EditTrace(warps, goals)
 
 
 def _check_index(path: Path, index) -> None:
@@ -423,7 +480,7 @@ def _check_index(path: Path, index) -> None:
             need(frames(turn.get(key)), f"turn {k}'s {key} is not a list of frame numbers")
 
 
-_LEFTOVER = re.compile(r"\.(motion_\d+\.(npz|meo)|session\.json)\..*\.tmp|motion_(\d+)\.(npz|meo)")
+_LEFTOVER = re.compile(r"\.(motion_\d+\.(npz|meo)|session\.json|source\.\w+)\..*\.tmp|motion_(\d+)\.(npz|meo)")
 
 
 def _remove_leftovers(d: Path, names: list[str]) -> None:

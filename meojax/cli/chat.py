@@ -44,7 +44,7 @@ def open_session(source: str | None, context: str, directory: str | None, transl
         return s
     if source is None:
         raise MeojaxError("give a motion to start from (or a --session directory that holds one)")
-    return Session(load(source), context=context, translator=translator, directory=directory)
+    return Session(load(source), context=context, translator=translator, directory=directory, source=source)
 
 
 def _describe(result) -> str:
@@ -118,9 +118,7 @@ def chat(session, read=input, write=print) -> None:
                 render(session[name], out, compare=session[origin] if origin else None, labels=(name, origin or ""))
                 write(f"wrote {out}")
             elif cmd == "export":
-                from ..io import save
-
-                save(session[args[0]], args[1])
+                session.export(args[0], args[1])
                 write(f"wrote {args[1]}")
             else:
                 write(f"unknown command :{cmd} (:help lists them)")

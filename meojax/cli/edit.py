@@ -95,13 +95,13 @@ def cmd_edit(args) -> int:
 
 
 def _edit_one(args, infill, progress: Progress) -> int:
-    from .main import _frames_text, _load, _read_program
+    from .main import _frames_text, _load, _read_mapping, _read_program
 
     program = _read_program(args.program) if args.program is not None else None
     with progress.step(f"reading {args.source[0]}"):
         motion = _load(args.source[0], args)
     from ..engine import apply, prefetch  # JAX, once the inputs are known to be good
-    from ..io import save
+    from ..io.rig import save_edit
 
     prefetch([motion], infill=infill, seed=args.seed)
     if args.say is not None:
@@ -110,25 +110,23 @@ def _edit_one(args, infill, progress: Progress) -> int:
 
         session = Session(motion, context=args.context or "", translator=make_translator(args.llm), infill=infill, seed=args.seed)
         with progress.step("translating and editing"):
-            edit = session.edit(args.say)
-        print(edit.program.rstrip())
-        result_motion, keyframes = edit.motion, edit.keyframes
+            result = session.edit(args.say)
+        print(result.program.rstrip())
     else:
         with progress.step("editing"):
             result = apply(program, motion, infill=infill, seed=args.seed)
-        result_motion, keyframes = result.motion, result.keyframes
     with progress.step(f"writing {args.output}"):
-        save(result_motion, args.output)
-    print(f"wrote {args.output}: {result_motion.num_frames} frames; keyframes {_frames_text(keyframes)}")
+        save_edit(result, args.output, args.source[0], skeleton=args.skeleton, mapping=_read_mapping(args.map))
+    print(f"wrote {args.output}: {result.motion.num_frames} frames; keyframes {_frames_text(result.keyframes)}")
     return 0
 
 
 def _edit_many(args, infill, progress: Progress) -> int:
     from ..constraints import compile_program, resolve
     from ..engine import apply, apply_batch, length_bucket, prefetch
-    from ..io import save
+    from ..io.rig import save_edit
     from ..language import parse
-    from .main import _load, _read_program
+    from .main import _load, _read_mapping, _read_program
 
     t0 = time.perf_counter()
     out_dir = Path(args.output)
@@ -139,6 +137,7 @@ def _edit_many(args, infill, progress: Progress) -> int:
     suffix = "." + (args.format or "bvh")
     sources = expand_sources(args.source)
     program = _read_program(args.program) if args.program is not None else None
+    mapping = _read_mapping(args.map)
     failed: dict[str, str] = {}
     motions: dict[str, object] = {}
     with progress.bar(len(sources), "reading") as bar:
@@ -198,7 +197,7 @@ def _edit_many(args, infill, progress: Progress) -> int:
                 for source, result in zip(chunk, results):
                     if result is not None:
                         try:
-                            save(result.motion, out_dir / names[source])
+                            save_edit(result, out_dir / names[source], source, skeleton=args.skeleton, mapping=mapping)
                             edited += 1
                         except MeojaxError as e:
                             failed[source] = str(e)

@@ -165,6 +165,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--weights", help="a folder of exported weights (meojax train --export-to DIR) for the diffusion engine, instead of the shipped ones")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--map", help="JSON joint map for BVH inputs")
+    p.add_argument("--skeleton", choices=("auto", "source", "canonical"), default="auto",
+                   help="auto (default): an output in the source's own format (a .bvh of a .bvh, an .npz of an AMASS .npz) "
+                        "is written on the source's skeleton, with only the edit in it; canonical: SMPL-22")
     p.add_argument("--quiet", action="store_true", help="say nothing on stderr about what it is doing")
     p.set_defaults(func=cmd_edit)
 

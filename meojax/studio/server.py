@@ -47,6 +47,7 @@ class Studio:
         self.translator = translator if translator is not None else session.translator
         self.worker = Worker()
         self.marks: dict = {}
+        self._upload = None  # the uploaded file, while its session lasts
 
     def name(self, name: str) -> str:
         if not _NAME.fullmatch(name) or name not in self.session:
@@ -81,26 +82,26 @@ class Studio:
             raise MeojaxError(f"{filename[:80]}: {len(data):,} bytes; uploads are at most {MAX_UPLOAD_BYTES:,}")
         if self.worker.state()["state"] == "running":
             raise Busy("an edit is running; upload when it has finished")
-        with tempfile.TemporaryDirectory() as d:
-            path = Path(d) / f"upload{suffix}"
-            path.write_bytes(data)
-            try:
-                motion = load(path)
-            except MeojaxError as error:  # the loader's message names the temporary file
-                raise MeojaxError(str(error).replace(str(path), Path(filename).name[:80])) from None
-        self.session = Session(motion, context="", translator=self.translator, infill=self.session.infill)
+        upload = tempfile.TemporaryDirectory(prefix="meojax-upload-")  # kept: downloads go onto its skeleton
+        path = Path(upload.name) / f"upload{suffix}"
+        path.write_bytes(data)
+        try:
+            motion = load(path)
+        except MeojaxError as error:  # the loader's message names the temporary file
+            upload.cleanup()
+            raise MeojaxError(str(error).replace(str(path), Path(filename).name[:80])) from None
+        self.session = Session(motion, context="", translator=self.translator, infill=self.session.infill, source=path)
+        self._upload = upload
         self.marks = {}
         return self.summary()
 
     def download(self, name: str, fmt: str) -> tuple[bytes, str]:
-        from ..io import save
-
         if fmt not in ("bvh", "npz"):
             raise MeojaxError(f"download as bvh or npz, not {fmt[:20]!r}")
         name = self.name(name)
         with tempfile.TemporaryDirectory() as d:
             path = Path(d) / f"{name}.{fmt}"
-            save(self.session[name], path)
+            self.session.export(name, path)  # on the source's skeleton when it is of this format
             return path.read_bytes(), path.name
 
 
