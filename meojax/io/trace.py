@@ -121,3 +121,16 @@ def source_rows(num_frames: int, trace: EditTrace) -> np.ndarray:
         w = t - i0
         rows = np.where(w == 0, rows[i0], np.where(w == 1, rows[i1], -1))
     return rows
+
+
+def changed_joints(before: Motion, after: Motion, tolerance: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """Where `after` changed `before`, joint by joint, by `unchanged_frames`' measure: (frames, 22)
+    True where a joint's rotation moved by more than `tolerance` (q and -q alike), and (frames,)
+    True where the root moved by more than `tolerance` metres. A frame is unchanged where neither
+    says so."""
+    if before.num_frames != after.num_frames:
+        raise ValueError(f"{before.num_frames} frames against {after.num_frames}: warp the source first")
+    d_root = np.abs(np.asarray(before.root, np.float64) - np.asarray(after.root, np.float64)).max(-1)
+    qa, qb = np.asarray(before.rotations, np.float64), np.asarray(after.rotations, np.float64)
+    d_q = np.minimum(np.abs(qa - qb).max(-1), np.abs(qa + qb).max(-1))
+    return d_q > tolerance, d_root > tolerance
