@@ -953,19 +953,26 @@ class VIEW3D_PT_meojax(bpy.types.Panel):
         settings = context.scene.meojax
         obj = _edit_target(context)
         if obj is None:
-            layout.label(text="Select an armature with an action", icon="INFO")
+            layout.label(text="Select an armature", icon="INFO")
             layout.operator("meojax.import_bvh", icon="IMPORT")
             return
+        layout.label(text=obj.name, icon="ARMATURE_DATA")
         col = layout.column(align=True)
-        col.label(text=obj.name, icon="ARMATURE_DATA")
-        layout.prop(settings, "instruction")
-        layout.prop(settings, "program")
-        layout.prop(settings, "context")
-        row = layout.row()
-        row.prop(settings, "infill", expand=True)
-        row = layout.row()
-        row.active = not settings.program.strip()
-        row.prop(settings, "llm", expand=True)
+        col.label(text="Instruction")
+        col.prop(settings, "instruction", text="")
+        col = layout.column(align=True)
+        col.label(text="Program (.meo)")
+        col.prop(settings, "program", text="")
+        col = layout.column(align=True)
+        col.label(text="Context: what the clip shows")
+        col.prop(settings, "context", text="")
+        split = layout.split(factor=0.3)
+        split.label(text="Infill")
+        split.row().prop(settings, "infill", expand=True)
+        split = layout.split(factor=0.3)
+        split.active = not settings.program.strip()
+        split.label(text="Words")
+        split.row().prop(settings, "llm", expand=True)
         job = _running.get(obj.name)
         if job is not None:
             box = layout.box()
@@ -989,10 +996,13 @@ class VIEW3D_PT_meojax(bpy.types.Panel):
                                   icon="ACTION" if item.action == current else "BLANK1")
                 op.index = n
             active = next((item for item in stack if item.action == current), None)
-            if active is not None and active.program.strip():
+            statements = [line.split("#", 1)[0].strip() for line in (active.program if active else "").splitlines()]
+            statements = [line for line in statements if line]
+            if statements:  # the program that made the active motion, without its comments
                 box = layout.box()
-                for line in active.program.strip().splitlines()[:12]:
-                    box.label(text=line)
+                col = box.column(align=True)
+                for line in statements[:12]:
+                    col.label(text=line)
         elif current is not None:
             layout.label(text=f"motion_0: {current.name}", icon="ACTION")
 
