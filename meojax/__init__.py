@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 
 _LAZY = {
     "ApplyResult": ".engine", "apply": ".engine",
-    "load": ".io", "save": ".io",
+    "load": ".io", "save": ".io", "save_onto": ".io",
     "joint_positions": ".kinematics",
     "Program": ".language", "parse": ".language",
     "Motion": ".motion",
@@ -52,7 +52,7 @@ sys.modules[__name__].__class__ = _Package
 
 if TYPE_CHECKING:  # for type checkers and editors: the names as plain imports
     from .engine import ApplyResult as ApplyResult, apply as apply
-    from .io import load as load, save as save
+    from .io import load as load, save as save, save_onto as save_onto
     from .kinematics import joint_positions as joint_positions
     from .language import Program as Program, parse as parse
     from .motion import Motion as Motion

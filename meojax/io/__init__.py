@@ -3,4 +3,5 @@
 from .formats import load as load
 from .formats import load_with_report as load_with_report
 from .formats import save as save
+from .rig import save_onto as save_onto
 from .retarget import RetargetReport as RetargetReport
