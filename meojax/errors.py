@@ -9,6 +9,19 @@ def shown(text: object, limit: int = 40) -> str:
     return text if len(text) <= limit else f"{text[:limit]}... ({len(text)} characters)"
 
 
+NUL_IN_PATH = "the name holds a NUL byte (shown as \\x00), which no file name may: check how it was typed or generated"
+"""What to say of a file name with a NUL byte in it, which no file system accepts."""
+
+
+def path_shown(path: object) -> str:
+    """`path` as a message names it: control characters (a NUL byte, a newline) written as
+    escapes (\\x00, \\n), so that the message stays one line and shows what the name holds."""
+    text = str(path)
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() or c == " " else ascii(c)[1:-1] for c in text)
+
+
 class MeojaxError(Exception):
     """Base of every error caused by user input (bad file, bad program, bad request)."""
 
@@ -19,7 +32,7 @@ class MotionFormatError(MeojaxError, ValueError):
     def __init__(self, path: object, problem: str):
         self.path = str(path)
         self.problem = shown(" ".join(str(problem).split()), 500)  # one line, whatever the file held
-        super().__init__(f"{shown(self.path, 300)}: {self.problem}")
+        super().__init__(f"{shown(path_shown(self.path), 300)}: {self.problem}")
 
 
 class DSLError(MeojaxError, ValueError):

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import MotionFormatError, shown
+from ..errors import NUL_IN_PATH, MotionFormatError, shown
 from ..limits import MAX_FILE_BYTES, MAX_FPS, MAX_FRAMES, MIN_FPS
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import JOINTS, SMPL22
@@ -46,6 +46,8 @@ def load_with_report(source, *, mapping=None, scale=None) -> tuple[Motion, Retar
         name = text.split(":", 1)[1]
         motion, report = _reading(name, lambda: load_deepmimic(name))
         return checked_motion(text, motion), report
+    if "\x00" in text:
+        raise MotionFormatError(shown(text, 200), NUL_IN_PATH)
     path = Path(text)
     suffix = path.suffix.lower()
     if suffix not in (".bvh", ".npz"):
@@ -64,6 +66,8 @@ def check_file(path: Path) -> None:
         size = path.stat().st_size
     except FileNotFoundError:
         raise MotionFormatError(shown(path, 200), "no such file") from None
+    except ValueError:  # a NUL byte in the name
+        raise MotionFormatError(shown(path, 200), NUL_IN_PATH) from None
     except OSError as e:  # a name too long, a folder that is a file, no permission
         raise MotionFormatError(shown(path, 200), f"cannot read it ({e.strerror})") from None
     if not path.is_file():
