@@ -13,10 +13,10 @@ NUL_IN_PATH = "the name holds a NUL byte (shown as \\x00), which no file name ma
 """What to say of a file name with a NUL byte in it, which no file system accepts."""
 
 
-def path_shown(path: object) -> str:
-    """`path` as a message names it: control characters (a NUL byte, a newline) written as
-    escapes (\\x00, \\n), so that the message stays one line and shows what the name holds."""
-    text = str(path)
+def printable(text: object) -> str:
+    """`text` (a path, say) as a message shows it: control characters (a NUL byte, a newline)
+    written as escapes (\\x00, \\n), so that the message stays one line and shows what it holds."""
+    text = str(text)
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() or c == " " else ascii(c)[1:-1] for c in text)
@@ -31,8 +31,8 @@ class MotionFormatError(MeojaxError, ValueError):
 
     def __init__(self, path: object, problem: str):
         self.path = str(path)
-        self.problem = shown(" ".join(str(problem).split()), 500)  # one line, whatever the file held
-        super().__init__(f"{shown(path_shown(self.path), 300)}: {self.problem}")
+        self.problem = shown(printable(" ".join(str(problem).split())), 500)  # one line, whatever the file held
+        super().__init__(f"{shown(printable(self.path), 300)}: {self.problem}")
 
 
 class DSLError(MeojaxError, ValueError):

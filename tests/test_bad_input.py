@@ -280,6 +280,19 @@ def test_a_file_name_too_long_is_a_format_error(tmp_path):
         mj.load(tmp_path / ("a" * 300 + ".bvh"))
 
 
+@pytest.mark.parametrize("name", ["a\x00b.bvh", "a\x00b.npz", "a.bvh\x00", "\x00"])
+def test_a_path_with_a_nul_byte_is_a_format_error_that_says_so(name, tmp_path):
+    with pytest.raises(MotionFormatError, match=r"NUL byte") as caught:
+        mj.load(name)
+    assert "\\x00" in str(caught.value) and "\x00" not in str(caught.value) and "\n" not in str(caught.value)
+    with pytest.raises(MotionFormatError, match=r"NUL byte"):
+        mj.io.formats.check_file(tmp_path / name)
+    with pytest.raises(mj.MeojaxError, match=r"NUL byte|cannot write \.bvh\\x00|\\x00: cannot write") as caught:
+        mj.save(_motion(3), tmp_path / name)  # the last two: no .bvh or .npz suffix
+    assert "\x00" not in str(caught.value)
+    assert list(tmp_path.iterdir()) == []
+
+
 # Session index ---------------------------------------------------------------------------------
 
 
@@ -378,6 +391,35 @@ def _cli_cases(tmp):
         ["explain", str(tmp / "fps0.npz"), "-p", str(tmp / "bad.meo")],
         ["render", str(good), "-o", str(tmp / "x.png")],
     ]
+
+
+def test_a_nul_byte_in_a_source_program_or_output_path_is_one_line_with_status_2(tmp_path, capsys):
+    good = tmp_path / "good.npz"
+    mj.save(_motion(12), good)
+    meo = tmp_path / "p.meo"
+    meo.write_text("load motion_0\nrotate left_knee flex by 10deg at frame 3\nsave motion_1\n")
+    nul = str(tmp_path / "a\x00b")
+    for argv in (["explain", nul + ".bvh", "-p", str(meo)], ["explain", str(good), "-p", nul + ".meo"],
+                 ["edit", str(good), "-p", str(meo), "-o", nul + ".npz", "--infill", "spline", "--quiet"],
+                 ["edit", str(good), "-p", nul + ".meo", "-o", str(tmp_path / "o.npz"), "--quiet"],
+                 ["convert", str(good), nul + ".bvh"], ["convert", nul + ".npz", str(tmp_path / "o.npz")],
+                 ["render", str(good), "-o", nul + ".gif"], ["render", str(good), "--compare", nul + ".npz", "-o", "x.gif"],
+                 ["explain", str(good), "-p", str(meo), "--map", nul + ".json"]):
+        assert _status(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("meojax: error: ") and "NUL byte" in err and "\\x00" in err, (argv, err)
+        assert "\n" not in err and "\x00" not in err, (argv, err)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good.npz", "p.meo"]
+
+
+def test_the_cli_readers_name_a_nul_byte_themselves():
+    """What `main` checks first, the readers under it say too (a caller of them, `chat`)."""
+    from meojax.cli.main import _load, _read_mapping, _read_program
+
+    for read in (lambda: _load("a\x00b.bvh", None), lambda: _read_program("a\x00b.meo"),
+                 lambda: _read_mapping("a\x00b.json")):
+        with pytest.raises(mj.MeojaxError, match="NUL byte"):
+            read()
 
 
 def _status(argv) -> int:

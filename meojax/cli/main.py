@@ -9,13 +9,15 @@ import os
 import sys
 from pathlib import Path
 
-from ..errors import MeojaxError, MotionFormatError, shown
+from ..errors import NUL_IN_PATH, MeojaxError, MotionFormatError, printable, shown
 
 
 def _read_mapping(path: str | None):
     if path is None:
         return None
     wanted = 'the joint map must be a JSON object of SMPL joint -> source joint name, e.g. {"left_knee": "LeftLeg"}'
+    if "\x00" in path:
+        raise MotionFormatError(path, NUL_IN_PATH)
     try:
         mapping = json.loads(Path(path).read_bytes().decode("utf-8"))
     except OSError as e:
@@ -28,6 +30,8 @@ def _read_mapping(path: str | None):
 
 
 def _load(source: str, args):
+    if "\x00" in source:
+        raise MotionFormatError(source, NUL_IN_PATH)
     if not source.startswith("deepmimic:") and not Path(source).exists():
         raise MotionFormatError(source, "no such file")  # said before loading JAX for the readers
     from ..io import load
@@ -59,6 +63,8 @@ def _read_program(path: str):
     from ..errors import DSLError
     from ..language import parse
 
+    if "\x00" in path:
+        raise MeojaxError(f"{shown(printable(path), 300)}: {NUL_IN_PATH}")
     try:
         text = Path(path).read_bytes().decode("utf-8")
     except OSError as e:
@@ -274,10 +280,21 @@ def cache_dir() -> Path:
     return Path(os.environ.get("MEOJAX_CACHE_DIR") or Path.home() / ".cache" / "meojax")
 
 
+def _check_arguments(args) -> None:
+    """A MeojaxError for an argument that holds a NUL byte, before anything runs (a shell cannot
+    pass one, but a caller of `main` can, and the file system would refuse it with a bare
+    ValueError, perhaps only once an edit is done)."""
+    for value in vars(args).values():
+        for v in value if isinstance(value, (list, tuple)) else (value,):
+            if isinstance(v, str) and "\x00" in v:
+                raise MeojaxError(f"{shown(printable(v), 300)}: {NUL_IN_PATH}")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
     try:
+        _check_arguments(args)
         if args.command in COMPILE_CACHED:
             use_compile_cache()
             if not getattr(args, "quiet", False):

@@ -14,12 +14,14 @@ def atomic_target(path: str | Path, suffix: str = ".tmp") -> Iterator[Path]:
     """A temporary path beside `path` to write to; on success it becomes `path` (with an ordinary
     file's permissions), on any failure it is removed and `path` keeps what it held before.
     Creates `path`'s folder if needed."""
+    from ..errors import NUL_IN_PATH, MeojaxError, printable, shown
+
+    if "\x00" in str(path):  # which the file system would refuse with a bare ValueError
+        raise MeojaxError(f"{shown(printable(path), 300)}: {NUL_IN_PATH}")
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        from ..errors import MeojaxError
-
         raise MeojaxError(f"{path}: cannot create the folder ({e.strerror})") from None
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
     os.close(fd)
