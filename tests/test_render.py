@@ -154,6 +154,19 @@ def test_gif_durations_keep_the_frame_rate():
         assert abs(sum(d) - 90 / fps * 1000) <= 10
 
 
+@pytest.mark.parametrize("fps, frames", [(30.0, 47), (24.0, 41), (30.0, 90)])
+def test_a_gif_read_back_plays_at_the_clip_rate(tmp_path, fps, frames):
+    """A GIF's delays are hundredths of a second: 30 fps cannot be one constant delay (30 ms
+    plays 10 % fast), so the frames alternate 30/40 ms and the running time keeps up."""
+    out = tmp_path / "rate.gif"
+    render(t_pose(frames, fps=fps, wave=True), out, size=SMALL)
+    _, durations = gif_frames(out)
+    assert len(durations) == frames
+    assert abs(sum(durations) - frames / fps * 1000) <= 10
+    running = np.cumsum(durations)
+    assert np.abs(running - np.arange(1, len(running) + 1) / fps * 1000).max() <= 10
+
+
 def test_written_file_has_a_normal_mode(tmp_path):
     out = tmp_path / "mode.gif"
     render(t_pose(), out, size=SMALL)
