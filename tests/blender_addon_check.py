@@ -4,17 +4,20 @@
 
 ARGS.json: {"source": BVH, "program": .meo, "bad": .meo with an error, "export": where to write
 the BVH the add-on sends to meojax (for the test to run meojax on it itself), "out": JSON of what
-happened, "say": [instruction, context] or null}. Imports the source onto an armature, edits it
-with the panel's operator, and writes down the actions, the keyframes and the bones' world
-positions (y up, as BVH) on every frame of the edited action.
+happened, "say": [instruction, context] or null, "twisted": true for a rig that is not as
+Blender's BVH importer makes it}. Imports the source onto an armature, edits it with the panel's
+operator, and writes down the actions, the keyframes and the bones' world positions (y up, as
+BVH) on every frame of the edited action.
 """
 
 import json
+import math
 import os
 import sys
 import tempfile
 
 import bpy
+from mathutils import Matrix
 
 import meojax_blender as addon
 
@@ -31,6 +34,17 @@ def world_positions(arm, action):
     return out
 
 
+def twist(arm):
+    """A rig unlike the importer's: the bones rolled (so their axes are not the BVH's), the
+    object moved, turned and scaled 2x, rotations as quaternions (the importer's option)."""
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode="EDIT")
+    for n, bone in enumerate(arm.data.edit_bones):
+        bone.roll += 0.3 + 0.7 * n
+    bpy.ops.object.mode_set(mode="OBJECT")
+    arm.matrix_world = Matrix.Translation((2.0, 0.5, 0.0)) @ Matrix.Rotation(math.radians(30), 4, "Z") @ Matrix.Scale(2.0, 4)
+
+
 def leftovers():
     return sorted(n for n in os.listdir(tempfile.gettempdir()) if n.startswith(addon.TEMP_PREFIX))
 
@@ -39,7 +53,14 @@ def main():
     args = json.load(open(sys.argv[sys.argv.index("--") + 1]))
     for obj in list(bpy.data.objects):
         bpy.data.objects.remove(obj)
-    arm = addon.import_bvh(args["source"])
+    if args.get("twisted"):
+        with addon.bvh_importer_fix():
+            bpy.ops.import_anim.bvh(filepath=args["source"], axis_forward="-Z", axis_up="Y", rotate_mode="QUATERNION",
+                                    update_scene_fps=True, update_scene_duration=True)
+        arm = bpy.context.view_layer.objects.active
+        twist(arm)
+    else:
+        arm = addon.import_bvh(args["source"])
     original = arm.animation_data.action
     original_name = original.name
     before = addon.keyframes_of(original, arm)

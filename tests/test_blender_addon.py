@@ -88,11 +88,11 @@ def blender_env(tmp_path_factory):
     return env
 
 
-def _edit_in_blender(env, tmp_path, source: Path, say=None) -> dict:
+def _edit_in_blender(env, tmp_path, source: Path, say=None, twisted=False) -> dict:
     bad = tmp_path / "bad.meo"
     bad.write_text("load motion_0\ntranslate right_ankle upp a_lot at 3\nsave motion_1\n")
     args = {"source": str(source), "program": str(PROGRAM), "bad": str(bad), "export": str(tmp_path / "exported.bvh"),
-            "out": str(tmp_path / "report.json"), "say": say}
+            "out": str(tmp_path / "report.json"), "say": say, "twisted": twisted}
     (tmp_path / "args.json").write_text(json.dumps(args))
     _run([BLENDER, "-b", "--python-exit-code", "1", "--python", CHECK, "--", tmp_path / "args.json"], env)
     return json.loads((tmp_path / "report.json").read_text())
@@ -148,13 +148,15 @@ def test_an_edit_from_the_panel_becomes_a_new_action_where_meojax_puts_the_joint
     assert again[:, names.index("right_ankle"), 1].max() > ours[:, names.index("right_ankle"), 1].max() + 0.02  # higher still
 
 
-def test_a_rig_of_its_own_in_its_own_units_comes_back_onto_its_own_bones(blender_env, tmp_path):
-    """CMU's rig (31 joints of its own names, not metres, 120 fps), cut to 120 frames."""
+@pytest.mark.parametrize("twisted", [False, True], ids=["as-imported", "rolled-turned-scaled-quaternions"])
+def test_a_rig_of_its_own_in_its_own_units_comes_back_onto_its_own_bones(blender_env, tmp_path, twisted):
+    """CMU's rig (31 joints of its own names, not metres, 120 fps), cut to 120 frames; twisted:
+    its bones rolled off the BVH's axes, the object moved, turned and scaled 2x, quaternions."""
     if "--skeleton" not in subprocess.run([MEOJAX, "edit", "--help"], capture_output=True, text=True).stdout:
         pytest.skip("meojax edit does not write a BVH on the source's own skeleton yet (no --skeleton)")
     source = tmp_path / "cmu.bvh"
     _cut_bvh(need_data("fixtures", "cmu_01_01.bvh"), source, 120)
-    r = _edit_in_blender(blender_env, tmp_path, source)
+    r = _edit_in_blender(blender_env, tmp_path, source, twisted=twisted)
     _check_common(r, blender_env, tmp_path, "cmu")
     assert r["fps"] == pytest.approx(120, rel=1e-4) and r["frames"] == [1, 120] and r["edited_frames"] == [1, 120]
 
@@ -166,3 +168,4 @@ def test_a_rig_of_its_own_in_its_own_units_comes_back_onto_its_own_bones(blender
     height = rest[:, 1].max() - rest[:, 1].min()  # about 1.6 m, in the rig's units
     assert ours.shape == theirs.shape == (120, len(names), 3)
     assert np.abs(ours - theirs).max() < 1e-3 * height / 1.6  # 1 mm
+    assert np.abs(ours - _positions(r["original_positions"], names)).max() > 0.05 * height / 1.6  # it was edited

@@ -156,9 +156,20 @@ def action_fcurves(action, obj=None) -> list:
 
 def new_fcurve(action, obj, data_path: str, index: int, group: str):
     """A new F-curve on `action`, which is assigned to `obj`."""
-    if hasattr(action, "fcurve_ensure_for_datablock"):  # 4.4+: creates the layer, strip and slot
+    if not hasattr(action, "fcurve_ensure_for_datablock"):  # before 4.4
+        return action.fcurves.new(data_path, index=index, action_group=group)
+    # 4.4+: creates the layer, the strip and the slot, and assigns the slot; a group from 5.0 on
+    if "group_name" in action.bl_rna.functions["fcurve_ensure_for_datablock"].parameters:
         return action.fcurve_ensure_for_datablock(obj, data_path, index=index, group_name=group)
-    return action.fcurves.new(data_path, index=index, action_group=group)
+    fc = action.fcurve_ensure_for_datablock(obj, data_path, index=index)
+    if group:
+        for layer in action.layers:
+            for strip in layer.strips:
+                for bag in getattr(strip, "channelbags", ()):
+                    if any(c == fc for c in bag.fcurves):
+                        fc.group = bag.groups.get(group) or bag.groups.new(group)
+                        return fc
+    return fc
 
 
 def assign_action(obj, action) -> None:
