@@ -93,6 +93,23 @@ class EditResult:
         return self.plan is None
 
 
+@dataclasses.dataclass(frozen=True)
+class _Step:
+    """One motion of the session and how it came to be."""
+
+    motion: Motion
+    origin: str | None
+    """The motion `undo` goes back to from this one (None for motion_0 and what brings it back)."""
+    edited: tuple[int, ...]
+    """Frames edits in its lineage set (what later edits preserve)."""
+    trace: EditTrace
+    """The time warps and world goals from motion_0 to this motion."""
+    turn: Turn | None = None
+    """The turn that made it (None for motion_0)."""
+    record: dict | None = None
+    """The turn's figures as persisted: seconds, preserve, keyframes, preserved."""
+
+
 class Session:
     """An editing session over one motion: the undo stack, the history, and optional persistence."""
 
@@ -111,12 +128,10 @@ class Session:
         self.source = str(source) if source is not None else None
         """The file (or ``deepmimic:NAME``) motion_0 was read from, if given: `export` writes on
         its skeleton. A persisted session keeps a copy of the file (``source.<suffix>``)."""
-        self._motions: dict[str, Motion] = {}
-        self._origin: dict[str, str | None] = {}
-        self._edited: dict[str, tuple[int, ...]] = {}
-        self._traces: dict[str, EditTrace] = {}
-        self._turns: list[Turn] = []
-        self._turn_records: list[dict] = []
+        self._steps: dict[str, _Step] = {}
+        """motion_0 ... motion_N, oldest first."""
+        self._programs: dict[str, Program] = {}
+        """Programs the translator's feedback parsed, by text (so `_run` parses each once)."""
         if self.directory is not None:
             if (self.directory / INDEX).exists():
                 raise SessionError(f"{self.directory} already holds a session: resume it with "
@@ -130,57 +145,58 @@ class Session:
                     raise SessionError(f"{self.directory}: could not keep a copy of {self.source} "
                                        f"({error.strerror or error})") from None
                 self.source = str(copy)
-        self._commit("motion_0", motion, origin=None, edited=(), turn=None, record=None, trace=EditTrace())
+        self._commit("motion_0", _Step(motion, None, (), EditTrace()))
 
     # ------------------------------------------------------------------ the stack
 
     @property
     def names(self) -> list[str]:
         """["motion_0", ..., "motion_N"], oldest first."""
-        return list(self._motions)
+        return list(self._steps)
 
     @property
     def latest(self) -> str:
         """The newest motion's name: what the next instruction edits unless it says otherwise."""
-        return next(reversed(self._motions))
+        return next(reversed(self._steps))
 
     @property
     def history(self) -> tuple[Turn, ...]:
         """The finished steps, oldest first."""
-        return tuple(self._turns)
+        return tuple(step.turn for step in self._steps.values() if step.turn is not None)
 
     def __getitem__(self, name: str) -> Motion:
+        return self._step(name).motion
+
+    def _step(self, name: str) -> _Step:
         try:
-            return self._motions[name]
+            return self._steps[name]
         except KeyError:
-            raise KeyError(f"no motion named {name!r}; the session has {', '.join(self._motions)}") from None
+            raise KeyError(f"no motion named {name!r}; the session has {', '.join(self._steps)}") from None
 
     def __contains__(self, name: object) -> bool:
-        return name in self._motions
+        return name in self._steps
 
     def __len__(self) -> int:
-        return len(self._motions)
+        return len(self._steps)
 
     def trace(self, name: str) -> EditTrace:
         """The time warps and world goals that lead from motion_0 to motion `name`."""
-        self[name]
-        return self._traces[name]
+        return self._step(name).trace
 
     def export(self, name: str, path: str | Path, *, skeleton: str = "auto") -> None:
         """Write motion `name` to `path`: on the source's own skeleton when `path` is in the
         source's format (see `io.rig.save_edit`; skeleton ``canonical`` for SMPL-22)."""
         from .io.rig import save_edit
 
-        save_edit(self[name], path, self.source, trace=self._traces[name], skeleton=skeleton)
+        save_edit(self[name], path, self.source, trace=self._step(name).trace, skeleton=skeleton)
 
     def edited_frames(self, name: str) -> tuple[int, ...]:
         """Frames of motion `name` that edits in its lineage set (what later edits preserve)."""
-        self[name]
-        return self._edited[name]
+        return self._step(name).edited
 
     def __repr__(self) -> str:
         where = f", directory={str(self.directory)!r}" if self.directory else ""
-        return f"Session({', '.join(self._motions)}{where})"
+        return f"Session({', '.join(self._steps)}{where})"
 
     # ------------------------------------------------------------------ steps
 
@@ -204,7 +220,7 @@ class Session:
         Raises TranslationError, or `NavigationRequest` for "undo that" and the like."""
         request = TranslationRequest(
             instruction=instruction, context=self.context, history=self.history,
-            names=tuple(self._motions), motion_context=describe_motion(self[self.latest]))
+            names=tuple(self._steps), motion_context=describe_motion(self[self.latest]))
         text = self.translator.translate(request, self._feedback)
         if not isinstance(text, str):
             raise TranslationError(f"the translator returned {type(text).__name__}, not program text")
@@ -228,77 +244,68 @@ class Session:
     def _feedback(self, text: str) -> str | None:
         """None if `text` parses, checks and resolves on the motion it loads; else the message."""
         try:
-            program = parse(text, session_names=tuple(self._motions))
-            resolve(compile_program(program), self._motions[program.loaded])
+            program = parse(text, session_names=tuple(self._steps))
+            resolve(compile_program(program), self[program.loaded])
         except MeojaxError as error:
             return str(error)
+        self._programs = {text: program}  # `_run` runs the last program that passed, unparsed again
         return None
 
     def _run(self, text: str, instruction: str, translated: float, progress=None) -> EditResult:
         started = time.perf_counter()
-        program: Program = parse(text, session_names=tuple(self._motions))
+        program = self._programs.pop(text, None) or parse(text, session_names=tuple(self._steps))
         if progress:
             progress("editing")
-        source = self._motions[program.loaded]
-        preserve = self._edited[program.loaded]
-        result = apply(program, source, infill=self.infill, seed=self.seed, preserve=preserve)
+        loaded = self._step(program.loaded)
+        preserve = loaded.edited
+        result = apply(program, loaded.motion, infill=self.infill, seed=self.seed, preserve=preserve)
         applied = time.perf_counter() - started
         moved = np.asarray(result.frame_map)[list(preserve)] if preserve else np.zeros(0, int)
         edited = tuple(int(f) for f in np.union1d(moved, result.keyframes).astype(int))
         turn = Turn(instruction=instruction, program=text, loaded=program.loaded, saved=program.saved)
-        seconds = {"translate": translated, "apply": applied}
-        trace = self._traces[program.loaded].then(result.trace, np.asarray(result.frame_map))
-        motion = self._commit(program.saved, result.motion, origin=program.loaded, edited=edited, turn=turn,
-                              record=dict(seconds=seconds, preserve=list(preserve), keyframes=list(result.keyframes),
-                                          preserved=list(result.preserved)), trace=trace)
-        return EditResult(instruction, text, program.loaded, program.saved, motion, result.plan,
-                          list(result.keyframes), list(result.preserved), self._turn_records[-1]["seconds"],
+        record = dict(seconds={"translate": translated, "apply": applied}, preserve=list(preserve),
+                      keyframes=list(result.keyframes), preserved=list(result.preserved))
+        trace = loaded.trace.then(result.trace, np.asarray(result.frame_map))
+        step = self._commit(program.saved, _Step(result.motion, program.loaded, edited, trace, turn, record))
+        return EditResult(instruction, text, program.loaded, program.saved, step.motion, result.plan,
+                          list(result.keyframes), list(result.preserved), record["seconds"],
                           [int(f) for f in np.asarray(result.frame_map)], trace)
 
     def _navigate(self, target: str | None, instruction: str, translated: float) -> EditResult:
         current = self.latest
         if target is None:
-            target = self._origin[current]
+            target = self._steps[current].origin
             if target is None:
                 raise MeojaxError(
                     f"nothing to undo: {current} is the original motion (or brings it back); "
-                    f"say 'go back to motion_K' for another of {', '.join(self._motions)}")
+                    f"say 'go back to motion_K' for another of {', '.join(self._steps)}")
             what = f"back to {target}, the motion {current} came from"
         else:
-            if target not in self._motions:
+            if target not in self._steps:
                 raise MeojaxError(f"no motion named {target!r} to go back to; the session has "
-                                  f"{', '.join(self._motions)}")
+                                  f"{', '.join(self._steps)}")
             what = f"go back to {target}"
-        saved = f"motion_{len(self._motions)}"
+        saved = f"motion_{len(self._steps)}"
         said = " ".join(instruction.split())
         program = f"# \"{said}\": {what}\n# no program runs: {saved} is {target} again\n"
         turn = Turn(instruction=instruction, program=program, loaded=target, saved=saved)
-        seconds = {"translate": translated, "apply": 0.0}
-        motion = self._commit(saved, self._motions[target], origin=self._origin[target],
-                              edited=self._edited[target], turn=turn, copy_of=target,
-                              record=dict(seconds=seconds, preserve=[], keyframes=[], preserved=[]),
-                              trace=self._traces[target])
-        return EditResult(instruction, program, target, saved, motion, None, [], [],
-                          self._turn_records[-1]["seconds"], list(range(motion.num_frames)), self._traces[target])
+        back = self._steps[target]
+        record = dict(seconds={"translate": translated, "apply": 0.0}, preserve=[], keyframes=[], preserved=[])
+        step = self._commit(saved, dataclasses.replace(back, turn=turn, record=record), copy_of=target)
+        return EditResult(instruction, program, target, saved, step.motion, None, [], [],
+                          record["seconds"], list(range(step.motion.num_frames)), step.trace)
 
-    def _commit(self, name: str, motion: Motion, *, origin: str | None, edited: tuple[int, ...],
-                turn: Turn | None, record: dict | None, trace: EditTrace, copy_of: str | None = None) -> Motion:
+    def _commit(self, name: str, step: _Step, copy_of: str | None = None) -> _Step:
         """Add motion `name`: on disk first (index last), then in memory, so a failure anywhere
         leaves both as they were. `copy_of`: the motion `name` repeats (undo / go back)."""
         if self.directory is not None:
-            motion = self._write_step(name, motion, origin, edited, turn, record, copy_of, trace)
-        elif record is not None:
-            _finish_seconds(record, 0.0)
-        self._motions[name] = motion
-        self._origin[name] = origin
-        self._edited[name] = edited
-        self._traces[name] = trace
-        if turn is not None:
-            self._turns.append(turn)
-            self._turn_records.append(record)
-        return motion
+            step = self._write_step(name, step, copy_of)
+        elif step.record is not None:
+            _finish_seconds(step.record, 0.0)
+        self._steps[name] = step
+        return step
 
-    def _write_step(self, name, motion, origin, edited, turn, record, copy_of, trace) -> Motion:
+    def _write_step(self, name: str, step: _Step, copy_of: str | None) -> _Step:
         d = self.directory
         started = time.perf_counter()
         written: list[Path] = []
@@ -309,17 +316,18 @@ class Session:
                 # (saving a motion read from disk again can move a quaternion by an ulp).
                 atomic_write_bytes(npz, (d / f"{copy_of}.npz").read_bytes())
             else:
-                save_motion(motion, npz)
+                save_motion(step.motion, npz)
             written.append(npz)
-            if turn is not None:
+            if step.turn is not None:
                 meo = d / f"{name}.meo"
-                atomic_write_bytes(meo, turn.program.encode())
+                atomic_write_bytes(meo, step.turn.program.encode())
                 written.append(meo)
             # The live session continues from exactly what `open` will read back.
-            motion = self._motions[copy_of] if copy_of is not None else load_motion(npz)
-            if record is not None:
-                _finish_seconds(record, time.perf_counter() - started)
-            index = self._index(extra=(name, motion, origin, edited, turn, record, trace))
+            motion = self._steps[copy_of].motion if copy_of is not None else load_motion(npz)
+            step = dataclasses.replace(step, motion=motion)
+            if step.record is not None:
+                _finish_seconds(step.record, time.perf_counter() - started)
+            index = self._index({**self._steps, name: step})
             atomic_write_bytes(d / INDEX, (json.dumps(index, indent=1) + "\n").encode())
         except BaseException as error:
             for path in written:  # not named by the index: remove what this step left
@@ -328,23 +336,16 @@ class Session:
                 raise SessionError(f"{d}: could not write {name} ({error.strerror or error}); "
                                    "the session is as it was before this step") from None
             raise
-        return motion
+        return step
 
-    def _index(self, extra=None) -> dict:
-        names = list(self._motions)
-        motions = {n: self._motion_entry(n, self._motions[n], self._origin[n], self._edited[n], self._traces[n]) for n in names}
-        turns = [self._turn_entry(t, r) for t, r in zip(self._turns, self._turn_records)]
-        if extra is not None:
-            name, motion, origin, edited, turn, record, trace = extra
-            names.append(name)
-            motions[name] = self._motion_entry(name, motion, origin, edited, trace)
-            if turn is not None:
-                turns.append(self._turn_entry(turn, record))
+    def _index(self, steps: dict[str, _Step]) -> dict:
+        motions = {name: self._motion_entry(name, step) for name, step in steps.items()}
+        turns = [self._turn_entry(step.turn, step.record) for step in steps.values() if step.turn is not None]
         return {
             "format": INDEX_FORMAT, "version": INDEX_VERSION, "context": self.context,
             "infill": self.infill if isinstance(self.infill, str) else type(self.infill).__name__,
             "seed": self.seed, "translator": type(self.translator).__name__,
-            "source": self._source_entry(), "names": names, "motions": motions, "turns": turns,
+            "source": self._source_entry(), "names": list(steps), "motions": motions, "turns": turns,
         }
 
     def _source_entry(self) -> str | None:
@@ -353,11 +354,11 @@ class Session:
         return Path(self.source).name  # the session's own copy
 
     @staticmethod
-    def _motion_entry(name, motion, origin, edited, trace: EditTrace) -> dict:
-        return {"file": f"{name}.npz", "num_frames": motion.num_frames, "fps": motion.fps,
-                "origin": origin, "edited_frames": [int(f) for f in edited],
-                "trace": {"warps": [[float(t) for t in w] for w in trace.warps],
-                          "goals": [dataclasses.asdict(g) for g in trace.goals]}}
+    def _motion_entry(name: str, step: _Step) -> dict:
+        return {"file": f"{name}.npz", "num_frames": step.motion.num_frames, "fps": step.motion.fps,
+                "origin": step.origin, "edited_frames": [int(f) for f in step.edited],
+                "trace": {"warps": [[float(t) for t in w] for w in step.trace.warps],
+                          "goals": [dataclasses.asdict(g) for g in step.trace.goals]}}
 
     @staticmethod
     def _turn_entry(turn: Turn, record: dict) -> dict:
@@ -400,26 +401,25 @@ class Session:
         self.infill = infill if infill is not None else (recorded if recorded.startswith(("spline", "diffusion")) else "diffusion")
         self.seed = index["seed"]
         self.directory = d
-        self._motions, self._origin, self._edited, self._traces = {}, {}, {}, {}
         source = index.get("source")
         self.source = source if not isinstance(source, str) or source.startswith("deepmimic:") else str(d / Path(source).name)
+        self._steps, self._programs = {}, {}
+        made = {t["saved"]: t for t in index["turns"]}
         for name in index["names"]:
             entry = index["motions"][name]
             try:
-                self._motions[name] = load_motion(d / f"{name}.npz")
+                motion = load_motion(d / f"{name}.npz")
             except MeojaxError as error:
                 raise SessionError(f"{path}: {name} cannot be read back: {error}") from None
-            if any(f >= self._motions[name].num_frames for f in entry["edited_frames"]):
+            if any(f >= motion.num_frames for f in entry["edited_frames"]):
                 raise SessionError(f"{path}: the session index is damaged: {name}'s edited_frames "
-                                   f"go past its {self._motions[name].num_frames} frames")
-            self._origin[name] = entry["origin"]
-            self._edited[name] = tuple(entry["edited_frames"])
-            self._traces[name] = _read_trace(path, name, entry.get("trace"))
-        self._turns, self._turn_records = [], []
-        for t in index["turns"]:
-            self._turns.append(Turn(t["instruction"], t["program"], t["loaded"], t["saved"]))
-            self._turn_records.append({"seconds": dict(t["seconds"]), "preserve": list(t["preserve"]),
-                                       "keyframes": list(t["keyframes"]), "preserved": list(t["preserved"])})
+                                   f"go past its {motion.num_frames} frames")
+            t = made.get(name)
+            turn = None if t is None else Turn(t["instruction"], t["program"], t["loaded"], t["saved"])
+            record = None if t is None else {"seconds": dict(t["seconds"]), "preserve": list(t["preserve"]),
+                                             "keyframes": list(t["keyframes"]), "preserved": list(t["preserved"])}
+            self._steps[name] = _Step(motion, entry["origin"], tuple(entry["edited_frames"]),
+                                      _read_trace(path, name, entry.get("trace")), turn, record)
         _remove_leftovers(d, index["names"])
         return self
 
