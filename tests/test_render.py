@@ -79,6 +79,50 @@ def test_left_side_is_on_the_screen_right_when_facing_the_camera(tmp_path):
     assert np.nonzero(left)[1].mean() > np.nonzero(right)[1].mean() + 20
 
 
+@pytest.mark.parametrize("labels", [("kick_higher.bvh", "deepmimic:kick"),
+                                    ("kick_higher.bvh", "kick_source_original.bvh"),
+                                    ("a_very_long_file_name_for_the_edited_kick_v12_final.bvh",
+                                     "another_extremely_long_name_of_the_source_take_0001.bvh")])
+def test_the_two_titles_beside_do_not_overlap_and_stay_in_the_frame(tmp_path, labels):
+    """`meojax render A --compare B` titles each figure with its file's name: the two are 1 m
+    apart, closer than two file names are wide, so the titles move apart (and a long one is
+    cut in the middle) instead of being drawn over each other."""
+    out = tmp_path / "titles.gif"
+    render(t_pose(2), out, compare=t_pose(2), labels=labels)
+    img = gif_frames(out)[0][0]
+    rows = np.unique(np.nonzero(color_mask(img, sp.GHOST_COLOR, tol=12))[0])  # the ghost is lighter
+    top = rows[: np.argmax(np.diff(rows) > 2) + 1]  # the topmost run of rows: the titles, above the heads
+    assert len(top) > 5
+    band = img[top.min(): top.max() + 1].astype(int)
+    background = np.array([int(sp.BACKGROUND[i: i + 2], 16) for i in (1, 3, 5)])
+    inked = np.nonzero((np.abs(band - background).max(-1) > 30).any(0))[0]
+    # the columns with ink, in groups apart by more than the space between two letters: two titles
+    groups = np.split(inked, np.nonzero(np.diff(inked) > 5)[0] + 1)
+    assert len(groups) == 2, [(g.min(), g.max()) for g in groups]
+    dark = np.nonzero(color_mask(band, sp.TEXT_COLOR, tol=40).any(0))[0]
+    assert groups[1].min() <= dark.min() and dark.max() <= groups[1].max()  # the main title: on the right
+    assert groups[0].min() > 0 and groups[1].max() < img.shape[1] - 1  # both inside the frame
+
+
+def test_titles_are_cut_in_the_middle_to_fit():
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(3.2, 2.4), dpi=100)
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    t = fig.text(0, 0, "", fontsize=12)
+    sp._fit_text(t, "short.bvh", 150, renderer)
+    assert t.get_text() == "short.bvh"
+    name = "another_extremely_long_name_of_the_source_take_0001.bvh"
+    sp._fit_text(t, name, 150, renderer, suffix=" (grey)")
+    cut = t.get_text()
+    assert t.get_window_extent(renderer).width <= 150 and cut.endswith("\u2026" + cut.split("\u2026")[1])
+    assert name.startswith(cut.split("\u2026")[0]) and cut.endswith(".bvh (grey)") and len(cut) > 12
+    assert list(sp._spread_labels([100, 110], [60, 40], 10, 0, 320)) == [75, 135]  # apart, each by half
+    assert list(sp._spread_labels([20, 30], [60, 40], 10, 5, 320)) == [35, 95]  # then inside the frame
+    assert list(sp._spread_labels([300, 50], [60, 40], 10, 0, 330)) == [300, 50]  # far enough apart already
+
+
 def test_camera_follows_a_travelling_character(tmp_path):
     root = np.stack([np.linspace(0, 6, 40), np.full(40, 0.95), np.zeros(40)], -1)
     out = tmp_path / "travel.gif"

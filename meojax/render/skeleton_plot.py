@@ -50,6 +50,10 @@ GRID_STEP_M = 0.5
 GRID_RADIUS_M = 3.5
 VIEW_HALF_RANGE = 0.78
 """Half the side of the viewed cube, in body heights (constant zoom)."""
+LABEL_MARGIN = 0.02
+"""The titles keep this far from the frame's sides (a fraction of its width)."""
+LABEL_GAP_PX = 14.0
+"""The least space between the two titles of a comparison side by side (pixels at 480 high)."""
 
 _HEAD = JOINTS.index("head")
 _PELVIS = JOINTS.index("pelvis")
@@ -332,6 +336,48 @@ def _write_mp4(tmp: str, frames, fps: float, imageio) -> None:
             writer.close()
 
 
+def _fit_text(artist, text: str, max_px: float, renderer, suffix: str = "") -> None:
+    """Set `artist` to `text` + `suffix`, the middle of `text` cut to an ellipsis as far as needed
+    for it to be at most `max_px` wide."""
+
+    def width(s: str) -> float:
+        artist.set_text(s + suffix)
+        return artist.get_window_extent(renderer).width
+
+    if width(text) <= max_px:
+        return
+    lo, hi = 0, len(text) - 1  # characters of `text` kept: lo always fits
+    while lo < hi:
+        n = (lo + hi + 1) // 2
+        if width(_ellipsized(text, n)) <= max_px:
+            lo = n
+        else:
+            hi = n - 1
+    width(_ellipsized(text, lo))
+
+
+def _ellipsized(text: str, keep: int) -> str:
+    """`text` with all but `keep` of its characters cut from the middle, where an ellipsis stands
+    (a file name keeps its start and its extension)."""
+    head = (keep + 1) // 2
+    return text[:head] + "\u2026" + text[len(text) - (keep - head):]
+
+
+def _spread_labels(centres, widths, gap: float, lo: float, hi: float) -> np.ndarray:
+    """Horizontal centres of two labels, from where each would be (`centres`): moved apart, each
+    by half, until there is `gap` between them, then together until both lie within [lo, hi]
+    (which they do when their widths and the gap add up to no more than hi - lo)."""
+    c, w = np.asarray(centres, np.float64).copy(), np.asarray(widths, np.float64)
+    a, b = (0, 1) if c[0] <= c[1] else (1, 0)  # a: the one on the left
+    overlap = (w[a] + w[b]) / 2 + gap - (c[b] - c[a])
+    if overlap > 0:
+        c[a] -= overlap / 2
+        c[b] += overlap / 2
+    c += max(0.0, lo - (c[a] - w[a] / 2))
+    c += min(0.0, hi - (c[b] + w[b] / 2))
+    return c
+
+
 class _Scene:
     """The figure and its artists, built once; `draw` poses them for one frame and rasterises."""
 
@@ -437,16 +483,28 @@ class _Scene:
         fig.text(0.98, 0.025 + line, "\u25cf left side", fontsize=fs, color=LEFT_COLOR, ha="right", weight="bold")
         fig.text(0.98, 0.025, "\u25cf right side", fontsize=fs, color=RIGHT_COLOR, ha="right", weight="bold")
         self.head_labels = []
+        renderer = self.canvas.get_renderer()
+        self.label_margin = LABEL_MARGIN * width
+        self.label_gap = LABEL_GAP_PX * scale
+        whole = width - 2 * self.label_margin  # the widest a title may be
+        title = dict(fontsize=12 * scale, weight="bold")
         if Q is not None and layout == "beside":
+            # above each figure, in screen space (placed each frame by _place_head_labels), each at
+            # most half the frame wide, so that the two always fit side by side
             for text, color in ((labels[0], TEXT_COLOR), (labels[1], GHOST_COLOR)):
-                self.head_labels.append(ax.text(0, 0, 0, text, fontsize=12 * scale, color=color, ha="center",
-                                                va="bottom", weight="bold", zorder=50))
+                t = fig.text(0.5, 0.5, "", color=color, ha="center", va="bottom", **title)
+                _fit_text(t, text, (whole - self.label_gap) / 2, renderer)
+                self.head_labels.append(t)
+            extents = [t.get_window_extent(renderer) for t in self.head_labels]
+            self.head_label_widths = np.array([e.width for e in extents])
+            self.head_label_top = (1.0 - LABEL_MARGIN) * height - max(e.height for e in extents)
+            """The highest a title's baseline may be, for the title to stay inside the frame."""
         elif Q is not None:
-            fig.text(0.02, 0.96, labels[0], fontsize=12 * scale, color=TEXT_COLOR, weight="bold", va="top")
-            fig.text(0.02, 0.96 - line * 12 / 11, labels[1] + " (grey)", fontsize=12 * scale, color=GHOST_COLOR,
-                     weight="bold", va="top")
+            _fit_text(fig.text(0.02, 0.96, "", color=TEXT_COLOR, va="top", **title), labels[0], whole, renderer)
+            _fit_text(fig.text(0.02, 0.96 - line * 12 / 11, "", color=GHOST_COLOR, va="top", **title),
+                      labels[1], whole, renderer, suffix=" (grey)")
         elif show_main_label:
-            fig.text(0.02, 0.96, labels[0], fontsize=12 * scale, color=TEXT_COLOR, weight="bold", va="top")
+            _fit_text(fig.text(0.02, 0.96, "", color=TEXT_COLOR, va="top", **title), labels[0], whole, renderer)
 
     def _camera_path(self, cmp_fps) -> None:
         """The smoothed horizontal pelvis path of each motion (plot x, y), per source frame."""
@@ -539,11 +597,25 @@ class _Scene:
             q = self.Qp[j]
             self.ghost.set_data_3d(*np.concatenate([q, self.qnose[j][None], _NAN_ROW])[_GHOST_PATH].T)
             self.ghost_shadow.set_data_3d(*self._flat_chains(q).T)
-            # above each figure, over its smoothed path; raised only when a joint rises higher
-            for lab, pose, track in zip(self.head_labels, (p, q), (self._main_centre[i], self._cmp_centre[j])):
-                lab.set_position_3d((track[0], track[1], max(self.label_height, pose[:, 2].max() + 0.12)))
+            if self.head_labels:
+                self._place_head_labels(p, q, i, j)
 
         self.counter.set_text(f"frame {i} / {total}   {k / self.out_fps:5.2f} s")
+
+    def _place_head_labels(self, p, q, i: int, j: int) -> None:
+        """Each title above its figure, over its smoothed path (raised only when a joint rises
+        higher), moved apart just enough not to overlap and kept inside the frame."""
+        from mpl_toolkits.mplot3d import proj3d
+
+        anchors = np.array([(*track, max(self.label_height, pose[:, 2].max() + 0.12))
+                            for pose, track in ((p, self._main_centre[i]), (q, self._cmp_centre[j]))])
+        self.ax.apply_aspect()  # as drawing does (it fits the axes' square into the frame)
+        xs, ys, _ = proj3d.proj_transform(*anchors.T, self.ax.get_proj())
+        pixels = self.ax.transData.transform(np.column_stack([xs, ys]))
+        centres = _spread_labels(pixels[:, 0], self.head_label_widths, self.label_gap,
+                                 self.label_margin, self.width - self.label_margin)
+        for lab, x, y in zip(self.head_labels, centres, pixels[:, 1]):
+            lab.set_position((x / self.width, min(y, self.head_label_top) / self.height))
 
     def draw(self, k: int) -> np.ndarray:
         """The RGB image (height, width, 3) of output frame k."""
