@@ -101,7 +101,8 @@ def test_the_wheel_carries_the_grammar_the_clips_and_their_licences(wheel):
     assert {"LICENSE", "meojax/io/data/deepmimic/LICENSE"} <= licences
     assert "meojax/io/data/deepmimic/humanoid.urdf" in names
     assert {"meojax/infill/weights/infill.msgpack", "meojax/infill/weights/infill.json",
-            "meojax/studio/static/index.html", "meojax/studio/static/vendor/three/three.module.min.js"} <= names
+            "meojax/studio/static/index.html", "meojax/studio/static/favicon.svg",
+            "meojax/studio/static/vendor/three/three.module.min.js"} <= names
     assert not any(n.startswith(("grammar/", "tests/", "experiments/")) for n in names)
 
 

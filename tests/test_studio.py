@@ -87,6 +87,16 @@ def test_the_api_runs_a_step_and_the_stack_shows_how_it_was_made(server):
     assert made["windows"][0][0] < kick < made["windows"][0][1]
 
 
+def test_the_page_has_an_icon_and_favicon_ico_is_served(server):
+    base, _ = server
+    with urllib.request.urlopen(base + "favicon.ico", timeout=30) as response:  # no 404 in the page's log
+        assert response.status == 200 and response.headers["Content-Type"] == "image/svg+xml"
+        icon = response.read()
+    assert icon.lstrip().startswith(b"<svg") and len(icon) < 4096
+    assert request(base, "static/favicon.svg") == (200, icon)
+    assert '<link rel="icon" href="/static/favicon.svg" type="image/svg+xml">' in request(base, "")[1].decode()
+
+
 def test_a_failed_step_says_its_error_and_changes_nothing(server):
     base, studio = server
     before = studio.session.names
@@ -153,6 +163,7 @@ def browser(server):
     for flag in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,900",
                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader"):
         options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     b = webdriver.Chrome(service=Service(driver), options=options)
     b.get(server[0])
     wait(b, "return window.studio && window.studio.ready && window.studio.drawn > 2")
@@ -190,6 +201,15 @@ def pause_at(b, frame: int) -> None:
                      "s.dispatchEvent(new Event('input'));", frame)
     wait(b, f"return window.studio.frame === {frame} && !window.studio.playing")
     time.sleep(0.3)  # a few frames drawn
+
+
+def test_the_page_loads_without_an_error_in_the_console(browser):
+    """Nothing the page asks for is missing (a favicon.ico that was not there logged a 404)."""
+    browser.refresh()
+    wait(browser, "return window.studio && window.studio.ready && window.studio.drawn > 2")
+    time.sleep(0.5)  # the icon is fetched after the page has loaded
+    errors = [entry["message"] for entry in browser.get_log("browser") if entry["level"] == "SEVERE"]
+    assert not errors, errors
 
 
 def test_the_canvas_draws_a_figure_with_left_and_right_colours(browser):

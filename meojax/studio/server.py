@@ -133,6 +133,10 @@ def app(studio: Studio, *, allowed_hosts: list[str] | None = None) -> Starlette:
     async def page(request):
         return FileResponse(STATIC / "index.html", headers={"Cache-Control": "no-store"})
 
+    async def favicon(request):  # asked for by browsers and tools whatever the page links
+        return FileResponse(STATIC / "favicon.svg", media_type="image/svg+xml",
+                            headers={"Cache-Control": "max-age=86400"})
+
     async def session(request):
         return JSONResponse(studio.summary())
 
@@ -172,7 +176,7 @@ def app(studio: Studio, *, allowed_hosts: list[str] | None = None) -> Starlette:
         return JSONResponse(error_fields(error), status_code=status)
 
     routes = [
-        Route("/", page), Route("/api/session", session), Route("/api/skeleton", skeleton),
+        Route("/", page), Route("/favicon.ico", favicon), Route("/api/session", session), Route("/api/skeleton", skeleton),
         Route("/api/motion/{name}", motion), Route("/api/motion/{name}/download", download),
         Route("/api/explain", explain, methods=["POST"]), Route("/api/say", say, methods=["POST"]),
         Route("/api/run", run, methods=["POST"]), Route("/api/job", job),
