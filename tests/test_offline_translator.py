@@ -291,6 +291,19 @@ def test_side_comes_from_the_context(clips):
     assert meaning(got) == meaning(expected("let k = when left_ankle highest; translate left_ankle up at k"))
 
 
+def test_kick_higher_is_the_program_of_experiments_kick_higher_meo(clips):
+    """The README shows `--say "kick higher"` and `-p experiments/programs/kick_higher.meo` as
+    the same edit: statement for statement, comments aside, they are."""
+    from pathlib import Path
+
+    motion = clips["kick"]
+    request = TranslationRequest("kick higher", "a person kicks with the right leg", (), ("motion_0",),
+                                 describe_motion(motion))
+    got = OfflineTranslator().translate(request, feedback_on(motion, ("motion_0",)))
+    shipped = (Path(__file__).resolve().parents[1] / "experiments" / "programs" / "kick_higher.meo").read_text()
+    assert parse(got).to_text() == parse(shipped).to_text()
+
+
 def test_side_comes_from_the_motion_when_the_context_has_none(clips):
     motion = clips["kick"]  # the DeepMimic kick is with the right leg
     request = TranslationRequest("kick higher", "A person kicks.", (), ("motion_0",), describe_motion(motion))
