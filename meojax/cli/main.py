@@ -323,10 +323,12 @@ def main(argv: list[str] | None = None) -> int:
 def entry() -> None:
     """The `meojax` command: `main`, then the process ends at once. Tearing down the loaded XLA
     executables and JAX's runtime costs half a second that a finished command need not wait for;
-    everything it wrote is complete (files are written whole, kernels still being prepared in the
-    background are waited for)."""
+    everything it wrote is complete (files are written whole). Kernels still being prepared in
+    the background are waited for after a success, so the next run finds them; after an error the
+    process ends without them (the store takes a kernel whole or not at all), so a mistake is
+    answered at once, not after a compile it no longer needs."""
     status = main()
-    if "meojax.kernels" in sys.modules:
+    if status == 0 and "meojax.kernels" in sys.modules:
         from .. import kernels
 
         kernels.wait()
