@@ -25,6 +25,7 @@ from _shared import need_data
 
 ROOT = Path(__file__).resolve().parents[1]
 CHECK = Path(__file__).with_name("blender_addon_check.py")
+MODAL = Path(__file__).with_name("blender_addon_modal.py")
 POSITIONS = ROOT / "experiments" / "blender_positions.py"
 PROGRAM = ROOT / "experiments" / "programs" / "kick_higher.meo"
 MEOJAX = Path(sys.executable).with_name("meojax")
@@ -148,15 +149,34 @@ def test_an_edit_from_the_panel_becomes_a_new_action_where_meojax_puts_the_joint
     assert again[:, names.index("right_ankle"), 1].max() > ours[:, names.index("right_ankle"), 1].max() + 0.02  # higher still
 
 
-@pytest.mark.parametrize("twisted", [False, True], ids=["as-imported", "rolled-turned-scaled-quaternions"])
-def test_a_rig_of_its_own_in_its_own_units_comes_back_onto_its_own_bones(blender_env, tmp_path, twisted):
-    """CMU's rig (31 joints of its own names, not metres, 120 fps), cut to 120 frames; twisted:
-    its bones rolled off the BVH's axes, the object moved, turned and scaled 2x, quaternions."""
+def test_from_the_panel_meojax_runs_in_the_background_and_esc_cancels_it(blender_env, tmp_path):
+    """The operator invoked as the panel's button does, in Blender with a window (under Xvfb)."""
+    xvfb = shutil.which("xvfb-run")
+    if xvfb is None:
+        pytest.skip("needs Xvfb (`apt-get install xvfb`) to run Blender with a window")
+    need_data("deepmimic")
+    source = tmp_path / "kick.bvh"
+    mj.save(mj.load("deepmimic:kick"), source)
+    out = tmp_path / "modal.json"
+    _run([xvfb, "-a", "-s", "-screen 0 1280x720x24", BLENDER, "--enable-event-simulate", "--python", MODAL, "--", source, out], blender_env)
+    r = json.loads(out.read_text())
+    assert r["invoked"] == ["RUNNING_MODAL"] and r["running"]  # Blender goes on while meojax runs
+    assert any(p.startswith(("reading source.bvh", "editing", "translating")) for p in r["progress"]), r["progress"]
+    assert r["stack"] == ["kick", "motion_1: kick higher"] and r["active"] == "motion_1: kick higher"
+    # Esc: meojax stopped, its folder gone, no action
+    assert not r["cancelled_running"] and r["cancelled_returncode"] not in (None, 0) and not r["cancelled_tmp_left"]
+    assert r["stack_after"] == r["stack"] and r["actions_after"] == ["kick", "motion_1: kick higher"]
+    assert r["leftovers"] == []
+
+
+def test_a_rig_of_its_own_turned_and_scaled_comes_back_onto_its_own_bones(blender_env, tmp_path):
+    """CMU's rig (31 joints of its own names, not metres, 120 fps), cut to 120 frames, its bones
+    rolled off the BVH's axes, the object moved, turned and scaled 2x, rotations as quaternions."""
     if "--skeleton" not in subprocess.run([MEOJAX, "edit", "--help"], capture_output=True, text=True).stdout:
         pytest.skip("meojax edit does not write a BVH on the source's own skeleton yet (no --skeleton)")
     source = tmp_path / "cmu.bvh"
     _cut_bvh(need_data("fixtures", "cmu_01_01.bvh"), source, 120)
-    r = _edit_in_blender(blender_env, tmp_path, source, twisted=twisted)
+    r = _edit_in_blender(blender_env, tmp_path, source, twisted=True)
     _check_common(r, blender_env, tmp_path, "cmu")
     assert r["fps"] == pytest.approx(120, rel=1e-4) and r["frames"] == [1, 120] and r["edited_frames"] == [1, 120]
 

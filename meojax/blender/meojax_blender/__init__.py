@@ -690,7 +690,7 @@ class Job:
 
     def progress(self) -> str:
         said = [line for line in list(self.err_lines) if line.strip()]
-        return said[-1] if said else "starting meojax ..."
+        return said[-1].replace(self.tmp + os.sep, "") if said else "starting meojax ..."
 
     def wait(self) -> int:
         rc = self.proc.wait()
@@ -877,6 +877,15 @@ class MEOJAX_OT_edit(bpy.types.Operator):
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
+        try:
+            return self._modal(context, event)
+        except Exception:  # a bug: stop meojax, clean up, and let Blender show the traceback
+            self._stop(context)
+            self._job.cancel()
+            _running.pop(self._job.obj_name, None)
+            raise
+
+    def _modal(self, context, event):
         job = self._job
         if event.type == "ESC" and event.value == "PRESS":
             self._stop(context)
@@ -884,7 +893,7 @@ class MEOJAX_OT_edit(bpy.types.Operator):
             _running.pop(job.obj_name, None)
             self.report({"WARNING"}, "meojax: edit cancelled")
             return {"CANCELLED"}
-        if event.type != "TIMER" or event.timer is not self._timer:
+        if event.type != "TIMER":
             return {"PASS_THROUGH"}
         if job.running():
             _status(context, f"meojax: {job.progress()} (Esc cancels)")
