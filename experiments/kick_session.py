@@ -1,4 +1,4 @@
-"""The three-edit kick session of docs/meo-dsl.md, run through the engine: "kick higher", then
+"""The three-edit kick session of docs/language.md, run through the engine: "kick higher", then
 "kick faster", then "after you kick, guard your face with your hands". Prints each program's
 `explain` output and its fidelity checks, and renders the result beside the source.
 

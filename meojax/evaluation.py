@@ -15,7 +15,7 @@ strategy: "diffusion", its ablations "diffusion-single" and "diffusion:STEPS", "
 `Infiller` or a name `apply` knows) and measures, on joint positions:
 
 * Fidelity-Auto: the fraction of the statements' fidelity checks (`metrics.fidelity_checks`,
-  docs/meo-dsl.md "What each statement must achieve") that pass, pooled over all statements of the
+  docs/language.md "What each statement must achieve") that pass, pooled over all statements of the
   pairs that ran. The "unchanged frames" check is not a statement's: it is reported on its own;
 * G-MPJPE between the source and the edited motion (rigid alignment, metres). A `speed` or `pause`
   changes the length; such a pair is compared on the source's timeline, each source frame against

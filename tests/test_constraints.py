@@ -1,6 +1,6 @@
 """The constraint graph and its plan (meojax.constraints): moments on hand-made trajectories with
 known answers, the `starting` look-ahead, errors that name lines and frames, amounts and body-frame
-directions, the plan's windows and lengths, and every example of docs/meo-dsl.md on real clips."""
+directions, the plan's windows and lengths, and every example of docs/language.md on real clips."""
 
 from __future__ import annotations
 
@@ -397,7 +397,7 @@ def test_explain_names_the_frames_the_joints_and_the_amounts():
     assert "frames 22-52" in text and "90 frames" in text
 
 
-# Every example of docs/meo-dsl.md on a real clip --------------------------------------------
+# Every example of docs/language.md on a real clip --------------------------------------------
 
 DOC_EXAMPLES = {  # name -> (clip, program): load / save rewritten to a program outside a session
     "kick higher": ("kick", """\

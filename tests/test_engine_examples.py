@@ -1,6 +1,6 @@
-"""Every example program of docs/meo-dsl.md on real clips (DeepMimic and Bandai, `_clips`), held to
-the fidelity tests of "What each statement must achieve"; a correct refusal (a frame the clip
-lacks) passes too.
+"""Every example program of docs/language.md ("Examples") on real clips (DeepMimic and Bandai,
+`_clips`), held to the fidelity tests of "What each statement must achieve"; a correct refusal (a
+frame the clip lacks) passes too.
 
 Compile time dominates: `apply` compiles its infill and foot kernels once per padded length bucket
 (64, 128: the Bandai clips are cut to 128 frames) and its IK kernels once per joint and power-of-two
@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 
@@ -20,9 +21,8 @@ from meojax.engine import ApplyResult, apply
 from meojax.metrics.fidelity import Check, fidelity_checks
 
 from _clips import CLIPS, assert_finite, clip
-from _shared import DATA
 
-DOC = DATA.parent / "docs" / "meo-dsl.md"
+DOC = Path(__file__).resolve().parents[1] / "docs" / "language.md"
 MIN_PASS_RATE = 0.95
 
 
@@ -30,11 +30,14 @@ MIN_PASS_RATE = 0.95
 
 
 def _examples() -> list[str]:
-    """The fenced blocks of the language reference that hold a program, as programs on a fresh
-    session: `load motion_N` -> `load motion_0`, `save motion_N` -> `save motion_1`."""
+    """The fenced blocks of the language reference's "Examples" that hold a program, as programs
+    on a fresh session: `load motion_N` -> `load motion_0`, `save motion_N` -> `save motion_1`.
+    (The programs elsewhere on the page illustrate the syntax; tests/test_language_reference.py
+    parses them.)"""
     if not DOC.exists():
         return []
-    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", DOC.read_text(), re.M | re.S)
+    examples = re.search(r"^## Examples\n(.*?)(?=^## |\Z)", DOC.read_text(), re.M | re.S).group(1)
+    blocks = re.findall(r"^```[^\n]*\n(.*?)^```", examples, re.M | re.S)
     programs = [b for b in blocks if re.search(r"^\s*load motion", b, re.M)]
     programs = [re.sub(r"\bload motion_\d+", "load motion_0", p) for p in programs]
     return [re.sub(r"\bsave motion_\d+", "save motion_1", p) for p in programs]

@@ -1,4 +1,4 @@
-"""The MEO front end (meojax.language): the examples of docs/meo-dsl.md, every check with its exact
+"""The MEO front end (meojax.language): the examples of docs/language.md, every check with its exact
 position, refusal of anything else (Python included), and text -> tree -> text round trips."""
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def when(joint: str, query: str, restriction=None) -> Extremum:
     return Extremum(Joint(joint), query, restriction)
 
 
-# The examples of docs/meo-dsl.md, each with the tree its comment describes -------------------
+# The examples of docs/language.md, each with the tree its comment describes -------------------
 
 EXAMPLES = {
     "shape of a program": (
@@ -52,7 +52,7 @@ save motion_1                          # last statement: the next free name in t
     ),
     "kick higher": (
         """\
-# A person does a side kick with the right leg. "Can you get that kick higher?"
+# A person does a side kick with the right leg. "Can you get that kick way higher?"
 load motion_0
 let kick = when right_ankle highest
 translate right_ankle up a_lot at kick
@@ -618,7 +618,7 @@ def test_vocabulary_is_consistent():
     assert set(vocabulary.JOINT_ALIASES.values()) <= set(JOINTS)
     assert all(set(joints) <= set(JOINTS) for joints in vocabulary.LIMBS.values())
     assert set(vocabulary.EFFECTORS) <= set(JOINTS)
-    assert set(vocabulary.ROTATABLE) == {  # the joints docs/meo-dsl.md lists for rotate
+    assert set(vocabulary.ROTATABLE) == {  # the joints docs/language.md lists for rotate
         j for j in JOINTS
         if re.fullmatch(r"(left|right)_(hip|knee|ankle|collar|shoulder|elbow|wrist)|spine\d|neck|head", j)
     }

@@ -1,7 +1,7 @@
 """A checked MEO program as a constraint graph: the moments it names and what it asks of the motion.
 
 `compile_program` turns the syntax tree into typed, frozen nodes that no longer depend on how the
-program was written: amounts are numbers (docs/meo-dsl.md, "Amounts", values from
+program was written: amounts are numbers (docs/language.md, "Amounts", values from
 `vocabulary.AMOUNT_VALUES`), `throughout` and a `mirror` without a range are the range from start
 to end, and every moment the program writes, inline or named, is one `MomentNode`.
 
@@ -358,7 +358,7 @@ def _range(timing: Timing | None, add) -> RangeTiming:
 
 
 def _amount(statement: str, amount, exact_scale: float = 1.0) -> tuple[float, str | None]:
-    """(value, named level or None) of an amount, with the defaults of docs/meo-dsl.md."""
+    """(value, named level or None) of an amount, with the defaults of docs/language.md."""
     if isinstance(amount, ExactAmount):
         return float(amount.value) * exact_scale, None
     level = amount.level if isinstance(amount, NamedAmount) else DEFAULT_AMOUNT

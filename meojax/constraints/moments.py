@@ -4,7 +4,7 @@ Everything here reads world joint positions `P` of shape (num_frames, 22, 3) in 
 (`meojax.joint_positions`), at the loaded motion's own frame rate. It runs once per edit, so it is
 NumPy, vectorised over frames.
 
-What the searches measure (docs/meo-dsl.md, "Moments"):
+What the searches measure (docs/language.md, "Moments"):
 
 - `highest` / `lowest`: the joint's world height y.
 - `furthest_from_body` / `closest_to_body`: the horizontal (x, z) distance from the joint to the
@@ -227,7 +227,7 @@ def _search(
 # The look-ahead of `starting M` ---------------------------------------------------------------
 
 LOOKAHEAD_FRAMES_AT_30FPS = (5, 30)
-"""An extremum counts from 5 to 30 frames after M (docs/meo-dsl.md), at 30 fps."""
+"""An extremum counts from 5 to 30 frames after M (docs/language.md), at 30 fps."""
 DEFAULT_REACH_AT_30FPS = 10
 """Where the pose is reached when no frame of the window qualifies: M + 10, at 30 fps."""
 LOOKAHEAD_MIN_CHANGE_M = 0.10
@@ -268,7 +268,7 @@ class Reached:
 
 
 def reached_frame(positions: np.ndarray, joint: str, start: int, fps: float) -> Reached:
-    """The frame at which `starting M` reaches its pose (docs/meo-dsl.md, "Timing of an edit").
+    """The frame at which `starting M` reaches its pose (docs/language.md, "Timing of an edit").
 
     The joint's two signals are its height and its horizontal distance from the pelvis (the
     pelvis itself has only its height). The pose is reached at the first local extremum of either

@@ -10,7 +10,7 @@ gives the resulting length, and its frame numbers stay those of the input.
 
 Transition window: each edited frame or range changes the motion up to `TRANSITION_SECONDS` on
 each side as the motion moves into and out of the edit (clipped to the motion); frames further
-than that from every edit stay as they are (docs/meo-dsl.md, "What each statement must achieve").
+than that from every edit stay as they are (docs/language.md, "What each statement must achieve").
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ TRANSITION_SECONDS = 0.5
 """How far on each side of an edited frame the motion may change to move into and out of it."""
 
 PLACE_HORIZONTAL_TOLERANCE_M = 0.10
-"""`above` / `below`: J must be within this of TARGET horizontally (docs/meo-dsl.md)."""
+"""`above` / `below`: J must be within this of TARGET horizontally (docs/language.md)."""
 CONTACT_TOLERANCE_M = 0.03
 """`on`: J must be within this of TARGET."""
 

@@ -1,4 +1,4 @@
-"""The MEO language front end: text -> checked `Program` (docs/meo-dsl.md).
+"""The MEO language front end: text -> checked `Program` (docs/language.md).
 
 `parse` reads and checks a program; the node classes are the syntax tree; `vocabulary` holds the
 words of the language and what they stand for.

@@ -1,4 +1,4 @@
-"""The syntax tree of an MEO program: frozen dataclasses, one per construct of docs/meo-dsl.md.
+"""The syntax tree of an MEO program: frozen dataclasses, one per construct of docs/language.md.
 
 Every node carries the line and column of its first token, for error messages. Positions (and the
 spelling of a joint alias) are left out of equality, so two programs are equal when they mean the
@@ -180,7 +180,7 @@ class Starting(Node):
     keyword: ClassVar[str] = "starting"
     moment: Moment
     """A sub-movement begins here and reaches the edited pose at the joint's next natural
-    extremum (docs/meo-dsl.md, "Timing of an edit")."""
+    extremum (docs/language.md, "Timing of an edit")."""
 
     def to_text(self) -> str:
         return f"{self.keyword} {self.moment.to_text()}"

@@ -1,4 +1,4 @@
-"""The checks an MEO program passes before anything runs (docs/meo-dsl.md, "Checks before anything
+"""The checks an MEO program passes before anything runs (docs/language.md, "Checks before anything
 runs"), made on the syntax tree.
 
 Each failure is a DSLError at the offending node, with a one-line message that a language model can

@@ -1,4 +1,4 @@
-"""The words of the MEO language and what they stand for (docs/meo-dsl.md, version 1).
+"""The words of the MEO language and what they stand for (docs/language.md, version 1).
 
 This is the single source of truth for the vocabulary: the checks, the engine and the prompt given
 to the language model read it from here, and `grammar/meo.lark` spells the same word sets

@@ -1,4 +1,4 @@
-"""The fidelity tests of docs/meo-dsl.md ("What each statement must achieve"), as reusable checks.
+"""The fidelity tests of docs/language.md ("What each statement must achieve"), as reusable checks.
 
 `fidelity_checks(result, source)` measures, on joint positions, whether each statement of an
 applied program did what it says, and whether the frames far from every edit stayed as they were.

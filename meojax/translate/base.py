@@ -83,7 +83,7 @@ loads, else the error message (for the translator to repair from)."""
 
 @runtime_checkable
 class Translator(Protocol):
-    """Turns one instruction into MEO program text (see docs/meo-dsl.md).
+    """Turns one instruction into MEO program text (see docs/language.md).
 
     May raise `meojax.TranslationError` when it cannot. The offline translator may also raise
     `meojax.translate.NavigationRequest` for "undo" / "go back to ..."; the session handles it.
