@@ -630,6 +630,8 @@ class Job:
         action = obj.animation_data.action if obj.animation_data else None
         if action is None:
             raise MeojaxAddonError(f"{obj.name} has no action to edit")
+        if obj.mode == "EDIT":
+            raise MeojaxAddonError(f"{obj.name} is in Edit Mode: leave it (Tab) to edit its motion")
         self.source_name = action.name
         program = bpy.path.abspath(settings.program).strip() if settings.program.strip() else ""
         instruction = " ".join(settings.instruction.split())
@@ -669,9 +671,11 @@ class Job:
 
     def start(self) -> None:
         flags = getattr(subprocess, "CREATE_NO_WINDOW", 0) if sys.platform == "win32" else 0
+        # meojax runs in its own Python: none of Blender's Python settings
+        env = {k: v for k, v in os.environ.items() if k not in ("PYTHONHOME", "PYTHONPATH")}
         try:
             self.proc = subprocess.Popen(self.cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                         text=True, encoding="utf-8", errors="replace", creationflags=flags)
+                                         text=True, encoding="utf-8", errors="replace", creationflags=flags, env=env)
         except OSError as e:
             self.cleanup()
             raise MeojaxAddonError(f"cannot run {self.cmd[0]}: {e.strerror or e}") from None
@@ -817,7 +821,7 @@ class MEOJAX_OT_edit(bpy.types.Operator):
 
     bl_idname = "meojax.edit"
     bl_label = "Edit"
-    bl_options = {"REGISTER"}
+    bl_options = {"REGISTER", "UNDO"}
 
     _timer = None
     _job = None
@@ -1031,17 +1035,26 @@ classes = (MeojaxSettings, MeojaxMotion, MeojaxPreferences, MEOJAX_OT_edit, MEOJ
            MEOJAX_OT_import_bvh, VIEW3D_PT_meojax)
 
 
+@bpy.app.handlers.persistent
+def _cancel_on_load(*_args):
+    """Opening another file: stop the edits still running (their armatures are going away)."""
+    for job in list(_running.values()):
+        job.cancel()
+    _running.clear()
+
+
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
+    bpy.app.handlers.load_pre.append(_cancel_on_load)
     bpy.types.Scene.meojax = PointerProperty(type=MeojaxSettings)
     bpy.types.Object.meojax_motions = CollectionProperty(type=MeojaxMotion)
 
 
 def unregister():
-    for job in list(_running.values()):
-        job.cancel()
-    _running.clear()
+    _cancel_on_load()
+    if _cancel_on_load in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.remove(_cancel_on_load)
     del bpy.types.Object.meojax_motions
     del bpy.types.Scene.meojax
     for cls in reversed(classes):
