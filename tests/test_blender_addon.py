@@ -91,7 +91,7 @@ def blender_env(tmp_path_factory):
 
 def _edit_in_blender(env, tmp_path, source: Path, say=None, twisted=False) -> dict:
     bad = tmp_path / "bad.meo"
-    bad.write_text("load motion_0\ntranslate right_ankle upp a_lot at 3\nsave motion_1\n")
+    bad.write_text("load motion_0\nlet kick = when right_ankle highest\ntranslate right_ankle up a_lot at kick)\nsave motion_1\n")
     args = {"source": str(source), "program": str(PROGRAM), "bad": str(bad), "export": str(tmp_path / "exported.bvh"),
             "out": str(tmp_path / "report.json"), "say": say, "twisted": twisted}
     (tmp_path / "args.json").write_text(json.dumps(args))
@@ -119,7 +119,7 @@ def _check_common(r, env, tmp_path, source_action):
     assert r["original_users"] >= 1  # the stack holds it, whichever action is active
     assert r["prefs_meojax"] == str(MEOJAX.resolve())
     # a broken program: meojax's line, no action, the armature as it was
-    assert r["bad"].startswith("Error: meojax: error:") and "unknown direction 'upp'" in r["bad"]
+    assert r["bad"].startswith("Error: meojax: error:") and "bad.meo, line 3, column 39: unexpected ')'" in r["bad"]
     assert len(r["bad"].strip().splitlines()) == 1
     assert r["bad_actions_unchanged"] and r["bad_active"] == "motion_1: kick_higher" and r["bad_stack"] == 2
     assert r["leftovers"] == [] and not list(Path(env["TMPDIR"]).glob("meojax_blender_*"))
