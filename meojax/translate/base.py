@@ -1,7 +1,7 @@
 """The interface between a session and whatever turns words into MEO programs.
 
-A `Translator` receives a `TranslationRequest` (the instruction, the session so far, a short
-description of the loaded motion) and returns program text. The session hands it a `feedback`
+A `Translator` receives a `TranslationRequest` (the instruction, the session so far, the loaded
+motion's facts as data and as text) and returns program text. The session hands it a `feedback`
 callable that checks a candidate program against the real motion, so a translator may repair its
 own output before answering.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Callable, Protocol, runtime_checkable
 
-import numpy as np
+from .facts import MotionDescription, MotionFacts
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,7 +49,16 @@ class TranslationRequest:
     names: tuple[str, ...]
     """The motions in the session, "motion_0" ... "motion_N"; the program saves motion_{N+1}."""
     motion_context: str
-    """A short description of the loaded motion: frames, fps and its notable moments."""
+    """A short description of the loaded motion for a reader of text (the language model):
+    frames, fps and its notable moments; `motion_facts.render()` where the session writes it."""
+    motion_facts: MotionFacts | None = None
+    """The same facts as data, for a translator that reasons in code (the offline one reads these,
+    never the text). Taken from `motion_context` when that is a `describe_motion` text and this is
+    not given; None when the request has only text."""
+
+    def __post_init__(self):
+        if self.motion_facts is None and isinstance(self.motion_context, MotionDescription):
+            object.__setattr__(self, "motion_facts", self.motion_context.facts)
 
     @property
     def latest(self) -> str:
@@ -92,34 +101,10 @@ class Translator(Protocol):
     def translate(self, request: TranslationRequest, feedback: Feedback) -> str: ...
 
 
-_EXTREMA = ("left_wrist", "right_wrist", "left_ankle", "right_ankle", "head")
-
-
-def describe_motion(motion) -> str:
+def describe_motion(motion) -> MotionDescription:
     """A few lines about `motion` for a translator: length, rate and when the limbs peak.
 
-    Heights are world y; "furthest from body" is the horizontal distance from the pelvis, the
-    measure `when J furthest_from_body` uses.
+    The text of `MotionFacts.of(motion)` (see meojax/translate/facts.py), carrying those facts: a
+    `TranslationRequest` given it as its `motion_context` has them as its `motion_facts`.
     """
-    from ..constraints.plan import motion_positions  # NumPy FK: no compile per clip length
-    from ..skeleton import JOINTS
-
-    P = motion_positions(motion)
-    T = int(P.shape[0])
-    fps = float(motion.fps)
-    lines = [f"{T} frames at {fps:g} fps ({T / fps:.2f} s); frames 0 to {T - 1}."]
-    pelvis = P[:, JOINTS.index("pelvis")]
-    top = int(np.argmax(pelvis[:, 1]))
-    rise = float(pelvis[top, 1] - pelvis[0, 1])
-    lines.append(f"pelvis highest at frame {top} ({rise:+.2f} m from frame 0), "
-                 f"lowest at frame {int(np.argmin(pelvis[:, 1]))}.")
-    for name in _EXTREMA:
-        p = P[:, JOINTS.index(name)]
-        reach = np.linalg.norm((p - pelvis)[:, [0, 2]], axis=-1)
-        hi = int(np.argmax(p[:, 1]))
-        far = int(np.argmax(reach))
-        lines.append(f"{name} highest at frame {hi} ({p[hi, 1]:.2f} m), furthest from body at "
-                     f"frame {far} ({reach[far]:.2f} m).")
-    travel = np.linalg.norm((pelvis[-1] - pelvis[0])[[0, 2]])
-    lines.append(f"the pelvis travels {travel:.2f} m horizontally.")
-    return "\n".join(lines)
+    return MotionDescription(MotionFacts.of(motion))

@@ -113,7 +113,7 @@ class _Context:
     """kick, punch, jump or walk (from the context text), or None."""
     side: str
     """The acting side: named in the context, else the side whose limb does the action most
-    (from the motion description), else right."""
+    (the motion's facts, `MotionFacts.sides`), else right."""
     kick_side: str
     punch_side: str
     fps: float
@@ -123,19 +123,15 @@ class _Context:
 
     @staticmethod
     def of(request: TranslationRequest) -> "_Context":
+        """Read from the context's words and the request's `motion_facts` (data, never the
+        `motion_context` text). A request without facts is taken as 30 fps, of unknown length,
+        acting with the right side unless its context says otherwise."""
         context = _normalise(request.context)
         action = next((a for a, pattern in _ACTIONS if re.search(pattern, context)), None)
-        peaks = {m.group(1): (float(m.group(2)), float(m.group(3))) for m in re.finditer(
-            r"(\w+) highest at frame \d+ \(([-\d.]+) m\), furthest from body at frame \d+ \(([-\d.]+) m\)",
-            request.motion_context)}
-
-        def stronger(joint: str, which: int) -> str | None:
-            a, b = peaks.get(f"left_{joint}"), peaks.get(f"right_{joint}")
-            return None if a is None or b is None else ("left" if a[which] > b[which] else "right")
-
+        facts = request.motion_facts
         said = re.findall(r"\b(left|right)\b", context)
-        kick_side = stronger("ankle", 0) or "right"
-        punch_side = stronger("wrist", 1) or "right"
+        kick_side = facts.sides.legs if facts else "right"
+        punch_side = facts.sides.arms if facts else "right"
         if said:
             side = said[0]
         elif action == "kick":
@@ -148,9 +144,8 @@ class _Context:
             kick_side = side
         if said and action == "punch":
             punch_side = side
-        rate = re.search(r"(\d+) frames at ([\d.]+) fps", request.motion_context)
-        return _Context(action, side, kick_side, punch_side, float(rate.group(2)) if rate else 30.0,
-                        int(rate.group(1)) if rate else None, bool(said))
+        return _Context(action, side, kick_side, punch_side, facts.fps if facts else 30.0,
+                        facts.frames if facts else None, bool(said))
 
     def seconds(self, s: float) -> int:
         return max(1, round(s * self.fps))
