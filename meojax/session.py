@@ -47,7 +47,8 @@ from .io._atomic import atomic_write_bytes
 from .io.trace import EditTrace, Goal
 from .language import Program, parse
 from .motion import Motion
-from .translate.base import NavigationRequest, TranslationRequest, Translator, Turn, describe_motion
+from .translate.base import NavigationRequest, TranslationRequest, Translator, Turn
+from .translate.facts import MotionFacts
 
 __all__ = ["EditResult", "Session"]
 
@@ -218,9 +219,10 @@ class Session:
     def translate(self, instruction: str) -> str:
         """The program `edit(instruction)` would run, without running it (nothing changes).
         Raises TranslationError, or `NavigationRequest` for "undo that" and the like."""
+        facts = MotionFacts.of(self[self.latest])
         request = TranslationRequest(
             instruction=instruction, context=self.context, history=self.history,
-            names=tuple(self._steps), motion_context=describe_motion(self[self.latest]))
+            names=tuple(self._steps), motion_context=facts.render(), motion_facts=facts)
         text = self.translator.translate(request, self._feedback)
         if not isinstance(text, str):
             raise TranslationError(f"the translator returned {type(text).__name__}, not program text")
