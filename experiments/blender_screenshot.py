@@ -74,12 +74,10 @@ def setup():
     space.overlay.show_floor = True
     space.shading.type = "SOLID"
     r3d = space.region_3d
-    r3d.view_perspective = "PERSP"
     with bpy.context.temp_override(window=window, area=area, region=region):
         bpy.ops.view3d.view_axis(type="FRONT")
         bpy.ops.view3d.view_all(center=False)
     r3d.view_distance *= 0.9
-    ui = next(r for r in area.regions if r.type == "UI")
     bpy.app.timers.register(turn_tabs, first_interval=1.0)
     return None
 

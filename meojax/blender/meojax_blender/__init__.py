@@ -598,10 +598,6 @@ def transfer(obj, source_action, result_path: str, exported: dict, name: str, fr
 # the stack of motions on an armature
 
 
-def stack_of(obj):
-    return obj.meojax_motions
-
-
 def stack_index(obj, action) -> int:
     for n, item in enumerate(obj.meojax_motions):
         if item.action == action:
