@@ -288,6 +288,7 @@ def test_missing_path(tmp_path):
 
 def test_missing_urdf(tmp_path, monkeypatch):
     monkeypatch.setattr(dm, "_pybullet_root", lambda: None)
+    monkeypatch.setattr(dm, "_package_data_dir", lambda: tmp_path / "absent")
     path = tmp_path / "rest.txt"
     path.write_text(_clip([_rest_frame()]))
     with pytest.raises(MotionFormatError, match="humanoid.urdf.*pip install pybullet"):

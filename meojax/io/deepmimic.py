@@ -119,9 +119,10 @@ def _find_data() -> Path:
 
 
 def _find_urdf(clip: Path) -> Path:
-    """humanoid.urdf beside the clip, else pybullet_data's humanoid/humanoid.urdf."""
-    candidates = [clip.parent / "humanoid.urdf"]
-    if not candidates[0].is_file():
+    """humanoid.urdf beside the clip, else the package's copy (so that a clip meojax wrote anywhere
+    reads back), else pybullet_data's humanoid/humanoid.urdf."""
+    candidates = [clip.parent / "humanoid.urdf", _package_data_dir() / "humanoid.urdf"]
+    if not any(c.is_file() for c in candidates):
         pyb = _pybullet_root()
         if pyb is not None:
             candidates.append(pyb / "humanoid" / "humanoid.urdf")
@@ -360,7 +361,9 @@ def _check_hinges(skeleton, urdf) -> None:
             raise MotionFormatError(urdf, f"joint {name} must be revolute (the clip gives it one angle), found {kinds[names.index(name)]}")
 
 
-def _source_motion(F: np.ndarray, fps: float, urdf: Path, path) -> SourceMotion:
+def _source_motion(F: np.ndarray, fps: float, urdf: Path, path, turn=None) -> SourceMotion:
+    """The clip through the URDF's forward kinematics, in SMPL's axes and turned to face +Z at frame
+    0 (or by `turn`, a (Y, origin) pair from `_facing_turn`)."""
     skeleton = _skeleton(urdf)
     _check_hinges(skeleton, urdf)
     names, parents = skeleton[0], skeleton[1]
@@ -371,7 +374,7 @@ def _source_motion(F: np.ndarray, fps: float, urdf: Path, path) -> SourceMotion:
     R = C @ R @ C.T
     P = P @ C.T
     rest = rest @ C.T
-    Y, origin = _facing_turn(names, P)
+    Y, origin = _facing_turn(names, P) if turn is None else turn
     P = (P - origin) @ Y.T + origin
     R = Y @ R
     return SourceMotion(names, parents, rest, R, P, fps)
@@ -382,7 +385,13 @@ def load_deepmimic_file(path: str | Path, urdf: str | Path | None = None) -> tup
     path = Path(path)
     F, fps = read_frames(path)
     urdf = Path(urdf) if urdf is not None else _find_urdf(path)
-    motion, report = retarget(_source_motion(F, fps, urdf, path), JOINT_MAP, refloor=False)
+    return _canonical(F, fps, urdf, path)
+
+
+def _canonical(F: np.ndarray, fps: float, urdf: Path, path, turn=None) -> tuple[Motion, RetargetReport]:
+    """A clip's frames (T, 44) onto SMPL-22, as `load_deepmimic_file` reads them (turned by `turn`
+    instead of to face +Z at frame 0, where given)."""
+    motion, report = retarget(_source_motion(F, fps, urdf, path, turn), JOINT_MAP, refloor=False)
     # DeepMimic's floor is y = 0 and its toe points lie on the sole: a foot on the floor has its
     # lowest joint there, which on the canonical skeleton sits FOOT_CONTACT_HEIGHT up
     lifted = np.asarray(motion.root) + np.array([0.0, FOOT_CONTACT_HEIGHT, 0.0], np.float32)
