@@ -638,13 +638,13 @@ _FILLER_WORDS = {
     "your", "you", "the", "a", "an", "my", "his", "her", "their", "please", "can", "could", "would",
     "will", "make", "made", "get", "do", "it", "that", "this", "more", "bit", "also", "and", "then",
     "too", "to", "of", "with", "be", "is", "are", "now", "so", "try", "let", "us", "keep", "bring",
-    "put", "move", "moving", "go", "have", "should", "just", "i", "want", "like", "them", "him", "her",
+    "put", "move", "moving", "go", "have", "should", "just", "i", "want", "like", "them", "him",
     "its", "some", "even", "position", "pose", "side", "both", "left", "right", "other", "far", "while",
     "way", "motion", "person", "character", "guy", "as", "at", "on", "in", "for", "from", "much",
-    "stay", "stand", "hold", "get", "all", "no", "okay", "ok", "actually", "instead", "little",
+    "stay", "stand", "hold", "all", "no", "okay", "ok", "actually", "instead", "little",
     "each", "every", "one", "time", "there", "here", "up", "when", "how", "than", "before", "after",
     "well", "really", "very", "kind", "sort", "slightly", "lot", "whole", "bigger", "big", "wide",
-    "need", "needs", "id", "we", "lets", "not", "same", "thing", "quite", "little", "tiny",
+    "need", "needs", "id", "we", "lets", "not", "same", "thing", "quite", "tiny",
 }
 
 
