@@ -21,7 +21,7 @@ from meojax.constraints.plan import motion_positions
 from meojax.io.bvh import bvh_local_transforms, bvh_world_transforms, read_bvh, write_bvh
 from meojax.io import load_with_report
 from meojax.io.rig import save_edit, save_onto
-from meojax.io.trace import EditTrace, resample_quaternions
+from meojax.io.trace import resample_quaternions
 from meojax.kinematics.reference import matrix_to_quat_np, quat_to_matrix_np
 from meojax.skeleton import JOINTS, SMPL22
 

@@ -202,7 +202,7 @@ class _Channels:
 
     @staticmethod
     def of(bvh: BVHData, trace: EditTrace) -> "_Channels":
-        T, J = bvh.num_frames, len(bvh.names)
+        T = bvh.num_frames
         time = resample_linear(np.arange(T, dtype=np.float64), trace)
         index = np.clip(np.round(time).astype(int), 0, T - 1)
         whole = np.abs(time - index) < 1e-6
