@@ -20,7 +20,7 @@ from ..motion import Motion, motion_from_arrays
 from ..skeleton import FOOT_CONTACT_HEIGHT, SMPL22
 from ._atomic import atomic_write_bytes
 from .formats import _float_array, _fps, _npz_arrays, _number, _reading, check_file
-from .trace import EditTrace, resample_linear, resample_quaternions, source_rows, warp_motion
+from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warp_motion
 
 # AMASS is Z up; meojax is Y up: (x, y, z) -> (x, z, -y)
 _Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -140,11 +140,16 @@ def save_amass_onto(source_path: str | Path, edited: Motion, trace: EditTrace, o
     from the edited root. Arrays with a row per frame (`dmpls`, `markers`, SMPL-X's `root_orient`,
     `pose_body`, ...) follow the warps the same way (`root_orient` and `pose_body` also the edit);
     `betas`, `gender`, `mocap_framerate` and the other per-subject arrays stay as they are. A joint is
-    left alone where its rotation (the root: its position) in `edited` is bit for bit that of
-    `warp_motion(load(source_path), trace)`, so a no-op edit writes the file's numbers exactly, and
-    output frames that show a source frame exactly (a whole-number time through every warp) take the
-    source's numbers as they are. Markers are the capture's: they follow the warps, not the edit.
-    The file appears whole or not at all."""
+    left alone where its rotation (the root: its position) in `edited` is that of
+    `warp_motion(load(source_path), trace)` (within `unchanged_frames`' 1e-6), so a no-op edit
+    writes the file's numbers exactly, and output frames that show a source frame exactly (a
+    whole-number time through every warp) take the source's numbers as they are. Markers are the
+    capture's: they follow the warps, not the edit. The file appears whole or not at all.
+
+    Loading the file gives `edited` back to float32 rounding, but for the floor: the reader puts the
+    5th percentile of the feet's height on the floor, so an edit that retimes the clip or moves the
+    feet on many frames loads shifted up or down by the change of that percentile (1.2 mm for the
+    fixture sped up 2x over 200 of its 500 frames)."""
     source_path, out_path = Path(source_path), Path(out_path)
     if out_path.suffix.lower() != ".npz":
         raise MotionFormatError(out_path, "an AMASS motion is written as .npz")
@@ -171,7 +176,7 @@ def save_amass_onto(source_path: str | Path, edited: Motion, trace: EditTrace, o
     out_poses = _resample_axis_angle(poses, rows, trace)
     out_trans = _resample_rows(trans, rows, trace, times)
 
-    moved = (q_e != np.asarray(warped.rotations)).any(-1)  # (T_out, 22)
+    moved, root_moved = changed_joints(warped, edited)  # (T_out, 22), (T_out,)
     if moved.any():
         q = q_e.astype(np.float64)
         q /= np.linalg.norm(q, axis=-1, keepdims=True)
@@ -182,7 +187,6 @@ def save_amass_onto(source_path: str | Path, edited: Motion, trace: EditTrace, o
         body = out_poses[:, :BODY_COLUMNS].reshape(-1, 22, 3)
         body[moved] = aa[moved]
         out_poses[:, :BODY_COLUMNS] = body.reshape(-1, BODY_COLUMNS)
-    root_moved = (root_e != np.asarray(warped.root)).any(-1)
     if root_moved.any():
         pelvis = root_e.astype(np.float64) - np.array([0.0, shift, 0.0])
         out_trans[root_moved] = (pelvis @ _Z_UP_TO_Y_UP - _SMPL_PELVIS_OFFSET)[root_moved]
