@@ -30,6 +30,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -38,10 +39,12 @@ import numpy as np
 
 from ..errors import MotionFormatError
 from ..limits import MAX_FILE_NUMBER, MAX_FRAMES
-from ..kinematics.reference import quat_to_matrix_np
+from ..kinematics.reference import forward_kinematics_np, matrix_to_quat_np, quat_to_matrix_np
 from ..motion import Motion
-from ..skeleton import FOOT_CONTACT_HEIGHT
+from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
+from ._atomic import atomic_write_bytes
 from .retarget import RetargetReport, SourceMotion, retarget
+from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warp_motion
 
 PREFIX = "humanoid3d_"
 URDF_SCALE = 0.25
@@ -416,3 +419,389 @@ def clip_path(name: str) -> Path:
     if not name or not clip.is_file():
         raise MotionFormatError(f"deepmimic:{name}", f"unknown DeepMimic clip; available: {', '.join(_clip_names(folder))}")
     return clip
+
+
+# ---------------------------------------------------------------------------------------------
+# writing an edit back
+
+
+def save_deepmimic_onto(source: str | Path, edited: Motion, trace: EditTrace, out_path: str | Path) -> None:
+    """Write `edited`, an edit of the DeepMimic clip `source`, as that clip with only the edit in it.
+
+    source: ``"deepmimic:NAME"``, or the path of a DeepMimic clip (``humanoid.urdf`` beside it or
+    from pybullet, as the loader finds it). edited: the edited motion on the canonical skeleton
+    (`ApplyResult.motion`), trace: its edit's trace (`ApplyResult.trace`; `EditTrace()` for an edit
+    that did not retime). The output is DeepMimic JSON with the source's keys in its order and its
+    frame layout (44 numbers: duration, root position (file units), root and joint quaternions
+    w, x, y, z, knee and elbow angles (radians)).
+
+    The source's frames go through the trace's warps first (root position and hinge angles linearly,
+    quaternions by slerp; output frames that show a source frame exactly take its numbers as they
+    are; every frame of a retimed clip lasts the source's frame duration, the last the source's
+    last). On frames the edit changed, and on frames between two of the source's (whose blend loads
+    a little off the canonical blend), each DeepMimic joint takes the change of its canonical joint's
+    world rotation, D_j = W_edit_j W_before_j^T (through the canonical skeleton's forward kinematics;
+    before: `warp_motion(load(source), trace)`, or what the blended frame loads as): its new world
+    rotation is D_j times its old one, in DeepMimic's axes, and its local rotation follows from its
+    parent's new one. Where DeepMimic cannot follow (a knee or elbow turns about one URDF axis only;
+    it has one chest joint where SMPL has spine1, spine2, spine3 and the collars) the root, chest and
+    limbs are solved for the joint positions instead (`_transfer`). The root moves with the canonical
+    root (divided by the loader's scale, metres per file unit), then by what still separates the
+    loaded file's root from `edited`'s (the loader sets the height from the feet). A joint whose
+    canonical rotations (its own and those of the canonical joints between it and its DeepMimic
+    parent) the edit left as `warp_motion(load(source), trace)` has them (within `unchanged_frames`'
+    1e-6) keeps the source's numbers. The text is the source's but for the numbers that changed,
+    each written as the source writes the number it replaces (as many decimals; right-aligned where
+    the source pads its numbers), so a no-op edit gives the file back byte for byte. The file appears
+    whole or not at all.
+
+    Loading the file gives `edited`'s joint positions to a micrometre where the edit's canonical
+    pose fits the DeepMimic body; edits that bend the canonical spine or collars come back within a
+    few centimetres at the bent frames (the DeepMimic body cannot bend there). The loader turns a clip
+    to face +Z at frame 0, so an edit that turns frame 0's hips or shoulders loads turned with it."""
+    text = str(source)
+    path = clip_path(text.split(":", 1)[1] if text.startswith("deepmimic:") else text)
+    F, fps = read_frames(path)
+    raw = path.read_bytes().decode("utf-8")  # read_frames checked it
+    urdf = _find_urdf(path)
+    skeleton = _skeleton(urdf)
+    _check_hinges(skeleton, urdf)
+    src, report = _canonical(F, fps, urdf, path)
+    root_e, q_e = np.asarray(edited.root), np.asarray(edited.rotations)
+    if not (np.isfinite(root_e).all() and np.isfinite(q_e).all()):
+        raise MotionFormatError(out_path, "the motion holds NaN values; nothing was written")
+    warped = warp_motion(src, trace)
+    if edited.num_frames != warped.num_frames or edited.fps != src.fps:
+        raise ValueError(f"the edit has {edited.num_frames} frames at {edited.fps:g} fps, its source through the trace "
+                         f"{warped.num_frames} at {src.fps:g}: not this source's edit, or not its trace")
+
+    out = _warp_frames(F, trace)
+    moved, root_moved = changed_joints(warped, edited)  # (T_out, 22) canonical joints the edit turned, (T_out,)
+    C = _TO_SMPL_AXES
+    turn = _facing_turn(skeleton[0], _forward(F, skeleton)[2] @ C.T)  # the source's, as the edit saw it
+    K = turn[0] @ C  # the loader's frame: rotations R -> K R C^T, position changes dp -> dp K^T
+    before_root, before_q = np.array(warped.root, np.float64), np.array(warped.rotations, np.float64)
+    between = source_rows(len(F), trace) < 0
+    if between.any():
+        # a frame between two of the source's: its blend of the clip's numbers does not load as the
+        # blend of the canonical poses (the retargeting is not linear), so it is written as a change
+        # from what it loads as to what the edit has there
+        blend = _canonical(out, fps, urdf, path, turn)[0]
+        before_root[between] = np.asarray(blend.root)[between]
+        before_q[between] = np.asarray(blend.rotations)[between]
+        moved[between], root_moved[between] = True, True
+    frames = np.flatnonzero(moved.any(1) | root_moved)
+    if frames.size:
+        before = (before_root[frames], before_q[frames])
+        out[frames] = _transfer(out[frames], skeleton, before, (root_e[frames], q_e[frames]), moved[frames],
+                                root_moved[frames], K, report.scale)
+        # the loader sets the root's height from the feet: move it until the file loads where the edit has it
+        back = np.asarray(_canonical(out, fps, urdf, path, turn)[0].root, np.float64)[frames]
+        error = root_e[frames].astype(np.float64) - back
+        off = np.abs(error).max(1) > 1e-6
+        out[frames[off], 1:4] += error[off] @ K / report.scale
+    atomic_write_bytes(out_path, _clip_text(raw, F, out, trace).encode("utf-8"))
+
+
+def _warp_frames(F: np.ndarray, trace: EditTrace) -> np.ndarray:
+    """The frame table (T, 44) through the trace's warps, (T_out, 44): root position and hinge
+    angles linearly, quaternions by slerp; output frames on a source frame take it as it is. A
+    retimed clip's frames last the source's frame duration (its last frame the source's last)."""
+    if not trace.retimed:
+        return F.copy()
+    rows = source_rows(len(F), trace)
+    out = F[np.maximum(rows, 0)].copy()
+    between = rows < 0
+    if between.any():
+        col = 4
+        linear = [1, 2, 3]
+        for _, n in FRAME_LAYOUT:
+            if n == 4:
+                q = F[:, col:col + 4] / np.linalg.norm(F[:, col:col + 4], axis=-1, keepdims=True)
+                out[between, col:col + 4] = resample_quaternions(q, trace)[between]
+            else:
+                linear.append(col)
+            col += n
+        out[np.ix_(between, linear)] = resample_linear(F[:, linear], trace)[between]
+    positive = F[:, 0][F[:, 0] > 0]
+    if positive.size:
+        out[:, 0] = positive[np.argmin(np.abs(positive - np.median(positive)))]  # a duration the file holds
+    out[-1, 0] = F[-1, 0]
+    return out
+
+
+def _canonical_chains(names, parents) -> dict[str, list[int]]:
+    """For each DeepMimic joint with channels: its canonical joint and the canonical joints between
+    it and its DeepMimic parent's (their rotations all move it relative to its parent)."""
+    to_smpl = {dm: j for j, dm in ((JOINTS.index(k), v) for k, v in JOINT_MAP.items()) if dm is not None}
+    chains = {}
+    for name, _ in FRAME_LAYOUT:
+        p = parents[names.index(name)]
+        stop = to_smpl[names[p]] if p >= 0 else -1
+        chain, j = [], to_smpl[name]
+        while j != stop and j >= 0:
+            chain.append(j)
+            j = SMPL22.parents[j]
+        chains[name] = chain
+    return chains
+
+
+_LACKING = {"root": ("spine1", "spine2"), "chest": ("left_collar", "right_collar")}
+"""Canonical joints the DeepMimic body lacks between a DeepMimic joint with several bones and its
+children: loading a clip gives them their parent's rotation, so where an edit turns them, the
+DeepMimic root or chest cannot follow its canonical joint's own change and takes the rotation that
+puts all the canonical joints on it closest to where the edit has them instead."""
+
+_END_WEIGHT = {"knee": 10.0, "elbow": 4.0}
+"""How much more a limb re-solved from a moved hip or shoulder weighs its end (ankle: the feet must
+not slide; wrist) than its middle joint: a nearly straight limb reaches a moved end only by bending
+a lot, so the middle is not given up entirely."""
+
+_LIMBS = {"right_knee": "right_ankle", "left_knee": "left_ankle", "right_elbow": "right_wrist", "left_elbow": "left_wrist"}
+"""Each hinge and the joint at the end of its limb (both DeepMimic names)."""
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+
+
+def _turns(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotations (n, 3, 3) by angle (n,) about unit axes (n, 3)."""
+    K = np.zeros(axis.shape + (3,))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = axis[:, 2], -axis[:, 1], axis[:, 0]
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """Angles (n,) about `axis` (3,) or (n, 3) from a to b (n, 3), both seen in the plane across the axis."""
+    a = a - (a * axis).sum(-1, keepdims=True) * axis
+    b = b - (b * axis).sum(-1, keepdims=True) * axis
+    return np.arctan2((np.cross(a, b) * axis).sum(-1), (a * b).sum(-1))
+
+
+def _mapped_children(j: int) -> list[int]:
+    """Canonical descendants of j that the DeepMimic body has, looking through those it lacks."""
+    out = []
+    for c in SMPL22.children[j]:
+        out.extend([c] if JOINT_MAP.get(JOINTS[c]) is not None else _mapped_children(c))
+    return out
+
+
+def _reload_positions(W: np.ndarray, root: np.ndarray) -> np.ndarray:
+    """Canonical joint positions (n, 22, 3) from world rotations W (n, 22, 3, 3) as loading a
+    DeepMimic clip gives them: the joints DeepMimic lacks take their parent's rotation (W is
+    updated so)."""
+    P = np.empty(W.shape[:-2] + (3,))
+    for j, p in enumerate(SMPL22.parents):
+        if p < 0:
+            P[:, j] = root
+            continue
+        if JOINT_MAP[JOINTS[j]] is None:
+            W[:, j] = W[:, p]
+        P[:, j] = P[:, p] + W[:, p] @ SMPL22.offsets_array[j]
+    return P
+
+
+def _two_bone(X: np.ndarray, E: np.ndarray, A: np.ndarray, l1: float, l2: float, end_weight: float,
+              iterations: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """Directions (n, 3) of a limb's two bones (lengths l1, l2) from its root X (n, 3) that put its
+    middle joint and its end closest to E and A (n, 3): least squares, the end weighing
+    `end_weight` times the middle. Where X, E and A fit the lengths, exactly there."""
+    up, down = _unit(E - X), _unit(A - E)
+    for _ in range(iterations):  # each step minimises over one bone, so the error never grows
+        up = _unit((E - X) + end_weight * (A - X - l2 * down))
+        down = _unit(A - X - l1 * up)
+    return up, down
+
+
+def _transfer(F: np.ndarray, skeleton, before: tuple[np.ndarray, np.ndarray], after: tuple[np.ndarray, np.ndarray],
+              moved: np.ndarray, root_moved: np.ndarray, K: np.ndarray, scale: float) -> np.ndarray:
+    """Frames (n, 44) of the clip (already through the warps) changed as the canonical motion
+    changes from `before` (the source, warped) to `after` (the edit) on those frames, each a root
+    (n, 3) and rotations (n, 22, 4); moved (n, 22), root_moved (n,): the canonical joints whose
+    rotation changed, and whether the root moved (`trace.changed_joints`); K: DeepMimic's axes ->
+    the loader's; scale: metres per file unit. Returns the frames.
+
+    Each DeepMimic joint turns in the world as its canonical joint does (D_j = W_edit_j W_source_j^T).
+    Loading the file gives each canonical bone its DeepMimic bone's direction and the joints
+    DeepMimic lacks (spine1, spine2, the collars) their parent's rotation, so where the edit turned
+    those, the root and the chest cannot follow their canonical joints: each takes the rotation that
+    puts the canonical joints on it (its children and the joints it lacks) closest to where the edit
+    has them, from where loading puts it (least squares), and the neck, where that moved it, points
+    at where the edit has the head. A limb whose hinge (knee, elbow) the edit turned, or whose root
+    (hip, shoulder) loading puts elsewhere than the edit, is solved again on the canonical skeleton:
+    two bones from where loading puts the root that bring the knee or elbow and the ankle or wrist
+    closest to where the edit has them (exactly, where the root has not moved; else the end weighing
+    `_END_WEIGHT` times the middle); the hip or shoulder then swings onto the first bone and twists
+    about it so that the hinge's one axis lies across both bones, and the hinge takes the angle
+    between them. Every other joint, the ankles included, keeps the world rotation the change asks."""
+    from .retarget import _swing, _wahba
+
+    names, parents, offsets, joint_rots, kinds, axes = skeleton
+    n = len(F)
+    local, R, _, _ = _forward(F, skeleton)
+    (root_before, q_before), (root_after, q_after) = before, after
+    W_before = forward_kinematics_np(SMPL22, quat_to_matrix_np(q_before), root_before)[0]
+    W_after, P_after = forward_kinematics_np(SMPL22, quat_to_matrix_np(q_after), root_after)
+    rest, lengths = SMPL22.rest_positions, np.linalg.norm(SMPL22.offsets_array, axis=-1)
+    to_smpl = {dm: JOINTS.index(k) for k, dm in JOINT_MAP.items() if dm is not None}
+
+    # Where loading the file puts each canonical joint: the retargeter gives each canonical bone its
+    # DeepMimic bone's direction, the joints DeepMimic lacks their parent's rotation, and fits a
+    # joint with several bones to them. Where the edit bent what DeepMimic lacks, the root, chest and
+    # neck point their bones, from where loading puts them, at where the edit has their children.
+    W_reload = W_after.copy()  # each canonical joint's world rotation once the file is loaded again
+    P_reload = _reload_positions(W_reload, root_after)
+    refit = {}
+    for dm in ("root", "chest", "neck"):
+        j = to_smpl[dm]
+        off = np.linalg.norm(P_reload[:, j] - P_after[:, j], axis=-1) > 1e-7
+        refit[dm] = off | moved[:, [JOINTS.index(x) for x in _LACKING.get(dm, ())]].any(1)
+        f = np.flatnonzero(refit[dm])
+        if not f.size:
+            continue
+        # the canonical joints on this DeepMimic body part: its children, and the joints it lacks
+        kids = _mapped_children(j) + [JOINTS.index(x) for x in _LACKING.get(dm, ())]
+        bones = rest[kids] - rest[j]
+        aims = P_after[f][:, kids] - P_reload[f][:, j, None]
+        if len(kids) > 1:  # the rotation that takes them closest to where the edit has them (least squares)
+            W_reload[f, j] = _wahba(np.broadcast_to(bones, aims.shape), aims, np.ones(len(kids)))
+        else:  # the edit's rotation, swung so that the bone points at the aim
+            W_reload[f, j] = _swing(_unit(W_after[f, j] @ bones[0]), _unit(aims[:, 0])) @ W_after[f, j]
+        P_reload = _reload_positions(W_reload, root_after)
+    D = K.T @ W_reload @ np.swapaxes(W_before, -1, -2) @ K  # each canonical joint's world change, DeepMimic axes
+
+    chains = _canonical_chains(names, parents)
+    out = F.copy()
+    R_new, exact, cols = {}, {}, {}
+    col = 4
+    for name, width in FRAME_LAYOUT:
+        cols[name] = slice(col, col + width)
+        col += width
+    for name, width in FRAME_LAYOUT:
+        s, p = names.index(name), parents[names.index(name)]
+        chain = chains[name]
+        # a joint whose canonical chain did not turn, under a parent that turned exactly as its own
+        # canonical joint did, keeps its numbers: its new local rotation is its old one
+        keep = ~moved[:, chain].any(1) & (exact[p] if p >= 0 else True) & ~refit.get(name, False)
+        if width == 4:
+            target = D[:, chain[0]] @ R[:, s]  # the world rotation the change asks of this joint
+            L = target if p < 0 else joint_rots[s].T @ np.swapaxes(R_new[p], -1, -2) @ target
+            out[:, cols[name]] = np.where(keep[:, None], F[:, cols[name]], _quaternion_like(L, F[:, cols[name]]))
+            L = np.where(keep[:, None, None], local[:, s], L)
+            exact[s] = ~refit.get(name, np.zeros(n, bool))
+        else:
+            # a hinge: keep it where nothing of its limb changed and its root stays; else solve the limb
+            u, end = p, names.index(_LIMBS[name])
+            ju, js, je = to_smpl[names[u]], to_smpl[name], to_smpl[_LIMBS[name]]
+            displaced = np.linalg.norm(P_reload[:, ju] - P_after[:, ju], axis=-1) > 1e-7
+            keep &= ~displaced
+            up, down = _two_bone(P_reload[:, ju], P_after[:, js], P_after[:, je], lengths[js], lengths[je],
+                                 _END_WEIGHT[name.split("_")[1]])
+            up, down = up @ K, down @ K  # into DeepMimic's axes
+            R_u = _swing(_unit(R_new[u] @ offsets[s]), up) @ R_new[u]
+            axis = R_u @ joint_rots[s] @ axes[s]
+            want = np.cross(up, down)
+            want = np.where(np.linalg.norm(want, axis=-1, keepdims=True) > 1e-9, _unit(want), axis)
+            want = np.where((want * axis).sum(-1, keepdims=True) < 0, -want, want)
+            R_u = _turns(up, _signed_angle(axis, want, up)) @ R_u
+            frame = R_u @ joint_rots[s]
+            theta = _signed_angle(np.broadcast_to(offsets[end], (n, 3)), np.einsum("nji,nj->ni", frame, down), axes[s])
+            source = F[:, cols[name].start]
+            theta = source + np.mod(theta - source + np.pi, 2 * np.pi) - np.pi  # the turn nearest the source's angle
+            pu = parents[u]
+            L_u = joint_rots[u].T @ np.swapaxes(R_new[pu], -1, -2) @ R_u
+            out[:, cols[names[u]]] = np.where(keep[:, None], out[:, cols[names[u]]], _quaternion_like(L_u, F[:, cols[names[u]]]))
+            R_new[u] = np.where(keep[:, None, None], R_new[u], R_u)
+            out[:, cols[name]] = np.where(keep, source, theta)[:, None]
+            L = _axis_angle_matrix(axes[s], out[:, cols[name].start])
+            exact[s] = keep
+        R_new[s] = L if p < 0 else R_new[p] @ joint_rots[s] @ L
+    delta = root_after.astype(np.float64) - root_before
+    out[root_moved, 1:4] += delta[root_moved] @ K / scale
+    return out
+
+
+def _quaternion_like(L: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """Rotations (n, 3, 3) as quaternions (n, 4) w, x, y, z on the side of `ref` (n, 4) (the same
+    rotations, written as the source writes its neighbours)."""
+    q = matrix_to_quat_np(L)
+    return np.where((q * ref).sum(-1, keepdims=True) < 0, -q, q)
+
+
+_NUMBER = re.compile(r"-?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
+def _clip_text(raw: str, F: np.ndarray, out: np.ndarray, trace: EditTrace) -> str:
+    """The clip's text `raw` with its frame table F (T, 44) replaced by `out` (T_out, 44), F through
+    the trace's warps and the edit.
+
+    Everything but the frames' numbers is the source's text as it is (keys, spacing, line breaks);
+    each output frame is written in the layout of its source frame (between frames: the one
+    before), a number equal to the source's number there as the source writes it, a new one with
+    as many decimals as the source's (right-aligned where the source pads its numbers). A no-op
+    edit gives the file back byte for byte. Where the text cannot be matched number for number
+    with F, the frames are written anew (shortest exact decimals)."""
+    layout = _frame_layout(raw, F)
+    if layout is None:
+        data = json.loads(raw)
+        frames = ",\n".join("[" + ", ".join(repr(x) for x in row) + "]" for row in out.tolist())
+        items = [f'"Frames":\n[\n{frames}\n]' if k == "Frames" else f"{json.dumps(k)}: {json.dumps(v)}" for k, v in data.items()]
+        return "{\n" + ",\n".join(items) + "\n}\n"
+    head, lines, gaps, tail = layout
+    rows = source_rows(len(F), trace)
+    before = np.floor(resample_linear(np.arange(len(F), dtype=np.float64), trace)).astype(int)
+    at = np.where(rows >= 0, rows, np.clip(before, 0, len(F) - 1))  # the source frame whose layout each takes
+    written = []
+    for u, row in enumerate(out.tolist()):
+        pieces, tokens = lines[at[u]]
+        text = [pieces[0]]
+        for k, x in enumerate(row):
+            token = tokens[k]
+            if x != F[at[u], k]:
+                frac = token.split(".")[1] if "." in token and "e" not in token.lower() else None
+                new = f"{x:.{len(frac)}f}" if frac else repr(float(x))
+                pad = len(text[-1]) - len(text[-1].rstrip(" "))  # spaces that right-align the number
+                if pad:
+                    text[-1] = text[-1].rstrip(" ") + " " * max(pad + len(token) - len(new), 1)
+                token = new
+            text += [token, pieces[k + 1]]
+        written.append("".join(text))
+    if trace.retimed:
+        gaps = [gaps[0] if gaps else ","] * (len(written) - 1)
+    return head + "".join(g + line for g, line in zip([""] + gaps, written)) + tail
+
+
+def _frame_layout(raw: str, F: np.ndarray):
+    """The clip's text split around its frames' numbers: the text before the first frame, for each
+    frame the text between its numbers (45 pieces) and its numbers as written (44), the text between
+    frames, and the text after the last; None where the numbers found are not F's."""
+    m = re.search(r'"Frames"\s*:\s*\[', raw)
+    if m is None:
+        return None
+    lines, spans, pos = [], [], m.end()
+    for _ in range(len(F)):
+        frame = re.compile(r"\s*\[([^\[\]]*)\]").match(raw, pos)
+        if frame is None:
+            return None
+        inner, offset = frame.group(1), frame.start(1)
+        tokens = list(_NUMBER.finditer(inner))
+        if len(tokens) != FRAME_WIDTH:
+            return None
+        pieces = [raw[frame.start():offset + tokens[0].start()]]
+        pieces += [inner[a.end():b.start()] for a, b in zip(tokens, tokens[1:])]
+        pieces.append(raw[offset + tokens[-1].end():frame.end()])
+        lines.append((pieces, [t.group() for t in tokens]))
+        spans.append((frame.start(), frame.end()))
+        pos = frame.end()
+        comma = re.compile(r"\s*,").match(raw, pos)
+        if comma is not None and len(lines) < len(F):
+            pos = comma.end()
+    values = np.array([[float(t) for t in tokens] for _, tokens in lines])
+    if not np.array_equal(values, F):
+        return None
+    gaps = [raw[a[1]:b[0]] for a, b in zip(spans, spans[1:])]
+    # the first frame's text starts with its own leading whitespace; keep that with the frame
+    return raw[:spans[0][0]], lines, gaps, raw[spans[-1][1]:]
