@@ -93,6 +93,22 @@ def test_amass_retimed_edit_follows_the_warp(tmp_path):
     assert np.abs(d - d[:1, :1]).max() < 1e-4 and abs(d[0, 0, 1]) < 2e-3
 
 
+def test_amass_split_pose_arrays_take_the_edit(tmp_path):
+    """AMASS's SMPL-X files repeat columns of `poses` as root_orient, pose_body, pose_hand: the first
+    two take the edit with `poses`, and all stay in float32 where the file has them so."""
+    a = dict(np.load(amass_source()))
+    a["root_orient"], a["pose_body"] = a["poses"][:, :3].astype(np.float32), a["poses"][:, 3:66].astype(np.float32)
+    a["pose_hand"] = a["poses"][:, 66:].copy()
+    src = tmp_path / "split.npz"
+    np.savez_compressed(src, **a)
+    _, res = edit(amass_source(), WRIST_UP)  # the same poses and trans: the same motion
+    save_amass_onto(src, res.motion, res.trace, tmp_path / "out.npz")
+    b = np.load(tmp_path / "out.npz")
+    assert b["root_orient"].dtype == np.float32 and np.array_equal(b["root_orient"], b["poses"][:, :3].astype(np.float32))
+    assert np.array_equal(b["pose_body"], b["poses"][:, 3:66].astype(np.float32))
+    assert np.array_equal(b["pose_hand"], a["pose_hand"]) and not np.array_equal(b["pose_body"], a["pose_body"])
+
+
 def test_amass_bad_calls(tmp_path):
     src = amass_source()
     motion = mj.load(src)
