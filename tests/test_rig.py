@@ -272,3 +272,19 @@ def test_meojax_edit_writes_a_bvh_source_on_its_own_skeleton(rigs, tmp_path):
     done = run("-o", str(tmp_path / "smpl.bvh"), "--skeleton", "canonical")
     assert done.returncode == 0, done.stderr
     assert _joints(tmp_path / "smpl.bvh") == set(JOINTS)
+
+
+def test_save_edit_writes_deepmimic_and_amass_sources_in_their_own_formats(tmp_path):
+    kick = mj.load("deepmimic:kick")
+    res = mj.apply("load motion_0\ntranslate right_wrist up by 10cm at frame 20\nsave motion_1", kick, infill="spline")
+    save_edit(res, tmp_path / "kick.txt", "deepmimic:kick")
+    motion = mj.load(f"deepmimic:{tmp_path / 'kick.txt'}")  # a DeepMimic file is read by its path
+    assert np.abs(motion_positions(motion) - motion_positions(res.motion)).max() < 1e-3
+    amass = need_data("fixtures", "amass_sample.npz")
+    m = mj.load(amass)
+    res = mj.apply("load motion_0\ntranslate right_wrist up by 10cm at frame 40\nsave motion_1", m, infill="spline")
+    save_edit(res, tmp_path / "amass.npz", amass)
+    written, source = np.load(tmp_path / "amass.npz"), np.load(amass)
+    assert sorted(written.keys()) == sorted(source.keys())
+    assert np.array_equal(written["poses"][:, 66:], source["poses"][:, 66:])  # the hands are the source's
+    assert np.abs(motion_positions(mj.load(tmp_path / "amass.npz")) - motion_positions(res.motion)).max() < 1e-3
