@@ -3,7 +3,7 @@
     XLA_FLAGS=--xla_backend_optimization_level=0 MEOJAX_COMPILE_CACHE=0 \\
         .venv/bin/python experiments/engine_fingerprint.py -o /tmp/fingerprint.json [--compare OLD.json]
 
-Runs a fixed set of edits (every program of experiments/programs, and programs covering every
+Runs a fixed set of edits (the programs of experiments/programs as they were, and programs covering every
 statement kind, alone and together, on DeepMimic's kick, punch, walk and jump, with the spline and
 the diffusion infill), one `apply_batch` of four motions, `meojax edit` on several clips into a
 folder (the batching policy), and the in-betweening engine (`inbetween.run_engine`) on a few
@@ -26,6 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
+PROGRAM_FILES = {  # experiments/programs/*.meo as the guard was first run on them (frozen here: the files change)
+    "kick_higher": ("# A person does a side kick with the right leg. \"Can you get that kick higher?\"\nload motion_0\n"
+                    "let kick = when right_ankle highest\ntranslate right_ankle up a_lot at kick\nsave motion_1\n"),
+    "raise_right_hand": ("# \"Raise your right hand higher at its highest.\" A program that fits any clip: the startup bench's 40-clip batch.\n"
+                         "load motion_0\nlet top = when right_wrist highest\ntranslate right_wrist up by 10cm at top\nsave motion_1\n"),
+}
 PROGRAMS = {  # name -> body (between `load motion_0` and `save motion_1`)
     "rotate_at": "let top = when right_ankle highest\nrotate right_knee flex a_lot at top",
     "rotate_degrees_range": "rotate left_elbow flex by 30deg from frame 5 to frame 20",
@@ -83,8 +89,9 @@ def edits(out: dict, say) -> None:
     from meojax.engine import apply, apply_batch
 
     clips = {name: mj.load(f"deepmimic:{name}") for name in CLIPS}
-    programs = {p.stem: p.read_text() for p in sorted(Path("experiments/programs").glob("*.meo"))}
-    programs |= {name: program_text(body) for name, body in PROGRAMS.items()}
+    for name, motion in clips.items():  # what the edits start from: a change here is not the engine's
+        out[f"input/{name}"] = {"root": digest(np.asarray(motion.root, np.float32)), "rotations": digest(np.asarray(motion.rotations, np.float32))}
+    programs = dict(PROGRAM_FILES) | {name: program_text(body) for name, body in PROGRAMS.items()}
     for clip, motion in clips.items():
         for name, text in programs.items():
             infills = ["spline"]
@@ -174,12 +181,15 @@ def main(argv=None) -> int:
     say(f"wrote {args.output}: {len(out)} cases in {time.perf_counter() - t0:.0f} s")
     if args.compare:
         old = json.loads(Path(args.compare).read_text())
-        differ = [k for k in sorted(set(old) | set(out)) if old.get(k) != out.get(k)]
+        new = sorted(set(out) - set(old))
+        if new:
+            say(f"not in {args.compare} (not compared): {', '.join(new)}")
+        differ = [k for k in sorted(old) if old.get(k) != out.get(k)]
         for k in differ:
             a, b = old.get(k), out.get(k)
             fields = sorted(f for f in set(a or {}) | set(b or {}) if (a or {}).get(f) != (b or {}).get(f)) if isinstance(a, dict) and isinstance(b, dict) else "all"
             say(f"DIFFERS {k}: {fields}")
-        say(f"{len(differ)} of {len(out)} cases differ from {args.compare}" if differ else f"all {len(out)} cases as in {args.compare}")
+        say(f"{len(differ)} of {len(old)} cases differ from {args.compare}" if differ else f"all {len(old)} cases as in {args.compare}")
         return 1 if differ else 0
     return 0
 
