@@ -116,7 +116,7 @@ def interpolate(root: np.ndarray, q: np.ndarray, past: int, gap: int) -> tuple[n
 def run_engine(infiller, truth_root: np.ndarray, truth_q: np.ndarray, past: int, gap: int, *, seed: int = 0,
                progress: Callable[[int], None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The engine's answer on every window, through the `Infiller` as `engine.apply` calls it."""
-    from .engine import _pad, _run_infill, length_bucket, prng_key
+    from .engine.batch import length_bucket, pad_batch, prng_key, run_infill
     from .infill import InfillProblem
     from .motion import Motion
 
@@ -132,9 +132,8 @@ def run_engine(infiller, truth_root: np.ndarray, truth_q: np.ndarray, past: int,
     out_root, out_q = np.empty_like(truth_root), np.empty_like(truth_q)
     for i in range(0, W, BATCH):
         idx = np.minimum(np.arange(i, i + BATCH), W - 1)
-        pad = lambda a: np.stack([_pad(x, n) for x in a])  # noqa: E731 - as apply pads: the last frame repeated
-        source = Motion(pad(src_root[idx]), pad(src_q[idx]), FPS)  # the truth on the known frames: also the target
-        root, q = _run_infill(infiller, InfillProblem(source, source, known, free, padding), keys)
+        source = Motion(pad_batch(src_root[idx], n), pad_batch(src_q[idx], n), FPS)  # the truth on the known frames: also the target
+        root, q = run_infill(infiller, InfillProblem(source, source, known, free, padding), keys)
         take = min(BATCH, W - i)
         out_root[i: i + take] = np.asarray(root)[:take, :L]
         out_q[i: i + take] = np.asarray(q)[:take, :L]

@@ -146,13 +146,3 @@ def test_edit_many_usage_errors_are_one_line_with_status_2(tmp_path, capsys, cas
     err = capsys.readouterr().err.strip()
     assert err.startswith("meojax: error:") and "\n" not in err
     assert not (tmp_path / "out").exists() and not (tmp_path / "new.bvh").exists()
-
-
-@pytest.mark.parametrize("n", [1, 3, 5, 17, 24, 31, 32, 33, 40, 100])
-def test_a_group_is_cut_into_batches_that_pad_little(n):
-    from meojax.cli.edit import CHUNK, chunk_sizes
-
-    sizes = chunk_sizes(n)
-    assert sum(sizes) == n and all(1 <= s <= CHUNK for s in sizes)
-    padded = [1 << (s - 1).bit_length() for s in sizes]
-    assert all(p - s <= p // 4 for s, p in zip(sizes, padded))

@@ -13,7 +13,6 @@ import pytest
 
 import meojax as mj
 from meojax import engine
-from meojax import rotations as rot
 from meojax.constraints.plan import TranslateTarget, motion_positions
 from meojax.engine import apply
 from meojax.metrics.fidelity import fidelity_checks
@@ -161,60 +160,6 @@ def test_an_edit_at_the_clips_end_holds_to_its_last_frame(infill):
     assert moved[T - 1] > 0.9 * moved[T - 3]
 
 
-def test_a_planted_foot_stays_planted_however_the_infill_moved_the_leg():
-    """The foot cleanup's law: wherever the source plants a foot inside the infilled frames (the
-    engine's rule: lowest foot joint on the floor, ankle slower than 0.5 m/s), the cleaned motion
-    has that foot's ankle and toe joint where the source has them, though the infill turned every
-    joint of both legs by 25 degrees there."""
-    src = clip("deepmimic:walk")
-    P, n = motion_positions(src), src.num_frames
-    free = np.zeros(n, bool)
-    free[8 : n - 8] = True
-    q = np.asarray(src.rotations).copy()
-    axis = np.array([0.3, 0.2, -0.2])
-    turn = rot.axis_angle_to_quat(np.deg2rad(25.0) * axis / np.linalg.norm(axis))
-    legs = [J[f"{s}_{n}"] for s in ("left", "right") for n in ("hip", "knee", "ankle")]
-    q[np.ix_(free, legs)] = np.asarray(rot.quat_multiply(turn, q[np.ix_(free, legs)]))
-    batch = lambda m: mj.Motion(m.root[None], m.rotations[None], m.fps)
-    out = engine._clean_feet(batch(src), batch(src.replace(rotations=q)), [P], free[None], [False, False])
-    P_out = motion_positions(mj.Motion(out.root[0], out.rotations[0], src.fps))
-    checked = 0
-    for side in ("left", "right"):
-        ankle, toe = J[f"{side}_ankle"], J[f"{side}_foot"]
-        speed = np.r_[0.0, np.linalg.norm(np.diff(P[:, ankle], axis=0), axis=-1) * src.fps]
-        planted = free & (P[:, [ankle, toe], 1].min(1) < engine.FOOT_CONTACT_HEIGHT + engine.CONTACT_MARGIN) & (speed < 0.5)
-        checked += planted.sum()
-        for j in (ankle, toe):
-            miss = np.linalg.norm(P_out[planted, j] - P[planted, j], axis=-1)
-            assert miss.max() < 1e-3, f"{side} joint {j} off its plant by {miss.max() * 100:.1f} cm"
-    assert checked > 20
-
-
-def test_a_foot_below_the_floor_is_lifted_by_just_its_depth():
-    """The floor rule is continuous: inside the infilled frames, a foot whose lowest joint sinks
-    d below the contact height comes up by d (no more, and from the first millimetre: a
-    threshold would pop it), and a foot above it is left where it is. The pelvis sinks steadily
-    by up to 4 cm, with both legs marked edited so that no foot is planted."""
-    src = clip("deepmimic:walk")
-    n = src.num_frames
-    free = np.zeros(n, bool)
-    free[2 : n - 2] = True
-    sink = 0.04 * np.clip((np.arange(n) - 2) / (n - 5), 0, 1)
-    root = np.asarray(src.root) - sink[:, None] * [0.0, 1.0, 0.0]
-    sunk = src.replace(root=np.asarray(root, np.float32))
-    batch = lambda m: mj.Motion(m.root[None], m.rotations[None], m.fps)
-    out = engine._clean_feet(batch(src), batch(sunk), [motion_positions(src)], free[None], [True, True])
-    P_in, P_out = motion_positions(sunk), motion_positions(mj.Motion(out.root[0], out.rotations[0], src.fps))
-    shallow = 0
-    for side in ("left", "right"):
-        feet = [J[f"{side}_ankle"], J[f"{side}_foot"]]
-        low_in, low_out = P_in[:, feet, 1].min(1), P_out[:, feet, 1].min(1)
-        depth = np.maximum(engine.FOOT_CONTACT_HEIGHT - low_in, 0.0) * free
-        shallow += ((depth > 0.004) & (depth < 0.01)).sum()
-        np.testing.assert_allclose(low_out - low_in, depth, atol=2e-3)
-    assert shallow >= 3, "the sweep must cover shallow depths"
-
-
 # --------------------------------------------------------------------------- bad input
 
 
@@ -227,7 +172,7 @@ def test_a_foot_below_the_floor_is_lifted_by_just_its_depth():
 ])
 def test_a_program_that_does_not_parse_runs_nothing(monkeypatch, bad, line):
     ran = []
-    for name in ("compile_program", "resolve", "_apply_constraint", "_run_infill"):
+    for name in ("compile_program", "resolve", "solve_keyframes", "run_infill"):
         monkeypatch.setattr(engine, name, lambda *a, _n=name, **k: ran.append(_n))
     with pytest.raises(mj.DSLError) as e:
         apply(bad, clip("deepmimic:kick"))

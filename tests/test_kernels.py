@@ -102,7 +102,7 @@ def test_warmup_leaves_the_kernels_an_edit_of_that_length_needs(store):
     kernels.on_compile(compiled.append)
     import meojax.engine as engine
 
-    for k in (engine._run_infill, engine._feet_kernel, engine._move_all, engine._fk_batch):
+    for k in engine.KERNELS:
         k._calls.clear()  # what a new process has: the store, and nothing prepared
     mj.apply("load motion_0\ntranslate left_wrist up by 10cm at frame 20\nsave motion_1", standing_clip(60, 30.0), infill="spline")
     assert compiled == [] and sorted(p.name for p in store.glob("*.jaxexport")) == kept

@@ -6,8 +6,8 @@
 SOURCE is a .bvh or .npz file, `deepmimic:NAME`, a folder (its .bvh and .npz files) or a glob.
 Several sources, a folder, a glob or an `-o` ending in "/" edit in one process: the clips are
 grouped by frame rate and length bucket and each group runs through `engine.apply_batch`, in
-chunks of at most `CHUNK` clips padded to a power of two (so that compiled kernels are shared
-between runs); one file per source is written into DIR, named after it. A clip that cannot be
+chunks padded to a power of two (so that compiled kernels are shared between runs: the batching
+policy of `engine.apply_many`); one file per source is written into DIR, named after it. A clip that cannot be
 read, or that the program does not fit (a frame past its end), is reported and skipped; the
 others are written. Exit status: 0 when every clip was edited, 1 when some failed, 2 for a usage
 error (a program that does not parse, no sources, `-o` naming a file).
@@ -25,8 +25,6 @@ from ..errors import MeojaxError
 from ..progress import Progress
 
 MOTION_SUFFIXES = (".bvh", ".npz")
-CHUNK = 32
-"""Most clips per `apply_batch` call."""
 
 
 def is_batch(args) -> bool:
@@ -65,19 +63,6 @@ def output_names(sources: list[str], suffix: str) -> list[str]:
         seen[stem] += 1
         names.append(f"{stem}{'' if seen[stem] == 1 else f'-{seen[stem]}'}{suffix}")
     return names
-
-
-def chunk_sizes(n: int, most: int = CHUNK) -> list[int]:
-    """How `n` clips of one group are split into `apply_batch` calls: at most `most` each, each
-    padded to a power of two (so that its kernels are shared between runs), splitting off the
-    largest power of two instead where padding would add more than a quarter."""
-    sizes = []
-    while n > 0:
-        up = 1 << (n - 1).bit_length()
-        size = most if n >= most else n if up - n <= up // 4 else up // 2
-        sizes.append(size)
-        n -= size
-    return sizes
 
 
 def cmd_edit(args) -> int:
@@ -122,8 +107,7 @@ def _edit_one(args, infill, progress: Progress) -> int:
 
 
 def _edit_many(args, infill, progress: Progress) -> int:
-    from ..constraints import compile_program, resolve
-    from ..engine import apply, apply_batch, length_bucket, prefetch
+    from ..engine import apply_many
     from ..io.rig import save_edit
     from ..language import parse
     from .main import _load, _read_mapping, _read_program
@@ -160,48 +144,26 @@ def _edit_many(args, infill, progress: Progress) -> int:
             text = session.translate(args.say)
         print(text.rstrip())
         program = parse(text)
-    graph = compile_program(program)
-    for source, motion in list(motions.items()):
-        try:
-            resolve(graph, motion)  # the program fits this clip: its moments and frames exist
-        except MeojaxError as e:
-            failed[source] = str(e)
-            del motions[source]
 
-    groups: dict[tuple, list[str]] = defaultdict(list)
-    for source, motion in motions.items():
-        groups[(motion.fps, length_bucket(motion.num_frames))].append(source)
+    def say(count: int, bucket: int, fps: float) -> None:
+        if not progress.live:
+            progress.say(f"editing {count} clip{'s' * (count > 1)} of up to {bucket} frames at {fps:g} fps")
+
     names = dict(zip(sources, output_names(sources, suffix)))
+    readable = list(motions)
     edited = 0
-    with progress.bar(len(motions), "editing") as bar:
-        for (fps, bucket), members in sorted(groups.items()):
-            start = 0
-            for size in chunk_sizes(len(members)):
-                chunk = members[start: start + size]
-                start += size
-                batch = [motions[s] for s in chunk]
-                batch += [batch[-1]] * ((1 << (len(batch) - 1).bit_length()) - len(batch))  # kernels per power of two
-                if not progress.live:
-                    progress.say(f"editing {len(chunk)} clip{'s' * (len(chunk) > 1)} of up to {bucket} frames at {fps:g} fps")
-                prefetch(batch, infill=infill, seed=args.seed)
+    with progress.bar(len(readable), "editing") as bar:
+        for i, outcome in apply_many(program, list(motions.values()), infill=infill, seed=args.seed, on_batch=say):
+            source = readable[i]
+            if isinstance(outcome, MeojaxError):
+                failed[source] = str(outcome)
+            else:
                 try:
-                    results = apply_batch(program, batch, infill=infill, seed=args.seed)[: len(chunk)]
-                except MeojaxError:  # one clip failed the batch: run them one by one to say which
-                    results = []
-                    for source in chunk:
-                        try:
-                            results.append(apply(program, motions[source], infill=infill, seed=args.seed))
-                        except MeojaxError as e:
-                            failed[source] = str(e)
-                            results.append(None)
-                for source, result in zip(chunk, results):
-                    if result is not None:
-                        try:
-                            save_edit(result, out_dir / names[source], source, skeleton=args.skeleton, mapping=mapping)
-                            edited += 1
-                        except MeojaxError as e:
-                            failed[source] = str(e)
-                    bar.update()
+                    save_edit(outcome, out_dir / names[source], source, skeleton=args.skeleton, mapping=mapping)
+                    edited += 1
+                except MeojaxError as e:
+                    failed[source] = str(e)
+            bar.update()
     _summary(edited, len(sources), out_dir, failed, time.perf_counter() - t0)
     return 0 if not failed else 1
 

@@ -1,0 +1,205 @@
+"""Statements -> keyframe poses: each pose statement of a plan edits the poses of the frames it
+covers, on a batch of motions at once.
+
+Statements apply in program order: rotations toward a joint limit in the joint's local frame
+(`edits.spatial.rotate_toward_limit`), IK for `translate` and `place` (the pelvis and spine
+joining in when a limb cannot reach), `fix` holding its joint as the hard constraint
+(`hold_effector`), mirroring. The statements with a goal in the world (translate, place, fix) then
+run again (`GOAL_SWEEPS`), so that one whose IK moved the body does not undo another's goal at the
+same frame; relative ones (rotate, mirror) run once.
+
+Only the frames a statement covers are computed: their (motion, frame) pairs are gathered from
+host arrays, padded to a power of two (so a kernel compiles once per size class, not once per
+range length), solved by one vmapped kernel and scattered back. The kernels take the joint, axis
+and amounts as arguments (the IK kernel takes the joint as a static argument): keyed on the
+statement kind, never on the program.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import numpy as np
+
+from ..constraints.plan import (
+    FixTarget, MirrorTarget, PauseTarget, PlaceTarget, Plan, ResolvedConstraint, RetimeTarget,
+    RotateTarget, TranslateTarget,
+)
+from ..edits.spatial import hold_effector, limit_of, mirror_limb, move_effector, rotate_toward_limit
+from ..errors import EditError
+from ..kernels import kernel
+from ..kinematics import forward_kinematics
+from ..motion import body_axes_from_positions
+from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, SMPL22
+
+J = JOINT_INDEX
+GOAL_TARGETS = (TranslateTarget, PlaceTarget, FixTarget)
+"""Statements with a goal in the world: re-solved in sweeps, and written into an edit's trace."""
+GOAL_SWEEPS = 3
+"""Passes over the statements with world goals when a program has several."""
+PLACE_MARGIN_M = 0.02
+"""Placements aim this far past the clearance, so that "at least the clearance" holds."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Keyframes:
+    """A batch's poses after its statements: (B, n, ...) host arrays."""
+
+    root: np.ndarray
+    """(B, n, 3) root positions: the source's, edited on the keyframes."""
+    rotations: np.ndarray
+    """(B, n, 22, 4) local rotations, likewise."""
+    known: np.ndarray
+    """(B, n) bool: the frames some statement set (the keyframes)."""
+
+
+def frames_of(c: ResolvedConstraint) -> np.ndarray:
+    """The frames whose poses a statement sets: every frame of a range; the `at` frame; for
+    `starting`, the frame the pose is reached."""
+    if c.timing == "range":
+        return np.arange(c.frames[0], c.frames[1] + 1)
+    return np.array([c.frames[-1]])
+
+
+def pose_steps(plan: Plan) -> list[int]:
+    """Indices of the statements that set poses (all but `speed` and `pause`), in program order."""
+    return [k for k, c in enumerate(plan.constraints) if not isinstance(c.target, (RetimeTarget, PauseTarget))]
+
+
+def sweeps(plan: Plan) -> list[list[int]]:
+    """The passes over the pose statements: all of them once, then the world-goal ones again
+    `GOAL_SWEEPS - 1` times when there are several."""
+    steps = pose_steps(plan)
+    goals = [k for k in steps if isinstance(plan.constraints[k].target, GOAL_TARGETS)]
+    return [steps] + [goals] * (GOAL_SWEEPS - 1 if len(goals) > 1 else 0)
+
+
+def solve_keyframes(plans: list[Plan], root: np.ndarray, rotations: np.ndarray, P_src: list[np.ndarray]) -> Keyframes:
+    """The keyframes of one program resolved on each motion of a batch (`plans`), from the padded
+    source poses (`root` (B, n, 3), `rotations` (B, n, 22, 4)) and the source's joint positions
+    (each (T, 22, 3)). Raises EditError where a statement leaves a pose that is not finite."""
+    q, root = rotations.copy(), root.copy()
+    lengths = [len(P) for P in P_src]
+    known = np.zeros(q.shape[:2], bool)
+    for steps in sweeps(plans[0]):
+        for k in steps:
+            c0 = plans[0].constraints[k]
+            current = _positions_now(q, root, lengths) if isinstance(c0.target, PlaceTarget) else None
+            batch_frames, q, root = apply_statement([p.constraints[k] for p in plans], q, root, P_src, current)
+            bad = ~(np.isfinite(np.asarray(q)).all(axis=(1, 2, 3)) & np.isfinite(np.asarray(root)).all(axis=(1, 2)))
+            if bad.any():
+                fr = batch_frames[int(np.flatnonzero(bad)[0])]
+                raise EditError(f"line {c0.line}: `{c0.statement}` gave no valid pose at frames {fr[0]}-{fr[-1]}")
+            for b, fr in enumerate(batch_frames):
+                known[b, fr] = True
+    return Keyframes(root, q, known)
+
+
+def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now):
+    """Edit the poses of the frames each motion's constraint covers (the same statement resolved
+    on each motion of the batch); only those frames are computed. A placement aims at its target
+    joint where it is now (`P_now`), after the statements before it. Returns (each motion's
+    frames, rotations, root)."""
+    c = cs[0]
+    batch_frames = [frames_of(ci) for ci in cs]
+    bi, fi = _gather_index(batch_frames)
+    joint = J[c.joints[0]] if c.joints else None
+    if isinstance(c.target, RotateTarget):
+        axis, limit = limit_of(c.joints[0], c.node.direction)
+        fraction = c.target.fraction if c.target.fraction is not None else 0.0
+        degrees = c.target.degrees if c.target.degrees is not None else 0.0
+        # the joint, axis and amounts are arguments: one rotation kernel serves every joint
+        new_q = rotate_kernel(q[bi, fi], np.int32(joint), np.asarray(axis, np.float32), np.float32(limit), np.float32(fraction), np.float32(degrees))
+        return batch_frames, _scatter(q, bi, fi, new_q), root
+    if isinstance(c.target, MirrorTarget):
+        return batch_frames, _scatter(q, bi, fi, mirror_kernel(q[bi, fi], np.array([J[j] for j in c.joints], np.int32))), root
+    goals = np.zeros(q.shape[:2] + (3,), np.float32)
+    for b, (ci, P) in enumerate(zip(cs, P_src)):
+        goals[b, : len(P)] = P[:, joint]
+        t = ci.target
+        if isinstance(t, TranslateTarget):
+            goals[b, list(t.frames)] = t.target
+        elif isinstance(t, PlaceTarget):
+            goals[b, list(t.frames)] = place_goals(ci, t, P, P_now[b])
+        elif isinstance(t, FixTarget):
+            goals[b, batch_frames[b]] = t.position
+        else:
+            raise AssertionError(f"unhandled constraint {ci.kind}")
+    new_q, new_root = move_kernel(q[bi, fi], root[bi, fi], goals[bi, fi], joint=joint, hold=isinstance(c.target, FixTarget))
+    return batch_frames, _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
+
+
+def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now: np.ndarray | None = None) -> np.ndarray:
+    """The world positions a `place` statement sends its joint to, per frame of `t.frames`: the
+    relation's offset from the target joint as it is in `P_now` (default: the source), the body
+    axes of the source."""
+    frames = list(t.frames)
+    jp = t.joint_position
+    up = np.array([0.0, 1.0, 0.0])
+    d = t.clearance_m + PLACE_MARGIN_M
+    if t.target_position is None:  # the ground
+        floor = np.array([0.0, FOOT_CONTACT_HEIGHT, 0.0])
+        tp = jp * [1, 0, 1] + floor
+    else:
+        tp = (P_now if P_now is not None else P_src)[frames][:, J[t.target]]
+    fwd, left = body_axes_from_positions(P_src[frames])
+    name = c.joints[0]
+    side = 1.0 if name.startswith("left_") else -1.0 if name.startswith("right_") else 1.0
+    to_target = tp - jp
+    dist = np.linalg.norm(to_target, axis=-1, keepdims=True)
+    toward = to_target / np.maximum(dist, 1e-9)
+    return {
+        "above": lambda: tp + up * d,
+        "below": lambda: tp - up * d,
+        "in_front_of": lambda: tp + fwd * d,
+        "behind": lambda: tp - fwd * d,
+        "beside": lambda: tp + left * side * d,
+        "towards": lambda: jp + toward * np.minimum(t.clearance_m, dist),
+        "away_from": lambda: jp - toward * t.clearance_m,
+        "on": lambda: tp,
+    }[t.relation]()
+
+
+def _gather_index(batch_frames: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(motion, frame) index pairs of every edited frame of the batch, padded to a power of two by
+    repeating the last pair, so a kernel compiles once per size class, not once per range length."""
+    b = np.concatenate([np.full(len(f), i) for i, f in enumerate(batch_frames)])
+    f = np.concatenate(batch_frames)
+    size = 1 << (len(f) - 1).bit_length()
+    pad = size - len(f)
+    return np.concatenate([b, np.full(pad, b[-1])]), np.concatenate([f, np.full(pad, f[-1])])
+
+
+def _scatter(a: np.ndarray, bi: np.ndarray, fi: np.ndarray, values) -> np.ndarray:
+    out = a.copy()
+    out[bi, fi] = np.asarray(values)
+    return out
+
+
+def _positions_now(q, root, lengths) -> list[np.ndarray]:
+    """Joint positions of the poses edited so far, per motion (to re-aim placements at joints
+    that other statements moved)."""
+    P = np.asarray(fk_kernel(q, root), np.float64)
+    return [P[b, :T] for b, T in enumerate(lengths)]
+
+
+@kernel("engine.fk", label=lambda q, root: "the forward-kinematics kernel")
+def fk_kernel(q, root):
+    return forward_kinematics(SMPL22, q, root)[1]
+
+
+@kernel("engine.rotate", label=lambda *args: "the rotation kernel")
+def rotate_kernel(q, joint, axis, limit, fraction, degrees):
+    return jax.vmap(lambda qq: rotate_toward_limit(qq, joint, axis, limit, fraction, degrees))(q)
+
+
+@kernel("engine.mirror", label=lambda *args: "the mirroring kernel")
+def mirror_kernel(q, joints):
+    return jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
+
+
+@kernel("engine.move", static_argnames=("joint", "hold"), label=lambda *args: "an inverse-kinematics kernel")
+def move_kernel(q, root, goals, *, joint, hold=False):
+    move = hold_effector if hold else move_effector
+    return jax.vmap(lambda a, b, g: move(a, b, joint, g))(q, root, goals)

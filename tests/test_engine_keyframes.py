@@ -1,0 +1,124 @@
+"""The keyframe stage (`meojax.engine.keyframes`): statements -> keyframe poses. Placement
+geometry against its relations, the frames a statement sets, only those frames changed, IK goals
+reached, the goal sweeps, and a batch agreeing with its motions solved alone."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from meojax.constraints import compile_program, resolve
+from meojax.constraints.plan import motion_positions
+from meojax.engine import keyframes
+from meojax.engine.batch import length_bucket, pad_batch
+from meojax.language import parse
+from meojax.motion import Motion, body_axes_from_positions
+from meojax.skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX as J
+
+from _clips import clip
+
+
+def _plan(body: str, motion):
+    return resolve(compile_program(parse(f"load motion_0\n{body}\nsave motion_1\n")), motion)
+
+
+def _solve(plans, motions):
+    n = length_bucket(max(m.num_frames for m in motions))
+    root, q = pad_batch([m.root for m in motions], n), pad_batch([m.rotations for m in motions], n)
+    return root, q, keyframes.solve_keyframes(plans, root, q, [motion_positions(m) for m in motions])
+
+
+@pytest.mark.parametrize("relation", ["above", "below", "in_front_of", "behind", "beside", "towards", "away_from", "on"])
+def test_place_goals_stand_in_their_relation_to_the_target(relation):
+    """Each relation's goal, measured the way the language reference states the relation: the
+    clearance plus `PLACE_MARGIN_M` above, below, ahead of, behind or beside the target joint in
+    the body's frame; `towards` at the clearance from the joint toward the target (or onto it);
+    `away_from` the clearance further away; `on` the target itself."""
+    motion = clip("deepmimic:kick")
+    P = motion_positions(motion)
+    plan = _plan(f"place left_wrist {relation} head by 20cm at frame 10" if relation != "on" else "place left_wrist on head at frame 10", motion)
+    (c,) = plan.constraints
+    goal = keyframes.place_goals(c, c.target, P)[0]
+    head, wrist = P[10, J["head"]], P[10, J["left_wrist"]]
+    fwd, left = (a[0] for a in body_axes_from_positions(P[[10]]))
+    d = c.target.clearance_m + keyframes.PLACE_MARGIN_M
+    want = {
+        "above": head + [0, d, 0], "below": head - [0, d, 0], "in_front_of": head + fwd * d, "behind": head - fwd * d,
+        "beside": head + left * d, "on": head,
+        "towards": wrist + (head - wrist) / np.linalg.norm(head - wrist) * min(c.target.clearance_m, np.linalg.norm(head - wrist)),
+        "away_from": wrist - (head - wrist) / np.linalg.norm(head - wrist) * c.target.clearance_m,
+    }[relation]
+    np.testing.assert_allclose(goal, want, atol=1e-9)
+
+
+def test_a_placement_on_the_ground_aims_at_the_contact_height_below_the_joint():
+    motion = clip("deepmimic:kick")
+    (c,) = _plan("place right_ankle on ground at frame 20", motion).constraints
+    P = motion_positions(motion)
+    goal = keyframes.place_goals(c, c.target, P)[0]
+    np.testing.assert_allclose(goal, P[20, J["right_ankle"]] * [1, 0, 1] + [0, FOOT_CONTACT_HEIGHT, 0], atol=1e-12)
+
+
+def test_a_placement_aims_at_the_target_where_it_is_now():
+    motion = clip("deepmimic:kick")
+    P = motion_positions(motion)
+    (c,) = _plan("place right_wrist above left_wrist by 10cm at frame 15", motion).constraints
+    moved = P.copy()
+    moved[:, J["left_wrist"]] += [0.1, 0.2, -0.3]
+    np.testing.assert_allclose(keyframes.place_goals(c, c.target, P, moved) - keyframes.place_goals(c, c.target, P), [[0.1, 0.2, -0.3]], atol=1e-12)
+
+
+@pytest.mark.parametrize("body, frames", [
+    ("translate right_wrist up at frame 10", [10]),
+    ("rotate left_knee flex from frame 5 to frame 9", [5, 6, 7, 8, 9]),
+    ("translate right_wrist forward starting frame 8", None),  # the frame the pose is reached
+    ("fix left_ankle from frame 3 to frame 6", [3, 4, 5, 6]),
+    ("mirror left_arm from frame 30 to frame 32", [30, 31, 32]),
+])
+def test_only_the_frames_a_statement_sets_change(body, frames):
+    motion = clip("deepmimic:kick")
+    plan = _plan(body, motion)
+    (c,) = plan.constraints
+    if frames is None:
+        frames = [c.frames[1]]
+    np.testing.assert_array_equal(keyframes.frames_of(c), frames)
+    root, q, edited = _solve([plan], [motion])
+    assert sorted(np.flatnonzero(edited.known[0])) == frames
+    others = ~edited.known[0]
+    np.testing.assert_array_equal(edited.rotations[0, others], q[0, others])
+    np.testing.assert_array_equal(edited.root[0, others], root[0, others])
+    assert not np.array_equal(edited.rotations[0, frames], q[0, frames])
+
+
+def test_a_translation_reaches_its_goal_and_a_fix_holds_its_joint():
+    motion = clip("deepmimic:kick")
+    plan = _plan("translate right_wrist up by 15cm at frame 12\nfix left_ankle from frame 20 to frame 30", motion)
+    _, _, edited = _solve([plan], [motion])
+    P = motion_positions(Motion(edited.root[0, : motion.num_frames], edited.rotations[0, : motion.num_frames], motion.fps))
+    translate, fix = plan.constraints
+    np.testing.assert_allclose(P[12, J["right_wrist"]], translate.target.target[0], atol=5e-3)
+    assert np.linalg.norm(P[20:31, J["left_ankle"]] - fix.target.position, axis=-1).max() < 5e-3
+
+
+def test_goal_statements_are_swept_again_only_when_there_are_several():
+    motion = clip("deepmimic:kick")
+    one = _plan("translate right_wrist up at frame 10\nrotate left_knee flex at frame 10", motion)
+    assert keyframes.sweeps(one) == [[0, 1]]
+    two = _plan("translate right_wrist up at frame 10\nrotate left_knee flex at frame 10\nplace left_wrist beside right_wrist at frame 10\n"
+                "speed faster from frame 2 to frame 20", motion)
+    assert keyframes.sweeps(two) == [[0, 1, 2]] + [[0, 2]] * (keyframes.GOAL_SWEEPS - 1)
+
+
+def test_a_batch_solves_each_motion_as_alone():
+    """Two clips of different lengths in one batch: each motion's keyframes as solved alone, to
+    float32 rounding of the batched solves, and the padding frames untouched."""
+    body = "let top = when right_wrist highest\ntranslate right_wrist up by 10cm at top\nrotate left_knee flex at middle"
+    motions = [clip("deepmimic:kick"), clip("deepmimic:walk")]
+    plans = [_plan(body, m) for m in motions]
+    root, q, together = _solve(plans, motions)
+    for b, (plan, m) in enumerate(zip(plans, motions)):
+        _, _, alone = _solve([plan], [m])
+        T = m.num_frames
+        np.testing.assert_array_equal(together.known[b, :T], alone.known[0, :T])
+        np.testing.assert_allclose(together.rotations[b, :T], alone.rotations[0, :T], atol=1e-4)
+        np.testing.assert_array_equal(together.rotations[b, T:], q[b, T:])

@@ -1,0 +1,87 @@
+"""The engine's transition windows and important frames (`meojax.engine.windows`): the host
+dilation agrees with the infill package's jittable one (the oracle), and the window of a motion
+partitions into kept and free frames around its keyframes."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from meojax.constraints.plan import motion_positions
+from meojax.engine import windows
+from meojax.infill import transition_windows
+
+from _clips import clip
+
+masks = st.lists(st.booleans(), min_size=1, max_size=80).map(lambda bits: np.array(bits, bool))
+
+
+_windows_jit = jax.jit(transition_windows)
+
+
+@settings(deadline=None)
+@given(st.lists(st.booleans(), min_size=80, max_size=80).map(lambda bits: np.array(bits, bool)), st.integers(0, 100))
+def test_dilate_is_the_infill_packages_transition_window(mask, margin):
+    """The host dilation against the jittable one (one compile: one length, the margin traced)."""
+    np.testing.assert_array_equal(windows.dilate(mask, margin), np.asarray(_windows_jit(mask, jnp.int32(margin))))
+
+
+@given(masks, st.integers(0, 10), st.integers(0, 10))
+def test_dilating_twice_is_dilating_by_the_sum(mask, a, b):
+    np.testing.assert_array_equal(windows.dilate(windows.dilate(mask, a), b), windows.dilate(mask, a + b))
+
+
+def test_important_frames_are_extremes_among_the_candidates():
+    """Every important frame is a candidate, and the lowest or highest (relative to the pelvis)
+    or closest or furthest frame of a hand or foot whose signal spans `IMPORTANT_RANGE_M`; with
+    every frame a candidate, the kick's kicking ankle gives its highest frame."""
+    P = motion_positions(clip("deepmimic:kick"))
+    rel = P - P[:, :1]
+    extremes = set()
+    for j in windows.IMPORTANT_JOINTS:
+        for signal in (rel[:, j, 1], np.linalg.norm(rel[:, j, [0, 2]], axis=-1)):
+            if np.ptp(signal) >= windows.IMPORTANT_RANGE_M:
+                extremes |= {int(np.argmin(signal)), int(np.argmax(signal))}
+    everything = windows.important_frames(P, np.ones(len(P), bool))
+    assert set(np.flatnonzero(everything)) == extremes and extremes
+    assert int(np.argmax(rel[:, windows.J["right_ankle"], 1])) in extremes
+    half = np.arange(len(P)) < len(P) // 2
+    assert set(np.flatnonzero(windows.important_frames(P, half))) == {f for f in extremes if half[f]}
+    assert not windows.important_frames(P, np.zeros(len(P), bool)).any()
+
+
+@pytest.mark.parametrize("keys, margin, preserve", [
+    ([23], 15, ()), ([5, 6, 7, 8], 4, (0, 12, 30, 46, 99, -1)), ([0, 46], 10, (20,)), ([], 15, (3,)),
+])
+def test_a_window_is_its_keyframes_widened_and_split_into_kept_and_free(keys, margin, preserve):
+    P = motion_positions(clip("deepmimic:kick"))
+    known = np.zeros(len(P), bool)
+    known[keys] = True
+    w = windows.transition_window(known, margin, P, preserve)
+    window = windows.dilate(known, margin)
+    np.testing.assert_array_equal(w.keep | w.free, window | known)
+    assert not (w.keep & w.free).any() and (w.keep >= known).all()
+    assert w.preserved == sorted(np.flatnonzero(w.keep & ~known))
+    near = windows.dilate(known, windows.IMPORTANT_CLEARANCE)
+    important = set(np.flatnonzero(windows.important_frames(P, window & ~near)))
+    asked = {f for f in preserve if 0 <= f < len(P) and window[f] and not known[f]}
+    assert set(w.preserved) == important | asked
+
+
+def test_a_batchs_windows_are_each_motions_own_and_padding_is_neither():
+    motions = [clip("deepmimic:kick"), clip("deepmimic:walk")]
+    P = [motion_positions(m) for m in motions]
+    n = 64
+    known = np.zeros((2, n), bool)
+    known[0, 23] = known[1, [10, 11]] = True
+    keep, free, preserved = windows.batch_windows(known, [15, 6], P, [(), (30,)])
+    for b, (margin, frames) in enumerate(zip([15, 6], [(), (30,)])):
+        T = len(P[b])
+        w = windows.transition_window(known[b, :T], margin, P[b], frames)
+        np.testing.assert_array_equal(keep[b, :T], w.keep)
+        np.testing.assert_array_equal(free[b, :T], w.free)
+        assert preserved[b] == w.preserved and not (keep[b, T:] | free[b, T:]).any()
