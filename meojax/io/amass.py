@@ -19,7 +19,8 @@ from ..limits import MAX_FRAMES
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import FOOT_CONTACT_HEIGHT, SMPL22
 from ._atomic import atomic_write_bytes
-from .formats import _float_array, _fps, _npz_arrays, _number, _reading, check_file
+from .formats import check_file, reading
+from .npz import checked_fps, float_array, number, read_npz_arrays
 from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warp_motion
 
 # AMASS is Z up; meojax is Y up: (x, y, z) -> (x, z, -y)
@@ -52,12 +53,12 @@ def _amass_motion(path, data) -> tuple[Motion, float]:
     from ..kinematics import forward_kinematics
     from ..rotations import axis_angle_to_quat, matrix_to_quat, quat_to_matrix
 
-    poses, trans = _float_array(path, data, "poses"), _float_array(path, data, "trans")
+    poses, trans = float_array(path, data, "poses"), float_array(path, data, "trans")
     if poses.ndim != 2 or poses.shape[1] < BODY_COLUMNS or trans.shape != (poses.shape[0], 3):
         raise MotionFormatError(path, f"AMASS needs poses (T, >=66) and trans (T, 3), found {poses.shape} and {trans.shape}")
     if poses.shape[0] == 0:
         raise MotionFormatError(path, "the motion has zero frames")
-    fps = _fps(path, _number(path, data, "mocap_framerate", 120.0))
+    fps = checked_fps(path, number(path, data, "mocap_framerate", 120.0))
     if poses.shape[0] > MAX_FRAMES:
         raise MotionFormatError(path, f"{poses.shape[0]} frames: meojax reads motions of up to {MAX_FRAMES} frames")
     q = np.array(axis_angle_to_quat(jnp.asarray(poses[:, :BODY_COLUMNS].reshape(-1, 22, 3))))
@@ -154,10 +155,10 @@ def save_amass_onto(source_path: str | Path, edited: Motion, trace: EditTrace, o
     if out_path.suffix.lower() != ".npz":
         raise MotionFormatError(out_path, "an AMASS motion is written as .npz")
     check_file(source_path)
-    data = _npz_arrays(source_path)
+    data = read_npz_arrays(source_path)
     if "format" in data or not {"poses", "trans"} <= data.keys():
         raise MotionFormatError(source_path, "not an AMASS .npz (it needs the arrays poses and trans)")
-    source, shift = _reading(source_path, lambda: _amass_motion(source_path, data))
+    source, shift = reading(source_path, lambda: _amass_motion(source_path, data))
     poses, trans = data["poses"], data["trans"]
     if poses.dtype.kind != "f" or trans.dtype.kind != "f" or poses.shape[1] % 3:
         raise MotionFormatError(source_path, f"poses {poses.dtype} {poses.shape} and trans {trans.dtype}: expected real "

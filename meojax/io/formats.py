@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import io
-import math
 import zipfile
 from collections.abc import Mapping
 from pathlib import Path
@@ -11,10 +10,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import NUL_IN_PATH, MotionFormatError, shown
-from ..limits import MAX_FILE_BYTES, MAX_FPS, MAX_FRAMES, MIN_FPS
+from ..limits import MAX_FILE_BYTES, MAX_FRAMES
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import JOINTS, SMPL22
 from ._atomic import atomic_write_bytes
+from .npz import checked_fps, float_array, number, read_npz_arrays, unit_quaternions
 from .bvh import BVHData, bvh_world_transforms, read_bvh, write_bvh
 from .names import detect_map
 from .retarget import RetargetReport, SkeletonError, SourceMotion, retarget
@@ -44,7 +44,7 @@ def load_with_report(source, *, mapping=None, scale=None) -> tuple[Motion, Retar
         from .deepmimic import load_deepmimic
 
         name = text.split(":", 1)[1]
-        motion, report = _reading(name, lambda: load_deepmimic(name))
+        motion, report = reading(name, lambda: load_deepmimic(name))
         return checked_motion(text, motion), report
     if "\x00" in text:
         raise MotionFormatError(shown(text, 200), NUL_IN_PATH)
@@ -54,9 +54,9 @@ def load_with_report(source, *, mapping=None, scale=None) -> tuple[Motion, Retar
         raise MotionFormatError(shown(path, 200), f"unknown format {shown(suffix) or '(no extension)'}: use .bvh, .npz or deepmimic:NAME")
     check_file(path)
     if suffix == ".bvh":
-        motion, report = _reading(path, lambda: load_bvh(path, mapping=mapping, scale=scale))
+        motion, report = reading(path, lambda: load_bvh(path, mapping=mapping, scale=scale))
     else:
-        motion, report = _reading(path, lambda: _load_npz(path)), None
+        motion, report = reading(path, lambda: _load_npz(path)), None
     return checked_motion(path, motion), report
 
 
@@ -76,7 +76,7 @@ def check_file(path: Path) -> None:
         raise MotionFormatError(path, f"{size:,} bytes: motion files of more than {MAX_FILE_BYTES:,} bytes are not read")
 
 
-def _reading(path, read):
+def reading(path, read):
     """`read()`, with what a damaged file can raise in the libraries beneath named as the file's
     problem (the readers raise MotionFormatError themselves for everything they check)."""
     try:
@@ -97,7 +97,7 @@ MAX_ROOT_DISTANCE = 1e4
 def checked_motion(path, motion: Motion) -> Motion:
     """`motion` if meojax can work with it; else a MotionFormatError that names the file."""
     root, q = np.asarray(motion.root, np.float64), np.asarray(motion.rotations, np.float64)
-    _fps(path, motion.fps)
+    checked_fps(path, motion.fps)
     if not 1 <= motion.num_frames <= MAX_FRAMES:
         raise MotionFormatError(path, f"{motion.num_frames} frames: meojax reads motions of 1 to {MAX_FRAMES} frames")
     if not (np.isfinite(root).all() and np.isfinite(q).all()):
@@ -130,7 +130,7 @@ def load_bvh(path, *, mapping=None, scale=None, text: str | None = None) -> tupl
 
 
 def _load_npz(path: Path) -> Motion:
-    data = _npz_arrays(path)
+    data = read_npz_arrays(path)
     if "format" in data:
         return _load_meojax_npz(path, data)
     if {"poses", "trans"} <= data.keys():
@@ -140,99 +140,21 @@ def _load_npz(path: Path) -> Motion:
     raise MotionFormatError(path, f"an .npz must be a meojax motion (keys format, root, rotations, fps) or AMASS (keys poses, trans, mocap_framerate); found {shown(', '.join(sorted(data)), 120) or 'no arrays'}")
 
 
-def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
-    """The arrays of an .npz, each read only after its header is checked against the bytes the
-    archive holds for it (so a header cannot ask for more memory than the file gives), and only
-    if numbers or text; never a pickle."""
-    try:
-        return _read_npz(path)
-    except MotionFormatError:
-        raise
-    except Exception as e:  # damaged bytes reach zipfile, zlib and struct in many ways
-        raise MotionFormatError(path, f"not a readable .npz file ({type(e).__name__}: {shown(e, 120)})") from None
-
-
-def _read_npz(path: Path) -> dict[str, np.ndarray]:
-    arrays = {}
-    with zipfile.ZipFile(path) as archive:
-        members = [m for m in archive.infolist() if m.filename.endswith(".npy")]
-        if sum(m.file_size for m in members) > MAX_FILE_BYTES:
-            raise MotionFormatError(path, f"its arrays unpack to more than {MAX_FILE_BYTES:,} bytes")
-        for member in members:
-            name = member.filename[:-4]
-            with archive.open(member) as f:
-                version = np.lib.format.read_magic(f)
-                if version not in _NPY_HEADERS:
-                    raise MotionFormatError(path, f"'{shown(name)}' is in .npy format {version}; meojax reads 1.0 and 2.0")
-                shape, fortran, dtype = _NPY_HEADERS[version](f)
-                if dtype.hasobject:
-                    raise MotionFormatError(path, f"'{shown(name)}' is an array of Python objects, which meojax never unpickles")
-                if dtype.kind not in "biufU":
-                    raise MotionFormatError(path, f"'{shown(name)}' holds {dtype} values, neither real numbers nor text")
-                expected = math.prod(shape) * dtype.itemsize
-                if expected != member.file_size - f.tell():
-                    raise MotionFormatError(path, f"'{shown(name)}' claims {shape} values that the file does not hold: it is damaged")
-                a = np.frombuffer(f.read(), dtype=dtype)  # exactly the bytes the header was checked against
-                arrays[name] = a.reshape(shape[::-1]).transpose() if fortran else a.reshape(shape)
-    return arrays
-
-
-_NPY_HEADERS = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
-
-
-def _number(path, data, name: str, default: float | None = None) -> float:
-    if name not in data:
-        if default is None:
-            raise MotionFormatError(path, f"missing '{name}'")
-        return default
-    a = data[name]
-    if a.size != 1 or a.dtype.kind not in "biuf":
-        raise MotionFormatError(path, f"'{name}' must be one number, found {a.dtype} of shape {a.shape}")
-    return float(a.reshape(()))
-
-
-def _float_array(path, data, name: str) -> np.ndarray:
-    a = data[name]
-    if a.dtype.kind not in "iuf":
-        raise MotionFormatError(path, f"'{name}' holds {a.dtype} values, not numbers")
-    return _finite(path, name, a.astype(np.float64))
-
-
-def _finite(path, name, a: np.ndarray) -> np.ndarray:
-    if a.size and not np.isfinite(a).all():
-        raise MotionFormatError(path, f"'{name}' holds NaN or infinite values")
-    return a
-
-
-def _fps(path, fps: float) -> float:
-    if not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
-        raise MotionFormatError(path, f"fps is {fps:g}: a frame rate must be {MIN_FPS:g} to {MAX_FPS:g} frames per second")
-    return fps
-
-
-def _unit_quaternions(path, name: str, q: np.ndarray) -> np.ndarray:
-    norms = np.linalg.norm(q, axis=-1)
-    if (norms < 1e-6).any():
-        frame, joint = np.argwhere(norms < 1e-6)[0][:2]
-        raise MotionFormatError(path, f"'{name}' holds a zero quaternion (frame {frame}, joint {joint}), which is no rotation")
-    return q
-
-
 def _load_meojax_npz(path, data) -> Motion:
     if data["format"].dtype.kind != "U" or str(data["format"]) != NPZ_FORMAT:
         raise MotionFormatError(path, f"format is {shown(data['format'])!r}, expected {NPZ_FORMAT!r}")
-    version = int(_number(path, data, "version", 0))
+    version = int(number(path, data, "version", 0))
     if version > NPZ_VERSION:
         raise MotionFormatError(path, f"written by a newer meojax (format version {version}); upgrade meojax to read it")
     missing = [k for k in ("root", "rotations", "fps") if k not in data]
     if missing:
         raise MotionFormatError(path, f"missing arrays: {', '.join(missing)}")
-    root, q = _float_array(path, data, "root"), _float_array(path, data, "rotations")
+    root, q = float_array(path, data, "root"), float_array(path, data, "rotations")
     if root.ndim != 2 or root.shape[1] != 3 or q.shape != (root.shape[0], len(JOINTS), 4):
         raise MotionFormatError(path, f"expected root (T, 3) and rotations (T, 22, 4), found {root.shape} and {q.shape}")
     if root.shape[0] == 0:
         raise MotionFormatError(path, "the motion has zero frames")
-    return motion_from_arrays(root, _unit_quaternions(path, "rotations", q), _fps(path, _number(path, data, "fps")))
+    return motion_from_arrays(root, unit_quaternions(path, "rotations", q), checked_fps(path, number(path, data, "fps")))
 
 
 def save(motion: Motion, path: str | Path) -> None:

@@ -78,9 +78,10 @@ def save_onto(source: str | Path, edited, path: str | Path, *, trace: EditTrace 
     if suffix == ".bvh":
         return save_bvh_onto(source, edited, trace, path, mapping=mapping, scale=scale)
     if suffix == ".npz":
-        from .formats import _npz_arrays, save
+        from .formats import save
+        from .npz import read_npz_arrays
 
-        if "format" in _npz_arrays(Path(text)):
+        if "format" in read_npz_arrays(Path(text)):
             return save(edited, path)
         from .amass import save_amass_onto
 
