@@ -41,7 +41,7 @@ _AXIS_ANGLE_ARRAYS = ("root_orient", "pose_body", "pose_hand", "pose_jaw", "pose
 """Per-frame arrays of axis-angle triples (AMASS's SMPL-X files split `poses` into these)."""
 
 
-def _load_amass(path, data) -> Motion:
+def load_amass(path, data) -> Motion:
     return _amass_motion(path, data)[0]
 
 

@@ -637,7 +637,7 @@ def _transfer(F: np.ndarray, skeleton, before: tuple[np.ndarray, np.ndarray], af
     `_END_WEIGHT` times the middle); the hip or shoulder then swings onto the first bone and twists
     about it so that the hinge's one axis lies across both bones, and the hinge takes the angle
     between them. Every other joint, the ankles included, keeps the world rotation the change asks."""
-    from .retarget import _swing, _wahba
+    from .retarget import swing, wahba
 
     names, parents, offsets, joint_rots, kinds, axes = skeleton
     n = len(F)
@@ -667,9 +667,9 @@ def _transfer(F: np.ndarray, skeleton, before: tuple[np.ndarray, np.ndarray], af
         bones = rest[kids] - rest[j]
         aims = P_after[f][:, kids] - P_reload[f][:, j, None]
         if len(kids) > 1:  # the rotation that takes them closest to where the edit has them (least squares)
-            W_reload[f, j] = _wahba(np.broadcast_to(bones, aims.shape), aims, np.ones(len(kids)))
+            W_reload[f, j] = wahba(np.broadcast_to(bones, aims.shape), aims, np.ones(len(kids)))
         else:  # the edit's rotation, swung so that the bone points at the aim
-            W_reload[f, j] = _swing(_unit(W_after[f, j] @ bones[0]), _unit(aims[:, 0])) @ W_after[f, j]
+            W_reload[f, j] = swing(_unit(W_after[f, j] @ bones[0]), _unit(aims[:, 0])) @ W_after[f, j]
         P_reload = _reload_positions(W_reload, root_after)
     D = K.T @ W_reload @ np.swapaxes(W_before, -1, -2) @ K  # each canonical joint's world change, DeepMimic axes
 
@@ -701,7 +701,7 @@ def _transfer(F: np.ndarray, skeleton, before: tuple[np.ndarray, np.ndarray], af
             up, down = _two_bone(P_reload[:, ju], P_after[:, js], P_after[:, je], lengths[js], lengths[je],
                                  _END_WEIGHT[name.split("_")[1]])
             up, down = up @ K, down @ K  # into DeepMimic's axes
-            R_u = _swing(_unit(R_new[u] @ offsets[s]), up) @ R_new[u]
+            R_u = swing(_unit(R_new[u] @ offsets[s]), up) @ R_new[u]
             axis = R_u @ joint_rots[s] @ axes[s]
             want = np.cross(up, down)
             want = np.where(np.linalg.norm(want, axis=-1, keepdims=True) > 1e-9, _unit(want), axis)

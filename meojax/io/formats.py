@@ -134,9 +134,9 @@ def _load_npz(path: Path) -> Motion:
     if "format" in data:
         return _load_meojax_npz(path, data)
     if {"poses", "trans"} <= data.keys():
-        from .amass import _load_amass
+        from .amass import load_amass
 
-        return _load_amass(path, data)
+        return load_amass(path, data)
     raise MotionFormatError(path, f"an .npz must be a meojax motion (keys format, root, rotations, fps) or AMASS (keys poses, trans, mocap_framerate); found {shown(', '.join(sorted(data)), 120) or 'no arrays'}")
 
 

@@ -62,7 +62,7 @@ class RetargetReport:
     """Largest absolute such difference."""
 
 
-def _wahba(src: np.ndarray, dst: np.ndarray, weights: np.ndarray) -> np.ndarray:
+def wahba(src: np.ndarray, dst: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Rotations R (..., 3, 3) minimising sum_k w_k |R src_k - dst_k|^2; src, dst (..., K, 3)."""
     B = np.einsum("k,...ki,...kj->...ij", weights, dst, src)
     U, _, Vt = np.linalg.svd(B)
@@ -72,7 +72,7 @@ def _wahba(src: np.ndarray, dst: np.ndarray, weights: np.ndarray) -> np.ndarray:
     return (U * D[..., None, :]) @ Vt
 
 
-def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Smallest rotations (..., 3, 3) taking unit directions a onto b."""
     v = np.cross(a, b)
     c = np.sum(a * b, -1)
@@ -184,7 +184,7 @@ def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: f
         if kids:
             v = _unit(np.stack([rest[mapped[c]] - rest[s] for c in kids]))
             r = _unit(np.stack([rest_can[c] - rest_can[j] for c in kids]))
-            G[j] = _swing(v[0], r[0]) if len(kids) == 1 else _wahba(v, r, np.ones(len(kids)))
+            G[j] = swing(v[0], r[0]) if len(kids) == 1 else wahba(v, r, np.ones(len(kids)))
         else:
             # a leaf: align the source's own continuation (first non-zero child offset) with the
             # canonical bone's continuation; without one, inherit the nearest mapped ancestor's calibration
@@ -196,7 +196,7 @@ def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: f
                 G[j] = G[p] if p >= 0 else np.eye(3)
             else:
                 r = np.array([0.0, 1.0, 0.0]) if JOINTS[j] == "head" else _unit(rest_can[j] - rest_can[sk.parents[j]])
-                G[j] = _swing(_unit(cont), r)
+                G[j] = swing(_unit(cont), r)
 
     W = np.zeros((T, sk.num_joints, 3, 3))
     for j in range(sk.num_joints):
@@ -210,12 +210,12 @@ def retarget(source: SourceMotion, joint_map: Mapping[str, str | None], scale: f
             d = _unit(np.stack([P_src[:, mapped[c]] - P_src[:, s] for c in kids], 1))
             r = _unit(np.stack([rest_can[c] - rest_can[j] for c in kids]))
             w = np.linalg.norm(np.stack([rest_can[c] - rest_can[j] for c in kids]), axis=-1)
-            W[:, j] = _wahba(np.broadcast_to(r, d.shape), d, w)
+            W[:, j] = wahba(np.broadcast_to(r, d.shape), d, w)
         elif len(kids) == 1:
             c = kids[0]
             d = _unit(P_src[:, mapped[c]] - P_src[:, s])
             r = _unit(rest_can[c] - rest_can[j])
-            W[:, j] = _swing(_unit(np.einsum("tij,j->ti", W_ref, r)), d) @ W_ref
+            W[:, j] = swing(_unit(np.einsum("tij,j->ti", W_ref, r)), d) @ W_ref
         else:
             W[:, j] = W_ref
 

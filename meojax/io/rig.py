@@ -29,7 +29,7 @@ from ..errors import MotionFormatError
 from ..kinematics.reference import forward_kinematics_np, matrix_to_quat_np, quat_to_matrix_np
 from ..motion import Motion
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS, SMPL22
-from .bvh import BVHData, _elementary, matrix_to_euler_np, read_bvh
+from .bvh import BVHData, bvh_local_transforms, matrix_to_euler_np, read_bvh
 from .trace import EditTrace, resample_linear, resample_quaternions, unchanged_frames, warp_motion
 
 _LIMBS = {  # an effector the solve can place, and the two joints it turns (upper, middle)
@@ -207,7 +207,7 @@ class _Channels:
         time = resample_linear(np.arange(T, dtype=np.float64), trace)
         index = np.clip(np.round(time).astype(int), 0, T - 1)
         whole = np.abs(time - index) < 1e-6
-        R, t = _local_transforms(bvh, bvh.frames)
+        R, t = bvh_local_transforms(bvh)
         if not trace.retimed:
             return _Channels(bvh.frames.copy(), index, whole, R, t)
         q = resample_quaternions(matrix_to_quat_np(R), trace)
@@ -224,22 +224,6 @@ class _Channels:
             col += len(chans)
         values[whole] = bvh.frames[index[whole]]
         return _Channels(values, index, whole, R, t)
-
-
-def _local_transforms(bvh: BVHData, frames: np.ndarray):
-    T, J = frames.shape[0], len(bvh.names)
-    R = np.broadcast_to(np.eye(3), (T, J, 3, 3)).copy()
-    t = np.broadcast_to(bvh.offsets, (T, J, 3)).copy()
-    col = 0
-    for j, chans in enumerate(bvh.channels):
-        for c in chans:
-            v = frames[:, col]
-            if c.endswith("position"):
-                t[:, j, "XYZ".index(c[0])] = v
-            else:
-                R[:, j] = R[:, j] @ _elementary(c[0], np.deg2rad(v))
-            col += 1
-    return R, t
 
 
 def _nearest_euler(R: np.ndarray, order: str, reference_deg: np.ndarray) -> np.ndarray:
