@@ -150,7 +150,20 @@ FOOT_CONTACT_HEIGHT = 0.042
 median over Bandai clips of the 5th percentile of that height. Joints are inside the foot, so a
 planted foot's joints are above y = 0 by about this much."""
 
+FOOT_CONTACT_MARGIN = 0.03
+"""How far (m) above `FOOT_CONTACT_HEIGHT` a foot's lowest joint may be and still touch the floor."""
+FOOT_PLANTED_SPEED = 0.5
+"""The speed (m/s) under which a foot on the floor counts as planted rather than moving over it."""
+
 FOOT_JOINTS = tuple(JOINT_INDEX[n] for n in ("left_ankle", "right_ankle", "left_foot", "right_foot"))
+
+
+def foot_planted(lowest, speed):
+    """The planted-foot rule: True where a foot's lowest joint (ankle or toe base) is within
+    `FOOT_CONTACT_MARGIN` of its planted height and the foot moves slower than
+    `FOOT_PLANTED_SPEED`. `lowest` (m) and `speed` (m/s) broadcast; NumPy or JAX arrays alike (the
+    engine's foot cleanup and the infill's contact features measure the speed each their own way)."""
+    return (lowest < FOOT_CONTACT_HEIGHT + FOOT_CONTACT_MARGIN) & (speed < FOOT_PLANTED_SPEED)
 
 
 @dataclasses.dataclass(frozen=True)

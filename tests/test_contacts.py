@@ -3,6 +3,8 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from meojax.infill import contacts as C
 from meojax.infill.features import foot_contacts
@@ -20,7 +22,7 @@ def test_anchors_prefer_the_context_then_the_middle():
     assert list(a[5:10]) == [8] * 5  # a run touching the context: its known frame
     assert list(a[11:13]) == [12, 12]
     assert a[0] == 0 and a[4] == 4 and a[10] == 10  # not planted: itself
-    w = np.asarray(C._ease_weights(jnp.array([0, 0, 0, 0, 1, 1, 0, 0, 0, 0], bool), 2))
+    w = np.asarray(C.ease_weights(jnp.array([0, 0, 0, 0, 1, 1, 0, 0, 0, 0], bool), 2))
     np.testing.assert_allclose(w, [0, 0, 1 / 3, 2 / 3, 1, 1, 2 / 3, 1 / 3, 0, 0], atol=1e-6)
 
 
@@ -68,3 +70,30 @@ def test_a_sliding_planted_foot_is_held_and_the_rest_left_alone():
     both = jax.vmap(C.lock_feet)(jax.tree.map(lambda a: jnp.stack([a, a]), slid), jnp.stack([contacts] * 2),
                                  jnp.stack([known] * 2))
     np.testing.assert_allclose(np.asarray(both.rotations[1]), q, atol=1e-6)
+
+
+def _ease_by_shifts(planted: np.ndarray, frames: int) -> np.ndarray:
+    """The ramp written as the engine first had it (the oracle): the largest of 1 - r / (frames + 1)
+    over the planted frames r <= frames away, in float64, stored as float32."""
+    w = planted.astype(np.float32)
+    for r in range(1, frames + 1):
+        ramp = 1.0 - r / (frames + 1)
+        w[:, r:] = np.maximum(w[:, r:], planted[:, :-r] * ramp)
+        w[:, :-r] = np.maximum(w[:, :-r], planted[:, r:] * ramp)
+    return w
+
+
+@settings(deadline=None)
+@given(st.lists(st.booleans(), min_size=3 * 40 * 2, max_size=3 * 40 * 2), st.integers(1, 60))
+def test_the_ease_is_one_ramp_on_the_host_and_in_jax(bits, frames):
+    """`ease_weights` on a NumPy batch (B, T, feet) along its frames is the shifted-maxima ramp bit
+    for bit, and its JAX form (float32 arithmetic) the same to float32 rounding, frame runs wider
+    than the clip included."""
+    planted = np.array(bits, bool).reshape(3, 40, 2)
+    host = C.ease_weights(planted, frames, axis=1).astype(np.float32)
+    np.testing.assert_array_equal(host, _ease_by_shifts(planted, frames))
+    traced = _ease_jit(jnp.asarray(planted), frames, 1)
+    np.testing.assert_allclose(np.asarray(traced), host, atol=1e-6)
+
+
+_ease_jit = jax.jit(C.ease_weights, static_argnums=(1, 2))

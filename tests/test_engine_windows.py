@@ -85,3 +85,25 @@ def test_a_batchs_windows_are_each_motions_own_and_padding_is_neither():
         np.testing.assert_array_equal(keep[b, :T], w.keep)
         np.testing.assert_array_equal(free[b, :T], w.free)
         assert preserved[b] == w.preserved and not (keep[b, T:] | free[b, T:]).any()
+
+
+def test_the_window_an_edit_asks_for_is_the_plans_and_nothing_outside_it_changes():
+    """`apply(window_seconds=...)` is the window the result's plan reports (the evaluation reads
+    `plan.window()`): 0.3 s is 9 frames at 30 fps, and every frame outside `plan.window()` is
+    the source's bit for bit; the default is `TRANSITION_SECONDS`."""
+    from meojax.engine import apply
+    from meojax.infill import TRANSITION_SECONDS
+
+    motion = clip("deepmimic:kick")
+    program = "load motion_0\ntranslate right_wrist up by 15cm at frame 20\nsave motion_1\n"
+    narrow = apply(program, motion, infill="spline", window_seconds=0.3)
+    assert narrow.plan.window_seconds == 0.3 and narrow.plan.transition_frames == 9
+    assert narrow.plan.window() == ((11, 29),) and "0.3 s" in narrow.plan.explain()
+    outside = ~narrow.plan.window_mask()
+    np.testing.assert_array_equal(np.asarray(narrow.motion.rotations)[outside], np.asarray(motion.rotations)[outside])
+    changed = np.flatnonzero((np.asarray(narrow.motion.rotations) != np.asarray(motion.rotations)).any(axis=(1, 2)))
+    assert changed.min() < 20 - 5 and changed.max() > 20 + 5  # the window is used, not only the keyframe
+    default = apply(program, motion, infill="spline")
+    assert default.plan.window_seconds == TRANSITION_SECONDS and default.plan.window() == ((5, 35),)
+    with pytest.raises(ValueError):
+        apply(program, motion, infill="spline", window_seconds=-0.1)

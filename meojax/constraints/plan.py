@@ -8,9 +8,10 @@ joints and its target, in words and, where the source motion alone determines th
 Frames are those of the loaded motion. A `speed` or `pause` changes the motion's length: the plan
 gives the resulting length, and its frame numbers stay those of the input.
 
-Transition window: each edited frame or range changes the motion up to `TRANSITION_SECONDS` on
-each side as the motion moves into and out of the edit (clipped to the motion); frames further
-than that from every edit stay as they are (docs/language.md, "What each statement must achieve").
+Transition window: each edited frame or range changes the motion up to `Plan.window_seconds`
+(`infill.base.TRANSITION_SECONDS` unless the edit asks for another) on each side as the motion
+moves into and out of the edit (clipped to the motion); frames further than that from every edit
+stay as they are (docs/language.md, "What each statement must achieve").
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from meojax.errors import EditError
+from meojax.infill.base import TRANSITION_SECONDS, window_margin
 from meojax.limits import MAX_FRAMES
 from meojax.kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from meojax.motion import facing_from_positions
@@ -31,9 +33,6 @@ from .graph import (
     RangeTiming, RetimeNode, RotateNode, StartingTiming, TranslateNode, side_of,
 )
 from .moments import Reached, ResolvedMoment, anchor_text, reached_frame, resolve_moments
-
-TRANSITION_SECONDS = 0.5
-"""How far on each side of an edited frame the motion may change to move into and out of it."""
 
 PLACE_HORIZONTAL_TOLERANCE_M = 0.10
 """`above` / `below`: J must be within this of TARGET horizontally (docs/language.md)."""
@@ -214,11 +213,14 @@ class Plan:
     """Frames of the input motion."""
     fps: float
     """The input motion's frame rate."""
+    window_seconds: float = TRANSITION_SECONDS
+    """How far (s) on each side of an edited frame the motion may change (the edit's transition
+    window: `apply(..., window_seconds=...)`)."""
 
     @property
     def transition_frames(self) -> int:
-        """`TRANSITION_SECONDS` in frames: the default margin of `window`."""
-        return round(TRANSITION_SECONDS * self.fps)
+        """`window_seconds` in frames: the default margin of `window`."""
+        return window_margin(self.fps, self.window_seconds)
 
     @property
     def result_num_frames(self) -> int:
@@ -282,7 +284,7 @@ class Plan:
             lo, hi = max(first - margin, 0), min(last + margin, self.num_frames - 1)
             edited = f"frame {first}" if first == last else f"frames {first}-{last}"
             lines.append(f"    changes {_frames(lo, hi)} ({edited} and up to {margin} frames, "
-                         f"{TRANSITION_SECONDS:g} s, on each side to move into and out of it)")
+                         f"{self.window_seconds:g} s, on each side to move into and out of it)")
         window = self.window()
         changed = sum(last - first + 1 for first, last in window)
         kept = self.num_frames - changed
@@ -309,15 +311,16 @@ def _frames(first: int, last: int) -> str:
 # Resolution ----------------------------------------------------------------------------------
 
 
-def resolve(graph: ConstraintGraph, motion) -> Plan:
-    """The plan of `graph` on `motion` (a `meojax.Motion`).
+def resolve(graph: ConstraintGraph, motion, *, window_seconds: float = TRANSITION_SECONDS) -> Plan:
+    """The plan of `graph` on `motion` (a `meojax.Motion`), its transition windows `window_seconds`
+    on each side of the edited frames.
 
     Raises EditError, naming the statement's line and the frames, where the program cannot apply
     to this motion: a frame outside it, a search or range with no frames, retimed segments that
     overlap.
     """
     positions = motion_positions(motion)
-    return resolve_positions(graph, positions, motion.fps, facing_from_positions(positions))
+    return resolve_positions(graph, positions, motion.fps, facing_from_positions(positions), window_seconds=window_seconds)
 
 
 def motion_positions(motion) -> np.ndarray:
@@ -330,7 +333,8 @@ def motion_positions(motion) -> np.ndarray:
 
 
 def resolve_positions(
-    graph: ConstraintGraph, positions: np.ndarray, fps: float, facing: np.ndarray,
+    graph: ConstraintGraph, positions: np.ndarray, fps: float, facing: np.ndarray, *,
+    window_seconds: float = TRANSITION_SECONDS,
 ) -> Plan:
     """`resolve` from world joint positions (num_frames, 22, 3) and the per-frame facing angle
     (num_frames,) in radians about +y, 0 = facing +z (`meojax.motion.facing_angle`)."""
@@ -342,7 +346,9 @@ def resolve_positions(
     context = _Context(positions, fps, facing, moments)
     constraints = tuple(_resolve_constraint(node, context) for node in graph.constraints)
     _check_retimes(constraints)
-    plan = Plan(moments=moments, constraints=constraints, num_frames=len(positions), fps=float(fps))
+    window_margin(fps, window_seconds)  # a negative window is refused here
+    plan = Plan(moments=moments, constraints=constraints, num_frames=len(positions), fps=float(fps),
+                window_seconds=float(window_seconds))
     if plan.result_num_frames > MAX_FRAMES:
         longer = [c for c in constraints if c.length_change > 0]
         raise EditError(

@@ -31,8 +31,6 @@ LIMB_CHAINS = {
 }
 FOOT_TO_ANKLE = {_J["left_foot"]: _J["left_ankle"], _J["right_foot"]: _J["right_ankle"]}
 SPINE_UP = tuple(_J[n] for n in ("spine1", "spine2", "spine3", "neck", "head"))
-CONTACT_MARGIN = 0.03
-"""A foot joint within this of `FOOT_CONTACT_HEIGHT` counts as touching the ground."""
 
 
 # --------------------------------------------------------------------------- rotations

@@ -37,7 +37,8 @@ import numpy as np
 from ..constraints import compile_program, resolve
 from ..constraints.plan import Plan, motion_positions
 from ..errors import EditError, MeojaxError
-from ..infill import InfillProblem, Infiller, window_margin
+from ..infill import InfillProblem, Infiller
+from ..infill.base import TRANSITION_SECONDS
 from ..io.trace import EditTrace
 from ..language import Program, parse
 from ..motion import Motion
@@ -82,7 +83,7 @@ class ApplyResult:
 
 
 def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "diffusion", seed: int = 0,
-          key: jax.Array | None = None, preserve: tuple[int, ...] = (), window_seconds: float = 0.5,
+          key: jax.Array | None = None, preserve: tuple[int, ...] = (), window_seconds: float = TRANSITION_SECONDS,
           session_names=None) -> ApplyResult:
     """Run an MEO `program` on `motion`.
 
@@ -91,14 +92,15 @@ def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "d
     is the paper's ancestral sampler), "spline" (cubic Hermite displacement), or an `Infiller`.
     seed / key: the PRNG key of a stochastic infiller. preserve: frames of `motion` to keep as
     they are inside the windows (e.g. frames edited earlier in a session). window_seconds: how far
-    on each side of an edited frame the motion may change.
+    on each side of an edited frame the motion may change (the result's `plan.window()` says which
+    frames that is).
     """
     return apply_batch(program, [motion], infill=infill, seed=seed, key=key, preserve=[preserve],
                        window_seconds=window_seconds, session_names=session_names)[0]
 
 
 def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "diffusion", seed: int = 0,
-                key: jax.Array | None = None, preserve=None, window_seconds: float = 0.5,
+                key: jax.Array | None = None, preserve=None, window_seconds: float = TRANSITION_SECONDS,
                 session_names=None, sharding=None) -> list[ApplyResult]:
     """Run one program on many motions at once (all at one frame rate; `apply_many` takes any):
     the keyframe solves, the infill and the foot cleanup each run as one jitted, vmapped call over
@@ -117,7 +119,7 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
         return []
     fps = _frame_rate(motions)
     graph = compile_program(program)
-    plans = [resolve(graph, m) for m in motions]
+    plans = [resolve(graph, m, window_seconds=window_seconds) for m in motions]
     P_src = [motion_positions(m) for m in motions]
     lengths = [m.num_frames for m in motions]
     B, n = len(motions), length_bucket(max(lengths))
@@ -129,8 +131,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
         _prefetch(infiller, B, n, fps, rng)
 
     edited = solve_keyframes(plans, source.root, source.rotations, P_src)
-    margin = window_margin(fps, window_seconds)
-    keep, free, preserved = batch_windows(edited.known, [margin] * B, P_src, preserve if preserve is not None else [()] * B)
+    margins = [plan.transition_frames for plan in plans]
+    keep, free, preserved = batch_windows(edited.known, margins, P_src, preserve if preserve is not None else [()] * B)
     problem = InfillProblem(source, Motion(edited.root, edited.rotations, fps), keep, free, padding_mask(lengths, n))
     if sharding is not None:
         problem, keys = jax.device_put((problem, keys), sharding)
@@ -143,7 +145,7 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
 
 
 def apply_many(program: str | Program, motions, *, infill: str | Infiller = "diffusion", seed: int = 0,
-               key: jax.Array | None = None, window_seconds: float = 0.5, session_names=None, most: int = CHUNK,
+               key: jax.Array | None = None, window_seconds: float = TRANSITION_SECONDS, session_names=None, most: int = CHUNK,
                on_batch: Callable[[int, int, float], None] | None = None) -> Iterator[tuple[int, ApplyResult | MeojaxError]]:
     """Run one program on any number of motions, of any frame rates and lengths: yields
     (index into `motions`, its `ApplyResult` or the `MeojaxError` that stopped it), as each is done.
@@ -166,7 +168,7 @@ def apply_many(program: str | Program, motions, *, infill: str | Infiller = "dif
         groups: dict[tuple, list[int]] = defaultdict(list)
         for i, motion in enumerate(motions):
             try:
-                resolve(graph, motion)  # the program fits this motion: its moments and frames exist
+                resolve(graph, motion, window_seconds=window_seconds)  # the program fits: its moments and frames exist
             except MeojaxError as e:
                 yield i, e
                 continue

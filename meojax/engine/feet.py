@@ -26,8 +26,8 @@ from ..constraints.plan import Plan
 from ..kernels import kernel
 from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
 from ..motion import Motion
-from ..edits.spatial import CONTACT_MARGIN
-from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, SMPL22
+from ..infill.contacts import ease_weights
+from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, SMPL22, foot_planted
 from .keyframes import pose_steps
 
 J = JOINT_INDEX
@@ -56,7 +56,7 @@ def planted_feet(P: np.ndarray, fps: float, free: np.ndarray, legs: tuple[bool, 
     speed = np.zeros((T, 2))
     for k, (ankle, _) in enumerate(FEET):
         speed[1:, k] = np.linalg.norm(np.diff(P[:, ankle], axis=0), axis=-1) * fps
-    return (lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN) & (speed < 0.5) & free[:, None] & ~np.array(legs)[None, :]
+    return foot_planted(lowest, speed) & free[:, None] & ~np.array(legs)[None, :]
 
 
 def clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: np.ndarray, legs, sharding=None) -> Motion:
@@ -71,23 +71,12 @@ def clean_feet(source: Motion, motion: Motion, P_src: list[np.ndarray], free: np
     for b, P in enumerate(P_src):
         planted[b, : len(P)] = planted_feet(P, source.fps, free[b, : len(P)], legs)
     ease = max(int(round(FOOT_EASE_SECONDS * source.fps)), 1)
-    weight = (_ease(planted, ease) * free[..., None]).astype(np.float32)
+    weight = ease_weights(planted, ease, axis=1).astype(np.float32) * free[..., None]
     args = (motion.rotations, motion.root, source.rotations, source.root, weight, free)
     if sharding is not None:
         args = jax.device_put(args, sharding)
     q, root = feet_kernel(*args)
     return motion.replace(rotations=q, root=root)
-
-
-def _ease(planted: np.ndarray, frames: int) -> np.ndarray:
-    """(B, n, 2) weights: 1 on planted frames, falling linearly to 0 over `frames` frames on
-    either side, so a foot the infill moved is eased onto and off its plant instead of popping."""
-    w = planted.astype(np.float32)
-    for r in range(1, frames + 1):
-        ramp = 1.0 - r / (frames + 1)
-        w[:, r:] = np.maximum(w[:, r:], planted[:, :-r] * ramp)
-        w[:, :-r] = np.maximum(w[:, :-r], planted[:, r:] * ramp)
-    return w
 
 
 def empty_args(size: int, n: int):

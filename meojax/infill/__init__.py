@@ -1,6 +1,7 @@
 """Infilling: rewrite the transition windows around edited keyframes so the motion passes through
 them. Two `Infiller`s: the diffusion models (`diffusion.DiffusionInfill`, the default; trained by
-`trainer`, shipped in `weights/`) and the spline (`spline.SplineInfill`, also their seed).
+`trainer`, shipped in `weights/`) and the spline (`spline.SplineInfill`, also their seed);
+`rate.AtFrameRate` runs any of them at another frame rate.
 
 The names below are imported on first use, so that `infill.run_config` (the training run's
 options, for `meojax --help`) loads without JAX."""
@@ -13,9 +14,10 @@ from .._lazy import lazy_attributes
 
 _LAZY = {
     "InfillProblem": ".base", "Infiller": ".base", "enforce_constraints": ".base",
-    "transition_windows": ".base", "window_margin": ".base",
+    "transition_windows": ".base", "window_margin": ".base", "TRANSITION_SECONDS": ".base",
     "SplineInfill": ".spline", "spline_infill": ".spline",
     "DiffusionInfill": ".diffusion",
+    "AtFrameRate": ".rate",
 }
 
 __all__ = sorted(_LAZY)
@@ -26,5 +28,7 @@ __getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 if TYPE_CHECKING:
     from .base import InfillProblem as InfillProblem, Infiller as Infiller, enforce_constraints as enforce_constraints, transition_windows as transition_windows, window_margin as window_margin
+    from .base import TRANSITION_SECONDS as TRANSITION_SECONDS
     from .diffusion import DiffusionInfill as DiffusionInfill
+    from .rate import AtFrameRate as AtFrameRate
     from .spline import SplineInfill as SplineInfill, spline_infill as spline_infill

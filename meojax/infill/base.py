@@ -108,7 +108,12 @@ def transition_windows(edited: jax.Array, margin: int | jax.Array) -> jax.Array:
     return (t - last_edit <= margin) | (next_edit - t <= margin)
 
 
-def window_margin(fps: float, seconds: float = 0.5) -> int:
+TRANSITION_SECONDS = 0.5
+"""How far (s) on each side of an edited frame the motion may change to move into and out of it,
+unless an edit asks for another window (`apply(..., window_seconds=...)`, `Plan.window_seconds`)."""
+
+
+def window_margin(fps: float, seconds: float = TRANSITION_SECONDS) -> int:
     """Frames in a transition window of `seconds` on each side of an edit, at `fps`."""
     if seconds < 0:
         raise ValueError(f"a transition window cannot be negative, got {seconds} s")

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from .. import rotations as rot
 from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics
@@ -59,12 +60,24 @@ def _planted_around(planted: jax.Array) -> tuple[jax.Array, jax.Array]:
             jax.lax.cummin(jnp.where(planted, t, 3 * T), reverse=True))
 
 
-def _ease_weights(planted: jax.Array, frames: int) -> jax.Array:
-    """Float[Array, "T"]: 1 on planted frames, falling linearly to 0 over `frames` on either side."""
-    t = jnp.arange(planted.shape[0])
-    last, nxt = _planted_around(planted)
-    distance = jnp.minimum(t - last, nxt - t).astype(jnp.float32)
-    return jnp.clip(1.0 - distance / (frames + 1), 0.0, 1.0)
+def ease_weights(planted, frames: int, axis: int = 0):
+    """The weight of a foot lock on each frame: 1 on planted frames, falling linearly to 0 over
+    `frames` frames on either side (along `axis`), so that a foot is eased onto and off its plant
+    instead of popping. The one ramp of both foot fixers (`lock_feet` here, the engine's foot
+    cleanup): a NumPy array gives float64 weights on the host, a JAX array float32 ones, jittable."""
+    host = isinstance(planted, np.ndarray)
+    T = planted.shape[axis]
+    t = (np if host else jnp).arange(T).reshape([-1 if i == axis % planted.ndim else 1 for i in range(planted.ndim)])
+    far = T + frames + 1  # past every ramp: a frame with no plant on one side takes the other's distance
+    if host:
+        last = np.maximum.accumulate(np.where(planted, t, -far), axis=axis)
+        nxt = np.flip(np.minimum.accumulate(np.flip(np.where(planted, t, T + far), axis), axis=axis), axis)
+        distance = np.minimum(t - last, nxt - t)
+    else:
+        last = jax.lax.cummax(jnp.where(planted, t, -far), axis=axis)
+        nxt = jax.lax.cummin(jnp.where(planted, t, T + far), axis=axis, reverse=True)
+        distance = jnp.minimum(t - last, nxt - t).astype(jnp.float32)
+    return (1.0 - distance / (frames + 1)).clip(0.0, 1.0)
 
 
 def _nearest_planted(planted: jax.Array) -> jax.Array:
@@ -107,7 +120,7 @@ def lock_feet(motion: Motion, contacts: jax.Array, known: jax.Array, *, ease: in
         ankle = chain[2]
         # a frame in a ramp takes the anchor of the run it ramps to
         anchor = _anchors(planted[:, k], known)[_nearest_planted(planted[:, k])]
-        weight = jnp.where(known, 0.0, _ease_weights(planted[:, k], ease))
+        weight = jnp.where(known, 0.0, ease_weights(planted[:, k], ease))
         shift = (P[anchor, ankle] - P[:, ankle]) * jnp.array([1.0, 0.0, 1.0])
         solved = swing_leg(q, R, P, chain, P[:, ankle] + weight[:, None] * shift)
         joints = jnp.zeros(SMPL22.num_joints, bool).at[jnp.array([chain[0], ankle])].set(True)

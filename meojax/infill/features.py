@@ -12,9 +12,9 @@ stands. Per frame, in this order (see `SLICES`):
   than a per-frame delta, so errors in one frame do not accumulate into every later one);
 - pelvis (6): the pelvis's orientation with the heading taken out, 6D;
 - joints (126): the 21 non-root local joint rotations, 6D;
-- contacts (4): left ankle, right ankle, left toe base, right toe base planted: the leg's lowest
-  of the two below `FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M` and the joint slower than
-  `CONTACT_SPEED_MPS` (0 or 1; not used by `decode`, which reads the pose alone).
+- contacts (4): left ankle, right ankle, left toe base, right toe base planted
+  (`skeleton.foot_planted`: the leg's lowest of the two on the floor, the joint itself slow; 0 or
+  1; not used by `decode`, which reads the pose alone).
 
 Heading is `facing_angle` (hips' and shoulders' left-right axis). `decode` recombines the heading
 with the pelvis feature, so the round trip is exact whatever the heading rule, up to float32.
@@ -32,17 +32,13 @@ import numpy as np
 from .. import rotations as rot
 from ..kinematics import forward_kinematics
 from ..motion import Motion, facing_angle
-from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_JOINTS, MIRROR, SMPL22
+from ..skeleton import FOOT_JOINTS, MIRROR, SMPL22, foot_planted
 from .spline import hermite_displacement
 
 FEATURE_FPS = 30.0
 """The model's internal frame rate; clips at another rate are resampled (`motion.resample`)."""
 WINDOW = 64
 """Frames per window (about 2.1 s at `FEATURE_FPS`)."""
-CONTACT_MARGIN_M = 0.03
-"""A foot joint this far above its planted height still counts as touching the ground."""
-CONTACT_SPEED_MPS = 0.5
-"""...if it also moves slower than this (metres per second; the engine's foot-cleaning rule)."""
 
 NUM_JOINTS = 22
 SLICES = {
@@ -127,8 +123,7 @@ def foot_contacts(motion: Motion) -> jax.Array:
     step = jnp.linalg.norm(feet[1:] - feet[:-1], axis=-1) * motion.fps
     speed = jnp.concatenate([step[:1], step], axis=0) if motion.num_frames > 1 else jnp.zeros(feet.shape[:2])
     lowest = jnp.minimum(feet[:, :2, 1], feet[:, 2:, 1])  # per leg (left, right)
-    low = jnp.tile(lowest < FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M, (1, 2))
-    return (low & (speed < CONTACT_SPEED_MPS)).astype(motion.root.dtype)
+    return foot_planted(jnp.tile(lowest, (1, 2)), speed).astype(motion.root.dtype)
 
 
 def encode(motion: Motion) -> jax.Array:

@@ -11,15 +11,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX
+from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_CONTACT_MARGIN, JOINT_INDEX
 
-CONTACT_MARGIN_M = 0.03
-"""How far above its planted height (`FOOT_CONTACT_HEIGHT`) a foot's lowest joint may be and still
-count as touching the floor: the margin the editor uses for contact (`edits.spatial.CONTACT_MARGIN`),
-fixed here so the measure does not move when the editor is tuned."""
-
-CONTACT_HEIGHT_M = FOOT_CONTACT_HEIGHT + CONTACT_MARGIN_M
-"""Default contact height (0.072 m): a foot's lowest joint below this is on the floor."""
+CONTACT_HEIGHT_M = FOOT_CONTACT_HEIGHT + FOOT_CONTACT_MARGIN
+"""Default contact height (0.072 m): a foot's lowest joint below this is on the floor (the
+skeleton's contact rule, which the editor and the infill's contact features use too)."""
 
 SKATE_SPEED_M_S = 0.075
 """Default skating speed: 2.5 mm of horizontal travel per frame at 30 fps, the usual foot-sliding
