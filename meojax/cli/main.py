@@ -134,7 +134,7 @@ def cmd_bench(args) -> None:
 
 
 def cmd_train(args) -> None:
-    from ..infill.run_config import config_from_args
+    from ..infill.config import config_from_args
     from ..infill.trainer import run
 
     run(config_from_args(args))
@@ -233,7 +233,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_warmup)
 
-    from ..infill.run_config import add_arguments
+    from ..infill.config import add_arguments
 
     p = sub.add_parser("train", help="train the infilling models (resumes from the last checkpoint)")
     add_arguments(p)

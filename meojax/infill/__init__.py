@@ -3,8 +3,8 @@ them. Two `Infiller`s: the diffusion models (`diffusion.DiffusionInfill`, the de
 `trainer`, shipped in `weights/`) and the spline (`spline.SplineInfill`, also their seed);
 `rate.AtFrameRate` runs any of them at another frame rate.
 
-The names below are imported on first use, so that `infill.run_config` (the training run's
-options, for `meojax --help`) loads without JAX."""
+The names below are imported on first use, so that `infill.config` (the models' and the training
+run's configs and options, for `meojax --help`) loads without JAX."""
 
 from __future__ import annotations
 

@@ -43,9 +43,9 @@ from ..io.dataset import MotionDataset
 from . import checkpoint as W
 from .features import FEATURE_DIM, FEATURE_FPS, ROOT_MODEL_DIM, WINDOW, Normalizer
 from .model import ModelConfig, parameter_count
-from .run_config import RunConfig as RunConfig
-from .run_config import add_arguments as add_arguments
-from .run_config import config_from_args as config_from_args
+from .config import RunConfig as RunConfig
+from .config import add_arguments as add_arguments
+from .config import config_from_args as config_from_args
 from .training import MODELS, TrainConfig, init_state, make_train_step, raw_features, widen_root
 
 

@@ -54,55 +54,9 @@ from .. import rotations as rot
 from ..kinematics.fk import forward_kinematics_matrices
 from ..motion import Motion, mirror
 from ..skeleton import FOOT_JOINTS, SMPL22
+from .config import TrainConfig as TrainConfig
 from .features import FEATURE_DIM, FEATURE_FPS, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, encode, root_offset_target, with_root_position
 from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample
-
-
-@dataclasses.dataclass(frozen=True)
-class TrainConfig:
-    """Optimisation and masking settings (the models' shapes are `ModelConfig`s)."""
-
-    batch_size: int = 64
-    learning_rate: float = 5e-4
-    """Peak learning rate, after warm-up."""
-    warmup_steps: int = 500
-    total_steps: int = 12_000
-    """Length of the cosine decay (warm-up included)."""
-    end_learning_rate_fraction: float = 0.05
-    """Learning rate at `total_steps`, as a fraction of the peak."""
-    weight_decay: float = 0.01
-    clip_norm: float = 1.0
-    """Global gradient-norm clip (per model)."""
-    ema_decay: float = 0.999
-    """EMA of the parameters (the ones to sample with)."""
-    max_keyframes: int = 3
-    min_margin: int = 6
-    """Frames masked on each side of a keyframe, at least..."""
-    max_margin: int = 20
-    """...and at most (inclusive)."""
-    edge_context: int = 4
-    """Frames kept known at each end of the window."""
-    important_prob: float = 0.3
-    """Chance that a keyframe's window keeps one more frame known (an important frame)."""
-    root_known_prob: float = 0.5
-    """Chance that the body model sees the root channels known everywhere."""
-    known_weight: float = 0.25
-    """Loss weight of known entries relative to unknown ones (see the module docstring)."""
-    mirror_prob: float = 0.5
-    velocity_weight: float = 0.0
-    """Weight of the first-difference loss (see the module docstring)."""
-    acceleration_weight: float = 0.0
-    """Weight of the second-difference loss."""
-    gap_prob: float = 0.0
-    """Chance that a window's mask is one in-betweening gap instead of keyframes: a single run of
-    1..`max_gap` unknown frames between known past and future (LaFAN1's task)."""
-    max_gap: int = 45
-    position_weight: float = 0.0
-    """Weight of the joint-position loss through forward kinematics (`geometric_loss`)."""
-    foot_weight: float = 0.0
-    """Weight of the foot-velocity loss on the frames where the truth's feet are planted."""
-    train_models: tuple[str, ...] = ("body", "root")
-    """The models the steps update; the others keep their weights (and cost nothing to train)."""
 
 
 @jax.tree_util.register_dataclass
