@@ -24,10 +24,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from meojax.infill import checkpoint
-from meojax.infill.diffusion import DEFAULT_STEPS
 from meojax.infill.features import SLICES
 from meojax.infill.model import Denoiser, cosine_schedule, impute, q_sample
-from meojax.infill.sampling import infill_window
+from meojax.infill.sampling import DEFAULT_STEPS, Sampler, infill_window
 from meojax.infill.trainer import _gather, _window_starts
 from meojax.infill.training import TrainConfig, random_known_frames, random_mask, window_features
 from meojax.io.dataset import MotionDataset
@@ -63,7 +62,9 @@ def main(weights, count: int, step_counts: list[int]) -> None:
     free4 = (free[:, 3:] & free[:, 2:-1] & free[:, 1:-2] & free[:, :-3])[..., None]
     d3 = lambda a: a[:, 3:] - 3 * a[:, 2:-1] + 3 * a[:, 1:-2] - a[:, :-3]
     for steps in step_counts:
-        sample = jax.jit(jax.vmap(lambda x, f, k: infill_window(w.params, w.body, w.root, jnp.where(f[:, None], x, 0.0), f, k, steps=steps)))
+        sampler = Sampler(steps=steps, smooth=0.0, mirror=False)  # the models' own samples
+        sample = jax.jit(jax.vmap(lambda x, f, k: infill_window(w.params, w.body, w.root, jnp.where(f[:, None], x, 0.0), f, f, k,
+                                                                sampler=sampler, normalizer=w.normalizer)))
         s = sample(x0, known_frames, jax.random.split(jax.random.key(2), count))
         for name, sl in SLICES.items():
             energy = lambda a: float(jnp.sum(free4 * d3(a)[..., sl] ** 2) / (jnp.sum(free4) * (sl.stop - sl.start)))

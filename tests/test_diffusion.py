@@ -23,7 +23,7 @@ from meojax.infill import InfillProblem, spline_infill
 from meojax.infill import checkpoint
 from meojax.infill.features import FEATURE_DIM, ROOT_FEATURES, ROOT_MODEL_DIM, ROOT_POSITION, SLICES, WINDOW, Normalizer, encode
 from meojax.infill.model import Denoiser, ModelConfig, init_params
-from meojax.infill.sampling import ddim_timesteps, sample_body, smooth_in_time, warp_to_known
+from meojax.infill.sampling import Sampler, ddim_timesteps, sample_body, smooth_in_time, warp_to_known
 from meojax.kinematics import joint_positions
 from meojax.motion import Motion, resample
 from meojax.skeleton import JOINT_INDEX
@@ -64,7 +64,7 @@ def _problem(m: Motion, keys=(40,), margin=12) -> InfillProblem:
 def _tiny_infiller(**settings) -> D.DiffusionInfill:
     params = {"body": init_params(TINY, jax.random.key(0)), "root": init_params(TINY_ROOT, jax.random.key(1))}
     norm = Normalizer(jnp.zeros(FEATURE_DIM), jnp.ones(FEATURE_DIM))
-    return D.DiffusionInfill(params, norm, TINY, TINY_ROOT, **settings)
+    return D.DiffusionInfill(params, norm, TINY, TINY_ROOT).replace(**settings)
 
 
 # --------------------------------------------------------------------------- windows, oracle
@@ -76,7 +76,7 @@ def test_a_sampler_that_changes_nothing_gives_back_the_spline_seed(monkeypatch, 
     """Encoding, windows (one, at the clip's start, several), decoding, drift correction and the
     resampling round trip add nothing of their own (the foot lock, which changes what it is asked
     to, is off; `test_contacts.py` has its laws)."""
-    monkeypatch.setattr(sampling, "infill_window", lambda params, body, root, x, kf, key, **kw: x)
+    monkeypatch.setattr(sampling, "infill_window", lambda params, body, root, x, root_given, body_given, key, **kw: x)
     m = _walk(fps)
     keys = tuple(min(int(k * fps / 30), m.num_frames - 1) for k in keys)
     p = _problem(m, keys, margin=int(12 * fps / 30))
@@ -87,9 +87,9 @@ def test_a_sampler_that_changes_nothing_gives_back_the_spline_seed(monkeypatch, 
 def test_root_drift_is_spread_over_the_free_run(monkeypatch):
     """A sampler that makes the pelvis run off (4 cm a frame more on every unknown frame: a metre
     over the run) still meets the known frames after the run: no jump at the seam."""
-    def runaway(params, body, root, x, known_frames, key, **kw):
+    def runaway(params, body, root, x, root_given, body_given, key, **kw):
         v = SLICES["root_velocity"]  # the tiny infiller's normaliser is the identity: metres
-        return x.at[:, v].add(jnp.where(known_frames[:, None], 0.0, 0.04))
+        return x.at[:, v].add(jnp.where(body_given[:, None], 0.0, 0.04))
 
     monkeypatch.setattr(sampling, "infill_window", runaway)
     m = _walk()
@@ -163,8 +163,9 @@ def test_padding_after_a_known_last_frame_is_not_context(monkeypatch, key_frame,
     107), the held last frame stays what the run ends on. Either way they come out as the
     source, and a sampler that changes nothing still gives back the spline seed."""
     seen = []
-    def identity(params, body, root, x, known_frames, key, **kw):
-        jax.debug.callback(lambda k, p: seen.append((np.asarray(k), np.asarray(p))), known_frames, kw["padding"])
+    def identity(params, body, root, x, root_given, body_given, key, **kw):
+        # the frames past the end the body samples: given to the root stage, not to the body
+        jax.debug.callback(lambda k, p: seen.append((np.asarray(k), np.asarray(p))), body_given, root_given & ~body_given)
         return x
 
     monkeypatch.setattr(sampling, "infill_window", identity)
@@ -183,7 +184,21 @@ def test_padding_after_a_known_last_frame_is_not_context(monkeypatch, key_frame,
     np.testing.assert_allclose(joint_positions(out)[:100], joint_positions(spline_infill(p))[:100], atol=2e-5)
 
 
-def test_infill_window_hands_the_padding_to_the_root_stage_as_known(monkeypatch):
+def test_the_tail_past_a_known_last_frame_is_given_to_the_root_and_sampled_by_the_body(monkeypatch):
+    """`Frames`: the first `context` frames past a clip that ends on a known frame are the tail
+    (given to the root stage, not to the body); none where a free run reaches the end; and
+    `infill_window` hands each stage its frames."""
+    t = jnp.arange(WINDOW)
+    padding = t >= 40
+    ends_known = D.Frames.of((t >= 20) & (t < 30), padding, 16)
+    np.testing.assert_array_equal(ends_known.tail, (t >= 40) & (t < 56))
+    ends_free = D.Frames.of((t >= 20) & (t < 40), padding, 16)
+    assert not ends_free.tail.any()
+    done = ~ends_known.free
+    root_given, body_given = ends_known.given(done)
+    np.testing.assert_array_equal(root_given, done)
+    np.testing.assert_array_equal(body_given, done & ~ends_known.tail)
+
     masks = {}
     def root_stage(params, config, known, known_frames, **kw):
         masks["root"] = known_frames
@@ -195,13 +210,11 @@ def test_infill_window_hands_the_padding_to_the_root_stage_as_known(monkeypatch)
 
     monkeypatch.setattr(sampling, "infill_root", root_stage)
     monkeypatch.setattr(sampling, "sample_body", body_stage)
-    t = jnp.arange(WINDOW)
-    known_frames, padding = t < 20, t >= 40
-    sampling.infill_window({"root": None, "body": None}, TINY, TINY_ROOT, jnp.zeros((WINDOW, FEATURE_DIM)), known_frames,
-                           jax.random.key(0), steps=2, padding=padding)
-    np.testing.assert_array_equal(masks["root"], known_frames | padding)
+    sampling.infill_window({"root": None, "body": None}, TINY, TINY_ROOT, jnp.zeros((WINDOW, FEATURE_DIM)), root_given, body_given,
+                           jax.random.key(0), sampler=Sampler(steps=2))
+    np.testing.assert_array_equal(masks["root"], root_given)
     body = ~jnp.asarray(ROOT_FEATURES)
-    np.testing.assert_array_equal(np.asarray(masks["body"])[:, body].any(axis=1), known_frames)
+    np.testing.assert_array_equal(np.asarray(masks["body"])[:, body].any(axis=1), body_given)
 
 
 # --------------------------------------------------------------------------- sampler
@@ -223,7 +236,7 @@ def test_the_root_stage_with_positions_steps_along_its_warped_path():
     known = norm.normalize(encode(m.replace(root=m.root.at[16:46].add(jnp.array([0.3, 0.0, -0.2])))))
     known_frames = jnp.zeros(WINDOW, bool).at[:16].set(True).at[46:].set(True)
     params = init_params(TINY_ROOT, jax.random.key(3))
-    out = np.asarray(sampling.infill_root(params, TINY_ROOT, known, known_frames, normalizer=norm))
+    out = np.asarray(sampling.infill_root(params, TINY_ROOT, known, known_frames, sampler=Sampler(smooth=0.0, mirror=False), normalizer=norm))
     kept = np.asarray(known_frames).copy()
     kept[46] = False
     np.testing.assert_array_equal(out[kept], np.asarray(known)[kept])
@@ -257,7 +270,7 @@ def test_mirror_averaging_makes_each_stage_mirror_equivariant():
     root_params = init_params(TINY_ROOT, jax.random.key(3))
 
     def root(a, mirror):
-        return sampling.infill_root(root_params, TINY_ROOT, a, known_frames, normalizer=norm, mirror=mirror)
+        return sampling.infill_root(root_params, TINY_ROOT, a, known_frames, sampler=Sampler(smooth=0.0, mirror=mirror), normalizer=norm)
 
     np.testing.assert_allclose(root(flip(x), True), flip(root(x, True)), atol=1e-4)
     assert np.abs(root(flip(x), False) - flip(root(x, False))).max() > 1e-2
@@ -325,7 +338,8 @@ def test_sample_body_keeps_known_entries(steps, eta, smooth):
     params = init_params(TINY, jax.random.key(0))
     known = jax.random.normal(jax.random.key(1), (WINDOW, FEATURE_DIM))
     mask = jnp.zeros((WINDOW, FEATURE_DIM), bool).at[:10].set(True).at[:, jnp.asarray(ROOT_FEATURES)].set(True)
-    out = jax.jit(lambda k: sample_body(params, TINY, known, mask, known, k, steps=steps, eta=eta, smooth=smooth))(jax.random.key(2))
+    sampler = Sampler(steps=steps, eta=eta, smooth=smooth, mirror=False)
+    out = jax.jit(lambda k: sample_body(params, TINY, known, mask, known, k, sampler=sampler))(jax.random.key(2))
     np.testing.assert_array_equal(np.asarray(out)[np.asarray(mask)], np.asarray(known)[np.asarray(mask)])
     assert np.isfinite(np.asarray(out)).all() and not np.allclose(np.asarray(out)[~np.asarray(mask)], np.asarray(known)[~np.asarray(mask)])
 
@@ -340,7 +354,7 @@ def test_the_filter_takes_out_the_samples_jitter_and_keeps_the_known_frames():
     free = ~np.asarray(mask.all(axis=-1))
 
     def sample(smooth):
-        return np.asarray(sample_body(params, TINY, known, mask, known, jax.random.key(2), steps=4, smooth=smooth))
+        return np.asarray(sample_body(params, TINY, known, mask, known, jax.random.key(2), sampler=Sampler(steps=4, smooth=smooth, mirror=False)))
 
     def fast(x):  # energy of third differences along time
         return float((np.diff(x, n=3, axis=0) ** 2).mean())
@@ -357,16 +371,17 @@ def test_the_filter_takes_out_the_samples_jitter_and_keeps_the_known_frames():
 
 def test_infill_names():
     inf = D.from_name("diffusion")
-    assert inf.two_stage and inf.steps == D.DEFAULT_STEPS and inf.eta == 0.0 and inf.smooth == D.DEFAULT_SMOOTH
-    assert not D.from_name("diffusion-single").two_stage
-    paper = D.from_name("diffusion:1000")
+    assert inf.sampler == Sampler() and inf.sampler.two_stage and inf.sampler.mirror and inf.sampler.eta == 0.0
+    assert inf.sampler.steps == D.DEFAULT_STEPS and inf.sampler.smooth == D.DEFAULT_SMOOTH
+    assert not D.from_name("diffusion-single").sampler.two_stage
+    paper = D.from_name("diffusion:1000").sampler
     assert paper.steps == 1000 and paper.eta == 1.0
-    raw = D.from_name("diffusion-single-unfiltered:5")
-    assert raw.smooth == 0.0 and not raw.two_stage and raw.steps == 5 and D.from_name("diffusion-unfiltered").two_stage
+    raw = D.from_name("diffusion-single-unfiltered:5").sampler
+    assert raw.smooth == 0.0 and not raw.two_stage and raw.steps == 5 and D.from_name("diffusion-unfiltered").sampler.two_stage
     tuned = D.from_name("diffusion:20:smooth=1.5:foot_lock=0")
-    assert tuned.steps == 20 and tuned.smooth == 1.5 and not tuned.foot_lock and D.from_name("diffusion").foot_lock
+    assert tuned.sampler.steps == 20 and tuned.sampler.smooth == 1.5 and not tuned.foot_lock and D.from_name("diffusion").foot_lock
     assert D.from_name("diffusion:foot_ease=3").foot_ease == 3 and D.from_name("diffusion").foot_ease == D.EASE_FRAMES
-    assert not D.from_name("diffusion:mirror=0").mirror and D.from_name("diffusion:mirror=1").mirror
+    assert not D.from_name("diffusion:mirror=0").sampler.mirror and D.from_name("diffusion:mirror=1").sampler.mirror
     for bad in ("diffusion:0", "diffusion:x", "diffusion:1001", "difusion", "diffusion-unfiltered-single", "diffusion:smooth=a",
                 "diffusion:width=3", "diffusion:smooth=nan", "diffusion:smooth=-1", "diffusion:blend=2", "diffusion:foot_ease=-1",
                 "diffusion:foot_ease=1.5", "diffusion:foot_lock=2", "diffusion:mirror=2"):
@@ -381,7 +396,7 @@ def test_infill_names_take_exported_weights(tmp_path):
     params = {"body": init_params(TINY, jax.random.key(0)), "root": init_params(TINY, jax.random.key(1))}
     checkpoint.save(tmp_path, params, Normalizer(jnp.zeros(FEATURE_DIM), jnp.ones(FEATURE_DIM)), TINY, TINY, {"steps": 1})
     inf = infill_option("diffusion-single:7", str(tmp_path))
-    assert inf.body == TINY and inf.steps == 7 and not inf.two_stage
+    assert inf.body == TINY and inf.sampler.steps == 7 and not inf.sampler.two_stage
     np.testing.assert_array_equal(jax.tree.leaves(inf.params)[0], jax.tree.leaves(params)[0])
     assert infill_option("spline", None) == "spline"
     with pytest.raises(MeojaxError, match="--weights is for the diffusion engines"):

@@ -13,7 +13,8 @@ c_skip, c_out of Karras et al. 2022, "Elucidating the design space of diffusion-
 models", for unit-variance data, written for the variance-preserving x_t of paper eq. 1), and on the
 known entries x_0 is the clean input. As t goes to 0 the prediction becomes the input whatever F
 is, so the model cannot ignore x_t there, and F's target keeps unit scale at every step. The
-root model, one regression pass from x_t = 0, is never preconditioned.
+root model, one regression pass from x_t = 0 (`root_prediction`, as the training and the sampler
+both call it), is never preconditioned.
 """
 
 from __future__ import annotations
@@ -101,6 +102,15 @@ class Denoiser(nn.Module):
             return out
         a = cosine_schedule(c.num_steps)[t][..., None, None]
         return jnp.where(mask > 0, x_t, jnp.sqrt(a) * x_t + jnp.sqrt(1.0 - a) * out)
+
+
+def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.Array, *, train: bool = False, rngs=None):
+    """The root model's one regression pass, x_t = 0 and t = 0, as trained and as sampled: (T, D)
+    features whose root channels are predicted (the others are whatever the network wrote; use
+    only `features.ROOT_FEATURES`). `cond` holds the known frames' features (zero elsewhere),
+    `known_frames` (T,) marks them."""
+    mask = known_frames[:, None].astype(cond.dtype)
+    return model.apply({"params": params}, jnp.zeros_like(cond), jnp.zeros((), jnp.int32), cond * mask, mask, train=train, rngs=rngs)
 
 
 @functools.partial(jax.jit, static_argnums=0)  # one program, not an eager call per layer

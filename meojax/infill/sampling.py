@@ -26,18 +26,21 @@ and the mean of several samples is as jerky, so the jitter is the network's, not
 The filter takes it out; the known frames come back exact, and since the filtered window already
 runs into them, with their own curvature, the seams stay smooth. (Filtering only the change from
 the seed, as an earlier release did, kept the seed's kinks at the seams: the seed is an
-interpolation.) These functions default to no filter; `DiffusionInfill` uses `DEFAULT_SMOOTH`.
+interpolation.)
 
-Mirror averaging (`mirror`, on in `DiffusionInfill`): each model prediction, the root model's pass
+Mirror averaging (`mirror`): each model prediction, the root model's pass
 and every DDIM step's x_0, is the mean of the prediction for the window and the mirror image of
 the prediction for the window's mirror image (`mirror_normalised`). The models were trained on
 windows and their mirror images alike, so the two are equally good guesses, and their errors
 partly cancel: on the in-betweening benchmark it lowers the error at every gap, and the jerk and
 foot sliding with it, for twice the model's work. The sampler is then exactly mirror-equivariant.
+
+The settings of all of it are one `Sampler`; its defaults are the shipped infiller's.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import jax
@@ -45,9 +48,37 @@ import jax.numpy as jnp
 
 from .features import (FEATURE_DIM, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, mirror_features, mirror_permutation, root_path,
                        velocity_from_position, with_root_position)
-from .model import Denoiser, ModelConfig, cosine_schedule, impute
+from .model import Denoiser, ModelConfig, cosine_schedule, impute, root_prediction
 from .spline import hermite_displacement
-from .training import root_prediction
+
+DEFAULT_STEPS = 10
+"""DDIM steps by default (chosen by measurement: see the model card)."""
+
+DEFAULT_SMOOTH = 1.0
+"""Sigma (frames at `FEATURE_FPS`) of the filter on each stage's window, by default (chosen on the
+in-betweening benchmark: see the model card)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Sampler:
+    """How a window is sampled (the module docstring); the defaults are the shipped infiller's."""
+
+    steps: int = DEFAULT_STEPS
+    """DDIM steps (1000 with eta = 1 is the paper's sampler)."""
+    eta: float = 0.0
+    """The noise of each DDIM step: 0 deterministic, 1 ancestral."""
+    blend: float = 0.1
+    """Weight of the spline seed at the first step (falls linearly to 0)."""
+    two_stage: bool = True
+    """Root model first, then the body (paper 4.3.6); False samples both with the body model."""
+    smooth: float = DEFAULT_SMOOTH
+    """Sigma (frames at `FEATURE_FPS`) of a Gaussian filter along time on each stage's window, the
+    known frames holding their values, before the warp (`smooth_in_time`); 0: none, the models'
+    own samples."""
+    mirror: bool = True
+    """Average each model prediction with the mirror image of its prediction for the mirrored
+    window (`mirror_normalised`; it needs the features' normalizer); False: one prediction, half
+    the model's work."""
 
 
 def ddim_timesteps(num_steps: int, steps: int) -> jax.Array:
@@ -91,8 +122,8 @@ def _predict(model_fn, features: tuple[jax.Array, ...], mask: jax.Array, mirror:
     return 0.5 * (pred + mirror_normalised(mirrored, mirror))
 
 
-def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array, *, smooth: float = 0.0,
-                normalizer: Normalizer | None = None, mirror: bool = False) -> jax.Array:
+def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax.Array, *, sampler: Sampler,
+                normalizer: Normalizer | None = None) -> jax.Array:
     """Stage 1: `known` (T, D) with its root channels filled in on the unknown frames by the root
     model's one regression pass; known frames, and every body channel, are kept. A root model with
     the position channels (`features.ROOT_MODEL_DIM`; it needs the `normalizer`) reads where the
@@ -105,10 +136,10 @@ def infill_root(params, config: ModelConfig, known: jax.Array, known_frames: jax
     with_position = config.feature_dim == ROOT_MODEL_DIM
     x = with_root_position(known, normalizer) if with_position else known
     root_fn = lambda cond, mask: root_prediction(params, Denoiser(config), cond, mask[:, 0])  # noqa: E731
-    pred = _predict(root_fn, (x,), known_frames[:, None], normalizer if mirror else None)
+    pred = _predict(root_fn, (x,), known_frames[:, None], normalizer if sampler.mirror else None)
     if with_position:
         pred = root_path(pred, x, known_frames)
-    pred = _meet_context(pred, x, known_frames[:, None], smooth)
+    pred = _meet_context(pred, x, known_frames[:, None], sampler.smooth)
     fill = ~known_frames[:, None] & jnp.asarray(ROOT_FEATURES)[None, :]
     if with_position:
         pred = velocity_from_position(pred, normalizer)
@@ -167,10 +198,10 @@ def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) ->
 
 
 def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, seed: jax.Array, key: jax.Array,
-                *, steps: int, eta: float = 0.0, blend: float = 0.1, smooth: float = 0.0, mirror: bool = False,
-                normalizer: Normalizer | None = None) -> jax.Array:
+                *, sampler: Sampler, normalizer: Normalizer | None = None) -> jax.Array:
     """Stage 2: a window (T, D) that equals `known` where `mask` (T, D) is set and is sampled by
     DDIM elsewhere, blended toward `seed` (T, D; the spline infill) as in the module docstring."""
+    steps, eta, blend = sampler.steps, sampler.eta, sampler.blend
     model = Denoiser(config)
     alphas = cosine_schedule(config.num_steps)
     ts = ddim_timesteps(config.num_steps, steps)
@@ -183,7 +214,7 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
         k_z, k_seed = jax.random.split(k)
         x_in, cond = impute(x, known, mask)
         x0 = jnp.where(mask, known, _predict(lambda x, c, m: model.apply({"params": params}, x, t, c, m), (x_in, cond), mask,
-                                              normalizer if mirror else None))
+                                              normalizer if sampler.mirror else None))
         a_t = alphas[t]
         a_p = jnp.where(tp >= 0, alphas[jnp.maximum(tp, 0)], 1.0)
         eps = (x - jnp.sqrt(a_t) * x0) / jnp.sqrt(1.0 - a_t)
@@ -196,29 +227,21 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
 
     x_T = jax.random.normal(k_init, known.shape)
     x, _ = jax.lax.scan(step, x_T, (ts, t_prev, jax.random.split(k_steps, steps)))
-    return _meet_context(x, known, mask, smooth)
+    return _meet_context(x, known, mask, sampler.smooth)
 
 
-def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, known_frames: jax.Array,
-                  key: jax.Array, *, steps: int, eta: float = 0.0, blend: float = 0.1, two_stage: bool = True,
-                  smooth: float = 0.0, normalizer: Normalizer | None = None, mirror: bool = False,
-                  padding: jax.Array | None = None) -> jax.Array:
-    """One window, both stages: `known` (T, D) normalised features whose rows on `known_frames`
-    (T,) are given and whose other rows hold the seed (the spline infill). Two-stage: the root
-    model fills the root channels, then the body is sampled with them known. Single-stage (the
-    ablation): the body model samples root and body together. `normalizer`: the features', for
-    a root model with the position channels.
-
-    `padding` (T,): frames past the clip's end (`InfillProblem.padding`), holding its last frame.
-    The body samples them like free frames, so that it does not see the character stop dead
-    after the clip. The root model takes them as known: it was trained with known frames at both
-    ends of a window, and with nothing known after the clip it wanders (its path's error in
-    LaFAN1's setting, one known frame after a 30-frame gap, doubled)."""
-    mask = jnp.broadcast_to(known_frames[:, None], known.shape)
+def infill_window(params: dict, body: ModelConfig, root: ModelConfig, known: jax.Array, root_given: jax.Array,
+                  body_given: jax.Array, key: jax.Array, *, sampler: Sampler, normalizer: Normalizer | None = None) -> jax.Array:
+    """One window, both stages: `known` (T, D) normalised features whose rows on the given frames
+    are given and whose other rows hold the seed (the spline infill). Two-stage: the root model
+    fills the root channels, given the frames `root_given` (T,), then the body is sampled given
+    the frames `body_given` (T,) and the root channels of every frame. Single-stage (the
+    ablation): the body model samples root and body together, given `body_given`. Which frames
+    each stage is given is the caller's to say (`diffusion.Frames`). `normalizer`: the
+    features', for mirror averaging and a root model with the position channels."""
+    mask = jnp.broadcast_to(body_given[:, None], known.shape)
     x = known
-    if two_stage:
-        root_known = known_frames if padding is None else known_frames | padding
-        x = infill_root(params["root"], root, known, root_known, smooth=smooth, normalizer=normalizer, mirror=mirror)
+    if sampler.two_stage:
+        x = infill_root(params["root"], root, known, root_given, sampler=sampler, normalizer=normalizer)
         mask = mask | jnp.asarray(ROOT_FEATURES)[None, :]
-    return sample_body(params["body"], body, x, mask, known, key, steps=steps, eta=eta, blend=blend, smooth=smooth, mirror=mirror,
-                       normalizer=normalizer)
+    return sample_body(params["body"], body, x, mask, known, key, sampler=sampler, normalizer=normalizer)

@@ -56,7 +56,7 @@ from ..motion import Motion, mirror
 from ..skeleton import FOOT_JOINTS, SMPL22
 from .config import TrainConfig as TrainConfig
 from .features import FEATURE_DIM, FEATURE_FPS, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, encode, root_offset_target, with_root_position
-from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample
+from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample, root_prediction
 
 
 @jax.tree_util.register_dataclass
@@ -247,14 +247,6 @@ def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alpha
     geometry = jnp.zeros((), x0.dtype) if normalizer is None else geometric_loss(jnp.where(body_only, x0, pred), x0, normalizer, config)
     return (_weighted_mse(pred, x0, mask, config.known_weight),
             smoothness_loss(pred, x0, mask, config, jnp.asarray(SMOOTH_FEATURES, x0.dtype)), geometry)
-
-
-def root_prediction(params, model: Denoiser, cond: jax.Array, known_frames: jax.Array, *, train: bool = False, rngs=None):
-    """The root model's one regression pass: (T, D) features whose root channels are predicted
-    (the others are whatever the network wrote; use only `ROOT_FEATURES`). `cond` holds the known
-    frames' features (zero elsewhere), `known_frames` (T,) marks them."""
-    mask = known_frames[:, None].astype(cond.dtype)
-    return model.apply({"params": params}, jnp.zeros_like(cond), jnp.zeros((), jnp.int32), cond * mask, mask, train=train, rngs=rngs)
 
 
 def root_channels(config: ModelConfig) -> np.ndarray:
