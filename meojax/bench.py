@@ -257,7 +257,7 @@ def bench_startup(cfg: BenchConfig, clips: int = 40) -> list[dict]:
     import sys
     import tempfile
 
-    from .cli.edit import expand_sources
+    from .io.sources import expand_sources
 
     kick = str(REPO / "experiments" / "programs" / "kick_higher.meo")
     if not Path(kick).is_file():

@@ -414,10 +414,10 @@ def test_a_nul_byte_in_a_source_program_or_output_path_is_one_line_with_status_2
 
 def test_the_cli_readers_name_a_nul_byte_themselves():
     """What `main` checks first, the readers under it say too (a caller of them, `chat`)."""
-    from meojax.cli.main import _load, _read_mapping, _read_program
+    from meojax.cli.common import load_motion, read_mapping, read_program
 
-    for read in (lambda: _load("a\x00b.bvh", None), lambda: _read_program("a\x00b.meo"),
-                 lambda: _read_mapping("a\x00b.json")):
+    for read in (lambda: load_motion("a\x00b.bvh", None), lambda: read_program("a\x00b.meo"),
+                 lambda: read_mapping("a\x00b.json")):
         with pytest.raises(mj.MeojaxError, match="NUL byte"):
             read()
 

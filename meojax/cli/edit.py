@@ -15,59 +15,21 @@ error (a program that does not parse, no sources, `-o` naming a file).
 
 from __future__ import annotations
 
-import glob
 import sys
 import time
-from collections import defaultdict
 from pathlib import Path
 
 from ..errors import MeojaxError
+from ..io.sources import MOTION_SUFFIXES, expand_sources, is_many, output_names
 from ..progress import Progress
-
-MOTION_SUFFIXES = (".bvh", ".npz")
+from .common import frames_text, infill_option, load_motion, read_mapping, read_program
 
 
 def is_batch(args) -> bool:
-    return (len(args.source) > 1 or args.output.endswith(("/", "\\")) or Path(args.output).is_dir()
-            or any(not s.startswith("deepmimic:") and (Path(s).is_dir() or (glob.has_magic(s) and not Path(s).exists())) for s in args.source))
-
-
-def expand_sources(items: list[str]) -> list[str]:
-    """Files, folders (their .bvh and .npz files, sorted) and globs -> sources, in order, once
-    each. A name that is not there stays, to fail at reading with its own message."""
-    out: list[str] = []
-    for item in items:
-        path = Path(item)
-        if item.startswith("deepmimic:"):
-            found = [item]
-        elif path.is_dir():
-            found = sorted(str(f) for f in path.iterdir() if f.is_file() and f.suffix.lower() in MOTION_SUFFIXES)
-            if not found:
-                raise MeojaxError(f"{item}: no .bvh or .npz files in this folder")
-        elif glob.has_magic(item) and not path.exists():
-            found = sorted(f for f in glob.glob(item) if Path(f).suffix.lower() in MOTION_SUFFIXES)
-            if not found:
-                raise MeojaxError(f"{item}: matches no .bvh or .npz file")
-        else:
-            found = [item]
-        out += [f for f in found if f not in out]
-    return out
-
-
-def output_names(sources: list[str], suffix: str) -> list[str]:
-    """One file name per source, after its own name (`deepmimic:kick` -> kick.bvh); a name that
-    repeats gets -2, -3, ..."""
-    names, seen = [], defaultdict(int)
-    for s in sources:
-        stem = s.split(":", 1)[1] if s.startswith("deepmimic:") else Path(s).stem
-        seen[stem] += 1
-        names.append(f"{stem}{'' if seen[stem] == 1 else f'-{seen[stem]}'}{suffix}")
-    return names
+    return is_many(args.source) or args.output.endswith(("/", "\\")) or Path(args.output).is_dir()
 
 
 def cmd_edit(args) -> int:
-    from .main import infill_option
-
     if (args.program is None) == (args.say is None):
         raise MeojaxError("give either -p PROGRAM.meo or --say \"instruction\"")
     progress = Progress(quiet=args.quiet)
@@ -80,11 +42,9 @@ def cmd_edit(args) -> int:
 
 
 def _edit_one(args, infill, progress: Progress) -> int:
-    from .main import _frames_text, _load, _read_mapping, _read_program
-
-    program = _read_program(args.program) if args.program is not None else None
+    program = read_program(args.program) if args.program is not None else None
     with progress.step(f"reading {args.source[0]}"):
-        motion = _load(args.source[0], args)
+        motion = load_motion(args.source[0], args)
     from ..engine import apply, prefetch  # JAX, once the inputs are known to be good
     from ..io.rig import save_edit
 
@@ -101,8 +61,8 @@ def _edit_one(args, infill, progress: Progress) -> int:
         with progress.step("editing"):
             result = apply(program, motion, infill=infill, seed=args.seed)
     with progress.step(f"writing {args.output}"):
-        save_edit(result, args.output, args.source[0], skeleton=args.skeleton, mapping=_read_mapping(args.map))
-    print(f"wrote {args.output}: {result.motion.num_frames} frames; keyframes {_frames_text(result.keyframes)}")
+        save_edit(result, args.output, args.source[0], skeleton=args.skeleton, mapping=read_mapping(args.map))
+    print(f"wrote {args.output}: {result.motion.num_frames} frames; keyframes {frames_text(result.keyframes)}")
     return 0
 
 
@@ -110,7 +70,6 @@ def _edit_many(args, infill, progress: Progress) -> int:
     from ..engine import apply_many
     from ..io.rig import save_edit
     from ..language import parse
-    from .main import _load, _read_mapping, _read_program
 
     t0 = time.perf_counter()
     out_dir = Path(args.output)
@@ -120,14 +79,14 @@ def _edit_many(args, infill, progress: Progress) -> int:
         raise MeojaxError(f"-o {args.output}: with several sources -o names a folder (end it with /)")
     suffix = "." + (args.format or "bvh")
     sources = expand_sources(args.source)
-    program = _read_program(args.program) if args.program is not None else None
-    mapping = _read_mapping(args.map)
+    program = read_program(args.program) if args.program is not None else None
+    mapping = read_mapping(args.map)
     failed: dict[str, str] = {}
     motions: dict[str, object] = {}
     with progress.bar(len(sources), "reading") as bar:
         for source in sources:
             try:
-                motions[source] = _load(source, args)
+                motions[source] = load_motion(source, args)
             except MeojaxError as e:
                 failed[source] = str(e)
             bar.update()

@@ -15,6 +15,7 @@ import time
 from pathlib import Path
 
 from ..errors import MeojaxError
+from .common import infill_option, load_motion
 
 
 
@@ -48,8 +49,6 @@ def cmd_eval(args) -> None:
         raise MeojaxError("--clips is for --task inbetween")
     args.infill = args.infill or ["diffusion", "spline"]
     from ..evaluation import DEFAULT_DATASET, REFERENCE_CLIPS, Engine, evaluate, load_benchmark, reference_features, reference_windows
-    from .main import infill_option
-
     if args.dataset is None:
         args.dataset = str(DEFAULT_DATASET)
     if args.reference_clips is None:
@@ -93,7 +92,6 @@ def cmd_inbetween(args) -> None:
     from .. import inbetween
     from ..evaluation import DEFAULT_DATASET, open_dataset
     from ..progress import Progress
-    from .main import infill_option
 
     t0 = time.perf_counter()
     names = args.infill or list(inbetween.DEFAULT_ENGINES)
@@ -134,8 +132,7 @@ def _at_30(motion):
 
 
 def _read_clips(paths, args):
-    from .edit import expand_sources
-    from .main import _load
+    from ..io.sources import expand_sources
 
-    return [(source, _at_30(_load(source, args))) for source in expand_sources(paths)]
+    return [(source, _at_30(load_motion(source, args))) for source in expand_sources(paths)]
 

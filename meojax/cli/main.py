@@ -4,45 +4,18 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
 
-from ..errors import NUL_IN_PATH, MeojaxError, MotionFormatError, printable, shown
-
-
-def _read_mapping(path: str | None):
-    if path is None:
-        return None
-    wanted = 'the joint map must be a JSON object of SMPL joint -> source joint name, e.g. {"left_knee": "LeftLeg"}'
-    if "\x00" in path:
-        raise MotionFormatError(path, NUL_IN_PATH)
-    try:
-        mapping = json.loads(Path(path).read_bytes().decode("utf-8"))
-    except OSError as e:
-        raise MotionFormatError(path, f"cannot read the joint map ({e.strerror})") from None
-    except (ValueError, RecursionError) as e:  # not UTF-8, not JSON, nested too deep
-        raise MotionFormatError(path, f"{wanted} ({str(e)[:100]})") from None
-    if not isinstance(mapping, dict):
-        raise MotionFormatError(path, wanted)
-    return mapping
-
-
-def _load(source: str, args):
-    if "\x00" in source:
-        raise MotionFormatError(source, NUL_IN_PATH)
-    if not source.startswith("deepmimic:") and not Path(source).exists():
-        raise MotionFormatError(source, "no such file")  # said before loading JAX for the readers
-    from ..io import load
-
-    return load(source, mapping=_read_mapping(getattr(args, "map", None)), scale=getattr(args, "scale", None))
+from ..errors import NUL_IN_PATH, MeojaxError, printable, shown
+from .common import infill_option, load_motion, read_mapping, read_program
 
 
 def cmd_convert(args) -> None:
     from ..io import load_with_report, save
 
-    motion, report = load_with_report(args.input, mapping=_read_mapping(args.map), scale=args.scale)
+    motion, report = load_with_report(args.input, mapping=read_mapping(args.map), scale=args.scale)
     save(motion, args.output)
     msg = f"wrote {args.output}: {motion.num_frames} frames at {motion.fps:g} fps"
     if report is not None:
@@ -53,46 +26,16 @@ def cmd_convert(args) -> None:
 def cmd_render(args) -> None:
     from ..render import render
 
-    motion = _load(args.motion, args)
-    compare = _load(args.compare, args) if args.compare else None
+    motion = load_motion(args.motion, args)
+    compare = load_motion(args.compare, args) if args.compare else None
     render(motion, args.output, compare=compare, layout=args.layout, labels=(Path(args.motion).name, Path(args.compare).name if args.compare else ""))
     print(f"wrote {args.output}")
-
-
-def _read_program(path: str):
-    from ..errors import DSLError
-    from ..language import parse
-
-    if "\x00" in path:
-        raise MeojaxError(f"{shown(printable(path), 300)}: {NUL_IN_PATH}")
-    try:
-        text = Path(path).read_bytes().decode("utf-8")
-    except OSError as e:
-        raise MeojaxError(f"{path}: cannot read the program ({e.strerror})") from None
-    except UnicodeDecodeError as e:
-        raise MeojaxError(f"{path}: not a text file (byte {e.start} is not UTF-8): an MEO program is UTF-8 text") from None
-    try:
-        return parse(text)
-    except DSLError as e:  # every problem, each on its line, after the file's name
-        raise MeojaxError("\n".join(f"{path}, {problem.text}" for problem in e.errors)) from None
-
-
-def infill_option(name: str, weights: str | None):
-    """What `--infill NAME [--weights DIR]` asks for: the name itself, or the diffusion engine of
-    that name with the weights in DIR."""
-    if weights is None:
-        return name
-    if not name.startswith("diffusion"):
-        raise MeojaxError(f"--weights is for the diffusion engines; --infill {name} uses none")
-    from ..infill.diffusion import from_name
-
-    return from_name(name, weights)
 
 
 def cmd_chat(args) -> None:
     from .chat import chat, make_translator, open_session
 
-    session = open_session(args.source, args.context or "", args.session, make_translator(args.llm), lambda s: _load(s, args))
+    session = open_session(args.source, args.context or "", args.session, make_translator(args.llm), lambda s: load_motion(s, args))
     chat(session)
 
 
@@ -101,27 +44,16 @@ def cmd_studio(args) -> None:
     from .chat import make_translator, open_session
 
     translator = make_translator(args.llm)
-    session = open_session(args.source, args.context or "", args.session, translator, lambda s: _load(s, args))
+    session = open_session(args.source, args.context or "", args.session, translator, lambda s: load_motion(s, args))
     sock = bind(args.host, args.port)
     warn_if_exposed(args.host)
     print(f"meojax studio: {url(sock)} (Ctrl-C stops it)", flush=True)
     serve(Studio(session, translator=translator), sock)
 
 
-def _frames_text(frames: list[int]) -> str:
-    if not frames:
-        return "none"
-    runs, start = [], frames[0]
-    for a, b in zip(frames, frames[1:] + [None]):
-        if b != a + 1:
-            runs.append(f"{start}" if start == a else f"{start}-{a}")
-            start = b
-    return ", ".join(runs)
-
-
 def cmd_explain(args) -> None:
-    program = _read_program(args.program)
-    motion = _load(args.source, args)
+    program = read_program(args.program)
+    motion = load_motion(args.source, args)
     from ..constraints import compile_program, resolve
 
     print(resolve(compile_program(program), motion).explain())
