@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import meojax as mj
-from meojax.constraints.plan import motion_positions
+from meojax.kinematics import motion_positions
 from meojax.io import load_with_report
 from meojax.io.bvh import bvh_world_transforms, read_bvh
 from meojax.io.names import detect_map

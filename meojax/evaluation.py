@@ -57,7 +57,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .constraints.plan import FixTarget, PauseTarget, PlaceTarget, RetimeTarget, TranslateTarget, motion_positions
+from .constraints.plan import FixTarget, PauseTarget, PlaceTarget, RetimeTarget, TranslateTarget
+from .kinematics.reference import motion_positions
 from .errors import MeojaxError
 from .metrics import GEOMETRIC_FEATURES, KINETIC_FEATURE_NAMES, fid_g, fid_k, fidelity_checks, foot_skate, geometric_features, g_mpjpe, jerk, kinetic_features
 from .metrics.fidelity import Check

@@ -10,7 +10,7 @@ import tarfile
 import numpy as np
 
 import meojax as mj
-from meojax.constraints.plan import motion_positions
+from meojax.kinematics import motion_positions
 from meojax.io.formats import load_bvh
 
 from _shared import need_data

@@ -16,7 +16,8 @@ from meojax.constraints import (
     StartingTiming, TranslateNode, compile_program, reached_frame, resolve, resolve_positions,
 )
 from meojax.constraints.moments import lookahead_frames
-from meojax.constraints.plan import facing_from_positions, motion_positions
+from meojax.constraints.plan import facing_from_positions
+from meojax.kinematics import motion_positions
 from meojax.errors import EditError
 from meojax.motion import facing_angle
 from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS

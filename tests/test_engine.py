@@ -13,7 +13,8 @@ import pytest
 
 import meojax as mj
 from meojax import engine
-from meojax.constraints.plan import TranslateTarget, motion_positions
+from meojax.constraints.plan import TranslateTarget
+from meojax.kinematics import motion_positions
 from meojax.engine import apply
 from meojax.metrics.fidelity import fidelity_checks
 from meojax.motion import concatenate

@@ -10,7 +10,7 @@ import pytest
 import meojax as mj
 from meojax import rotations as rot
 from meojax.constraints import compile_program, resolve
-from meojax.constraints.plan import motion_positions
+from meojax.kinematics import motion_positions
 from meojax.engine import feet
 from meojax.language import parse
 from meojax.skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX as J

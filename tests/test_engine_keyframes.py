@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from meojax.constraints import compile_program, resolve
-from meojax.constraints.plan import motion_positions
+from meojax.kinematics import motion_positions
 from meojax.engine import keyframes
 from meojax.engine.batch import length_bucket, pad_batch
 from meojax.language import parse

@@ -11,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from meojax.constraints.plan import motion_positions
+from meojax.kinematics import motion_positions
 from meojax.engine import windows
 from meojax.infill import transition_windows
 

@@ -168,7 +168,7 @@ def test_every_program_fits_its_motion(cache):
 def small_result():
     need_data("deepmimic")
     import meojax as mj
-    from meojax.constraints.plan import motion_positions
+    from meojax.kinematics import motion_positions
     from meojax.evaluation import BenchmarkItem
     from meojax.metrics import geometric_features
 

@@ -32,7 +32,7 @@ def clips():
 
 def _described_as_before(motion) -> str:
     """describe_motion as it was written before MotionFacts (commit 3a0d74b), kept as the reference."""
-    from meojax.constraints.plan import motion_positions
+    from meojax.kinematics import motion_positions
     from meojax.skeleton import JOINTS
 
     P = motion_positions(motion)

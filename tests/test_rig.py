@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import meojax as mj
-from meojax.constraints.plan import motion_positions
+from meojax.kinematics import motion_positions
 from meojax.io.bvh import bvh_local_transforms, bvh_world_transforms, read_bvh, write_bvh
 from meojax.io import load_with_report
 from meojax.io.rig import save_edit, save_onto

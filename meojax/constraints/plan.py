@@ -24,9 +24,9 @@ import numpy as np
 from meojax.errors import EditError
 from meojax.infill.base import TRANSITION_SECONDS, window_margin
 from meojax.limits import MAX_FRAMES
-from meojax.kinematics.reference import forward_kinematics_np, quat_to_matrix_np
+from meojax.kinematics.reference import motion_positions
 from meojax.motion import facing_from_positions
-from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS, SMPL22
+from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS
 
 from .graph import (
     AtTiming, Constraint, ConstraintGraph, FixNode, GraphTiming, MirrorNode, PauseNode, PlaceNode,
@@ -321,15 +321,6 @@ def resolve(graph: ConstraintGraph, motion, *, window_seconds: float = TRANSITIO
     """
     positions = motion_positions(motion)
     return resolve_positions(graph, positions, motion.fps, facing_from_positions(positions), window_seconds=window_seconds)
-
-
-def motion_positions(motion) -> np.ndarray:
-    """(num_frames, 22, 3) world joint positions in float64, by the NumPy forward kinematics:
-    the same as `meojax.joint_positions` to float32 rounding, without a compile per clip length
-    (a plan is made once per edit, for clips of every length)."""
-    q = np.asarray(motion.rotations, np.float64)
-    R = quat_to_matrix_np(q / np.linalg.norm(q, axis=-1, keepdims=True))
-    return forward_kinematics_np(SMPL22, R, np.asarray(motion.root, np.float64))[1]
 
 
 def resolve_positions(

@@ -35,11 +35,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..constraints import compile_program, resolve
-from ..constraints.plan import Plan, motion_positions
+from ..constraints.plan import Plan
 from ..errors import EditError, MeojaxError
 from ..infill import InfillProblem, Infiller
 from ..infill.base import TRANSITION_SECONDS
 from ..io.trace import EditTrace
+from ..kinematics.reference import motion_positions
 from ..language import Program, parse
 from ..motion import Motion
 from .batch import (

@@ -8,6 +8,7 @@ from .iterative import ik_targets as ik_targets
 from .iterative import merge_targets as merge_targets
 from .iterative import pin_targets as pin_targets
 from .iterative import solve_ik as solve_ik
+from .reference import motion_positions as motion_positions
 from .two_bone import LEFT_ARM as LEFT_ARM
 from .two_bone import LEFT_LEG as LEFT_LEG
 from .two_bone import RIGHT_ARM as RIGHT_ARM

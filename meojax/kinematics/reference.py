@@ -1,11 +1,12 @@
 """Float64 NumPy forward kinematics: the oracle the JAX kernels are tested against, and the fast
-path for one-off work outside jit (loading and retargeting files)."""
+path for one-off work outside jit (loading and retargeting files, resolving a plan, measuring an
+edit): `motion_positions`."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..skeleton import Skeleton
+from ..skeleton import SMPL22, Skeleton
 
 
 def quat_to_matrix_np(q: np.ndarray) -> np.ndarray:
@@ -47,3 +48,12 @@ def forward_kinematics_np(skeleton: Skeleton, R_local: np.ndarray, root: np.ndar
             R_world[..., j, :, :] = R_world[..., parent, :, :] @ R_local[..., j, :, :]
             p_world[..., j, :] = p_world[..., parent, :] + R_world[..., parent, :, :] @ skeleton.offsets_array[j]
     return R_world, p_world
+
+
+def motion_positions(motion) -> np.ndarray:
+    """(num_frames, 22, 3) world joint positions of a `Motion` in float64, by the NumPy forward
+    kinematics: the same as `meojax.joint_positions` to float32 rounding, without a compile per
+    clip length (for work done once per clip, on clips of every length)."""
+    q = np.asarray(motion.rotations, np.float64)
+    R = quat_to_matrix_np(q / np.linalg.norm(q, axis=-1, keepdims=True))
+    return forward_kinematics_np(SMPL22, R, np.asarray(motion.root, np.float64))[1]

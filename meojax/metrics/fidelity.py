@@ -12,8 +12,8 @@ import numpy as np
 
 from ..constraints.plan import (
     FixTarget, MirrorTarget, PauseTarget, PlaceTarget, RetimeTarget, RotateTarget, TranslateTarget,
-    motion_positions,
 )
+from ..kinematics.reference import motion_positions
 from ..motion import body_axes_from_positions
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX
 

@@ -12,9 +12,10 @@ import functools
 import numpy as np
 
 from ..constraints import compile_program, resolve
-from ..constraints.plan import PauseTarget, RetimeTarget, motion_positions
+from ..constraints.plan import PauseTarget, RetimeTarget
 from ..engine import output_frames
 from ..errors import DSLError, MeojaxError
+from ..kinematics.reference import motion_positions
 from ..language import parse
 from ..session import Session
 from ..skeleton import JOINTS, SMPL22

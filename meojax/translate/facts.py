@@ -97,7 +97,7 @@ class MotionFacts:
     @staticmethod
     def of(motion) -> "MotionFacts":
         """Measure `motion` (NumPy forward kinematics: no compile per clip length)."""
-        from ..constraints.plan import motion_positions
+        from ..kinematics.reference import motion_positions
         from ..skeleton import JOINTS
 
         P = motion_positions(motion)
