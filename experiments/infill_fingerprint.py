@@ -234,7 +234,9 @@ def evaluation(out: dict, say) -> None:
         return ev.Segments.of([P[n][:k] for k in lengths for n in names if len(P[n]) >= k], motions["walk"].fps)
 
     result = ev.evaluate(items, ["spline"], reference_features=reference, window_reference=windows)
-    out["evaluation/evaluate/json"] = text_digest(_without_times(json.loads(json.dumps(result.to_json(), default=ev._json_default))))
+    with tempfile.TemporaryDirectory() as tmp:
+        result.write_json(Path(tmp) / "eval.json")
+        out["evaluation/evaluate/json"] = text_digest(_without_times(json.loads((Path(tmp) / "eval.json").read_text())))
     table = "\n".join(line for line in result.table().splitlines() if not line.startswith("Time in apply"))
     out["evaluation/evaluate/table"] = hashlib.sha256(table.encode()).hexdigest()
     say(f"evaluate: {time.perf_counter() - t0:.1f} s")

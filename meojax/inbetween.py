@@ -11,8 +11,8 @@ interpolation across the gap (LERP root, SLERP local rotations), so the truth ne
 through a seed; it is padded to the engine's length bucket and run through the `Infiller`
 exactly as `engine.apply` runs it (`jax.vmap`, one key for every window).
 
-Figures on the gap frames, each window centred on the truth's root (XZ) and turned to face +Z at
-its last past frame:
+Figures on the gap frames (`metrics.inbetween` has L2P, L2Q and NPSS), each window centred on the
+truth's root (XZ) and turned to face +Z at its last past frame:
 
 - L2P: per frame, the L2 norm of all joints' global position errors, z-normalised per
   coordinate by the statistics of training windows (LaFAN1's unitless figure), and the same norm
@@ -40,6 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MeojaxError
+from .metrics.inbetween import l2p, l2q, npss, sign_continuous
 from .skeleton import SMPL22
 
 GAPS = (5, 15, 30, 45)
@@ -169,29 +170,6 @@ def _canonical(R: np.ndarray, P: np.ndarray, reference: np.ndarray, frame: int) 
     return P, Q
 
 
-def _continuous(Q: np.ndarray) -> np.ndarray:
-    """Quaternions (W, L, J, 4) with signs flipped so each joint's sequence is continuous in time."""
-    Q = Q.copy()
-    for t in range(1, Q.shape[1]):
-        flip = (Q[:, t] * Q[:, t - 1]).sum(-1, keepdims=True) < 0
-        Q[:, t] = np.where(flip, -Q[:, t], Q[:, t])
-    return Q
-
-
-def npss(truth: np.ndarray, pred: np.ndarray) -> float:
-    """Normalised power-spectrum similarity of (W, T, D) sequences: per window and feature, the
-    L1 distance between the cumulative normalised power spectra over time, weighted by the
-    truth's power, then averaged over windows."""
-    pt = np.abs(np.fft.rfft(truth, axis=1)) ** 2
-    pp = np.abs(np.fft.rfft(pred, axis=1)) ** 2
-    total_t, total_p = pt.sum(1), pp.sum(1)
-    ct = np.cumsum(pt / np.maximum(total_t[:, None], 1e-12), axis=1)
-    cp = np.cumsum(pp / np.maximum(total_p[:, None], 1e-12), axis=1)
-    emd = np.abs(ct - cp).sum(1)  # (W, D)
-    weights = np.maximum(total_t, 1e-12)
-    return float(((emd * weights).sum(1) / weights.sum(1)).mean())
-
-
 @dataclasses.dataclass(frozen=True)
 class Statistics:
     """Per-coordinate mean and standard deviation (22, 3) of canonical global positions over
@@ -224,11 +202,7 @@ def figures(truth_root, truth_q, root, q, past: int, gap: int, stats: Statistics
     P, Q = _canonical(R, P, Pt, past - 1)
     Pt, Qt = _canonical(Rt, Pt, Pt, past - 1)
     gap_frames = slice(past, past + gap)
-    z = (P - Pt) / stats.std
-    l2p = np.linalg.norm(z[:, gap_frames].reshape(len(P), gap, -1), axis=-1).mean()
-    l2p_m = np.linalg.norm((P - Pt)[:, gap_frames].reshape(len(P), gap, -1), axis=-1).mean()
-    Qt_c, Q_c = _continuous(Qt), _continuous(Q)
-    l2q = np.linalg.norm((Q_c - Qt_c)[:, gap_frames].reshape(len(P), gap, -1), axis=-1).mean()
+    Qt_c, Q_c = sign_continuous(Qt), sign_continuous(Q)
     n = npss(Qt_c[:, gap_frames].reshape(len(P), gap, -1), Q_c[:, gap_frames].reshape(len(P), gap, -1))
     # frame pairs (t - 1, t) that touch the gap: t from past to past + gap
     pairs = slice(past - 1, past + gap)
@@ -244,7 +218,8 @@ def figures(truth_root, truth_q, root, q, past: int, gap: int, stats: Statistics
     lo, hi = max(past - 3, 0), past + gap
     d3 = np.diff(P, n=3, axis=1)[:, lo:hi] * FPS ** 3
     d3t = np.diff(Pt, n=3, axis=1)[:, lo:hi] * FPS ** 3
-    return {"l2p": float(l2p), "l2p_m": float(l2p_m), "l2q": float(l2q), "npss": n,
+    return {"l2p": l2p(P[:, gap_frames], Pt[:, gap_frames], stats.std), "l2p_m": l2p(P[:, gap_frames], Pt[:, gap_frames]),
+            "l2q": l2q(Q_c[:, gap_frames], Qt_c[:, gap_frames]), "npss": n,
             "foot_skate": float(np.mean(skate)) if skate else float("nan"),
             "jerk": float(np.linalg.norm(d3, axis=-1).mean()),
             "truth_foot_skate": float(np.mean(skate_truth)) if skate_truth else float("nan"),

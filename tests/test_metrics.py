@@ -1,8 +1,8 @@
 """Quality measures: G-MPJPE against rigid-motion laws and an independent (Horn quaternion) fit,
 FID_g against its closed forms and scipy's sqrtm, the geometric features against poses built to
 switch them, the kinetic features against constant-velocity and constant-acceleration motions and
-their symmetries, FID_k's standardisation, and foot skating, jerk and keyframe error against
-hand-computed cases."""
+their symmetries, FID_k's standardisation, and foot skating, jerk, keyframe error and the
+in-betweening figures (L2P, L2Q, NPSS) against hand-computed cases."""
 
 import math
 
@@ -444,3 +444,23 @@ def test_keyframe_error_by_hand():
     assert metrics.keyframe_error(p, [3], ["head"], [p[3, J["head"]]]) == 0.0
     with pytest.raises(ValueError):
         metrics.keyframe_error(p, [1, 2], ["head"], [[0.0, 0.0, 0.0]])
+
+
+def test_the_inbetweening_figures_by_hand():
+    """L2P is the per-frame norm of all joints' errors (z-normalised by `std`), L2Q the same on
+    sign-continuous quaternions, so a sequence and its sign-flipped copy agree; NPSS is zero on
+    the same spectrum."""
+    P = np.zeros((2, 3, 22, 3))
+    moved = P.copy()
+    moved[:, :, J["head"], 0] = 0.1
+    assert metrics.l2p(moved, P) == pytest.approx(0.1)
+    assert metrics.l2p(moved, P, np.full((22, 3), 0.5)) == pytest.approx(0.2)
+    rng = np.random.default_rng(0)
+    Q = rng.normal(size=(2, 6, 22, 4))
+    Q /= np.linalg.norm(Q, axis=-1, keepdims=True)
+    flipped = np.where(rng.random((2, 6, 22, 1)) < 0.5, -Q, Q)
+    flipped[:, 0] = Q[:, 0]  # the same sign where the sequences start
+    continuous = metrics.sign_continuous(Q)
+    assert metrics.l2q(metrics.sign_continuous(flipped), continuous) == 0.0
+    assert ((continuous[:, 1:] * continuous[:, :-1]).sum(-1) >= 0).all()
+    assert metrics.npss(Q, Q) == 0.0 and metrics.npss(Q, flipped) >= 0.0
