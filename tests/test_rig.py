@@ -264,14 +264,10 @@ def test_meojax_edit_writes_a_bvh_source_on_its_own_skeleton(rigs, tmp_path):
     src = rigs["reactidle"]
     program = tmp_path / "p.meo"
     program.write_text("load motion_0\ntranslate right_wrist up by 10cm at frame 60\nsave motion_1\n")
-    run = lambda *extra: subprocess.run([sys.executable, "-m", "meojax.cli.main", "edit", src, "-p", str(program),
-                                         "--infill", "spline", "--quiet", *extra], capture_output=True, text=True)
-    done = run("-o", str(tmp_path / "out.bvh"))
+    done = subprocess.run([sys.executable, "-m", "meojax.cli.main", "edit", src, "-p", str(program), "--infill", "spline",
+                           "--quiet", "-o", str(tmp_path / "out.bvh")], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
-    assert read_bvh(tmp_path / "out.bvh").names == read_bvh(src).names
-    done = run("-o", str(tmp_path / "smpl.bvh"), "--skeleton", "canonical")
-    assert done.returncode == 0, done.stderr
-    assert _joints(tmp_path / "smpl.bvh") == set(JOINTS)
+    assert read_bvh(tmp_path / "out.bvh").names == read_bvh(src).names  # (--skeleton canonical: save_edit's test)
 
 
 def test_save_edit_writes_deepmimic_and_amass_sources_in_their_own_formats(tmp_path):
