@@ -22,7 +22,7 @@ from PIL import Image, ImageSequence
 from meojax import inbetween
 from meojax.engine import make_infiller
 from meojax.evaluation import DEFAULT_DATASET, open_dataset
-from meojax.io._atomic import atomic_target
+from meojax.io.atomic import atomic_target
 from meojax.kinematics import joint_positions
 from meojax.motion import Motion
 from meojax.render import render

@@ -240,7 +240,7 @@ class InbetweenResult:
     stats: Statistics
 
     def to_json(self, path: str | Path) -> None:
-        from .io._atomic import atomic_write_bytes
+        from .io.atomic import atomic_write_bytes
 
         data = {"task": "inbetween", "clips": self.clips, "windows": self.windows,
                 "normalisation": {"windows": self.stats.windows, "source": self.stats.source},
@@ -324,7 +324,7 @@ def plot(result: InbetweenResult, path: str | Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .io._atomic import atomic_target
+    from .io.atomic import atomic_target
 
     settings = list(result.windows)
     fig, axes = plt.subplots(1, len(settings), figsize=(6 * len(settings), 4.2), squeeze=False)

@@ -221,7 +221,7 @@ class Kernel:
                 blob = exported.serialize()
             except (ValueError, TypeError):  # an output structure the store cannot keep
                 return lambda *xs: self._plain(jax.tree.unflatten(treedef, xs), static)
-            from .io._atomic import atomic_write_bytes
+            from .io.atomic import atomic_write_bytes
 
             try:
                 atomic_write_bytes(path, bytes(blob))

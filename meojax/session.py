@@ -43,7 +43,7 @@ from .engine import apply
 from .errors import MeojaxError, SessionError, TranslationError, shown
 from .io import load as load_motion
 from .io import save as save_motion
-from .io._atomic import atomic_write_bytes
+from .io.atomic import atomic_write_bytes
 from .io.trace import EditTrace, Goal
 from .language import Program, parse
 from .motion import Motion

@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..errors import MeojaxError
-from ..io._atomic import atomic_write_bytes
+from ..io.atomic import atomic_write_bytes
 from .features import Normalizer
 from .config import ModelConfig
 

@@ -38,7 +38,7 @@ from flax import serialization
 from tqdm import tqdm
 
 from ..errors import MeojaxError
-from ..io._atomic import atomic_write_bytes
+from ..io.atomic import atomic_write_bytes
 from ..io.dataset import MotionDataset
 from . import checkpoint as W
 from .features import FEATURE_DIM, FEATURE_FPS, ROOT_MODEL_DIM, WINDOW, Normalizer

@@ -18,7 +18,7 @@ from ..kinematics.reference import matrix_to_quat_np, quat_to_matrix_np
 from ..limits import MAX_FRAMES
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import FOOT_CONTACT_HEIGHT, SMPL22
-from ._atomic import atomic_write_bytes
+from .atomic import atomic_write_bytes
 from .formats import check_file, reading
 from .npz import checked_fps, float_array, number, read_npz_arrays
 from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warp_motion

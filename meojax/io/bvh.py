@@ -299,6 +299,6 @@ def write_bvh(path: str | Path, names, parents, offsets, root_positions, local_r
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:
-    from ._atomic import atomic_write_bytes
+    from .atomic import atomic_write_bytes
 
     atomic_write_bytes(path, text.encode())

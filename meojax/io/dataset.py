@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import MotionFormatError
 from ..motion import Motion, resample
-from ._atomic import atomic_write_bytes
+from .atomic import atomic_write_bytes
 from .formats import load_bvh
 
 DATASET_VERSION = 1

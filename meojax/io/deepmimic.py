@@ -42,7 +42,7 @@ from ..limits import MAX_FILE_NUMBER, MAX_FRAMES
 from ..kinematics.reference import forward_kinematics_np, matrix_to_quat_np, quat_to_matrix_np
 from ..motion import Motion
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
-from ._atomic import atomic_write_bytes
+from .atomic import atomic_write_bytes
 from .retarget import RetargetReport, SourceMotion, retarget
 from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warp_motion
 

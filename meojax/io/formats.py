@@ -13,7 +13,7 @@ from ..errors import NUL_IN_PATH, MotionFormatError, shown
 from ..limits import MAX_FILE_BYTES, MAX_FRAMES
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import JOINTS, SMPL22
-from ._atomic import atomic_write_bytes
+from .atomic import atomic_write_bytes
 from .npz import checked_fps, float_array, number, read_npz_arrays, unit_quaternions
 from .bvh import BVHData, bvh_world_transforms, read_bvh, write_bvh
 from .names import detect_map

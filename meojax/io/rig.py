@@ -135,7 +135,7 @@ def same_format(source, path) -> bool:
 def save_bvh_onto(source: str | Path, edited: Motion, trace: EditTrace, path: str | Path, *,
                   mapping: Mapping[str, str] | None = None, scale: float | None = None) -> RigReport:
     """`edited` written on the skeleton of the BVH file `source` (see the module docstring)."""
-    from ._atomic import atomic_write_bytes
+    from .atomic import atomic_write_bytes
     from .formats import load_with_report
     from .names import detect_map
 

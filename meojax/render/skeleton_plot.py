@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeojaxError
-from ..io._atomic import atomic_target
+from ..io.atomic import atomic_target
 from ..skeleton import FOOT_JOINTS, JOINTS, PARENTS, SMPL22
 
 SUPPORTED_FORMATS = (".gif", ".mp4")
