@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
@@ -12,15 +13,18 @@ from . import rotations as rot
 from .errors import MeojaxError
 from .skeleton import FOOT_CONTACT_HEIGHT, MIRROR, SMPL22
 
+if TYPE_CHECKING:  # the arrays' shapes, for readers and type checkers (no import at run time)
+    from jaxtyping import Array, Float
+
 
 @jax.tree_util.register_dataclass
 @dataclasses.dataclass(frozen=True)
 class Motion:
     """A motion on SMPL-22: the pelvis trajectory and every joint's local rotation, per frame."""
 
-    root: jax.Array
+    root: Float[Array, "frames 3"]
     """(num_frames, 3) world position of the pelvis in metres, y up."""
-    rotations: jax.Array
+    rotations: Float[Array, "frames 22 4"]
     """(num_frames, 22, 4) local joint rotations as unit quaternions (w, x, y, z); joint 0 is the
     pelvis's world orientation. Local frames coincide with the world axes in the rest T-pose."""
     fps: float = dataclasses.field(default=30.0, metadata=dict(static=True))

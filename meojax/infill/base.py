@@ -10,12 +10,15 @@ frame exact, so each infiller (spline, diffusion) ends with it.
 from __future__ import annotations
 
 import dataclasses
-from typing import Protocol
+from typing import Protocol, TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
 
 from ..motion import Motion
+
+if TYPE_CHECKING:  # the arrays' shapes, for readers and type checkers (no import at run time)
+    from jaxtyping import Array, Bool
 
 
 @jax.tree_util.register_dataclass
@@ -33,10 +36,10 @@ class InfillProblem:
     target: Motion
     """Same length as `source`; holds the edited poses on the `known` frames (keyframes and frames
     preserved from earlier edits). Its other frames are ignored and may hold anything."""
-    known: jax.Array
-    """Bool[Array, "num_frames"] frames whose pose is given by `target`."""
-    free: jax.Array
-    """Bool[Array, "num_frames"] frames the infiller may change (the transition windows)."""
+    known: Bool[Array, " frames"]
+    """Frames whose pose is given by `target`."""
+    free: Bool[Array, " frames"]
+    """Frames the infiller may change (the transition windows)."""
     padding: jax.Array | None = None
     """Bool[Array, "num_frames"] frames past the clip's end, added so that clips of many lengths
     share one compiled kernel (`engine.length_bucket`): the clip's last frame repeated, neither

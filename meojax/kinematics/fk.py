@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .. import rotations as rot
 from ..skeleton import SMPL22, Skeleton
+
+if TYPE_CHECKING:  # the arrays' shapes, for readers and type checkers (no import at run time)
+    from jaxtyping import Array, Float
 
 
 def forward_kinematics_matrices(skeleton: Skeleton, R_local: jax.Array, root: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -28,7 +33,8 @@ def forward_kinematics_matrices(skeleton: Skeleton, R_local: jax.Array, root: ja
     return jnp.stack(R_world, axis=-3), jnp.stack(p_world, axis=-2)
 
 
-def forward_kinematics(skeleton: Skeleton, quats: jax.Array, root: jax.Array) -> tuple[jax.Array, jax.Array]:
+def forward_kinematics(skeleton: Skeleton, quats: Float[Array, "*frames joints 4"], root: Float[Array, "*frames 3"]
+                       ) -> tuple[Float[Array, "*frames joints 3 3"], Float[Array, "*frames joints 3"]]:
     """Quaternion form: quats (..., J, 4), root (..., 3) -> (R_world (..., J, 3, 3), positions (..., J, 3))."""
     return forward_kinematics_matrices(skeleton, rot.quat_to_matrix(quats), root)
 
@@ -38,6 +44,6 @@ def _positions_smpl(quats, root):
     return forward_kinematics(SMPL22, quats, root)[1]
 
 
-def joint_positions(motion) -> np.ndarray:
+def joint_positions(motion) -> Float[np.ndarray, "frames 22 3"]:
     """World joint positions (num_frames, 22, 3) in metres, y up, as a NumPy array."""
     return np.asarray(_positions_smpl(motion.rotations, motion.root))

@@ -4,9 +4,14 @@ edit): `motion_positions`."""
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..skeleton import SMPL22, Skeleton
+
+if TYPE_CHECKING:  # the arrays' shapes, for readers and type checkers (no import at run time)
+    from jaxtyping import Float64
 
 
 def quat_to_matrix_np(q: np.ndarray) -> np.ndarray:
@@ -50,7 +55,7 @@ def forward_kinematics_np(skeleton: Skeleton, R_local: np.ndarray, root: np.ndar
     return R_world, p_world
 
 
-def motion_positions(motion) -> np.ndarray:
+def motion_positions(motion) -> Float64[np.ndarray, "frames 22 3"]:
     """(num_frames, 22, 3) world joint positions of a `Motion` in float64, by the NumPy forward
     kinematics: the same as `meojax.joint_positions` to float32 rounding, without a compile per
     clip length (for work done once per clip, on clips of every length)."""

@@ -27,12 +27,15 @@ Two deliberate differences: velocities use the motion's `fps` (the reference div
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
+from typing import Literal, TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..skeleton import JOINT_INDEX, JOINTS, SMPL22
+
+if TYPE_CHECKING:  # the arrays' shapes, for readers and type checkers (no import at run time)
+    from jaxtyping import Float
 
 _REST = SMPL22.rest_positions
 
@@ -192,7 +195,7 @@ def geometric_feature_frames(p: ArrayLike, fps: float) -> np.ndarray:
     return np.stack([_evaluate(f, now, prev, float(fps)) for f in GEOMETRIC_FEATURES], axis=-1)
 
 
-def geometric_features(p: ArrayLike, fps: float) -> np.ndarray:
+def geometric_features(p: Float[ArrayLike, "frames 22 3"], fps: float) -> Float[np.ndarray, "32"]:
     """The motion's geometric feature vector (..., 32): each feature's fraction of frames, in [0, 1].
 
     `p` is (..., frames, 22, 3) joint positions in metres, y up; see `GEOMETRIC_FEATURES`.
@@ -200,7 +203,7 @@ def geometric_features(p: ArrayLike, fps: float) -> np.ndarray:
     return geometric_feature_frames(p, fps).mean(axis=-2)
 
 
-def fid_g(features_a: ArrayLike, features_b: ArrayLike) -> float:
+def fid_g(features_a: Float[ArrayLike, "a features"], features_b: Float[ArrayLike, "b features"]) -> float:
     """Fréchet distance between Gaussian fits of two sets of feature vectors, (N, D) and (M, D).
 
     ||mu_a - mu_b||^2 + Tr(S_a + S_b - 2 (S_a S_b)^(1/2)), with the unbiased sample covariances

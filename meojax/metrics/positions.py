@@ -6,12 +6,17 @@ Everything here is NumPy float64 on positions (frames, joints, 3) in metres, y u
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..skeleton import JOINT_INDEX
+
+if TYPE_CHECKING:  # the arrays' shapes, for readers and type checkers (no import at run time)
+    from jaxtyping import Float
 
 
 def kabsch(source: ArrayLike, target: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -35,7 +40,7 @@ def kabsch(source: ArrayLike, target: ArrayLike) -> tuple[np.ndarray, np.ndarray
     return R, mu_dst - R @ mu_src
 
 
-def g_mpjpe(a: ArrayLike, b: ArrayLike) -> float:
+def g_mpjpe(a: Float[ArrayLike, "frames joints 3"], b: Float[ArrayLike, "frames joints 3"]) -> float:
     """Global mean per-joint position error (m) of `b` against `a`, after one rigid alignment.
 
     Both are (frames, joints, 3) of the same shape. One rotation and translation (Kabsch, no scale)
@@ -73,7 +78,7 @@ def keyframe_error(
     return float(np.linalg.norm(p[frames, joint_ids] - targets, axis=-1).mean())
 
 
-def jerk(p: ArrayLike, fps: float) -> float:
+def jerk(p: Float[ArrayLike, "frames joints 3"], fps: float) -> float:
     """Mean magnitude (m/s^3) of the third time derivative of every joint's position.
 
     Third finite differences of consecutive frames, times fps^3 (exact for cubic trajectories),
