@@ -39,7 +39,7 @@ import numpy as np
 
 from .constraints import compile_program, resolve
 from .constraints.plan import Plan
-from .engine import apply
+from .engine import ApplyResult, apply
 from .errors import MeojaxError, SessionError, TranslationError, shown
 from .io import load as load_motion
 from .io import save as save_motion
@@ -73,25 +73,42 @@ class EditResult:
     """The name of the new motion: always the next index."""
     motion: Motion
     """The new motion, as the session now holds it."""
-    plan: Plan | None
-    """The engine's resolved plan (`plan.explain()`); None for undo / go back."""
-    keyframes: list[int]
-    """Frames of the new motion that the program set directly."""
-    preserved: list[int]
-    """Frames of the loaded motion kept from it inside the transition windows."""
     seconds: dict[str, float]
     """Wall-clock seconds: translate, apply, save and total."""
-    frame_map: list[int] = dataclasses.field(default_factory=list)
-    """The frame of the new motion that each frame of the loaded motion became (a retime or
-    pause moves frames; otherwise the identity)."""
-    trace: EditTrace = EditTrace()
+    trace: EditTrace
     """The time warps and world goals that lead from motion_0 to the new motion (for writing it
     onto the source's own skeleton: `Session.export`)."""
+    applied: ApplyResult | None = None
+    """What the engine gave back (its plan, keyframes, preserved frames, frame map); None for
+    undo / go back."""
 
     @property
     def navigation(self) -> bool:
         """Whether the step was an undo / go back (no program ran)."""
-        return self.plan is None
+        return self.applied is None
+
+    @property
+    def plan(self) -> Plan | None:
+        """The engine's resolved plan (`plan.explain()`); None for undo / go back."""
+        return None if self.applied is None else self.applied.plan
+
+    @property
+    def keyframes(self) -> list[int]:
+        """Frames of the new motion that the program set directly."""
+        return [] if self.applied is None else list(self.applied.keyframes)
+
+    @property
+    def preserved(self) -> list[int]:
+        """Frames of the loaded motion kept from it inside the transition windows."""
+        return [] if self.applied is None else list(self.applied.preserved)
+
+    @property
+    def frame_map(self) -> list[int]:
+        """The frame of the new motion that each frame of the loaded motion became (a retime or
+        pause moves frames; otherwise the identity)."""
+        if self.applied is None:
+            return list(range(self.motion.num_frames))
+        return [int(f) for f in np.asarray(self.applied.frame_map)]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -269,9 +286,7 @@ class Session:
                       keyframes=list(result.keyframes), preserved=list(result.preserved))
         trace = loaded.trace.then(result.trace, np.asarray(result.frame_map))
         step = self._commit(program.saved, _Step(result.motion, program.loaded, edited, trace, turn, record))
-        return EditResult(instruction, text, program.loaded, program.saved, step.motion, result.plan,
-                          list(result.keyframes), list(result.preserved), record["seconds"],
-                          [int(f) for f in np.asarray(result.frame_map)], trace)
+        return EditResult(instruction, text, program.loaded, program.saved, step.motion, record["seconds"], trace, result)
 
     def _navigate(self, target: str | None, instruction: str, translated: float) -> EditResult:
         current = self.latest
@@ -294,8 +309,7 @@ class Session:
         back = self._steps[target]
         record = dict(seconds={"translate": translated, "apply": 0.0}, preserve=[], keyframes=[], preserved=[])
         step = self._commit(saved, dataclasses.replace(back, turn=turn, record=record), copy_of=target)
-        return EditResult(instruction, program, target, saved, step.motion, None, [], [],
-                          record["seconds"], list(range(step.motion.num_frames)), step.trace)
+        return EditResult(instruction, program, target, saved, step.motion, record["seconds"], step.trace)
 
     def _commit(self, name: str, step: _Step, copy_of: str | None = None) -> _Step:
         """Add motion `name`: on disk first (index last), then in memory, so a failure anywhere
