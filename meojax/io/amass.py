@@ -21,7 +21,7 @@ from ..skeleton import FOOT_CONTACT_HEIGHT, SMPL22
 from .atomic import atomic_write_bytes
 from .formats import check_file, reading
 from .npz import checked_fps, float_array, number, read_npz_arrays
-from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warp_motion
+from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warped_source
 
 # AMASS is Z up; meojax is Y up: (x, y, z) -> (x, z, -y)
 _Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -163,13 +163,8 @@ def save_amass_onto(source_path: str | Path, edited: Motion, trace: EditTrace, o
     if poses.dtype.kind != "f" or trans.dtype.kind != "f" or poses.shape[1] % 3:
         raise MotionFormatError(source_path, f"poses {poses.dtype} {poses.shape} and trans {trans.dtype}: expected real "
                                              "axis-angle triples")
+    warped = warped_source(source, edited, trace, out_path)
     root_e, q_e = np.asarray(edited.root), np.asarray(edited.rotations)
-    if not (np.isfinite(root_e).all() and np.isfinite(q_e).all()):
-        raise MotionFormatError(out_path, "the motion holds NaN values; nothing was written")
-    warped = warp_motion(source, trace)
-    if edited.num_frames != warped.num_frames or edited.fps != source.fps:
-        raise ValueError(f"the edit has {edited.num_frames} frames at {edited.fps:g} fps, its source through the trace "
-                         f"{warped.num_frames} at {source.fps:g}: not this source's edit, or not its trace")
 
     T = len(poses)
     rows = source_rows(T, trace)

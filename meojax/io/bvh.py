@@ -227,10 +227,15 @@ def bvh_local_transforms(bvh: BVHData) -> tuple[np.ndarray, np.ndarray]:
 
 def bvh_world_transforms(bvh: BVHData) -> tuple[np.ndarray, np.ndarray]:
     """World rotations (T, J, 3, 3) and positions (T, J, 3) in file units (float64 reference FK)."""
-    R_local, t_local = bvh_local_transforms(bvh)
+    return world_transforms(bvh.parents, *bvh_local_transforms(bvh))
+
+
+def world_transforms(parents, R_local: np.ndarray, t_local: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World rotations (T, J, 3, 3) and positions (T, J, 3) of a tree (parents before children)
+    from its local rotations (T, J, 3, 3) and translations (T, J, 3)."""
     R_world = np.empty_like(R_local)
     p_world = np.empty_like(t_local)
-    for j, p in enumerate(bvh.parents):
+    for j, p in enumerate(parents):
         if p < 0:
             R_world[:, j], p_world[:, j] = R_local[:, j], t_local[:, j]
         else:

@@ -44,7 +44,7 @@ from ..motion import Motion
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINTS, SMPL22
 from .atomic import atomic_write_bytes
 from .retarget import RetargetReport, SourceMotion, retarget
-from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warp_motion
+from .trace import EditTrace, changed_joints, resample_linear, resample_quaternions, source_rows, warped_source
 
 PREFIX = "humanoid3d_"
 URDF_SCALE = 0.25
@@ -467,13 +467,8 @@ def save_deepmimic_onto(source: str | Path, edited: Motion, trace: EditTrace, ou
     skeleton = _skeleton(urdf)
     _check_hinges(skeleton, urdf)
     src, report = _canonical(F, fps, urdf, path)
+    warped = warped_source(src, edited, trace, out_path)
     root_e, q_e = np.asarray(edited.root), np.asarray(edited.rotations)
-    if not (np.isfinite(root_e).all() and np.isfinite(q_e).all()):
-        raise MotionFormatError(out_path, "the motion holds NaN values; nothing was written")
-    warped = warp_motion(src, trace)
-    if edited.num_frames != warped.num_frames or edited.fps != src.fps:
-        raise ValueError(f"the edit has {edited.num_frames} frames at {edited.fps:g} fps, its source through the trace "
-                         f"{warped.num_frames} at {src.fps:g}: not this source's edit, or not its trace")
 
     out = _warp_frames(F, trace)
     moved, root_moved = changed_joints(warped, edited)  # (T_out, 22) canonical joints the edit turned, (T_out,)

@@ -29,8 +29,8 @@ from ..errors import MotionFormatError
 from ..kinematics.reference import forward_kinematics_np, matrix_to_quat_np, quat_to_matrix_np
 from ..motion import Motion
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS, SMPL22
-from .bvh import BVHData, bvh_local_transforms, matrix_to_euler_np, read_bvh
-from .trace import EditTrace, resample_linear, resample_quaternions, unchanged_frames, warp_motion
+from .bvh import BVHData, bvh_local_transforms, matrix_to_euler_np, read_bvh, world_transforms
+from .trace import EditTrace, resample_linear, resample_quaternions, unchanged_frames, warped_source
 
 _LIMBS = {  # an effector the solve can place, and the two joints it turns (upper, middle)
     "left_wrist": ("left_shoulder", "left_elbow"), "right_wrist": ("right_shoulder", "right_elbow"),
@@ -144,14 +144,11 @@ def save_bvh_onto(source: str | Path, edited: Motion, trace: EditTrace, path: st
     text = source.read_text(errors="replace")
     bvh = read_bvh(source, text)
     _, joint_map = detect_map(source, bvh.names, mapping)
-    before = warp_motion(canonical, trace)
-    if before.num_frames != edited.num_frames:
-        raise MotionFormatError(path, f"the edit has {edited.num_frames} frames where its source, retimed, has "
-                                      f"{before.num_frames}: it was not made from {source.name}")
+    before = warped_source(canonical, edited, trace, path)
     rig = _Rig(bvh, joint_map)
     rows = _Channels.of(bvh, trace)
     keep = unchanged_frames(before, edited) & rows.whole
-    result = rig.transfer(rows, before, edited, report.scale, trace, keep)
+    values, written = rig.transfer(rows, before, edited, report.scale, trace, keep)
     head = text[: text.index("MOTION")]
     out = io.StringIO()
     out.write(head)
@@ -161,9 +158,9 @@ def save_bvh_onto(source: str | Path, edited: Motion, trace: EditTrace, path: st
         if keep[u]:
             out.write(lines[rows.index[u]] + "\n")
         else:
-            out.write(" ".join(f"{v:.9g}" for v in result.values[u]) + "\n")
+            out.write(" ".join(f"{v:.9g}" for v in values[u]) + "\n")
     atomic_write_bytes(path, out.getvalue().encode())
-    return dataclasses.replace(result.report, changed_frames=int((~keep).sum()))
+    return written
 
 
 def _frame_time_text(text: str, bvh: BVHData) -> str:
@@ -239,24 +236,6 @@ def _nearest_euler(R: np.ndarray, order: str, reference_deg: np.ndarray) -> np.n
     return np.where((dist[0] <= dist[1])[:, None], out[0], out[1])
 
 
-def _fk(parents, R_local: np.ndarray, t_local: np.ndarray):
-    R = np.empty_like(R_local)
-    P = np.empty_like(t_local)
-    for j, p in enumerate(parents):
-        if p < 0:
-            R[:, j], P[:, j] = R_local[:, j], t_local[:, j]
-        else:
-            R[:, j] = R[:, p] @ R_local[:, j]
-            P[:, j] = P[:, p] + np.einsum("tij,tj->ti", R[:, p], t_local[:, j])
-    return R, P
-
-
-@dataclasses.dataclass(frozen=True)
-class _Written:
-    values: np.ndarray
-    report: RigReport
-
-
 class _Rig:
     """A BVH skeleton and its map to SMPL-22."""
 
@@ -279,14 +258,16 @@ class _Rig:
         return sorted(out)
 
     def transfer(self, rows: _Channels, before: Motion, edited: Motion, scale: float, trace: EditTrace,
-                 keep: np.ndarray) -> _Written:
+                 keep: np.ndarray) -> tuple[np.ndarray, RigReport]:
+        """The channel values (frames out, channels) of the edit on this rig, and how close it came;
+        frames of `keep` are left as `rows` has them."""
         bvh = self.bvh
         W_b, P_b = forward_kinematics_np(SMPL22, quat_to_matrix_np(np.asarray(before.rotations, np.float64)),
                                          np.asarray(before.root, np.float64))
         W_e, P_e = forward_kinematics_np(SMPL22, quat_to_matrix_np(np.asarray(edited.rotations, np.float64)),
                                          np.asarray(edited.root, np.float64))
         R_loc, t_loc = rows.local_rotations, rows.local_translations.copy()
-        R_src, P_src = _fk(bvh.parents, R_loc, t_loc)
+        R_src, P_src = world_transforms(bvh.parents, R_loc, t_loc)
         # world rotations: mapped joints turn by their canonical joint's change, the rest follow
         D = W_e @ np.swapaxes(W_b, -1, -2)
         R_new = np.empty_like(R_src)
@@ -307,7 +288,7 @@ class _Rig:
             Rp = np.broadcast_to(np.eye(3), shift.shape[:1] + (3, 3)) if p < 0 else R_new[:, p]
             t_loc[:, mover] += np.einsum("tji,tj->ti", Rp, shift)  # R_parent^T shift
         L_new = self._locals(R_new)
-        _, P_new = _fk(bvh.parents, L_new, t_loc)
+        _, P_new = world_transforms(bvh.parents, L_new, t_loc)
 
         # goals and held feet, reached on the rig's own limbs
         fps = edited.fps
@@ -377,8 +358,8 @@ class _Rig:
                     values[changed, c] = t_loc[changed, j, axis]
             col += len(chans)
         report = RigReport(sum(not bvh.is_end_site(j) for j in range(len(bvh.names))),
-                           sum(not bvh.is_end_site(j) for j in self.canonical), 0, goal_error, drift)
-        return _Written(values, report)
+                           sum(not bvh.is_end_site(j) for j in self.canonical), int(changed.sum()), goal_error, drift)
+        return values, report
 
     def _locals(self, R_world: np.ndarray) -> np.ndarray:
         L = np.empty_like(R_world)
@@ -393,10 +374,10 @@ class _Rig:
         joint to the target's distance, then swing at the upper joint onto it."""
         frames = np.flatnonzero(weight > 0)
         if not len(frames):
-            return R_world, _fk(self.parents, self._locals(R_world), t_loc)[1]
+            return R_world, world_transforms(self.parents, self._locals(R_world), t_loc)[1]
         R_world = R_world.copy()
         w = weight[frames]
-        _, P = _fk(self.parents, self._locals(R_world[frames]), t_loc[frames])
+        _, P = world_transforms(self.parents, self._locals(R_world[frames]), t_loc[frames])
         a, b, c, g = P[:, upper], P[:, middle], P[:, effector], target[frames]
         l1, l2 = np.linalg.norm(b - a, axis=-1), np.linalg.norm(c - b, axis=-1)
         d = np.clip(np.linalg.norm(g - a, axis=-1), np.abs(l1 - l2) + 1e-6, l1 + l2 - 1e-6)
@@ -410,7 +391,7 @@ class _Rig:
         bend = _axis_angle(n, (wanted - theta) * w * bent)
         for k in self.subtree(middle):
             R_world[frames, k] = bend @ R_world[frames, k]
-        _, P = _fk(self.parents, self._locals(R_world[frames]), t_loc[frames])
+        _, P = world_transforms(self.parents, self._locals(R_world[frames]), t_loc[frames])
         a, c = P[:, upper], P[:, effector]
         x, y = c - a, g - a
         axis = np.cross(x, y)
@@ -419,7 +400,7 @@ class _Rig:
         swing = _axis_angle(axis / np.maximum(s, 1e-12)[:, None], angle * w * (s > 1e-12))
         for k in self.subtree(upper):
             R_world[frames, k] = swing @ R_world[frames, k]
-        return R_world, _fk(self.parents, self._locals(R_world), t_loc)[1]
+        return R_world, world_transforms(self.parents, self._locals(R_world), t_loc)[1]
 
 
 def _axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 
+from ..errors import MotionFormatError
 from ..motion import Motion
 
 
@@ -75,36 +76,52 @@ def unchanged_frames(before: Motion, after: Motion, tolerance: float = 1e-6) -> 
 
 def resample_linear(values: np.ndarray, trace: EditTrace) -> np.ndarray:
     """(frames, ...) values through the warps by linear interpolation (whole times exact)."""
+    return _resample(values, trace, lambda a, b, w: a * (1 - w) + b * w)
+
+
+def resample_quaternions(q: np.ndarray, trace: EditTrace) -> np.ndarray:
+    """(frames, ..., 4) unit quaternions (w, x, y, z) through the warps by slerp (whole times exact)."""
+    return _resample(q, trace, _slerp)
+
+
+def _resample(values: np.ndarray, trace: EditTrace, mix) -> np.ndarray:
+    """`values` through each warp in turn: each output frame is `mix(a, b, w)` of the frames either
+    side of its time, or one of them itself where the time is whole."""
     out = np.asarray(values, np.float64)
     for warp in trace.warps:
         t = np.clip(np.asarray(warp, np.float64), 0, len(out) - 1)
         i0 = np.clip(np.floor(t).astype(int), 0, max(len(out) - 2, 0))
         i1 = np.minimum(i0 + 1, len(out) - 1)
         w = (t - i0).reshape((-1,) + (1,) * (out.ndim - 1))
-        out = np.where(w == 0, out[i0], np.where(w == 1, out[i1], out[i0] * (1 - w) + out[i1] * w))
-    return out
-
-
-def resample_quaternions(q: np.ndarray, trace: EditTrace) -> np.ndarray:
-    """(frames, ..., 4) unit quaternions (w, x, y, z) through the warps by slerp (whole times exact)."""
-    out = np.asarray(q, np.float64)
-    for warp in trace.warps:
-        t = np.clip(np.asarray(warp, np.float64), 0, len(out) - 1)
-        i0 = np.clip(np.floor(t).astype(int), 0, max(len(out) - 2, 0))
-        i1 = np.minimum(i0 + 1, len(out) - 1)
-        w = (t - i0).reshape((-1,) + (1,) * (out.ndim - 1))
         a, b = out[i0], out[i1]
-        b = np.where((a * b).sum(-1, keepdims=True) < 0, -b, b)
-        cos = np.clip((a * b).sum(-1, keepdims=True), -1.0, 1.0)
-        theta = np.arccos(cos)
-        s = np.sin(theta)
-        small = s < 1e-9
-        wa = np.where(small, 1 - w, np.sin((1 - w) * theta) / np.where(small, 1, s))
-        wb = np.where(small, w, np.sin(w * theta) / np.where(small, 1, s))
-        mixed = wa * a + wb * b
-        mixed /= np.linalg.norm(mixed, axis=-1, keepdims=True)
-        out = np.where(w == 0, a, np.where(w == 1, out[i1], mixed))
+        out = np.where(w == 0, a, np.where(w == 1, b, mix(a, b, w)))
     return out
+
+
+def _slerp(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
+    b = np.where((a * b).sum(-1, keepdims=True) < 0, -b, b)
+    cos = np.clip((a * b).sum(-1, keepdims=True), -1.0, 1.0)
+    theta = np.arccos(cos)
+    s = np.sin(theta)
+    small = s < 1e-9
+    wa = np.where(small, 1 - w, np.sin((1 - w) * theta) / np.where(small, 1, s))
+    wb = np.where(small, w, np.sin(w * theta) / np.where(small, 1, s))
+    mixed = wa * a + wb * b
+    return mixed / np.linalg.norm(mixed, axis=-1, keepdims=True)
+
+
+def warped_source(source: Motion, edited: Motion, trace: EditTrace, out_path) -> Motion:
+    """`source` through the trace's warps, once `edited` is known to be an edit of it that can be
+    written: finite, as long as the warped source and at its frame rate. The writers onto a
+    source's own format start here."""
+    if not (np.isfinite(np.asarray(edited.root)).all() and np.isfinite(np.asarray(edited.rotations)).all()):
+        raise MotionFormatError(out_path, "the motion holds NaN values; nothing was written")
+    warped = warp_motion(source, trace)
+    if edited.num_frames != warped.num_frames or edited.fps != source.fps:
+        raise MotionFormatError(out_path, f"the edit has {edited.num_frames} frames at {edited.fps:g} fps, its source "
+                                          f"through the trace {warped.num_frames} at {source.fps:g}: not this "
+                                          "source's edit, or not its trace")
+    return warped
 
 
 def source_rows(num_frames: int, trace: EditTrace) -> np.ndarray:
