@@ -845,27 +845,27 @@ class MEOJAX_OT_edit(bpy.types.Operator):
         self.report({"INFO"}, message)
         return {"FINISHED"}
 
-    def execute(self, context):  # from a script, or without a window: waits for meojax
+    def _started(self, context):
+        """The edit's job, its meojax running; None (reported) if it could not start."""
         job = self._prepare(context)
         if job is None:
-            return {"CANCELLED"}
+            return None
         try:
             job.start()
         except MeojaxAddonError as e:
             self.report({"ERROR"}, str(e))
-            return {"CANCELLED"}
-        return self._done(context, job)
+            return None
+        return job
+
+    def execute(self, context):  # from a script, or without a window: waits for meojax
+        job = self._started(context)
+        return {"CANCELLED"} if job is None else self._done(context, job)
 
     def invoke(self, context, event):  # from the panel: runs in the background, Esc cancels
         if context.window is None:
             return self.execute(context)
-        job = self._prepare(context)
+        job = self._started(context)
         if job is None:
-            return {"CANCELLED"}
-        try:
-            job.start()
-        except MeojaxAddonError as e:
-            self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
         self._job = job
         _running[job.obj_name] = job
