@@ -6,7 +6,9 @@ The path of an edit, each stage a module of this package and a function of its i
    each motion into a plan: every moment a frame, every constraint its frames and targets
    (`constraints`);
 2. `keyframes`: each pose statement edits the poses of its frames, by rotation toward a joint
-   limit, IK to a target, or mirroring (`edits.spatial`);
+   limit, IK to a target, or mirroring (`edits.spatial`); then `feet.plant_keyframes` puts the
+   feet the source plants back on their plants (unless the program moves that leg there), a
+   knee bent on a planted foot lowering the body;
 3. `windows`: the transition windows around the edited frames (`TRANSITION_SECONDS` each side
    unless asked otherwise), keeping the source's important frames inside them (large extrema of
    the hands and feet, and frames the caller asks to preserve, such as frames edited earlier in
@@ -15,7 +17,7 @@ The path of an edit, each stage a module of this package and a function of its i
    one interface), clips padded to a length bucket, as one vmapped call; every frame outside them
    is copied exactly;
 5. `feet`: clean up foot contact inside the windows: a foot planted in the source stays planted
-   (unless the program moves that leg), and no foot goes below the floor;
+   (unless the program moves that leg in that plant), and no foot goes below the floor;
 6. `retime`: `speed` and `pause` warp the timeline (`edits.timewarp`); the motion changes length.
 
 `apply_batch` runs one program on a batch of motions at one frame rate, each stage once for the
@@ -47,7 +49,7 @@ from .batch import (
     CHUNK, batch_keys, batch_size, chunk_sizes, empty_problem, host_key, length_bucket, make_infiller, pad_batch,
     padding_mask, prng_key, run_infill,
 )
-from .feet import clean_feet, edited_legs, empty_args, feet_kernel
+from .feet import batch_locks, clean_feet, empty_args, feet_kernel, plant_kernel, plant_keyframes
 from .keyframes import fk_kernel, mirror_kernel, move_kernel, place_goals, rotate_kernel, solve_keyframes
 from .retime import edit_trace, output_frames, retime_motion
 from .windows import batch_windows
@@ -57,7 +59,7 @@ __all__ = [
     "output_frames", "edit_trace", "place_goals", "KERNELS",
 ]
 
-KERNELS = (fk_kernel, rotate_kernel, mirror_kernel, move_kernel, run_infill, feet_kernel)
+KERNELS = (fk_kernel, rotate_kernel, mirror_kernel, move_kernel, plant_kernel, run_infill, feet_kernel)
 """The engine's compiled kernels (`meojax.kernels`), every stage's."""
 
 
@@ -132,13 +134,15 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
         _prefetch(infiller, B, n, fps, rng)
 
     edited = solve_keyframes(plans, source.root, source.rotations, P_src)
+    locks = batch_locks(plans, P_src, fps, n)
+    edited = plant_keyframes(plans, edited, source, locks)
     margins = [plan.transition_frames for plan in plans]
     keep, free, preserved = batch_windows(edited.known, margins, P_src, preserve if preserve is not None else [()] * B)
     problem = InfillProblem(source, Motion(edited.root, edited.rotations, fps), keep, free, padding_mask(lengths, n))
     if sharding is not None:
         problem, keys = jax.device_put((problem, keys), sharding)
     out = Motion(*run_infill(infiller, problem, keys), fps)
-    out = clean_feet(source, out, P_src, free, edited_legs(plans[0]), sharding)
+    out = clean_feet(source, out, locks, free, sharding)
 
     out_root, out_q = np.asarray(out.root), np.asarray(out.rotations)
     return [_result(Motion(jnp.asarray(out_root[b, :T]), jnp.asarray(out_q[b, :T]), fps), plans[b], program,
