@@ -15,6 +15,7 @@ from meojax.language import (
     After, At, Before, Between, Direction, End, ExactAmount, Extremum, Fix, FrameAt, FromTo,
     Ground, Joint, Let, Load, Middle, Mirror, NamedAmount, NamedMoment, Pause, Place, Program,
     Rotate, Save, Shifted, Speed, Start, Starting, Throughout, Translate, parse, vocabulary,
+    BodyPart, Contact, Group, Lean, Scale, Turn, WhilePlanted,
 )
 from meojax.language.parser import GRAMMAR_PATH, KEYWORD_TERMINALS, grammar, parse_syntax
 from meojax.skeleton import JOINTS
@@ -302,7 +303,8 @@ def test_amount_values_follow_the_reference():
     assert values["rotate"] == {"slightly": 0.25, "moderate": 0.5, "a_lot": 0.85}
     assert values["translate"] == {"slightly": 0.10, "moderate": 0.25, "a_lot": 0.40}
     assert values["speed"] == {"slightly": 1.25, "moderate": 1.5, "a_lot": 2.0}
-    assert vocabulary.AMOUNT_UNITS == {"rotate": "deg", "translate": "cm", "place": "cm", "speed": "x"}
+    assert vocabulary.AMOUNT_UNITS == {"rotate": "deg", "translate": "cm", "place": "cm", "speed": "x",
+                                       "turn": "deg", "lean": "deg", "scale": "x"}
 
 
 # Reading details ---------------------------------------------------------------------------
@@ -384,7 +386,7 @@ REFUSALS = {
         "unknown joint 'rigth_ankle'", "did you mean right_ankle?"),
     "unknown joint, two near": (
         wrap("rotate elbow flex at end"), None, 2, 8,
-        "unknown joint 'elbow'", "did you mean left_elbow or right_elbow?"),
+        "unknown joint 'elbow'", "did you mean left_elbow, right_elbow or elbows?"),
     "unknown direction": (
         wrap("translate head upp at end"), None, 2, 16, "unknown direction 'upp'", "did you mean up?"),
     "unknown relation": (
@@ -479,7 +481,7 @@ REFUSALS = {
         "let names a moment, not a timing", "let k = end"),
     "moment for fix": (
         wrap("fix left_ankle at end"), None, 2, 16,
-        "a moment where fix needs a range", "from M1 to M2 or throughout"),
+        "a moment where fix needs a range", "from M1 to M2, throughout or while J planted"),
     "moment for speed": (
         wrap("speed faster starting start"), None, 2, 14, "a moment where speed needs a range", None),
     "moment for mirror": (
@@ -585,6 +587,8 @@ def test_python_is_refused(text):
 WORD_SETS = {
     "JOINT": vocabulary.JOINT_WORDS,
     "LIMB": tuple(vocabulary.LIMBS),
+    "GROUP": tuple(vocabulary.GROUPS),
+    "CONTACT": vocabulary.CONTACTS,
     "DIRECTION": vocabulary.ROTATE_DIRECTIONS + vocabulary.TRANSLATE_DIRECTIONS,
     "RELATION": vocabulary.RELATIONS,
     "QUERY": vocabulary.QUERIES,
@@ -599,7 +603,7 @@ def grammar_words() -> dict[str, set[str]]:
     words = {}
     for terminal in grammar().terminals:
         pattern = terminal.pattern.to_regexp()
-        if pattern.endswith(r"\b"):
+        if pattern.endswith(r"\b") and not pattern.startswith("["):  # a word, not a number (SECONDS)
             words[terminal.name] = set(re.sub(r"^\(\?:|\)$", "", pattern.removesuffix(r"\b")).split("|"))
     return words
 
@@ -610,7 +614,7 @@ def test_grammar_word_sets_are_the_vocabulary():
     keywords = {name: ws for name, ws in words.items() if name not in WORD_SETS}
     assert keywords == {name: {word} for name, word in KEYWORD_TERMINALS.items()}
     assert set(vocabulary.STATEMENTS) <= set(vocabulary.KEYWORDS)
-    statements = (Load, Save, Let, Rotate, Translate, Place, Fix, Speed, Pause, Mirror)
+    statements = (Load, Save, Let, Rotate, Translate, Place, Fix, Speed, Pause, Mirror, Turn, Lean, Scale)
     assert tuple(node.keyword for node in statements) == vocabulary.STATEMENTS
 
 
@@ -624,6 +628,8 @@ def test_vocabulary_is_consistent():
     }
     assert set(vocabulary.STATEMENT_TIMINGS) == set(vocabulary.EDIT_STATEMENTS)
     assert set(vocabulary.AMOUNT_VALUES) == set(vocabulary.AMOUNT_UNITS)
+    assert all(set(m) <= set(JOINTS) | set(vocabulary.LIMBS) for m in vocabulary.GROUPS.values())
+    assert set(vocabulary.TURNABLE) <= set(JOINTS) and set(vocabulary.CONTACT_JOINTS) <= set(JOINTS)
     assert all(set(v) == set(vocabulary.AMOUNT_LEVELS) for v in vocabulary.AMOUNT_VALUES.values())
 
 
@@ -646,7 +652,9 @@ def points(defined: tuple[str, ...]):
 
 
 def anchors(defined):
-    return st.one_of(points(defined), st.builds(Shifted, points(defined), st.integers(-60, 60)))
+    seconds = st.decimals(min_value=-5, max_value=5, places=2).filter(lambda d: d != 0).map(float)
+    return st.one_of(points(defined), st.builds(Shifted, points(defined), st.integers(-60, 60)),
+                     st.builds(lambda p, s: Shifted(p, 0, s), points(defined), seconds))
 
 
 SEARCHES = [
@@ -661,7 +669,14 @@ def moments(defined):
         st.builds(Between, anchors(defined), anchors(defined)),
     )
     extrema = st.builds(lambda jq, r: Extremum(Joint(jq[0]), jq[1], r), st.sampled_from(SEARCHES), restrictions)
-    return st.one_of(anchors(defined), extrema)
+    contacts = st.builds(lambda j, e, r: Contact(Joint(j), e, r), st.sampled_from(vocabulary.CONTACT_JOINTS),
+                         st.sampled_from(vocabulary.CONTACTS), restrictions)
+    return st.one_of(anchors(defined), extrema, contacts)
+
+
+def stances(defined):
+    restrictions = st.one_of(st.none(), st.builds(After, anchors(defined)), st.builds(Before, anchors(defined)))
+    return st.builds(lambda j, r: WhilePlanted(Joint(j), r), st.sampled_from(vocabulary.CONTACT_JOINTS), restrictions)
 
 
 def amounts(unit: str):
@@ -675,7 +690,7 @@ def amounts(unit: str):
 
 def edits(defined):
     moment = moments(defined)
-    ranges = st.one_of(st.just(Throughout()), st.builds(FromTo, moment, moment))
+    ranges = st.one_of(st.just(Throughout()), st.builds(FromTo, moment, moment), stances(defined))
     timings = st.one_of(st.builds(At, moment), st.builds(Starting, moment), ranges)
     rotatable = [(j, d) for j, ds in vocabulary.ROTATABLE.items() for d in ds]
     effectors = st.sampled_from(vocabulary.EFFECTORS).map(Joint)
@@ -696,7 +711,23 @@ def edits(defined):
         st.builds(Speed, st.sampled_from(vocabulary.TEMPOS), amounts("x"), ranges),
         st.builds(Pause, st.builds(At, moment), st.integers(1, 300)),
         st.builds(Mirror, st.sampled_from(tuple(vocabulary.LIMBS)), st.one_of(st.none(), ranges)),
+        st.builds(Turn, st.sampled_from(vocabulary.TURNABLE).map(Joint),
+                  st.sampled_from(vocabulary.TURN_DIRECTIONS).map(Direction), degrees(120), timings),
+        st.builds(Lean, st.sampled_from(vocabulary.LEAN_DIRECTIONS).map(Direction), degrees(60), timings),
+        st.builds(Scale, st.one_of(st.sampled_from(JOINTS).map(Joint), st.sampled_from(tuple(vocabulary.GROUPS)).map(Group),
+                                   st.sampled_from(tuple(vocabulary.LIMBS) + vocabulary.SCALE_WHOLES).map(BodyPart)),
+                  st.one_of(st.none(), st.sampled_from(vocabulary.AMOUNT_LEVELS).map(NamedAmount),
+                            st.floats(min_value=0, max_value=4, exclude_min=True).map(lambda v: ExactAmount(v, "x"))),
+                  ranges),
+        st.builds(lambda j, d, a, t: Rotate(Group(j), Direction(d), a, t), st.sampled_from(("knees", "elbows", "hips")),
+                  st.just("flex"), amounts("deg"), timings),
+        st.builds(lambda a, t: Place(Group("hands"), "on", Group("hips"), None, t), st.none(), timings),
     )
+
+
+def degrees(high: float):
+    return st.one_of(st.none(), st.sampled_from(vocabulary.AMOUNT_LEVELS).map(NamedAmount),
+                     st.floats(min_value=0, max_value=high, exclude_min=True).map(lambda v: ExactAmount(v, "deg")))
 
 
 MOMENTS = [moments(NAMES[:n]) for n in range(len(NAMES) + 1)]

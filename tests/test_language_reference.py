@@ -19,7 +19,7 @@ DOC = DOC_PATH.read_text(encoding="utf-8")
 FENCES = re.compile(r"^```([^\n]*)\n(.*?)^```", re.M | re.S)
 PROGRAMS = [body for info, body in FENCES.findall(DOC) if info.strip() == "meo"]
 
-NOT_WORDS = {"NAME", "INT", "DECIMAL", "SIGN", "EQUAL", "_NL", "COMMENT"}
+NOT_WORDS = {"NAME", "INT", "DECIMAL", "SECONDS", "SIGN", "EQUAL", "_NL", "COMMENT"}
 """Terminals that are not words of the language: names, numbers, signs, line breaks, comments."""
 _WORD_ALTERNATION = re.compile(r"(?:\(\?:)?([a-z_0-9]+(?:\|[a-z_0-9]+)*)\)?\\b")
 
@@ -92,7 +92,8 @@ def test_every_statement_and_timing_form_is_on_the_page():
     for statement in vocabulary.STATEMENTS:
         assert re.search(rf"^{statement}\b", code, re.M), statement  # as the head of a line of code
     for form in ("at M", "starting M", "from M1 to M2", "throughout", "before M", "after M",
-                 "between M1 and M2", "M + 10", "M - 10", "for N frames", "by 12cm", "by 30deg", "by 1.5x"):
+                 "between M1 and M2", "M + 10", "M - 10", "for N frames", "by 12cm", "by 30deg", "by 1.5x",
+                 "while F planted", "when F lands", "when F lifts", "M + 0.5s", "for 1.5s"):
         assert form in code, form
 
 
@@ -121,6 +122,15 @@ def test_every_edit_statement_is_in_some_program():
 
 def test_the_effectors_are_those_of_the_checks():
     assert tuple(section("effectors").strip("` \n").split()) == vocabulary.EFFECTORS
+
+
+def test_the_groups_and_the_turnable_joints_are_the_vocabulary():
+    documented = {}
+    for groups, members in table("groups"):
+        for group in code_words(groups):
+            documented[group] = tuple(members.split())
+    assert documented == vocabulary.GROUPS
+    assert tuple(section("turnable").strip("` \n").split()) == vocabulary.TURNABLE
 
 
 def test_the_rotate_table_is_the_checks():

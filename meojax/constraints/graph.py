@@ -15,17 +15,19 @@ Nothing here looks at a motion; `meojax.constraints.plan` turns the graph into f
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from meojax.errors import EditError
 from meojax.language.ast import (
-    After, At, Before, Between, Edit, End, ExactAmount, Extremum, Fix, FromTo, Ground, Let, Load,
-    Mirror, Moment, NamedAmount, NamedMoment, Pause, Place, Program, Rotate, Save, Shifted, Speed,
-    Start, Starting, Throughout, Timing, Translate,
+    After, At, Before, BodyPart, Between, Contact, Edit, End, ExactAmount, Extremum, Fix, FromTo, Ground, Group,
+    Joint, Lean, Let, Load, Mirror, Moment, NamedAmount, NamedMoment, Pause, Place, Program, Rotate, Save, Scale,
+    Shifted, Speed, Start, Starting, Throughout, Timing, Translate, Turn, WhilePlanted,
 )
 from meojax.language.vocabulary import (
-    AMOUNT_VALUES, CONTACT_RELATIONS, DEFAULT_AMOUNT, LIMBS,
+    AMOUNT_VALUES, CONTACT_RELATIONS, DEFAULT_AMOUNT, LEAN_JOINTS, LIMBS,
 )
+from meojax.skeleton import JOINTS
 
 # Moments -------------------------------------------------------------------------------------
 
@@ -57,12 +59,24 @@ def moment_key(moment: Moment) -> str:
     return moment.to_text()
 
 
-def _sub_moments(moment: Moment) -> tuple[Moment, ...]:
+@dataclass(frozen=True)
+class StanceEdge:
+    """One end of a `while J planted` range, as a moment: its first or last frame."""
+
+    timing: WhilePlanted
+    edge: str
+    """`first` or `last`."""
+
+    def to_text(self) -> str:
+        return f"the {self.edge} frame {self.timing.to_text()}"
+
+
+def _sub_moments(moment: Moment | StanceEdge) -> tuple[Moment, ...]:
     """The moments written inside `moment`, which it needs resolved first."""
     if isinstance(moment, Shifted):
         return (moment.moment,)
-    if isinstance(moment, Extremum):
-        restriction = moment.restriction
+    if isinstance(moment, (Extremum, Contact, StanceEdge)):
+        restriction = moment.timing.restriction if isinstance(moment, StanceEdge) else moment.restriction
         if isinstance(restriction, (Before, After)):
             return (restriction.moment,)
         if isinstance(restriction, Between):
@@ -92,8 +106,8 @@ class StartingTiming:
 
 @dataclass(frozen=True, kw_only=True)
 class RangeTiming:
-    """`from M1 to M2` (and `throughout` = `from start to end`): every frame of the inclusive
-    range."""
+    """`from M1 to M2` (and `throughout` = `from start to end`, `while J planted` = from the first
+    to the last frame of that stretch): every frame of the inclusive range."""
 
     first: str
     """Name of the moment node of the range's first frame."""
@@ -229,13 +243,57 @@ class RetimeNode(ConstraintNode):
 
 @dataclass(frozen=True, kw_only=True)
 class PauseNode(ConstraintNode):
-    """`pause at M for N frames`: the pose at M holds for N more frames; the motion gets N frames
-    longer."""
+    """`pause at M for N frames` (or `for S s`): the pose at M holds for N more frames; the motion
+    gets N frames longer."""
 
     moment: str
     """Name of the moment node of the held frame."""
     frames: int
-    """How many frames are added (at least 1)."""
+    """How many frames are added (at least 1); 0 where `seconds` is set."""
+    seconds: float | None = None
+    """The length written in seconds, in frames at the motion's rate once resolved; None: frames."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TurnNode(ConstraintNode):
+    """`turn J DIR [amount] TIMING` and `lean DIR [amount] TIMING`: the joints turn about an axis of
+    the character's frame (the vertical for left / right turns; the character's left-right axis
+    for up / down turns and forward / backward leans; its forward axis for leans to the side), by
+    `degrees` shared between them, and what hangs from them turns along."""
+
+    joints: tuple[str, ...]
+    """The turned joints, from the pelvis outwards (J; the spine's three for a lean)."""
+    direction: str
+    """left, right, up or down (turn); forward, backward, left or right (lean)."""
+    degrees: float
+    """The whole angle (named: `AMOUNT_VALUES["turn"]` / `["lean"]`)."""
+    level: str | None
+    """The named amount; None for an exact amount."""
+    timing: GraphTiming
+    """When the turned pose holds."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScaleNode(ConstraintNode):
+    """`scale PART [amount] RANGE`: over the range, the movement of PART about its own smooth path
+    is `factor` times as large (each joint's local rotation, and for the pelvis and `body` the
+    pelvis's height, about their smoothed curves); for `path`, the distance travelled is, the
+    steps with it. Feet the source plants stay planted."""
+
+    part: str
+    """As written: a joint, a group, a limb, `body` or `path`."""
+    joints: tuple[str, ...]
+    """The joints whose rotations scale (none for `path`)."""
+    root: bool
+    """Whether the pelvis's height scales about its smooth path (the pelvis, `body`)."""
+    path: bool
+    """Whether the horizontal path scales (`path`)."""
+    factor: float
+    """The factor (1.25 / 1.5 / 2 for slightly / moderate / a_lot, or exact; below 1 calms)."""
+    level: str | None
+    """The named amount; None for an exact amount."""
+    range: RangeTiming
+    """The frames scaled."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -253,7 +311,8 @@ class MirrorNode(ConstraintNode):
     """The frames it holds over (the whole motion when the program names no range)."""
 
 
-Constraint = RotateNode | TranslateNode | PlaceNode | FixNode | RetimeNode | PauseNode | MirrorNode
+Constraint = (RotateNode | TranslateNode | PlaceNode | FixNode | RetimeNode | PauseNode | MirrorNode | TurnNode
+              | ScaleNode)
 
 
 @dataclass(frozen=True)
@@ -313,7 +372,8 @@ def compile_program(program: Program) -> ConstraintGraph:
                 line=statement.line, bound_by_let=True,
             )
         elif not isinstance(statement, (Load, Save)):
-            constraints.append(_compile_edit(statement, lambda m, s=statement: add(m, s.line)))
+            for edit in expand_groups(statement):
+                constraints.append(_compile_edit(edit, lambda m, s=statement: add(m, s.line)))
     return ConstraintGraph(
         moments=_in_dependency_order(moments), constraints=tuple(constraints),
         loaded=program.loaded, saved=program.saved,
@@ -338,7 +398,38 @@ def _in_dependency_order(moments: dict[str, MomentNode]) -> dict[str, MomentNode
 _PLAIN_MOMENTS: dict[str, Moment] = {"start": Start(), "end": End()}
 
 
+def expand_groups(edit: Edit) -> tuple[Edit, ...]:
+    """A statement on a group as one statement per member, left then right (a group target pairs
+    with a group joint side by side: `place hands on hips` puts each hand on its own hip)."""
+    joint = getattr(edit, "joint", None)
+    if not isinstance(joint, Group):
+        return (edit,)
+    out = []
+    for k, member in enumerate(joint.members):
+        changes = {"joint": Joint(member, line=joint.line, column=joint.column)}
+        if isinstance(edit, Place) and isinstance(edit.target, Group):
+            changes["target"] = Joint(edit.target.members[k], line=edit.target.line, column=edit.target.column)
+        out.append(dataclasses.replace(edit, **changes))
+    return tuple(out)
+
+
+def scaled_joints(part: Joint | Group | BodyPart) -> tuple[tuple[str, ...], bool, bool]:
+    """(joints whose rotations scale, whether the pelvis's height does, whether the path does)."""
+    if isinstance(part, Joint):
+        return (part.name,), part.name == "pelvis", False
+    if isinstance(part, Group):
+        members = [LIMBS.get(m, (m,)) for m in part.members]
+        return tuple(j for m in members for j in m), False, False
+    if part.name == "body":
+        return JOINTS, True, False
+    if part.name == "path":
+        return (), False, True
+    return LIMBS[part.name], False, False
+
+
 def _timing(timing: Timing | None, add) -> GraphTiming:
+    if isinstance(timing, WhilePlanted):
+        return RangeTiming(first=add(StanceEdge(timing, "first")), last=add(StanceEdge(timing, "last")))
     if timing is None or isinstance(timing, Throughout):
         for name in WHOLE_MOTION.moments:
             add(_PLAIN_MOMENTS[name])
@@ -413,7 +504,19 @@ def _compile_edit(edit: Edit, add) -> Constraint:
         timing = _timing(edit.timing, add)
         assert isinstance(timing, AtTiming), "a checked program pauses at a moment"
         return PauseNode(**common, depends_on=(timing.moment,), moment=timing.moment,
-                         frames=edit.frames)
+                         frames=edit.frames, seconds=edit.seconds)
+    if isinstance(edit, (Turn, Lean)):
+        timing = _timing(edit.timing, add)
+        degrees, level = _amount(edit.keyword, edit.amount)
+        joints = (edit.joint.name,) if isinstance(edit, Turn) else LEAN_JOINTS
+        return TurnNode(**common, depends_on=_timing_moments(timing), joints=joints,
+                        direction=edit.direction.name, degrees=degrees, level=level, timing=timing)
+    if isinstance(edit, Scale):
+        frames = _range(edit.timing, add)
+        factor, level = _amount("scale", edit.amount)
+        joints, root, path = scaled_joints(edit.part)
+        return ScaleNode(**common, depends_on=frames.moments, part=edit.part.name, joints=joints, root=root,
+                         path=path, factor=factor, level=level, range=frames)
     assert isinstance(edit, Mirror), edit
     frames = _range(edit.timing, add)
     source = opposite_limb(edit.limb)

@@ -29,11 +29,11 @@ import numpy as np
 
 from meojax.errors import EditError
 from meojax.language.ast import (
-    After, Before, Between, End, Extremum, FrameAt, Middle, NamedMoment, Shifted, Start,
+    After, Before, Between, Contact, End, Extremum, FrameAt, Middle, NamedMoment, Shifted, Start,
 )
-from meojax.skeleton import JOINT_INDEX
+from meojax.skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, foot_planted
 
-from .graph import MomentNode, moment_key
+from .graph import MomentNode, StanceEdge, moment_key
 
 TIE_TOLERANCE = 1e-6
 """Values this close to the best (metres, or m/s) are ties, which go to the earliest frame."""
@@ -95,6 +95,41 @@ def measure(positions: np.ndarray, joint: str, query: str, fps: float) -> np.nda
     if quantity == "speed":
         return joint_speed(positions.astype(np.float64), j, fps)
     return horizontal_distance_to_pelvis(positions.astype(np.float64), j)
+
+
+CONTACT_MIN_SECONDS = 0.1
+"""A foot's stretch on or off the floor shorter than this is noise in its contacts (3 frames at 30
+fps): it takes the state of the frames around it."""
+
+
+def foot_contacts(positions: np.ndarray, joint: str, fps: float) -> np.ndarray:
+    """(T,) bool: the frames on which the foot of `joint` (an ankle or toe base) is planted, by the
+    planted-foot rule (`skeleton.foot_planted`: its lowest joint on the floor, its ankle slow), with
+    stretches shorter than `CONTACT_MIN_SECONDS` taking the state around them. A motion whose feet
+    never come down to the planted height (a clip captured over a floor of its own) is read from
+    its lowest foot joint instead."""
+    side = joint.split("_")[0]
+    ankle, toe = JOINT_INDEX[f"{side}_ankle"], JOINT_INDEX[f"{side}_foot"]
+    P = positions.astype(np.float64)
+    lowest = np.minimum(P[:, ankle, 1], P[:, toe, 1])
+    feet = [JOINT_INDEX[n] for n in ("left_ankle", "left_foot", "right_ankle", "right_foot")]
+    raised = max(float(P[:, feet, 1].min()) - FOOT_CONTACT_HEIGHT, 0.0) if len(P) else 0.0
+    planted = np.asarray(foot_planted(lowest - raised, joint_speed(P, ankle, fps)))
+    shortest = max(1, round(CONTACT_MIN_SECONDS * fps))
+    for state in (False, True):  # fill short gaps in a plant, then drop short plants
+        runs = _runs(planted)
+        for first, last, value in runs[1:-1] if len(runs) > 2 else []:
+            if value == state and last - first + 1 < shortest:
+                planted[first:last + 1] = not state
+    return planted
+
+
+def _runs(values: np.ndarray) -> list[tuple[int, int, bool]]:
+    """(first, last, value) of each stretch of equal values, in order."""
+    edges = np.flatnonzero(np.diff(values.astype(np.int8))) + 1
+    starts = np.concatenate([[0], edges])
+    ends = np.concatenate([edges - 1, [len(values) - 1]])
+    return [(int(a), int(b), bool(values[a])) for a, b in zip(starts, ends)] if len(values) else []
 
 
 def best_frame(values: np.ndarray, largest: bool) -> int:
@@ -160,13 +195,20 @@ def resolve_moment(
         return done(other.frame, f"the same as {moment.name}")
     if isinstance(moment, Shifted):
         base = resolved[moment_key(moment.moment)]
-        shifted = base.frame + moment.offset
+        offset = moment.offset if moment.seconds is None else round(moment.seconds * fps)
+        shifted = base.frame + offset
         frame = min(max(shifted, 0), last)
-        sign = "+" if moment.offset >= 0 else "-"
-        text = f"{anchor_text(moment_key(moment.moment), base.frame)} {sign} {abs(moment.offset)}"
+        sign = "+" if offset >= 0 else "-"
+        text = f"{anchor_text(moment_key(moment.moment), base.frame)} {sign} {abs(offset)}"
+        if moment.seconds is not None:
+            text += f" ({abs(moment.seconds):g} s at {fps:g} fps)"
         if frame != shifted:
             text += f" = {shifted}, clamped to the motion (frames 0-{last})"
         return done(frame, text)
+    if isinstance(moment, Contact):
+        return _contact(node, moment, positions, fps, resolved, where)
+    if isinstance(moment, StanceEdge):
+        return _stance_edge(node, moment, positions, fps, resolved, where)
     assert isinstance(moment, Extremum), moment
     return _search(node, moment, positions, fps, resolved, where)
 
@@ -177,29 +219,27 @@ def anchor_text(key: str, frame: int) -> str:
     return key if key == f"frame {frame}" else f"{key} (frame {frame})"
 
 
-def _search(
-    node: MomentNode, moment: Extremum, positions: np.ndarray, fps: float,
-    resolved: Mapping[str, ResolvedMoment], where: str,
-) -> ResolvedMoment:
-    last = len(positions) - 1
-    restriction = moment.restriction
-    first_frame, last_frame, bounds = 0, last, ""
+def _bounds(restriction, resolved: Mapping[str, ResolvedMoment], last: int) -> tuple[int, int, str]:
+    """(first, last, words) of the frames a restriction keeps."""
     if isinstance(restriction, Before):
         key = moment_key(restriction.moment)
         bound = resolved[key].frame
-        first_frame, last_frame = 0, bound - 1
-        bounds = f"before {anchor_text(key, bound)}"
-    elif isinstance(restriction, After):
+        return 0, bound - 1, f"before {anchor_text(key, bound)}"
+    if isinstance(restriction, After):
         key = moment_key(restriction.moment)
         bound = resolved[key].frame
-        first_frame, last_frame = bound + 1, last
-        bounds = f"after {anchor_text(key, bound)}"
-    elif isinstance(restriction, Between):
+        return bound + 1, last, f"after {anchor_text(key, bound)}"
+    if isinstance(restriction, Between):
         start_key, end_key = moment_key(restriction.start), moment_key(restriction.end)
         first_frame, last_frame = resolved[start_key].frame, resolved[end_key].frame
-        bounds = (f"between {anchor_text(start_key, first_frame)} and "
-                  f"{anchor_text(end_key, last_frame)}")
-    search = moment.to_text()
+        return first_frame, last_frame, (f"between {anchor_text(start_key, first_frame)} and "
+                                         f"{anchor_text(end_key, last_frame)}")
+    return 0, last, ""
+
+
+def _searched(restriction, resolved, last: int, search: str, where: str) -> tuple[int, int, str]:
+    """The frames a search keeps, or the EditError that says why there are none."""
+    first_frame, last_frame, bounds = _bounds(restriction, resolved, last)
     if first_frame > last_frame:
         if isinstance(restriction, Between):
             why = (f"frame {first_frame} comes after frame {last_frame}; name the earlier moment "
@@ -209,19 +249,75 @@ def _search(
         else:
             why = f"no frame of the motion (frames 0-{last}) comes after frame {last_frame}"
         raise EditError(f"{where}: `{search}` searches no frames: {why}")
+    return first_frame, last_frame, bounds
+
+
+def _over(first_frame: int, last_frame: int, bounds: str) -> str:
+    over = f"frames {first_frame}-{last_frame}" if first_frame < last_frame else f"frame {first_frame}"
+    return over + (f" ({bounds})" if bounds else "")
+
+
+def _search(
+    node: MomentNode, moment: Extremum, positions: np.ndarray, fps: float,
+    resolved: Mapping[str, ResolvedMoment], where: str,
+) -> ResolvedMoment:
+    last = len(positions) - 1
+    first_frame, last_frame, bounds = _searched(moment.restriction, resolved, last, moment.to_text(), where)
     values = measure(positions, moment.joint.name, moment.query, fps)[first_frame:last_frame + 1]
     _, largest = _QUERIES[moment.query]
     frame = first_frame + best_frame(values, largest)
     value = float(values[frame - first_frame])
-    over = (f"frames {first_frame}-{last_frame}" if first_frame < last_frame
-            else f"frame {first_frame}")
-    restricted = f" ({bounds})" if bounds else ""
-    text = (f"{moment.joint.name} {moment.query} over {over}{restricted}: frame {frame} "
+    text = (f"{moment.joint.name} {moment.query} over {_over(first_frame, last_frame, bounds)}: frame {frame} "
             f"({describe_value(moment.query, value)})")
     return ResolvedMoment(
         name=node.name, frame=frame, line=node.line, searched=(first_frame, last_frame),
         value=value, explanation=text,
     )
+
+
+def _contact(
+    node: MomentNode, moment: Contact, positions: np.ndarray, fps: float,
+    resolved: Mapping[str, ResolvedMoment], where: str,
+) -> ResolvedMoment:
+    """The first frame of the searched ones on which the foot lands (planted, after a frame that is
+    not) or lifts (off the floor, after a planted frame)."""
+    last = len(positions) - 1
+    first_frame, last_frame, bounds = _searched(moment.restriction, resolved, last, moment.to_text(), where)
+    planted = foot_contacts(positions, moment.joint.name, fps)
+    t = np.arange(max(first_frame, 1), last_frame + 1)
+    hits = t[planted[t] & ~planted[t - 1]] if moment.event == "lands" else t[~planted[t] & planted[t - 1]]
+    foot = moment.joint.name.split("_")[0] + " foot"
+    if not len(hits):
+        runs = [f"{a}-{b}" if a < b else f"{a}" for a, b, v in _runs(planted) if v]
+        on = f"it is planted on frames {', '.join(runs)}" if runs else "it is never planted"
+        raise EditError(f"{where}: the {foot} never {moment.event[:-1]}s over {_over(first_frame, last_frame, bounds)} "
+                        f"({on}): search other frames, or name the frame")
+    frame = int(hits[0])
+    text = f"the {foot} {moment.event} over {_over(first_frame, last_frame, bounds)}: first at frame {frame}"
+    return ResolvedMoment(name=node.name, frame=frame, line=node.line, searched=(first_frame, last_frame),
+                          value=None, explanation=text)
+
+
+def _stance_edge(
+    node: MomentNode, moment: StanceEdge, positions: np.ndarray, fps: float,
+    resolved: Mapping[str, ResolvedMoment], where: str,
+) -> ResolvedMoment:
+    """The first or last frame of the first stretch of the searched frames on which the foot is
+    planted."""
+    timing = moment.timing
+    last = len(positions) - 1
+    first_frame, last_frame, bounds = _searched(timing.restriction, resolved, last, timing.to_text(), where)
+    planted = foot_contacts(positions, timing.joint.name, fps)[first_frame:last_frame + 1]
+    stretches = [(first_frame + a, first_frame + b) for a, b, v in _runs(planted) if v]
+    foot = timing.joint.name.split("_")[0] + " foot"
+    if not stretches:
+        raise EditError(f"{where}: the {foot} is never planted over {_over(first_frame, last_frame, bounds)}: "
+                        "search other frames, or name the range")
+    a, b = stretches[0]
+    frame = a if moment.edge == "first" else b
+    text = f"the {foot} is planted over frames {a}-{b}, the first such stretch of {_over(first_frame, last_frame, bounds)}"
+    return ResolvedMoment(name=node.name, frame=frame, line=node.line, searched=(first_frame, last_frame),
+                          value=None, explanation=text)
 
 
 # The look-ahead of `starting M` ---------------------------------------------------------------

@@ -30,9 +30,9 @@ from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS
 
 from .graph import (
     AtTiming, Constraint, ConstraintGraph, FixNode, GraphTiming, MirrorNode, PauseNode, PlaceNode,
-    RangeTiming, RetimeNode, RotateNode, StartingTiming, TranslateNode, side_of,
+    RangeTiming, RetimeNode, RotateNode, ScaleNode, StartingTiming, TranslateNode, TurnNode, side_of,
 )
-from .moments import Reached, ResolvedMoment, anchor_text, reached_frame, resolve_moments
+from .moments import Reached, ResolvedMoment, anchor_text, foot_contacts, reached_frame, resolve_moments
 
 PLACE_HORIZONTAL_TOLERANCE_M = 0.10
 """`above` / `below`: J must be within this of TARGET horizontally (docs/language.md)."""
@@ -144,9 +144,46 @@ class MirrorTarget:
     """The joints of `source`, matching `ResolvedConstraint.joints` one to one."""
 
 
+@dataclass(frozen=True, eq=False, kw_only=True)
+class TurnTarget:
+    """Joints turned about an axis of the character's frame (`turn`, `lean`)."""
+
+    degrees: float
+    """The whole angle, shared equally by the joints."""
+    axes: np.ndarray
+    """(len(frames), 3) the world axis at each frame the pose holds at (`frames`); a positive angle
+    about it turns the way the statement says."""
+    frames: tuple[int, ...]
+    """The frames the turned pose holds at."""
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class ScaleTarget:
+    """A movement made larger or smaller about its own smooth path (`scale`)."""
+
+    factor: float
+    """The factor on the movement (below 1: smaller)."""
+    joints: tuple[str, ...]
+    """The joints whose local rotations scale about their smoothed curves."""
+    root: bool
+    """Whether the pelvis's height scales about its smoothed curve."""
+    path: bool
+    """Whether the horizontal path scales about the range's first frame, the steps with it."""
+    smooth_frames: float
+    """The standard deviation, in frames, of the Gaussian that smooths the path the movement is
+    measured from (`SCALE_SMOOTH_SECONDS` at the motion's rate)."""
+    planted: np.ndarray
+    """(frames of the range, 2) bool: where the input plants the left and right foot
+    (`moments.foot_contacts`); those stay planted."""
+
+
+SCALE_SMOOTH_SECONDS = 0.3
+"""`scale` measures a movement from its path smoothed by a Gaussian of this standard deviation: a
+swing, a bounce or a kick is faster than that, a drift or a turn slower."""
+
 Target = (
     RotateTarget | TranslateTarget | PlaceTarget | FixTarget | RetimeTarget | PauseTarget
-    | MirrorTarget
+    | MirrorTarget | TurnTarget | ScaleTarget
 )
 
 
@@ -520,12 +557,64 @@ def _retime(node: RetimeNode, context: _Context) -> ResolvedConstraint:
 
 def _pause(node: PauseNode, context: _Context) -> ResolvedConstraint:
     frame = context.frame(node.moment)
-    text = (f"the pose of frame {frame} holds for {node.frames} more frames "
-            f"({node.frames / context.fps:.2f} s): a hold of 0 frames becomes {node.frames}\n"
-            f"the motion gets {node.frames} frames longer: the frames after {frame} come "
-            f"{node.frames} frames later")
+    frames = node.frames if node.seconds is None else max(1, round(node.seconds * context.fps))
+    text = (f"the pose of frame {frame} holds for {frames} more frames "
+            f"({frames / context.fps:.2f} s): a hold of 0 frames becomes {frames}\n"
+            f"the motion gets {frames} frames longer: the frames after {frame} come "
+            f"{frames} frames later")
     return ResolvedConstraint(node=node, timing="at", frames=(frame,), joints=JOINTS,
-                              target=PauseTarget(frames=node.frames), description=text)
+                              target=PauseTarget(frames=frames), description=text)
+
+
+# turn / lean direction -> (axis of the character's frame, sign of the angle about it)
+_TURN_AXES = {
+    ("turn", "left"): ("up", 1.0), ("turn", "right"): ("up", -1.0),
+    ("turn", "up"): ("left", -1.0), ("turn", "down"): ("left", 1.0),
+    ("lean", "forward"): ("left", 1.0), ("lean", "backward"): ("left", -1.0),
+    ("lean", "left"): ("forward", -1.0), ("lean", "right"): ("forward", 1.0),
+}
+
+
+def _turn(node: TurnNode, context: _Context) -> ResolvedConstraint:
+    timing, frames, holds, reached = _timing_frames(node.timing, node.joints[-1], node, context)
+    axis, sign = _TURN_AXES[(node.kind, node.direction)]
+    axes = body_directions(context.facing[np.asarray(holds)])[axis] * sign
+    who = node.joints[0] if node.kind == "turn" else f"the upper body ({', '.join(node.joints)} sharing it)"
+    how = {"up": "about the vertical", "left": "about the character's left-right axis",
+           "forward": "about the character's forward axis"}[axis]
+    text = (f"{who} turns {node.degrees:g} deg {node.direction} of the character ({how}), and what hangs "
+            f"from it turns along, {_when(timing, frames, reached)}")
+    return ResolvedConstraint(node=node, timing=timing, frames=frames, joints=node.joints,
+                              target=TurnTarget(degrees=node.degrees, axes=_frozen(axes), frames=holds),
+                              description=text, reached=reached)
+
+
+def _scale(node: ScaleNode, context: _Context) -> ResolvedConstraint:
+    first, last = _range_frames(node.range, node, context)
+    P = context.positions
+    planted = np.stack([foot_contacts(P, f"{side}_ankle", context.fps)[first:last + 1] for side in ("left", "right")], 1)
+    target = ScaleTarget(factor=node.factor, joints=node.joints, root=node.root, path=node.path,
+                         smooth_frames=SCALE_SMOOTH_SECONDS * context.fps, planted=_frozen_bool(planted))
+    if node.path:
+        pelvis = context.positions[first:last + 1, JOINT_INDEX["pelvis"]][:, [0, 2]]
+        travelled = float(np.linalg.norm(np.diff(pelvis, axis=0), axis=-1).sum())
+        text = (f"the path travelled on frames {first}-{last} ({travelled:.2f} m) is {node.factor:g}x as long "
+                f"({travelled * node.factor:.2f} m), measured from frame {first}; the feet step with it")
+        joints = ("pelvis",) + LEG_JOINTS
+    else:
+        whose = "every joint" if node.part == "body" else ", ".join(node.joints)
+        bounce = ", and the pelvis's height," if node.root else ""
+        text = (f"the movement of {node.part} ({whose}){bounce} about its own path smoothed over "
+                f"{SCALE_SMOOTH_SECONDS:g} s is {node.factor:g}x as large on every frame {first}-{last}; "
+                "feet the input plants stay planted")
+        joints = node.joints
+    return ResolvedConstraint(node=node, timing="range", frames=(first, last), joints=joints,
+                              target=target, description=text)
+
+
+LEG_JOINTS = ("left_hip", "left_knee", "left_ankle", "left_foot", "right_hip", "right_knee", "right_ankle",
+              "right_foot")
+"""The joints of both legs: a path's scale moves them all."""
 
 
 def _mirror(node: MirrorNode, context: _Context) -> ResolvedConstraint:
@@ -541,7 +630,7 @@ def _mirror(node: MirrorNode, context: _Context) -> ResolvedConstraint:
 
 _RESOLVERS = {
     RotateNode: _rotate, TranslateNode: _translate, PlaceNode: _place, FixNode: _fix,
-    RetimeNode: _retime, PauseNode: _pause, MirrorNode: _mirror,
+    RetimeNode: _retime, PauseNode: _pause, MirrorNode: _mirror, TurnNode: _turn, ScaleNode: _scale,
 }
 
 
@@ -549,6 +638,12 @@ _ROTATE_VERBS = {
     "flex": "flexes", "extend": "extends", "abduct": "abducts", "adduct": "adducts",
     "twist_in": "twists in", "twist_out": "twists out",
 }
+
+
+def _frozen_bool(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, bool)
+    a.setflags(write=False)
+    return a
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

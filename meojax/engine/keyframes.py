@@ -20,13 +20,16 @@ from __future__ import annotations
 import dataclasses
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from ..constraints.plan import (
     FixTarget, MirrorTarget, PauseTarget, PlaceTarget, Plan, ResolvedConstraint, RetimeTarget,
-    RotateTarget, TranslateTarget,
+    RotateTarget, ScaleTarget, TranslateTarget, TurnTarget,
 )
 from ..edits.spatial import hold_effector, limit_of, mirror_limb, move_effector, rotate_toward_limit
+from ..edits.scale import plant_feet_frames, scale_movement, scale_path
+from ..edits.turn import turn_chain
 from ..errors import EditError
 from ..kernels import kernel
 from ..kinematics import forward_kinematics
@@ -114,6 +117,14 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now):
         return batch_frames, _scatter(q, bi, fi, new_q), root
     if isinstance(c.target, MirrorTarget):
         return batch_frames, _scatter(q, bi, fi, mirror_kernel(q[bi, fi], np.array([J[j] for j in c.joints], np.int32))), root
+    if isinstance(c.target, TurnTarget):
+        axes = np.concatenate([ci.target.axes for ci in cs]).astype(np.float32)
+        axes = np.concatenate([axes, np.repeat(axes[-1:], len(bi) - len(axes), 0)])
+        joints = tuple(J[j] for j in c.joints)
+        new_q = turn_kernel(q[bi, fi], root[bi, fi], axes, np.float32(np.radians(c.target.degrees)), joints=joints)
+        return batch_frames, _scatter(q, bi, fi, new_q), root
+    if isinstance(c.target, ScaleTarget):
+        return batch_frames, *_scale(cs, batch_frames, q, root, P_src)
     goals = np.zeros(q.shape[:2] + (3,), np.float32)
     for b, (ci, P) in enumerate(zip(cs, P_src)):
         goals[b, : len(P)] = P[:, joint]
@@ -128,6 +139,34 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now):
             raise AssertionError(f"unhandled constraint {ci.kind}")
     new_q, new_root = move_kernel(q[bi, fi], root[bi, fi], goals[bi, fi], joint=joint, hold=isinstance(c.target, FixTarget))
     return batch_frames, _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
+
+
+def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
+    """A `scale` on each motion's range: the movement scaled (or the path), then the feet the
+    source plants on those frames back where it plants them (where the path scales, where the
+    scaled floor puts them). One clip at a time, each range padded to a power of two."""
+    q, root = q.copy(), root.copy()
+    joints = np.zeros(len(J), bool)
+    joints[[J[j] for j in cs[0].target.joints]] = True
+    for b, (ci, frames) in enumerate(zip(cs, batch_frames)):
+        t = ci.target
+        if t.factor == 1.0:
+            continue  # by 1x: the source, bit for bit
+        n = len(frames)
+        size = 1 << (n - 1).bit_length()
+        pad = np.concatenate([frames, np.full(size - n, frames[-1])])
+        valid = np.arange(size) < n
+        planted = np.concatenate([t.planted, np.zeros((size - n, 2), bool)])
+        new_q, new_root = scale_kernel(
+            q[b, pad], root[b, pad], valid, joints, np.bool_(t.root), np.bool_(t.path), np.float32(t.factor),
+            np.float32(t.smooth_frames), planted.astype(np.float32), P_src[b][pad][:, list(ANKLES)].astype(np.float32),
+            (root[b, frames[0]] * [1, 0, 1]).astype(np.float32))
+        q[b, frames], root[b, frames] = np.asarray(new_q)[:n], np.asarray(new_root)[:n]
+    return q, root
+
+
+ANKLES = (J["left_ankle"], J["right_ankle"])
+FEET_JOINTS = (J["left_foot"], J["right_foot"])
 
 
 def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now: np.ndarray | None = None) -> np.ndarray:
@@ -197,6 +236,25 @@ def rotate_kernel(q, joint, axis, limit, fraction, degrees):
 @kernel("engine.mirror", label=lambda *args: "the mirroring kernel")
 def mirror_kernel(q, joints):
     return jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
+
+
+@kernel("engine.turn", static_argnames=("joints",), label=lambda *args, **kw: "the turning kernel")
+def turn_kernel(q, root, axes, radians, *, joints):
+    return jax.vmap(lambda qq, rr, a: turn_chain(qq, rr, joints, a, radians))(q, root, axes)
+
+
+@kernel("engine.scale", label=lambda q, *rest: f"the scaling kernel for {q.shape[0]}-frame ranges")
+def scale_kernel(q, root, valid, joints, bounce, path, factor, sigma, planted, ankles, anchor):
+    """One clip's range: the movement (or the path) scaled, then the planted feet planted."""
+    R_src = jax.vmap(lambda qq, rr: forward_kinematics(SMPL22, qq, rr)[0])(q, root)
+    feet = R_src[:, list(FEET_JOINTS)]
+    moved_q, moved_root = scale_movement(q, root, valid, joints, bounce, factor, sigma)
+    path_root, path_ankles = scale_path(root, ankles, factor, anchor)
+    q = jnp.where(path, q, moved_q)
+    root = jnp.where(path, path_root, moved_root)
+    goals = jnp.where(path, path_ankles, ankles)
+    weight = jnp.where(path, jnp.ones_like(planted), planted) * valid[:, None]
+    return plant_feet_frames(q, root, goals, feet, weight), root
 
 
 @kernel("engine.move", static_argnames=("joint", "hold"), label=lambda *args: "an inverse-kinematics kernel")

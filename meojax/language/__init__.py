@@ -14,7 +14,8 @@ from .ast import (
     Node as Node, Pause as Pause, Place as Place, Point as Point, Program as Program,
     Restriction as Restriction, Rotate as Rotate, Save as Save, Shifted as Shifted, Speed as Speed,
     Start as Start, Starting as Starting, Statement as Statement, Throughout as Throughout,
-    Timing as Timing, Translate as Translate,
+    Timing as Timing, Translate as Translate, Group as Group, BodyPart as BodyPart, Contact as Contact,
+    WhilePlanted as WhilePlanted, Turn as Turn, Lean as Lean, Scale as Scale,
 )
 from .checks import check as check
 from .parser import parse as parse, parse_syntax as parse_syntax

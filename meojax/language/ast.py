@@ -46,6 +46,31 @@ class Joint(Node):
 
 
 @dataclass(frozen=True)
+class Group(Node):
+    name: str
+    """One of `vocabulary.GROUPS`: a pair of joints (or of limbs) written once."""
+
+    @property
+    def members(self) -> tuple[str, ...]:
+        """The group's joints (or limbs), left then right."""
+        from .vocabulary import GROUPS
+
+        return GROUPS[self.name]
+
+    def to_text(self) -> str:
+        return self.name
+
+
+@dataclass(frozen=True)
+class BodyPart(Node):
+    name: str
+    """What `scale` takes besides a joint or group: a limb (`left_arm`), `body` or `path`."""
+
+    def to_text(self) -> str:
+        return self.name
+
+
+@dataclass(frozen=True)
 class Direction(Node):
     name: str
     """A rotate or translate direction; the checks make sure it fits its statement."""
@@ -112,9 +137,16 @@ class Shifted(Node):
     moment: Point
     """The moment being shifted (a search must be named with `let` before it can be shifted)."""
     offset: int
-    """Frames to add (negative: earlier); the result is clamped to the motion."""
+    """Frames to add (negative: earlier); the result is clamped to the motion. 0 where the shift
+    is written in seconds."""
+    seconds: float | None = None
+    """The shift in seconds (negative: earlier), as written (`kick + 0.5s`), turned into frames at
+    the loaded motion's frame rate; None where it is written in frames."""
 
     def to_text(self) -> str:
+        if self.seconds is not None:
+            sign = "-" if self.seconds < 0 else "+"
+            return f"{self.moment.to_text()} {sign} {_number_text(abs(self.seconds))}s"
         sign = "-" if self.offset < 0 else "+"
         return f"{self.moment.to_text()} {sign} {abs(self.offset)}"
 
@@ -160,6 +192,21 @@ class Extremum(Node):
     def to_text(self) -> str:
         restriction = self.restriction.to_text() if self.restriction else ""
         return _words("when", self.joint.to_text(), self.query, restriction)
+
+
+@dataclass(frozen=True)
+class Contact(Node):
+    joint: Joint
+    """A foot joint (`vocabulary.CONTACT_JOINTS`): it stands for its foot."""
+    event: str
+    """One of `CONTACTS`: `lands` (the first frame planted after frames off the floor) or `lifts`
+    (the first frame off the floor after frames planted)."""
+    restriction: Restriction | None = None
+    """Which frames are searched; None: the whole motion. The earliest such frame wins."""
+
+    def to_text(self) -> str:
+        restriction = self.restriction.to_text() if self.restriction else ""
+        return _words("when", self.joint.to_text(), self.event, restriction)
 
 
 # Timings -------------------------------------------------------------------------------------
@@ -208,6 +255,21 @@ class Throughout(Node):
         return self.keyword
 
 
+@dataclass(frozen=True)
+class WhilePlanted(Node):
+    """The first stretch of frames on which a foot is planted, within the restriction's frames."""
+
+    keyword: ClassVar[str] = "while"
+    joint: Joint
+    """A foot joint (`vocabulary.CONTACT_JOINTS`)."""
+    restriction: Restriction | None = None
+    """Which frames count; None: the whole motion."""
+
+    def to_text(self) -> str:
+        restriction = self.restriction.to_text() if self.restriction else ""
+        return _words(self.keyword, self.joint.to_text(), "planted", restriction)
+
+
 # Amounts -------------------------------------------------------------------------------------
 
 
@@ -228,9 +290,12 @@ class ExactAmount(Node):
     """One of `UNITS`: cm, deg or x; the checks make sure it fits the statement."""
 
     def to_text(self) -> str:
-        # repr round-trips a float; Decimal spells it without an exponent, which the grammar lacks.
-        number = format(Decimal(repr(self.value)), "f").removesuffix(".0")
-        return f"by {number}{self.unit}"
+        return f"by {_number_text(self.value)}{self.unit}"
+
+
+def _number_text(value: float) -> str:
+    # repr round-trips a float; Decimal spells it without an exponent, which the grammar lacks.
+    return format(Decimal(repr(float(value))), "f").removesuffix(".0")
 
 
 def _amount_text(amount: Amount | None) -> str:
@@ -276,7 +341,7 @@ class Let(Node):
 @dataclass(frozen=True)
 class Rotate(Node):
     keyword: ClassVar[str] = "rotate"
-    joint: Joint
+    joint: Joint | Group
     """The joint to rotate."""
     direction: Direction
     """One of `ROTATE_DIRECTIONS` that the joint allows (`ROTATABLE`)."""
@@ -296,7 +361,7 @@ class Rotate(Node):
 @dataclass(frozen=True)
 class Translate(Node):
     keyword: ClassVar[str] = "translate"
-    joint: Joint
+    joint: Joint | Group
     """The joint to move by inverse kinematics (one of `EFFECTORS`)."""
     direction: Direction
     """One of `TRANSLATE_DIRECTIONS`, in the body's frame at that moment."""
@@ -315,11 +380,11 @@ class Translate(Node):
 @dataclass(frozen=True)
 class Place(Node):
     keyword: ClassVar[str] = "place"
-    joint: Joint
+    joint: Joint | Group
     """The joint to put in place (one of `EFFECTORS`)."""
     relation: str
     """One of `RELATIONS`; `on` means contact."""
-    target: Joint | Ground
+    target: Joint | Group | Ground
     """What the joint is placed relative to."""
     amount: Amount | None
     """The clearance between joint and target: named, or centimetres (exact); None: not
@@ -337,7 +402,7 @@ class Place(Node):
 @dataclass(frozen=True)
 class Fix(Node):
     keyword: ClassVar[str] = "fix"
-    joint: Joint
+    joint: Joint | Group
     """The joint that keeps its world position (one of `EFFECTORS`)."""
     timing: Timing
     """The range it is kept over (a range in a checked program)."""
@@ -367,9 +432,14 @@ class Pause(Node):
     timing: Timing
     """Where the pose is held (`at M` in a checked program)."""
     frames: int
-    """How many frames longer the motion gets."""
+    """How many frames longer the motion gets (0 where the length is written in seconds)."""
+    seconds: float | None = None
+    """The length in seconds as written (`for 1.5s`), in frames at the loaded motion's frame
+    rate; None where it is written in frames."""
 
     def to_text(self) -> str:
+        if self.seconds is not None:
+            return f"{self.keyword} {self.timing.to_text()} for {_number_text(self.seconds)}s"
         return f"{self.keyword} {self.timing.to_text()} for {self.frames} frames"
 
 
@@ -383,6 +453,55 @@ class Mirror(Node):
 
     def to_text(self) -> str:
         return _words(self.keyword, self.limb, self.timing.to_text() if self.timing else "")
+
+
+@dataclass(frozen=True)
+class Turn(Node):
+    keyword: ClassVar[str] = "turn"
+    joint: Joint | Group
+    """The joint to turn (one of `TURNABLE`): it and what hangs from it turn together."""
+    direction: Direction
+    """One of `TURN_DIRECTIONS`, in the character's frame: left and right about the vertical, up and
+    down about the character's left-right axis."""
+    amount: Amount | None
+    """Degrees: named, or exact; None: not written, which means moderate."""
+    timing: Timing
+    """When the turned pose holds."""
+
+    def to_text(self) -> str:
+        return _words(
+            self.keyword, self.joint.to_text(), self.direction.to_text(), _amount_text(self.amount),
+            self.timing.to_text(),
+        )
+
+
+@dataclass(frozen=True)
+class Lean(Node):
+    keyword: ClassVar[str] = "lean"
+    direction: Direction
+    """One of `LEAN_DIRECTIONS`, in the character's frame."""
+    amount: Amount | None
+    """Degrees the chest tilts, shared by the spine's joints: named, or exact; None: moderate."""
+    timing: Timing
+    """When the leaning pose holds."""
+
+    def to_text(self) -> str:
+        return _words(self.keyword, self.direction.to_text(), _amount_text(self.amount), self.timing.to_text())
+
+
+@dataclass(frozen=True)
+class Scale(Node):
+    keyword: ClassVar[str] = "scale"
+    part: Joint | Group | BodyPart
+    """Whose movement is scaled: a joint, a group, a limb, `body` or `path`."""
+    amount: Amount | None
+    """The factor on the movement about its own smooth path (on the distance travelled, for
+    `path`): named (larger), or `by Fx` (below 1: smaller); None: moderate."""
+    timing: Timing
+    """The range scaled (a range in a checked program)."""
+
+    def to_text(self) -> str:
+        return _words(self.keyword, self.part.to_text(), _amount_text(self.amount), self.timing.to_text())
 
 
 @dataclass(frozen=True)
@@ -418,9 +537,9 @@ Point = Start | Middle | End | FrameAt | NamedMoment
 """A moment written directly."""
 Anchor = Point | Shifted
 """A moment that can bound a search (searches nest through `let`, not inline)."""
-Moment = Anchor | Extremum
+Moment = Anchor | Extremum | Contact
 Restriction = Before | After | Between
-Timing = At | Starting | FromTo | Throughout
+Timing = At | Starting | FromTo | Throughout | WhilePlanted
 Amount = NamedAmount | ExactAmount
-Edit = Rotate | Translate | Place | Fix | Speed | Pause | Mirror
+Edit = Rotate | Translate | Place | Fix | Speed | Pause | Mirror | Turn | Lean | Scale
 Statement = Load | Save | Let | Edit

@@ -17,14 +17,14 @@ from meojax.errors import DSLError, shown
 from meojax.limits import MAX_FRAMES
 
 from .ast import (
-    After, At, Before, Between, Edit, ExactAmount, Extremum, Fix, FrameAt, FromTo, Joint, Let, Load, Moment,
-    NamedMoment, Node, Pause, Place, Program, Rotate, Save, Shifted, Speed, Starting, Timing,
-    Translate,
+    After, At, Before, Between, Contact, Edit, ExactAmount, Extremum, Fix, FrameAt, FromTo, Group, Joint,
+    Lean, Let, Load, Moment, NamedMoment, Node, Pause, Place, Program, Rotate, Save, Scale, Shifted, Speed, Starting,
+    Timing, Translate, Turn, WhilePlanted,
 )
 from .vocabulary import (
-    AMOUNT_LIMITS, AMOUNT_UNITS, BODY_DISTANCE_QUERIES, CONTACT_RELATIONS, EDIT_STATEMENTS, EFFECTORS, JOINT_WORDS,
-    QUERIES, RANGE_TIMINGS, RESERVED, ROTATABLE, ROTATE_DIRECTIONS,
-    STATEMENT_TIMINGS, TRANSLATE_DIRECTIONS,
+    AMOUNT_LIMITS, AMOUNT_UNITS, BODY_DISTANCE_QUERIES, CONTACT_JOINTS, CONTACT_RELATIONS, EDIT_STATEMENTS, EFFECTORS,
+    JOINT_WORDS, LEAN_DIRECTIONS, LIMB_GROUPS, QUERIES, RANGE_TIMINGS, RESERVED, ROTATABLE, ROTATE_DIRECTIONS,
+    STATEMENT_LIMITS, STATEMENT_TIMINGS, TRANSLATE_DIRECTIONS, TURN_DIRECTIONS, TURNABLE,
 )
 
 INPUT_MOTION = "motion_0"
@@ -32,7 +32,10 @@ INPUT_MOTION = "motion_0"
 
 _TIMING_FORMS = {
     "at": "at M", "starting": "starting M", "from": "from M1 to M2", "throughout": "throughout",
+    "while": "while J planted",
 }
+MAX_SECONDS = 3600.0
+"""The longest shift or pause written in seconds: an hour, longer than any motion meojax edits."""
 _UNIT_EXAMPLES = {"cm": "by 12cm", "deg": "by 30deg", "x": "by 1.5x"}
 
 
@@ -163,6 +166,13 @@ def _check_moments(statement: Let | Edit, lets: dict[str, Let], program: Program
         if isinstance(moment, FrameAt) and moment.frame >= MAX_FRAMES:
             raise _error(moment, f"frame {moment.frame} is past the longest motion meojax edits "
                          f"({MAX_FRAMES} frames)", f"frame numbers go from 0 to {MAX_FRAMES - 1}")
+        if isinstance(moment, Shifted) and moment.seconds is not None and not abs(moment.seconds) <= MAX_SECONDS:
+            raise _error(moment, f"a shift of {abs(moment.seconds):g} s is longer than any motion meojax edits",
+                         f"shift by at most {MAX_SECONDS:g} s")
+        if isinstance(moment, (Contact, WhilePlanted)) and moment.joint.name not in CONTACT_JOINTS:
+            what = f"`{moment.event}`" if isinstance(moment, Contact) else "`while ... planted`"
+            raise _error(moment.joint, f"{what} reads a foot's contact with the floor, and {_label(moment.joint)} "
+                         "is not a foot", f"write one of {_listing(CONTACT_JOINTS)}")
         if isinstance(moment, Shifted) and abs(moment.offset) >= MAX_FRAMES:
             raise _error(moment, f"a shift of {abs(moment.offset)} frames is longer than the longest "
                          f"motion meojax edits ({MAX_FRAMES} frames)", f"shift by at most {MAX_FRAMES - 1} frames")
@@ -183,7 +193,7 @@ def _moments_in(statement: Let | Edit) -> list[Moment]:
         found.append(moment)
         if isinstance(moment, Shifted):
             visit(moment.moment)
-        elif isinstance(moment, Extremum):
+        elif isinstance(moment, (Extremum, Contact, WhilePlanted)):
             restriction = moment.restriction
             if isinstance(restriction, (Before, After)):
                 visit(restriction.moment)
@@ -197,6 +207,8 @@ def _moments_in(statement: Let | Edit) -> list[Moment]:
 
 
 def _timing_moments(timing: Timing | None) -> list[Moment]:
+    if isinstance(timing, WhilePlanted):
+        return [timing]  # not a moment, but checked as one: its foot and its restriction
     if isinstance(timing, FromTo):
         return [timing.start, timing.end]
     if isinstance(timing, (At, Starting)):
@@ -225,31 +237,72 @@ def _undefined(moment: NamedMoment, statement: Let | Edit, program: Program) -> 
 # Edits ---------------------------------------------------------------------------------------
 
 
+def members(part: Joint | Group) -> tuple[Joint, ...]:
+    """The joints a statement on `part` acts on: the joint, or each joint of the group (at the
+    group's position in the source, for messages)."""
+    if isinstance(part, Group):
+        return tuple(Joint(name, written=f"{part.name}: {name}", line=part.line, column=part.column)
+                     for name in part.members)
+    return (part,)
+
+
 def _check_edit(edit: Edit, lets: dict[str, Let], program: Program) -> None:
     """Left to right: joint, direction, target, amount, timing, moments, frame count."""
+    if isinstance(edit, (Rotate, Translate, Place, Fix, Turn)):
+        _check_group(edit, edit.joint)
     if isinstance(edit, Rotate):
-        _check_rotation(edit)
+        for joint in members(edit.joint):
+            _check_rotation(edit, joint)
     elif isinstance(edit, Translate):
-        _check_effector(edit.keyword, edit.joint)
+        for joint in members(edit.joint):
+            _check_effector(edit.keyword, joint)
         direction = edit.direction.name
         if direction not in TRANSLATE_DIRECTIONS:
             raise _error(edit.direction, f"'{direction}' is not a direction for translate",
                          f"translate takes {_listing(TRANSLATE_DIRECTIONS)}; "
                          f"to {direction} a joint, use rotate")
     elif isinstance(edit, Place):
-        _check_effector(edit.keyword, edit.joint)
-        if isinstance(edit.target, Joint) and edit.target.name == edit.joint.name:
-            raise _error(edit.target, f"{_label(edit.joint)} cannot be placed relative to itself",
+        for joint in members(edit.joint):
+            _check_effector(edit.keyword, joint)
+        if isinstance(edit.target, Group):
+            _check_group(edit, edit.target)
+            if not isinstance(edit.joint, Group):
+                raise _error(edit.target, f"{edit.target.name} is a pair: a single joint has no side of it to go to",
+                             f"name one of them ({_listing(edit.target.members)}), or place a pair, e.g. "
+                             f"`place hands on {edit.target.name} ...`")
+            if edit.target.name == edit.joint.name or set(edit.target.members) & set(edit.joint.members):
+                raise _error(edit.target, f"{edit.joint.name} cannot be placed relative to themselves",
+                             "place them relative to another pair, a joint, or the ground")
+        elif isinstance(edit.target, Joint) and edit.target.name in {j.name for j in members(edit.joint)}:
+            mover = next(j for j in members(edit.joint) if j.name == edit.target.name)
+            raise _error(edit.target, f"{_label(mover)} cannot be placed relative to itself",
                          "place it relative to another joint, or the ground")
         if edit.relation in CONTACT_RELATIONS and edit.amount is not None:
             raise _error(edit.amount, f"'{edit.relation}' means contact and takes no amount",
                          "remove the amount")
     elif isinstance(edit, Fix):
-        _check_effector(edit.keyword, edit.joint)
-    if isinstance(edit, (Rotate, Translate, Place, Speed)) and isinstance(edit.amount, ExactAmount):
+        for joint in members(edit.joint):
+            _check_effector(edit.keyword, joint)
+    elif isinstance(edit, Turn):
+        for joint in members(edit.joint):
+            if joint.name not in TURNABLE:
+                rotate = " (to turn a limb's joint, use rotate)" if joint.name in ROTATABLE else ""
+                raise _error(joint, f"turn cannot turn {_label(joint)}", f"turn takes {_listing(TURNABLE)}{rotate}")
+        if edit.direction.name not in TURN_DIRECTIONS:
+            raise _error(edit.direction, f"'{edit.direction.name}' is not a direction for turn",
+                         f"turn takes {_listing(TURN_DIRECTIONS)}, the character's own left and right")
+    elif isinstance(edit, Lean):
+        if edit.direction.name not in LEAN_DIRECTIONS:
+            raise _error(edit.direction, f"'{edit.direction.name}' is not a direction for lean",
+                         f"lean takes {_listing(LEAN_DIRECTIONS)}, in the character's frame")
+    if isinstance(edit, (Rotate, Translate, Place, Speed, Turn, Lean, Scale)) and isinstance(edit.amount, ExactAmount):
         _check_exact_amount(edit, edit.amount)
     _check_timing(edit)
     _check_moments(edit, lets, program)
+    if isinstance(edit, Pause) and edit.seconds is not None:
+        if not 0 < edit.seconds <= MAX_SECONDS:
+            raise _error(edit, f"a pause of {edit.seconds:g} s", f"pause for more than 0 s and at most {MAX_SECONDS:g} s")
+        return
     if isinstance(edit, Pause) and edit.frames < 1:
         raise _error(edit, "pause for 0 frames changes nothing", "pause for 1 frame or more")
     if isinstance(edit, Pause) and edit.frames > MAX_FRAMES:
@@ -257,8 +310,16 @@ def _check_edit(edit: Edit, lets: dict[str, Let], program: Program) -> None:
                      f"edits ({MAX_FRAMES} frames)", f"pause for at most {MAX_FRAMES} frames")
 
 
-def _check_rotation(rotate: Rotate) -> None:
-    joint, direction = rotate.joint, rotate.direction.name
+def _check_group(edit: Edit, part: Joint | Group) -> None:
+    """Only `scale` takes the pairs of limbs (arms, legs)."""
+    if isinstance(part, Group) and part.name in LIMB_GROUPS:
+        joints = {"arms": "hands, elbows or shoulders", "legs": "feet, ankles, knees or hips"}[part.name]
+        raise _error(part, f"{edit.keyword} takes joints, and {part.name} are limbs",
+                     f"name the joints ({joints}); only scale takes arms and legs")
+
+
+def _check_rotation(rotate: Rotate, joint: Joint) -> None:
+    direction = rotate.direction.name
     if joint.name not in ROTATABLE:
         raise _error(joint, f"{_label(joint)} cannot be rotated",
                      f"rotate takes {_listing(tuple(ROTATABLE))}")
@@ -280,12 +341,15 @@ def _check_effector(keyword: str, joint: Joint) -> None:
                      f"{keyword} takes {_listing(EFFECTORS)}{rotate_instead}")
 
 
-def _check_exact_amount(edit: Rotate | Translate | Place | Speed, amount: ExactAmount) -> None:
+def _check_exact_amount(edit: Rotate | Translate | Place | Speed | Turn | Lean | Scale, amount: ExactAmount) -> None:
     unit = AMOUNT_UNITS[edit.keyword]
     if amount.unit != unit:
         raise _error(amount, f"'{amount.unit}' does not fit {edit.keyword}",
                      f"{edit.keyword} amounts are in {unit}, e.g. {_UNIT_EXAMPLES[unit]}")
-    low, high = AMOUNT_LIMITS[unit]
+    low, high = STATEMENT_LIMITS.get(edit.keyword, AMOUNT_LIMITS[unit])
+    if isinstance(edit, Scale) and amount.value <= 0:
+        raise _error(amount, "a scale factor must be more than 0",
+                     "by 1x keeps the movement, by 0.5x halves it, by 2x doubles it")
     if amount.value <= 0:
         raise _error(amount, "an exact amount must be more than 0",
                      "to go the other way, use the opposite direction or tempo")

@@ -24,7 +24,7 @@ from meojax.limits import MAX_PROGRAM_CHARACTERS
 from . import ast
 from .checks import check, did_you_mean, join_or
 from .vocabulary import (
-    AMOUNT_LEVELS, JOINT_ALIASES, JOINT_WORDS, KEYWORDS, LIMBS, QUERIES, RELATIONS,
+    AMOUNT_LEVELS, CONTACTS, GROUPS, JOINT_ALIASES, JOINT_WORDS, KEYWORDS, LIMBS, QUERIES, RELATIONS,
     ROTATE_DIRECTIONS, STATEMENTS, TEMPOS, TRANSLATE_DIRECTIONS, UNITS,
 )
 
@@ -164,12 +164,40 @@ class _ToAst(Transformer):
         return ast.Speed(str(tempo), amount, timing, **_at(meta))
 
     def pause(self, meta, children):
-        timing, frames = children
-        return ast.Pause(timing, _whole(frames), **_at(meta))
+        timing, length = children
+        if length.type == "SECONDS":
+            return ast.Pause(timing, 0, _seconds(length), **_at(meta))
+        return ast.Pause(timing, _whole(length), **_at(meta))
 
     def mirror(self, meta, children):
         limb, timing = children
         return ast.Mirror(str(limb), timing, **_at(meta))
+
+    def turn(self, meta, children):
+        joint, direction, amount, timing = children
+        return ast.Turn(joint, direction, amount, timing, **_at(meta))
+
+    def lean(self, meta, children):
+        direction, amount, timing = children
+        return ast.Lean(direction, amount, timing, **_at(meta))
+
+    def scale(self, meta, children):
+        part, amount, timing = children
+        return ast.Scale(part, amount, timing, **_at(meta))
+
+    def group(self, meta, children):
+        (name,) = children
+        return ast.Group(str(name), **_at(meta))
+
+    def limb(self, meta, children):
+        (name,) = children
+        return ast.BodyPart(str(name), **_at(meta))
+
+    def body(self, meta, children):
+        return ast.BodyPart("body", **_at(meta))
+
+    def path(self, meta, children):
+        return ast.BodyPart("path", **_at(meta))
 
     def joint(self, meta, children):
         (written,) = children
@@ -206,6 +234,19 @@ class _ToAst(Transformer):
     def extremum(self, meta, children):
         joint, query, restriction = children
         return ast.Extremum(joint, str(query), restriction, **_at(meta))
+
+    def contact(self, meta, children):
+        joint, event, restriction = children
+        return ast.Contact(joint, str(event), restriction, **_at(meta))
+
+    def while_planted(self, meta, children):
+        joint, restriction = children
+        return ast.WhilePlanted(joint, restriction, **_at(meta))
+
+    def shifted_seconds(self, meta, children):
+        moment, sign, seconds = children
+        value = _seconds(seconds)
+        return ast.Shifted(moment, 0, value if sign == "+" else -value, **_at(meta))
 
     def shifted(self, meta, children):
         moment, sign, frames = children
@@ -256,12 +297,19 @@ def _whole(token: Token) -> int:
     return int(_number(token))
 
 
+def _seconds(token: Token) -> float:
+    """`1.5s` -> 1.5."""
+    return float(_number(Token("DECIMAL", token[:-1], line=token.line, column=token.column)))
+
+
 # Parse failures -> DSLError ------------------------------------------------------------------
 
 # The grammar's word terminals (see grammar/meo.lark): terminal -> (noun, article + noun, words).
 _CATEGORIES: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "JOINT": ("joint", "a joint", JOINT_WORDS),
     "LIMB": ("limb", "a limb", tuple(LIMBS)),
+    "GROUP": ("group", "a group", tuple(GROUPS)),
+    "CONTACT": ("contact", "a contact", CONTACTS),
     "DIRECTION": ("direction", "a direction", ROTATE_DIRECTIONS + TRANSLATE_DIRECTIONS),
     "RELATION": ("relation", "a relation", RELATIONS),
     "QUERY": ("query", "a query", QUERIES),
@@ -269,12 +317,17 @@ _CATEGORIES: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "AMOUNT": ("amount", "an amount", AMOUNT_LEVELS),
     "UNIT": ("unit", "a unit", UNITS),
 }
+_FAMILIES = (frozenset({"JOINT", "GROUP"}), frozenset({"QUERY", "CONTACT"}))
+"""Word sets that stand in the same places: an unknown word there is named after the first
+(`unknown joint`, `unknown query`)."""
+
 KEYWORD_TERMINALS: dict[str, str] = {f"_{word.upper()}": word for word in KEYWORDS}
 """The grammar's keyword terminals, named after their word: `_AT` is "at"."""
 _OTHER_TERMINALS = {
     "NAME": "a name",
     "INT": "a whole number",
     "DECIMAL": "a number",
+    "SECONDS": "seconds (1.5s)",
     "SIGN": "a shift (+ N or - N)",
     "EQUAL": "'='",
 }
@@ -284,6 +337,8 @@ _SPELLED_OUT_UP_TO = 8  # a word set this small is listed whenever it is expecte
 _PHRASES: tuple[tuple[frozenset[str], str], ...] = (
     (frozenset(f"_{s.upper()}" for s in STATEMENTS), f"a statement ({', '.join(STATEMENTS)})"),
     (frozenset({"AMOUNT", "_BY"}), f"an amount ({', '.join(AMOUNT_LEVELS)}, or by 12cm / 30deg / 1.5x)"),
+    (frozenset({"_AT", "_STARTING", "_FROM", "_THROUGHOUT", "_WHILE"}),
+     "a timing (at M, starting M, from M1 to M2, throughout, while J planted)"),
     (frozenset({"_AT", "_STARTING", "_FROM", "_THROUGHOUT"}),
      "a timing (at M, starting M, from M1 to M2, throughout)"),
     (frozenset({"_START", "_MIDDLE", "_END", "_FRAME", "_WHEN", "NAME"}),
@@ -322,9 +377,13 @@ def _syntax_error(error: UnexpectedInput, text: str) -> DSLError:
         return DSLError(f"unexpected '{found}'", line, column, f"expected {_describe(expected)}")
     # Name the kind of word only where nothing else could stand (`ground` can, beside a joint).
     categories = [t for t in expected if t in _CATEGORIES]
-    noun = _CATEGORIES[categories[0]][0] if len(categories) == 1 and len(expected) <= 2 else "word"
+    family = len(set(categories)) == 1 or any(set(categories) <= f for f in _FAMILIES)
+    others = len(expected) - len(categories)
+    noun = _CATEGORIES[sorted(categories)[-1]][0] if categories and family and others <= 1 else "word"
     if found != found.lower():
         suggestion = f"the language is lower case: write {shown(found.lower())}"
+    elif "GROUP" in expected and found + "s" in GROUPS:  # `elbow`: one of them, or both
+        suggestion = f"did you mean {join_or([*GROUPS[found + 's'], found + 's'])}?"
     else:
         suggestion = did_you_mean(found, candidates) or f"expected {_describe(expected)}"
     return DSLError(f"unknown {noun} '{shown(found)}'", line, column, suggestion)

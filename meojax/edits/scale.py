@@ -1,0 +1,78 @@
+"""Movements made larger or smaller about their own smooth path (`scale`), and a path made longer.
+
+A movement is what a joint does about its path smoothed over a few tenths of a second: an arm's
+swing about where the arm hangs on average, the pelvis's bounce about its gliding height. `scale
+by F` makes that deviation F times as large: for rotations in the tangent space of the smoothed
+rotation (q = s exp(F log(s⁻¹ q))), for the pelvis's height linearly. The path of a walk scales
+about its first frame, the feet's steps with it (each ankle goes where the scaled floor puts it).
+Feet the source plants go back to where it plants them (two-bone IK, the foot turned as it was),
+so a bigger movement does not make them slide.
+
+Everything works on one clip's range, padded to a length class (`valid` marks the real frames):
+the smoothing normalises by the real frames it covers, so padding changes nothing.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from .. import rotations as rot
+from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
+from ..skeleton import SMPL22
+
+
+def smooth(x, valid, sigma):
+    """(n, ...) `x` smoothed along its first axis by a Gaussian of `sigma` frames, over the frames
+    `valid` (n,) marks; each frame's weights sum to 1."""
+    t = jnp.arange(x.shape[0], dtype=jnp.float32)
+    w = jnp.exp(-0.5 * ((t[:, None] - t[None, :]) / sigma) ** 2) * valid[None, :]
+    w = w / jnp.maximum(w.sum(1, keepdims=True), 1e-12)
+    return jnp.tensordot(w, x, axes=(1, 0))
+
+
+def continuous(quats):
+    """(n, J, 4) rotations with the sign of each flipped where needed so that neighbours agree
+    (q and -q are one rotation; averaging needs them on one side)."""
+    dots = jnp.sum(quats[1:] * quats[:-1], -1)
+    flips = jnp.cumprod(jnp.where(dots < 0, -1.0, 1.0), axis=0)
+    signs = jnp.concatenate([jnp.ones_like(flips[:1]), flips], 0)
+    return quats * signs[..., None]
+
+
+def scale_movement(quats, root, valid, joints, bounce, factor, sigma):
+    """(quats, root) of a range (n, 22, 4), (n, 3) with the movement of the joints `joints` (22,)
+    bool, and the pelvis's height where `bounce`, `factor` times as large about their paths
+    smoothed by `sigma` frames. Joints not scaled keep their rotations bit for bit."""
+    q = continuous(quats)
+    s = rot.quat_normalize(smooth(q, valid, sigma))
+    deviation = rot.quat_to_axis_angle(rot.quat_multiply(rot.quat_conjugate(s), q))
+    scaled = rot.quat_multiply(s, rot.axis_angle_to_quat(deviation * factor))
+    quats = jnp.where(joints[None, :, None], scaled, quats)
+    height = root[:, 1]
+    glide = smooth(height, valid, sigma)
+    root = root.at[:, 1].set(jnp.where(bounce, glide + factor * (height - glide), height))
+    return quats, root
+
+
+def scale_path(root, ankles, factor, anchor):
+    """The root (n, 3) and the ankles' goals (n, 2, 3) of a path `factor` times as long, measured
+    from `anchor` (3,) on the floor: horizontal offsets from it scale, heights stay."""
+    horizontal = jnp.array([factor, 1.0, factor])
+    return anchor + (root - anchor) * horizontal, anchor + (ankles - anchor) * horizontal
+
+
+def plant_feet(quats, root, goals, feet, weight):
+    """One pose (22, 4) with each leg (left, right) solved so its ankle reaches `goals` (2, 3) and
+    its foot has the world rotation `feet` (2, 3, 3), blended in by `weight` (2,) in [0, 1] (0
+    leaves the leg bit for bit)."""
+    for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
+        solved = two_bone_ik(SMPL22, quats, root, chain, goals[k])
+        R_knee = forward_kinematics(SMPL22, solved, root)[0][chain[1]]
+        solved = solved.at[chain[2]].set(rot.matrix_to_quat(R_knee.T @ feet[k]))
+        quats = jnp.where(weight[k] > 0, rot.quat_slerp(quats, solved, weight[k]), quats)
+    return quats
+
+
+plant_feet_frames = jax.vmap(plant_feet)
+"""`plant_feet` over frames: (n, 22, 4), (n, 3), (n, 2, 3), (n, 2, 3, 3), (n, 2)."""
