@@ -39,7 +39,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import rotations as rot
-from ..constraints.plan import FixTarget, MirrorTarget, Plan, PlaceTarget, RotateTarget, TranslateTarget
+from ..constraints.plan import FixTarget, MirrorTarget, Plan, PlaceTarget, RotateTarget, ScaleTarget, TranslateTarget
 from ..kernels import kernel
 from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
 from ..motion import Motion
@@ -114,7 +114,8 @@ def _leg_of(joint: str) -> int | None:
 def released_frames(plan: Plan, T: int) -> np.ndarray:
     """(T, 2) bool: the frames at which some statement moves each leg (left, right) itself: a
     rotation of its hip, ankle or foot (not its knee: see `bent_knees`), a translate, place or
-    fix of its ankle or foot, a mirror onto it. The planted runs holding such a frame are not
+    fix of its ankle or foot, a mirror onto it, a `scale path` (whose steps land elsewhere; a
+    `scale` of a movement keeps the source's plants). The planted runs holding such a frame are not
     locked: the program lifts that foot."""
     out = np.zeros((T, 2), bool)
     for k in pose_steps(plan):
@@ -125,6 +126,7 @@ def released_frames(plan: Plan, T: int) -> np.ndarray:
             if leg is None:
                 continue
             moves = (isinstance(t, MirrorTarget) or (isinstance(t, RotateTarget) and J[name] not in KNEES)
+                     or (isinstance(t, ScaleTarget) and t.path)
                      or (isinstance(t, (TranslateTarget, PlaceTarget, FixTarget)) and name.endswith(("ankle", "foot"))))
             if moves:
                 out[frames_of(c)[frames_of(c) < T], leg] = True
