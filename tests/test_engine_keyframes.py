@@ -122,3 +122,54 @@ def test_a_batch_solves_each_motion_as_alone():
         np.testing.assert_array_equal(together.known[b, :T], alone.known[0, :T])
         np.testing.assert_allclose(together.rotations[b, :T], alone.rotations[0, :T], atol=1e-4)
         np.testing.assert_array_equal(together.rotations[b, T:], q[b, T:])
+
+
+@pytest.mark.parametrize("name", ["deepmimic:walk", "deepmimic:run"])
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("direction, along", [("extend", "back"), ("flex", "forward"), ("abduct", "out")])
+def test_a_shoulder_swings_its_arm_the_way_its_word_says(name, side, direction, along):
+    """On the hanging arms of a walk or a run, `rotate SIDE_shoulder extend` moves the wrist
+    backward in the character's frame more than sideways, `flex` forward, `abduct` out to that
+    side more than forward or back (before: extend swung the right arm 15 cm out and 14 cm back,
+    flex 31 cm across the body and 8 cm back, the axes being the T-pose's)."""
+    m = clip(name)
+    plan = _plan(f"rotate {side}_shoulder {direction} at middle", m)
+    _, _, kf = _solve([plan], [m])
+    f = int(np.flatnonzero(kf.known[0])[0])
+    P0 = motion_positions(m)[f]
+    P1 = np.asarray(keyframes.fk_kernel(kf.rotations[0, f][None], kf.root[0, f][None]))[0]
+    fwd, left = body_axes_from_positions(P0[None])
+    move = P1[J[f"{side}_wrist"]] - P0[J[f"{side}_wrist"]]
+    out = left[0] if side == "left" else -left[0]
+    parts = {"forward": move @ fwd[0], "back": -(move @ fwd[0]), "out": move @ out}
+    sideways = abs(move @ out) if along != "out" else abs(move @ fwd[0])
+    assert parts[along] > 0.1 and parts[along] > sideways, f"{direction}: {parts} (sideways {sideways:.3f})"
+
+
+def test_a_shoulder_swing_stops_at_its_limit_and_turns_exact_degrees():
+    """The swing's angle (`edits.spatial.swing_angle`, 0 with the arm hanging, 90 degrees held
+    forward) goes a fraction of the way to the limit and no further (a_lot twice stays under 170
+    degrees of flexion), and `by 30deg` turns the hanging upper arm 30 degrees in the sagittal
+    plane (about the lateral axis: its angle there, seen along that axis)."""
+    from meojax import rotations as rot
+    from meojax.edits.spatial import swing_angle, swing_of
+
+    m = clip("deepmimic:walk")
+    axis, toward, rest = swing_of("left_shoulder", "flex")
+    j = J["left_shoulder"]
+
+    def arm(q):
+        return np.asarray(rot.quat_rotate(np.asarray(q[j], np.float32), rest))
+
+    for body in ("rotate left_shoulder flex a_lot at middle\nrotate left_shoulder flex a_lot at middle",
+                 "rotate left_shoulder flex by 30deg at middle"):
+        plan = _plan(body, m)
+        _, q, kf = _solve([plan], [m])
+        f = int(np.flatnonzero(kf.known[0])[0])
+        before, after = arm(q[0, f]), arm(kf.rotations[0, f])
+        angle = np.degrees(float(swing_angle(after, axis, toward)))
+        if "deg" in body:
+            sagittal = [np.degrees(np.arctan2(v[2], -v[1])) for v in (before, after)]
+            np.testing.assert_allclose(sagittal[1] - sagittal[0], 30.0, atol=0.5)
+        else:
+            assert 120 < angle <= 170.5, angle

@@ -4,7 +4,8 @@ Each works on one pose — `quats (22, 4)`, `root (3,)` — and is `vmap`ped ove
 covers. They are what the engine calls to turn a resolved plan into keyframes:
 
 - `rotate_toward_limit`: a joint turned about its anatomical axis (in its local frame) a fraction
-  of the way from its current angle to its limit, or by exact degrees;
+  of the way from its current angle to its limit, or by exact degrees; a shoulder's flexion,
+  extension, abduction and adduction swing the arm in its plane whatever its pose (`swing_of`);
 - `move_effector`: a wrist, ankle, foot or head moved to a world target by IK (two-bone for limbs,
   damped least squares up the spine for the head), or the pelvis translated (moved down, the
   feet stay where they are: a crouch);
@@ -56,13 +57,75 @@ def rotation_delta(quat: jax.Array, axis: jax.Array, limit: float, fraction: jax
     return jnp.where(fraction > 0, toward, jnp.deg2rad(degrees))
 
 
-def rotate_toward_limit(quats: jax.Array, joint, axis: jax.Array, limit: float, fraction, degrees) -> jax.Array:
+SHOULDER_SWINGS = {
+    "flex": ((-1.0, 0.0, 0.0), (0.0, 0.0, 1.0)), "extend": ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0)),
+    "abduct": ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0)), "adduct": ((0.0, 0.0, -1.0), (-1.0, 0.0, 0.0)),
+}
+"""The left shoulder's swings, in its parent's frame (x the character's left, y up, z forward):
+direction -> (plane axis, toward). Flexion and extension turn the arm about the lateral axis (in
+the sagittal plane: a hanging arm goes forward or back, a raised one up or down), abduction and
+adduction about the forward axis (in the frontal plane). An arm lying along the plane axis (a
+T-pose arm, for flexion) would only twist about it: it swings toward `toward` instead (forward,
+back, out, across), the two blended by how far the arm lies along the axis (`swing_toward_limit`). The right shoulder's
+are the mirror images."""
+
+
+def swing_of(joint: str, direction: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """(plane axis, toward, the bone's rest direction), float32, in the joint's parent frame, for
+    a direction that swings its limb in a plane (`SHOULDER_SWINGS`); None for the others, which
+    turn about their fixed local axis."""
+    if not joint.endswith("_shoulder") or direction not in SHOULDER_SWINGS:
+        return None
+    axis, toward = (np.asarray(v, np.float32) for v in SHOULDER_SWINGS[direction])
+    rest = SK.offsets_array[SK.children[_J[joint]][0]].astype(np.float32)
+    if joint.startswith("right_"):  # the mirror image: the axis is a pseudovector
+        axis, toward = axis * np.float32([1, -1, -1]), toward * np.float32([-1, 1, 1])
+    return axis, toward, rest / np.linalg.norm(rest)
+
+
+def swing_angle(d: jax.Array, axis: jax.Array, toward: jax.Array) -> jax.Array:
+    """The angle (radians) of the limb direction `d` in the swing's plane, from hanging straight
+    down, positive toward `toward` (for flexion: 0 hanging, 90 degrees forward, 180 overhead).
+    The arm's part along the plane axis counts as hanging, so that the angle is defined for an
+    arm lying along it (0 there too)."""
+    return jnp.arctan2(d @ toward, -d[1] + jnp.abs(d @ axis))
+
+
+def swing_toward_limit(quats, joint, axis, toward, rest, limit, fraction, degrees) -> jax.Array:
+    """Swing `joint`'s limb (rest direction `rest`, parent frame) in the plane of `axis`, toward
+    `toward` (`SHOULDER_SWINGS`): `fraction` of the way from its current `swing_angle` (measured
+    from the rest pose's, as the limits are) to `limit`, or exactly `degrees`, about the plane's
+    axis (the arm's part along that axis kept), an arm lying along it turning toward `toward`
+    instead."""
+    q = quats[joint]
+    d = rot.quat_rotate(q, rest)
+    current = swing_angle(d, axis, toward) - swing_angle(rest, axis, toward)
+    delta = jnp.where(fraction > 0, jnp.maximum(limit - current, 0.0) * fraction, jnp.deg2rad(degrees))
+    # about the plane's axis (the arm's part along it kept: a swing in that plane), or, for an arm
+    # lying along that axis, which that would only twist, about the axis that carries it toward
+    # `toward`; blended by the fourth power of how far it lies along the axis
+    across = jnp.cross(d, toward - (toward @ d) * d)
+    n = jnp.linalg.norm(across)
+    across = jnp.where(n > 1e-6, across / jnp.maximum(n, 1e-6), axis)
+    w = (d @ axis) ** 4
+    turn = (1.0 - w) * axis + w * across
+    turn = turn / jnp.maximum(jnp.linalg.norm(turn), 1e-6)
+    return quats.at[joint].set(rot.quat_multiply(rot.axis_angle_to_quat(turn * delta), q))
+
+
+def rotate_toward_limit(quats: jax.Array, joint, axis: jax.Array, limit: float, fraction, degrees,
+                        toward=None, rest=None) -> jax.Array:
     """Turn `joint` (an int; it may be traced) about its local `axis` (see `rotation_delta`); the
-    rest of the pose unchanged."""
+    rest of the pose unchanged. With `toward` and `rest` (`swing_of`; both may be traced, a zero
+    `toward` meaning none) the limb swings in its plane instead (`swing_toward_limit`)."""
     q = quats[joint]
     delta = rotation_delta(q, axis, limit, fraction, degrees)
     turned = rot.quat_multiply(rot.axis_angle_to_quat(axis * delta), q)
-    return quats.at[joint].set(turned)
+    out = quats.at[joint].set(turned)
+    if toward is None:
+        return out
+    swung = swing_toward_limit(quats, joint, axis, toward, rest, limit, fraction, degrees)
+    return jnp.where(jnp.any(toward != 0), swung, out)
 
 
 # --------------------------------------------------------------------------- IK moves

@@ -27,8 +27,8 @@ from ..constraints.plan import (
     FixTarget, MirrorTarget, PauseTarget, PlaceTarget, Plan, ResolvedConstraint, RetimeTarget,
     RotateTarget, ScaleTarget, TranslateTarget, TurnTarget,
 )
-from ..edits.spatial import hold_effector, limit_of, mirror_limb, move_effector, rotate_toward_limit
 from ..edits.scale import plant_feet_frames, scale_movement, scale_path
+from ..edits.spatial import hold_effector, limit_of, mirror_limb, move_effector, rotate_toward_limit, swing_of
 from ..edits.turn import turn_chain
 from ..errors import EditError
 from ..kernels import kernel
@@ -113,7 +113,9 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now):
         fraction = c.target.fraction if c.target.fraction is not None else 0.0
         degrees = c.target.degrees if c.target.degrees is not None else 0.0
         # the joint, axis and amounts are arguments: one rotation kernel serves every joint
-        new_q = rotate_kernel(q[bi, fi], np.int32(joint), np.asarray(axis, np.float32), np.float32(limit), np.float32(fraction), np.float32(degrees))
+        axis, toward, rest = _swing_args(c.joints[0], c.node.direction, axis)
+        new_q = rotate_kernel(q[bi, fi], np.int32(joint), axis, np.float32(limit), np.float32(fraction),
+                              np.float32(degrees), toward, rest)
         return batch_frames, _scatter(q, bi, fi, new_q), root
     if isinstance(c.target, MirrorTarget):
         return batch_frames, _scatter(q, bi, fi, mirror_kernel(q[bi, fi], np.array([J[j] for j in c.joints], np.int32))), root
@@ -167,6 +169,16 @@ def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
 
 ANKLES = (J["left_ankle"], J["right_ankle"])
 FEET_JOINTS = (J["left_foot"], J["right_foot"])
+
+
+def _swing_args(joint: str, direction: str, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rotation kernel's (axis, toward, rest): for a limb swung in its plane
+    (`edits.spatial.swing_of`: a shoulder's flexion, extension, abduction, adduction) the plane's
+    axis and the swing's; for a turn about the joint's fixed `axis`, that axis and zeros."""
+    swing = swing_of(joint, direction)
+    if swing is None:
+        return np.asarray(axis, np.float32), np.zeros(3, np.float32), np.zeros(3, np.float32)
+    return swing
 
 
 def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now: np.ndarray | None = None) -> np.ndarray:
@@ -229,8 +241,8 @@ def fk_kernel(q, root):
 
 
 @kernel("engine.rotate", label=lambda *args: "the rotation kernel")
-def rotate_kernel(q, joint, axis, limit, fraction, degrees):
-    return jax.vmap(lambda qq: rotate_toward_limit(qq, joint, axis, limit, fraction, degrees))(q)
+def rotate_kernel(q, joint, axis, limit, fraction, degrees, toward, rest):
+    return jax.vmap(lambda qq: rotate_toward_limit(qq, joint, axis, limit, fraction, degrees, toward, rest))(q)
 
 
 @kernel("engine.mirror", label=lambda *args: "the mirroring kernel")
