@@ -55,11 +55,28 @@ def scale_movement(quats, root, valid, joints, bounce, factor, sigma):
     return quats, root
 
 
-def scale_path(root, ankles, factor, anchor):
+def scale_path(quats, root, ankles, valid, factor, anchor, sigma):
     """The root (n, 3) and the ankles' goals (n, 2, 3) of a path `factor` times as long, measured
-    from `anchor` (3,) on the floor: horizontal offsets from it scale, heights stay."""
+    from `anchor` (3,) on the floor: horizontal offsets from it scale, heights stay, except that
+    the pelvis comes down where a longer step would leave a leg short of its foot (lowered just
+    enough, held over the step and smoothed by `sigma` frames, as a longer stride sits lower)."""
     horizontal = jnp.array([factor, 1.0, factor])
-    return anchor + (root - anchor) * horizontal, anchor + (ankles - anchor) * horizontal
+    root, ankles = anchor + (root - anchor) * horizontal, anchor + (ankles - anchor) * horizontal
+    hips = jax.vmap(lambda q, r: forward_kinematics(SMPL22, q, r)[1])(quats, root)[:, [LEFT_LEG[0], RIGHT_LEG[0]]]
+    reach = jnp.array([REACH_SLACK * (jnp.linalg.norm(SMPL22.offsets_array[c[1]]) + jnp.linalg.norm(SMPL22.offsets_array[c[2]]))
+                       for c in (LEFT_LEG, RIGHT_LEG)])
+    across = jnp.linalg.norm((hips - ankles)[..., [0, 2]], axis=-1)
+    drop = (hips - ankles)[..., 1] - jnp.sqrt(jnp.maximum(reach**2 - across**2, 0.0))
+    drop = jnp.maximum(drop.max(-1), 0.0) * valid
+    t = jnp.arange(drop.shape[0])
+    near = jnp.abs(t[:, None] - t[None, :]) <= sigma
+    held = jnp.max(jnp.where(near, drop[None, :], 0.0), axis=1)  # the most any frame near needs ...
+    lowered = jnp.maximum(smooth(held, valid, sigma / 2), drop)  # ... smoothed, never less than this one
+    return root.at[:, 1].add(-lowered), ankles
+
+
+REACH_SLACK = 0.995
+"""A leg on a scaled path reaches at most this fraction of its length (a locked knee has no give)."""
 
 
 def plant_feet(quats, root, goals, feet, weight):

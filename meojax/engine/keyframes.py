@@ -158,7 +158,7 @@ def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
         size = 1 << (n - 1).bit_length()
         pad = np.concatenate([frames, np.full(size - n, frames[-1])])
         valid = np.arange(size) < n
-        planted = np.concatenate([t.planted, np.zeros((size - n, 2), bool)])
+        planted = np.concatenate([t.planted, np.zeros((size - n, 2), bool)]) & (t.root or bool(joints[LOWER_BODY].any()))
         new_q, new_root = scale_kernel(
             q[b, pad], root[b, pad], valid, joints, np.bool_(t.root), np.bool_(t.path), np.float32(t.factor),
             np.float32(t.smooth_frames), planted.astype(np.float32), P_src[b][pad][:, list(ANKLES)].astype(np.float32),
@@ -168,6 +168,9 @@ def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
 
 
 ANKLES = (J["left_ankle"], J["right_ankle"])
+LOWER_BODY = [J[n] for n in ("pelvis", "left_hip", "left_knee", "left_ankle", "left_foot", "right_hip", "right_knee",
+                             "right_ankle", "right_foot")]
+"""A scale of any of these moves the feet: they are planted again."""
 FEET_JOINTS = (J["left_foot"], J["right_foot"])
 
 
@@ -261,7 +264,7 @@ def scale_kernel(q, root, valid, joints, bounce, path, factor, sigma, planted, a
     R_src = jax.vmap(lambda qq, rr: forward_kinematics(SMPL22, qq, rr)[0])(q, root)
     feet = R_src[:, list(FEET_JOINTS)]
     moved_q, moved_root = scale_movement(q, root, valid, joints, bounce, factor, sigma)
-    path_root, path_ankles = scale_path(root, ankles, factor, anchor)
+    path_root, path_ankles = scale_path(q, root, ankles, valid, factor, anchor, sigma)
     q = jnp.where(path, q, moved_q)
     root = jnp.where(path, path_root, moved_root)
     goals = jnp.where(path, path_ankles, ankles)
