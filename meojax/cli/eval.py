@@ -6,6 +6,12 @@
 Prints one table (a column per engine, the sources' own figures and the paper's beside them;
 whole clips, then the changed stretches alone against real windows of their lengths) and a line
 per pair on stderr as it runs.
+
+    meojax eval --task phrasings [--llm offline|anthropic] [--half dev|held_out|all] [--infill spline] [--json out.json]
+
+runs the phrasings benchmark (`meojax.evaluation.phrasings`): instructions as animators type them,
+translated and edited, each judged on the edited motion; a table per kind and level, the totals per
+half, and every silent wrong edit with the check it failed.
 """
 
 from __future__ import annotations
@@ -22,8 +28,12 @@ from .common import infill_option, load_motion
 def add_eval_parser(subparsers):
     """Add the `eval` subcommand to an `argparse` subparsers object; returns its parser."""
     p = subparsers.add_parser("eval", help="quality figures: the edit benchmark (fidelity, G-MPJPE, FID_g, FID_k, foot skate), or in-betweening")
-    p.add_argument("--task", choices=("edit", "inbetween"), default="edit",
-                   help="edit: the .meo pairs of --benchmark; inbetween: reconstruct held-out motion across gaps (LaFAN1's protocol)")
+    p.add_argument("--task", choices=("edit", "inbetween", "phrasings"), default="edit",
+                   help="edit: the .meo pairs of --benchmark; inbetween: reconstruct held-out motion across gaps (LaFAN1's protocol); "
+                        "phrasings: instructions in words, translated, edited and judged on the motion")
+    p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="phrasings: the translator")
+    p.add_argument("--half", choices=("dev", "held_out", "all"), default="all", help="phrasings: which half of the cases")
+    p.add_argument("--cases", help="phrasings: a cases file instead of the shipped one (meojax/evaluation/phrasings.toml)")
     p.add_argument("--clips", nargs="+", metavar="PATH", help="inbetween: clips, folders or globs to cut windows from (default: the dataset's validation split)")
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
     p.add_argument("--infill", nargs="+", metavar="ENGINE",
@@ -45,6 +55,8 @@ def add_eval_parser(subparsers):
 def cmd_eval(args) -> None:
     if args.task == "inbetween":
         return cmd_inbetween(args)
+    if args.task == "phrasings":
+        return cmd_phrasings(args)
     if args.clips:
         raise MeojaxError("--clips is for --task inbetween")
     args.infill = args.infill or ["diffusion", "spline"]
@@ -86,6 +98,32 @@ def cmd_eval(args) -> None:
     if args.plot:
         result.plot(args.plot)
         print(f"wrote {args.plot}")
+
+
+def cmd_phrasings(args) -> None:
+    import json
+    import logging
+
+    from ..evaluation.phrasings import load_cases, run_phrasings
+    from .chat import make_translator
+
+    names = args.infill or ["diffusion"]
+    if len(names) != 1:
+        raise MeojaxError("--task phrasings takes one --infill engine")
+    infill = infill_option(names[0], args.weights)
+    cases = load_cases(args.cases)
+    if not args.quiet:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        logger = logging.getLogger("meojax.evaluation.phrasings")
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+    report = run_phrasings(make_translator(args.llm), half=args.half, infill=infill, cases=cases,
+                           pattern=None if args.pattern == "*.meo" else args.pattern, seed=args.seed)
+    print(report.table())
+    if args.json:
+        Path(args.json).write_text(json.dumps(report.to_json(), indent=1) + "\n")
+        print(f"wrote {args.json}")
 
 
 def cmd_inbetween(args) -> None:
