@@ -5,8 +5,11 @@ the instruction, the context string, the facts about the motion, the session's m
 whole history. The reply's program is taken from its ```meo block (or the whole text) and handed to
 `feedback`, which parses and checks it; a rejected program goes back to the model with the error,
 at most `max_tries` times in all. A reply of one line `UNDO` / `GO BACK TO motion_K` (going back
-with no edit, which no program can say) raises `NavigationRequest` for the session to handle. The
-reply is only ever parsed, never executed, and never kept with the API key in it.
+with no edit, which no program can say) raises `NavigationRequest` for the session to handle. A
+reply `CANNOT: ...` / `NEAREST: ...` (the request, or a clause of it, is beyond MEO) raises
+`DeclinedRequest`, a `TranslationError` whose one-line message says what cannot be done and the
+nearest thing that can; it is an answer, so it gets no repair round. The reply is only ever parsed,
+never executed, and never kept with the API key in it.
 
 Transport failures (no connection, timeout, rate limit, overload, server error) are retried by the
 SDK (`max_retries`), then reported as a one-line `TranslationError`. The API key never appears in
@@ -23,8 +26,8 @@ import anthropic
 
 from meojax.errors import MeojaxError, TranslationError
 
-from .base import Feedback, NavigationRequest, TranslationRequest
-from .prompt import FENCE, navigation_of, repair_message, system_prompt, user_message
+from .base import DeclinedRequest, Feedback, NavigationRequest, TranslationRequest
+from .prompt import FENCE, decline_of, navigation_of, repair_message, system_prompt, user_message
 
 DEFAULT_MODEL = "claude-sonnet-4-5"
 """The model used when none is given."""
@@ -84,13 +87,18 @@ class AnthropicTranslator:
     def translate(self, request: TranslationRequest, feedback: Feedback) -> str:
         """Ask the model for a program until `feedback` accepts one (at most `max_tries`).
 
-        Raises NavigationRequest when the model answers that the user only asks to go back, and
-        TranslationError (with `.attempts`: every (program, error)) when it cannot."""
+        Raises NavigationRequest when the model answers that the user only asks to go back,
+        DeclinedRequest (a TranslationError) when it answers that MEO cannot express the request,
+        and TranslationError when it gives no valid program; each error has `.attempts`: every
+        (program, error) before it."""
         client = self._client()
         messages: list[dict[str, Any]] = [{"role": "user", "content": user_message(request)}]
         attempts: list[tuple[str, str]] = []
         for _ in range(self.max_tries):
             reply = self._redact(self._ask(client, messages, attempts))  # a reply may quote the key
+            declined = decline_of(reply)
+            if declined is not None:  # an answer, not a mistake: no repair round
+                raise self._declined(*declined, attempts)
             going_back, target = navigation_of(reply)
             if going_back:
                 if target is None or target in request.names:
@@ -192,6 +200,13 @@ class AnthropicTranslator:
     def _error(self, message: str, attempts: list[tuple[str, str]]) -> TranslationError:
         """A TranslationError with a one-line message and the attempts so far, without the key."""
         error = TranslationError(self._redact(_one_line(message)))
+        error.attempts = [(self._redact(program), self._redact(problem))
+                          for program, problem in attempts]
+        return error
+
+    def _declined(self, cannot: str, nearest: str, attempts: list[tuple[str, str]]) -> DeclinedRequest:
+        """The DeclinedRequest for a decline reply (each part clipped), with the attempts before it."""
+        error = DeclinedRequest(self._redact(_clip(cannot)), self._redact(_clip(nearest)))
         error.attempts = [(self._redact(program), self._redact(problem))
                           for program, problem in attempts]
         return error

@@ -11,6 +11,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Callable, Protocol, runtime_checkable
 
+from meojax.errors import TranslationError
+
 from .facts import MotionDescription, MotionFacts
 
 
@@ -85,6 +87,22 @@ class NavigationRequest(Exception):
         super().__init__(f"go back to {target}" if target else "undo")
 
 
+class DeclinedRequest(TranslationError):
+    """Raised by `Translator.translate` when the instruction, or one clause of it, asks for what MEO
+    cannot express (fingers, a facial expression, a prop, playing the motion backwards, a different
+    motion altogether). An answer, not a failure to repair: nothing runs and the session stays as
+    it was. The message is one line that says what cannot be done and the nearest thing that can.
+    """
+
+    def __init__(self, cannot: str, nearest: str = ""):
+        self.cannot = " ".join(str(cannot).split())
+        """What cannot be done ("MEO has no finger joints; the hand is one joint")."""
+        self.nearest = " ".join(str(nearest).split())
+        """The nearest thing meojax can do ("rotate the wrist ..."); "" when none was given."""
+        said = f"meojax cannot do that: {self.cannot or 'the request is beyond MEO'}"
+        super().__init__(f"{said}; the nearest it can do: {self.nearest}" if self.nearest else said)
+
+
 Feedback = Callable[[str], "str | None"]
 """`feedback(program_text)` -> None if the program parses, checks and resolves on the motion it
 loads, else the error message (for the translator to repair from)."""
@@ -94,7 +112,8 @@ loads, else the error message (for the translator to repair from)."""
 class Translator(Protocol):
     """Turns one instruction into MEO program text (see docs/language.md).
 
-    May raise `meojax.TranslationError` when it cannot. The offline translator may also raise
+    May raise `meojax.TranslationError` when it cannot (`DeclinedRequest`, one of those, when the
+    request is beyond what MEO can express). The offline translator may also raise
     `meojax.translate.NavigationRequest` for "undo" / "go back to ..."; the session handles it.
     """
 

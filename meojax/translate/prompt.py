@@ -7,7 +7,11 @@ drift from the parser. Only the explanations and the examples are written here, 
 every example program with the session it belongs to.
 
 `user_message(request)` is the variable part: the instruction, the context string, the facts about
-the motion, the motions of the session and the whole history of the session.
+the motion, the motions of the session and the whole history of the session (and what the last
+edit loaded, which a correction loads again).
+
+Besides a program, a reply may go back (`UNDO`, `GO BACK TO motion_K`: `navigation_of`) or decline
+a request MEO cannot express, whole or in one clause (`CANNOT: ...` / `NEAREST: ...`: `decline_of`).
 """
 
 from __future__ import annotations
@@ -29,7 +33,16 @@ UNDO_REPLY = "UNDO"
 GO_BACK_REPLY = "GO BACK TO"
 """`GO BACK TO motion_K`: the whole reply that asks the session to bring back motion_K."""
 
+CANNOT_REPLY = "CANNOT:"
+"""`CANNOT: <what cannot be done>` then `NEAREST: <the nearest thing meojax can do>`: the reply
+that declines a request MEO cannot express (all of it: a clause it cannot say declines the whole
+request; `decline_of` reads it). An answer, not a mistake: it is never sent back for repair."""
+NEAREST_REPLY = "NEAREST:"
+"""The second part of a decline (see `CANNOT_REPLY`), on its own line or on the same one."""
+
 _NAVIGATION = re.compile(rf"(?i)({UNDO_REPLY}|{GO_BACK_REPLY}\s+(motion_\d+))\s*\.?")
+_CANNOT = re.compile(rf"(?i)[*_>\s]*{re.escape(CANNOT_REPLY)}[*_]*")
+_NEAREST = re.compile(rf"(?i)[*_]*\b{re.escape(NEAREST_REPLY)}[*_]*")
 
 
 def navigation_of(reply: str) -> tuple[bool, str | None]:
@@ -41,6 +54,40 @@ def navigation_of(reply: str) -> tuple[bool, str | None]:
     if len(lines) != 1 or not (match := _NAVIGATION.fullmatch(lines[0])):
         return False, None
     return True, match.group(2)
+
+
+def decline_of(reply: str) -> tuple[str, str] | None:
+    """(what cannot be done, the nearest thing that can) when `reply` declines the request, else
+    None.
+
+    A reply declines when one of its lines starts with `CANNOT:` (any case, markdown emphasis
+    allowed), inside a fence or not, whatever else the reply holds: a program beside a decline
+    does part of the request at most, so it never runs. The decline runs from that line to the
+    next fence line or the end, comment lines skipped; `NEAREST:` (on the same line or a later
+    one) starts its second part ("" when there is none). A part ends at a blank line, so prose
+    after the decline is not read into it. Both parts come back on one line each, without the
+    trailing full stop of the first."""
+    lines = [line.strip() for line in reply.splitlines()]
+    first = next((number for number, line in enumerate(lines) if _CANNOT.match(line)), None)
+    if first is None:
+        return None
+    block: list[str] = []
+    for line in lines[first:]:
+        if line.startswith("```"):
+            break  # the decline ends at a fence (a sample program after it is not read)
+        if not line.startswith("#"):
+            block.append(line)
+    text = "\n".join(block)[_CANNOT.match(lines[first]).end():]
+    nearest_at = _NEAREST.search(text)
+    cannot = text if nearest_at is None else text[:nearest_at.start()]
+    nearest = "" if nearest_at is None else text[nearest_at.end():]
+    return _part(cannot).rstrip("."), _part(nearest)
+
+
+def _part(text: str) -> str:
+    """One part of a decline: its first paragraph, on one line, without markdown emphasis."""
+    paragraph = text.strip().split("\n\n")[0]
+    return " ".join(paragraph.split()).strip("*_ ;,")
 
 
 # Examples ------------------------------------------------------------------------------------
@@ -59,6 +106,9 @@ class Example:
     navigation: str = ""
     """Instead of a program, the one-line reply that asks the session to go back (`UNDO`,
     `GO BACK TO motion_K`)."""
+    decline: str = ""
+    """Instead of a program, the reply that declines a request MEO cannot express
+    (`CANNOT: ... NEAREST: ...`, see `decline_of`)."""
 
 
 SINGLE_EXAMPLES: tuple[Example, ...] = (
@@ -162,8 +212,8 @@ save motion_1
 load motion_0
 # the kick peaks when the left ankle is highest
 let kick = when left_ankle highest
-# leaning back extends the upper spine (chest is another name for spine3), a moderate amount
-rotate chest extend at kick
+# leaning back tilts the upper body backward in the character's frame, a moderate amount
+lean backward at kick
 # the next free name
 save motion_1
 """,
@@ -212,8 +262,8 @@ save motion_1
         program="""\
 # edit the input motion
 load motion_0
-# half a second at 30 fps is 15 frames, held at the first frame
-pause at start for 15 frames
+# half a second, held at the first frame: seconds are written with s (0.5s is 15 frames at 30 fps)
+pause at start for 0.5s
 # the second half runs from the middle to the end; "slow down" with no size is moderate
 speed slower from middle to end
 # the next free name
@@ -232,6 +282,74 @@ let reach = when right_wrist highest
 translate right_hand up by 15cm at reach
 # an exact angle is written in deg
 rotate left_elbow flex by 30deg at end
+# the next free name
+save motion_1
+""",
+    ),
+    Example(
+        context="A person walks forward, swinging the arms.",
+        instruction="Bigger arm swing.",
+        program="""\
+# edit the input motion
+load motion_0
+# the size of a movement is `scale`; `arms` is both arms; "bigger" is a factor above 1
+scale arms by 1.5x throughout
+# the next free name
+save motion_1
+""",
+    ),
+    Example(
+        context="A person walks forward.",
+        instruction="Look over your left shoulder while your right foot is planted.",
+        program="""\
+# edit the input motion
+load motion_0
+# a look over the shoulder turns the head a lot; left is the character's own left
+turn head left a_lot while right_ankle planted
+# the chest turns a little with it, the same way, so the look is not only the neck
+turn spine3 left slightly while right_ankle planted
+# the next free name
+save motion_1
+""",
+    ),
+    Example(
+        context="A person runs forward.",
+        instruction="Lean into the run.",
+        program="""\
+# edit the input motion
+load motion_0
+# leaning into a run tilts the upper body toward where the body faces, on every frame
+lean forward throughout
+# the next free name
+save motion_1
+""",
+    ),
+    Example(
+        context="A person walks forward.",
+        instruction="As the left foot lands, bend your knees, and hold that for half a second.",
+        program="""\
+# edit the input motion
+load motion_0
+# the moment the left foot touches down
+let land = when left_ankle lands
+# `knees` is both knees: bend them at the landing
+rotate knees flex at land
+# "hold that for half a second": the pose at the landing, held 0.5 s
+pause at land for 0.5s
+# the next free name
+save motion_1
+""",
+    ),
+    Example(
+        context="A person walks forward.",
+        instruction="Take longer strides, and calm the whole thing down.",
+        program="""\
+# edit the input motion
+load motion_0
+# longer strides: the distance travelled, with its steps, by a factor above 1
+scale path by 1.3x throughout
+# the second clause: calmer is every joint's movement made smaller, a factor below 1
+scale body by 0.7x throughout
 # the next free name
 save motion_1
 """,
@@ -357,10 +475,75 @@ rotate left_hip flex at step
 save motion_10
 """,
     ),
+    Example(
+        instruction="Not that much.",
+        names=_names(11),
+        program="""\
+# a correction of the size of the last edit: load what it loaded, motion_0, and redo it smaller
+load motion_0
+# the rest comes from the last program: the left step, at its peak
+let step = when left_ankle highest
+# only the size changes: less than moderate is slightly
+rotate left_hip flex slightly at step
+# the next free name
+save motion_11
+""",
+    ),
+    Example(
+        instruction="Same for the right leg.",
+        names=_names(12),
+        program="""\
+# "same for" adds to the newest motion, motion_11, which keeps the left knee lift
+load motion_11
+# the rest comes from the last program, on the right side: the right step, at its peak
+let step = when right_ankle highest
+# the same lift, the same size, with the right hip
+rotate right_hip flex slightly at step
+# the next free name
+save motion_12
+""",
+    ),
+    Example(
+        instruction="At the end instead.",
+        names=_names(13),
+        program="""\
+# "instead" corrects the last edit: load what it loaded, motion_11 (the left lift, no right one)
+load motion_11
+# only the time changes: the same right hip lift, now at the last frame
+rotate right_hip flex slightly at end
+# the next free name
+save motion_13
+""",
+    ),
 )
 """A session that teaches which motion to load (paper 4.2.3-4.2.4): build on the newest result,
 redo a corrected step from the motion that step loaded, undo back to the one before (a reply of
-its own when no edit comes with it), go back to a motion the user describes."""
+its own when no edit comes with it), go back to a motion the user describes; a correction that
+names only a size, a side or a time takes the rest from the last program."""
+
+DECLINE_EXAMPLES: tuple[Example, ...] = (
+    Example(
+        context="A person waves with the right hand.",
+        instruction="Wiggle your fingers as you wave.",
+        decline=f"{CANNOT_REPLY} MEO has no finger joints; the hand is one joint (the wrist).\n"
+                f"{NEAREST_REPLY} rotate the wrist, e.g. `rotate right_wrist flex slightly ...`.",
+    ),
+    Example(
+        context="A person walks forward.",
+        instruction="Play it backwards.",
+        decline=f"{CANNOT_REPLY} a motion cannot be played backwards.\n"
+                f"{NEAREST_REPLY} its speed can change (`speed slower ...`), or a pause can hold a "
+                "pose (`pause at ... for 1s`).",
+    ),
+    Example(
+        context="A person walks forward, swinging the arms.",
+        instruction="Bigger arm swing, and smile.",
+        decline=f"{CANNOT_REPLY} \"smile\": MEO has no face; the head is one joint.\n"
+                f"{NEAREST_REPLY} the bigger arm swing alone (`scale arms throughout`), if asked "
+                "without the smile.",
+    ),
+)
+"""Requests MEO cannot express, whole or in one clause, and the replies that decline them."""
 
 
 def all_examples() -> tuple[Example, ...]:
@@ -399,13 +582,59 @@ _STATEMENT_FORMS: dict[str, tuple[str, str]] = {
     ),
     "pause": (
         "pause at MOMENT for N frames",
-        "holds the pose of that moment for N frames; the motion gets N frames longer",
+        "holds the pose of that moment for N frames (or `for Ns`, seconds: `for 1s`, `for 0.5s`); "
+        "the motion gets that much longer",
     ),
     "mirror": (
         "mirror LIMB [RANGE]",
         "the limb takes the mirrored movement of the opposite limb (\"do that with the other arm "
         "too\", \"swing both legs alike\"); with no range, the whole motion",
     ),
+    "turn": (
+        "turn JOINT DIRECTION [AMOUNT] TIMING",
+        "turns the head, neck or a spine joint in the character's own frame (\"look over your left "
+        "shoulder\", \"chin up\", \"look down\"); what hangs from it turns along. For a look, turn "
+        "the head, and the chest (spine3) a little the same way for a bigger one",
+    ),
+    "lean": (
+        "lean DIRECTION [AMOUNT] TIMING",
+        "tilts the upper body in the character's frame, the three spine joints sharing the angle "
+        "(\"lean into the run\", \"lean back\", \"lean to your left\"); the legs and feet stay",
+    ),
+    "scale": (
+        "scale PART [AMOUNT] RANGE",
+        "makes the movement of PART bigger or smaller about its own smooth path over the range: a "
+        "joint, a group or a limb (\"bigger arm swing\": `scale arms`), `body` or `path` (below). "
+        "A factor above 1 enlarges, below 1 calms (`by 0.7x`); feet the motion plants stay planted",
+    ),
+}
+
+_SCALE_WHOLE_MEANINGS: dict[str, str] = {
+    "body": "every joint's movement and the bounce of the pelvis: \"more energy\", \"calmer\" "
+            "(`scale body by 0.7x`)",
+    "path": "the distance travelled, the steps with it: \"longer strides\", \"cover more "
+            "ground\" (`scale path by 1.3x`); below 1, shorter strides",
+}
+
+_TURN_DIRECTION_MEANINGS: dict[str, str] = {
+    "left": "about the vertical, toward the character's own left",
+    "right": "about the vertical, toward the character's own right",
+    "up": "tips up about the character's left-right axis (chin up, look up)",
+    "down": "tips down about the same axis (look down)",
+}
+
+_LEAN_DIRECTION_MEANINGS: dict[str, str] = {
+    "forward": "the chest toward where the body faces",
+    "backward": "the chest away from where the body faces",
+    "left": "toward the character's own left",
+    "right": "toward the character's own right",
+}
+
+_CONTACT_MEANINGS: dict[str, str] = {
+    "lands": "the first frame on which the foot F is planted after frames off the floor (a "
+             "touch-down, \"as the left foot lands\")",
+    "lifts": "the first frame on which the foot F is off the floor after frames planted (a "
+             "take-off, \"as the right foot lifts\")",
 }
 
 _AMOUNT_MEANINGS: dict[str, str] = {
@@ -413,6 +642,9 @@ _AMOUNT_MEANINGS: dict[str, str] = {
     "translate": "distance moved",
     "place": "clearance between joint and target",
     "speed": "factor on the speed; the segment's duration is divided by it",
+    "turn": "degrees turned",
+    "lean": "degrees the chest tilts",
+    "scale": "factor on the movement, or on the distance travelled",
 }
 
 _QUERY_MEANINGS: dict[str, str] = {
@@ -431,6 +663,10 @@ _TIMING_FORMS: dict[str, tuple[str, str]] = {
                                "asks to start there (\"jump now\", \"lift your foot here\")"),
     "from": ("from M1 to M2", "the edit holds on every frame from M1 to M2"),
     "throughout": ("throughout", "the same as `from start to end`"),
+    "while": ("while F planted", "the first stretch of frames on which the foot F is planted, both "
+                                 "ends included (\"while your right foot is down\"); "
+                                 "`while F planted after M` (or `before M`, `between M1 and M2`) "
+                                 "the first such stretch among those frames"),
 }
 
 
@@ -442,7 +678,8 @@ def system_prompt() -> str:
     """The fixed instructions: the language, generated from its vocabulary and grammar, and the
     examples. The same text for every request, so that the API can cache it."""
     sections = [
-        _INTRODUCTION.format(fence=FENCE),
+        _INTRODUCTION.format(fence=FENCE, undo=UNDO_REPLY, go_back=GO_BACK_REPLY,
+                             cannot=CANNOT_REPLY, nearest=NEAREST_REPLY),
         _program_shape(),
         _vocabulary_section(),
         _moments_section(),
@@ -451,6 +688,7 @@ def system_prompt() -> str:
         _statements_section(),
         _grammar_section(),
         _choosing_the_motion(),
+        _declining_section(),
         _single_examples_section(),
         _session_example_section(),
         _CLOSING.format(fence=FENCE),
@@ -475,6 +713,13 @@ def user_message(request: TranslationRequest) -> str:
         lines.append("The session so far, oldest first:")
         for number, turn in enumerate(request.history, 1):
             lines += ([""] if number > 1 else []) + _turn_lines(number, turn)
+        last = request.history[-1]
+        if not last.navigation:
+            lines += ["", f"The last edit was step {len(request.history)}: it loaded {last.loaded} "
+                          f"and saved {last.saved}. A correction of it (\"instead\", \"less\", "
+                          f"\"no, ...\") loads {last.loaded} again and takes from its program "
+                          f"what the correction does not change; an addition (\"more\", "
+                          f"\"also\") loads {names[-1]}."]
     else:
         lines.append("The session so far: no edits yet.")
     lines += [
@@ -482,7 +727,8 @@ def user_message(request: TranslationRequest) -> str:
         f"Instruction: {_quote(request.instruction)}",
         "",
         f"Write the program for this instruction: load one of {', '.join(names)} and save "
-        f"{next_name}. Reply with the program in one ```{FENCE} block.",
+        f"{next_name}. Reply with the program in one ```{FENCE} block. If MEO cannot express all "
+        f"of it, reply {CANNOT_REPLY} ... {NEAREST_REPLY} ... instead.",
     ]
     return "\n".join(lines) + "\n"
 
@@ -506,7 +752,12 @@ run by a motion editor. It is never run as Python or as any other language: writ
 Reply with the program in one fenced block that starts with ```{fence} and ends with ```.
 Before every statement write a comment line (starting with #) that says why the statement is
 there: which motion you load and why, which joint and moment the words point to, why that amount.
-Nothing outside the block is read."""
+Nothing outside the block is read. Two other replies exist, each the whole reply: going back
+without an edit (`{undo}`, `{go_back} motion_K`) and declining what MEO cannot express
+(`{cannot} ...` then `{nearest} ...`); both are described below.
+
+Left and right are always the character's own left and right (its left hand, its left turn),
+never the viewer's or the screen's; forward is where the character faces."""
 
 
 def _program_shape() -> str:
@@ -521,7 +772,9 @@ def _program_shape() -> str:
   the loaded motion.
 - The last statement is `save NAME`, and NAME must be the next free name of the session: with
   motion_0 ... motion_N in the session, save motion_N+1, whichever motion was loaded.
-- Frames are numbered from 0 at the motion's own frame rate; T is the number of frames.
+- Frames are numbered from 0 at the motion's own frame rate; T is the number of frames. Seconds
+  may be written where frames are counted: a number glued to `s` (`0.5s`, `1s`), turned into
+  frames at the motion's rate.
 - A name given with `let` is lower case letters, digits and underscores, and is not a word of the
   language (no joint, direction, keyword or other word listed below)."""
 
@@ -529,17 +782,32 @@ def _program_shape() -> str:
 def _vocabulary_section() -> str:
     aliases = ", ".join(f"`{alias}` = {joint}" for alias, joint in v.JOINT_ALIASES.items())
     limbs = "\n".join(f"- `{limb}`: {', '.join(joints)}" for limb, joints in v.LIMBS.items())
+    groups = "\n".join(f"- `{group}`: {', '.join(members)}" for group, members in v.GROUPS.items())
     rotatable = "\n".join(f"- {joint}: {', '.join(directions)}"
                           for joint, directions in v.ROTATABLE.items())
+    turns = "\n".join(f"- `{word}`: {meaning}" for word, meaning in _checked(
+        _TURN_DIRECTION_MEANINGS, v.TURN_DIRECTIONS, "turn direction"))
+    leans = "\n".join(f"- `{word}`: {meaning}" for word, meaning in _checked(
+        _LEAN_DIRECTION_MEANINGS, v.LEAN_DIRECTIONS, "lean direction"))
+    wholes = "\n".join(f"- `{word}`: {meaning}" for word, meaning in _checked(
+        _SCALE_WHOLE_MEANINGS, v.SCALE_WHOLES, "scale"))
     contact = _ticked(v.CONTACT_RELATIONS)
     return f"""\
 ## Words
 
 Joints (the 22 body joints): {_ticked(v.JOINTS)}.
 Other names for joints: {aliases}.
+There are no fingers, toes, face, eyes or mouth: each hand is one joint (the wrist), each foot is
+the ankle and the foot joint, and the face is part of the head.
 
-Limbs, for `mirror` (each with its joints, from the body outwards):
+Limbs, for `mirror` and `scale` (each with its joints, from the body outwards):
 {limbs}
+
+Groups: a pair written once, left then right. A statement on a group is the same statement on each
+member (`rotate knees flex ...` bends both knees); `place` of a group on a group pairs them side by
+side (`place hands on hips ...`: each hand on its own hip). {_ticked(v.LIMB_GROUPS)} are pairs of
+limbs, for `scale` only.
+{groups}
 
 Directions for `rotate`: {_ticked(v.ROTATE_DIRECTIONS)}.
 A joint rotates only in the directions it has a limit for:
@@ -549,16 +817,31 @@ Directions for `translate`: {_ticked(v.TRANSLATE_DIRECTIONS)}.
 Joints that `translate`, `place` and `fix` move: {_ticked(v.EFFECTORS)} (or their other names).
 To bend any other joint, rotate it.
 
+Joints that `turn` takes: {_ticked(v.TURNABLE)} (the limbs' joints have `rotate`).
+Directions for `turn`, in the character's own frame (never the viewer's):
+{turns}
+
+`lean` takes no joint: it tilts {', '.join(v.LEAN_JOINTS)} together. Directions for `lean`, in
+the character's own frame:
+{leans}
+
+What `scale` takes: any joint, group or limb, or
+{wholes}
+
 Relations for `place`: {_ticked(v.RELATIONS)}. {contact} means touching and takes no amount.
 Tempos for `speed`: {_ticked(v.TEMPOS)}.
 Searches for `when J ...`: {_ticked(v.QUERIES)} ({_ticked(v.BODY_DISTANCE_QUERIES)} are measured
 from the pelvis, so they do not fit the pelvis itself).
+Foot contacts for `when F ...` and `while F planted`: {_ticked(v.CONTACTS)}, where F is one of
+{_ticked(v.CONTACT_JOINTS)} (each stands for its whole foot).
 Amount words: {_ticked(v.AMOUNT_LEVELS)} (no amount word means {v.DEFAULT_AMOUNT})."""
 
 
 def _moments_section() -> str:
     queries = "\n".join(f"- `when J {query}`: {meaning}" for query, meaning in _checked(
         _QUERY_MEANINGS, v.QUERIES, "query"))
+    contacts = "\n".join(f"- `when F {contact}`: {meaning}" for contact, meaning in _checked(
+        _CONTACT_MEANINGS, v.CONTACTS, "contact"))
     return f"""\
 ## Moments
 
@@ -568,11 +851,16 @@ A moment M is one frame of the motion:
 {queries}
 - A search may be restricted: `when J Q before A`, `when J Q after A`, `when J Q between A and B`,
   where A and B are start, middle, end, frame N, a name, or one of those shifted.
+{contacts}
+- A contact is restricted the same way (`when F lands after A`, `when F lifts before A`). The
+  k-th step is a chain of names: `let step1 = when left_ankle lands`, then
+  `let step2 = when left_ankle lands after step1`.
 - `NAME`: a moment named earlier with `let NAME = ...`.
-- `A + N`, `A - N`: A shifted by N frames (clamped to the motion). A search cannot be shifted or
-  restricted by another search directly: name it with `let` first, then shift or restrict by the
-  name.
-Ties go to the earliest frame. Searching an empty set of frames is an error."""
+- `A + N`, `A - N`: A shifted by N frames; `A + Ns`, `A - Ns`: shifted by N seconds (`kick + 0.5s`);
+  both clamped to the motion. A search cannot be shifted or restricted by another search
+  directly: name it with `let` first, then shift or restrict by the name.
+Ties go to the earliest frame. Searching an empty set of frames, or a foot that never lands, lifts
+or is planted where searched, is an error."""
 
 
 def _timings_section() -> str:
@@ -595,20 +883,24 @@ def _amounts_section() -> str:
         cells = ", ".join(f"`{level}` {_format_amount(statement, values[level])}"
                           for level in v.AMOUNT_LEVELS)
         unit = v.AMOUNT_UNITS[statement]
+        low, high = v.STATEMENT_LIMITS.get(statement, v.AMOUNT_LIMITS[unit])
         rows.append(f"- `{statement}` ({_AMOUNT_MEANINGS[statement]}): {cells}; exact: "
-                    f"`by N{unit}`")
+                    f"`by N{unit}`, N more than {low:g} and at most {high:g}")
     levels = v.AMOUNT_LEVELS
     return f"""\
 ## Amounts
 
-Write `{levels[0]}` or `{levels[-1]}` after the direction, relation or tempo, or nothing for
-{v.DEFAULT_AMOUNT} (`{v.DEFAULT_AMOUNT}` may also be written). What each means:
+Write `{levels[0]}` or `{levels[-1]}` after the direction, relation or tempo (after the part, for
+`scale`), or nothing for {v.DEFAULT_AMOUNT} (`{v.DEFAULT_AMOUNT}` may also be written). What each
+means:
 {chr(10).join(rows)}
 An exact amount is `by` a number (whole or decimal) glued to its unit: {_ticked(v.UNITS)}, each
-only with its statement as above. A speed factor must be above 1.
+only with its statement as above. A speed factor is above 1 for both tempos (`speed slower by 2x`
+doubles the duration); a scale factor below 1 makes the movement smaller.
 Map the user's words: "a little", "slightly", "a bit" -> {levels[0]}; plain requests ->
 {v.DEFAULT_AMOUNT}; "a lot", "way", "much", "really" -> {levels[-1]}; "even more" after an edit
--> another edit of the same kind on the last result."""
+-> another edit of the same kind on the last result. For `scale`, "bigger", "more", "longer"
+are a factor above 1 and "smaller", "calmer", "shorter" a factor below 1 (`by 0.7x`)."""
 
 
 def _statements_section() -> str:
@@ -640,10 +932,16 @@ def _choosing_the_motion() -> str:
 
 Every motion of a session is kept: motion_0 is the original and each step adds the next number.
 Read the history of the session and choose what to load:
-- By default, build on the newest motion: "now also ...", "higher", "even more", "good, next ...".
-- A correction of the last step ("no, your other hand", "not out, forward", "at the end, not the
-  middle") redoes that step: load the motion the step being corrected loaded, and write the
-  corrected edit, so the mistaken edit is not kept.
+- By default, build on the newest motion: "now also ...", "higher", "more", "even higher", "even
+  more", "same for the left leg" (an addition), "good, next ...".
+- A correction of the last edit replaces it: "instead", "less", "not that much", "too much",
+  "no, ...", "not out, forward", "at the end, not the middle", "only the left one". Load the
+  motion the last edit loaded (its `load` line, in the history below), not the newest, and write
+  the corrected edit, so the mistaken edit is not kept.
+- A follow-up that names only a side, a time or a size ("same for the left leg", "only the left
+  one", "at the end instead", "less", "more") takes everything else from the last edit's program
+  (its joints, directions, moments, timing and amount) and changes just what it names: "less" is
+  the last program with a smaller amount, "at the end instead" the same edit at `end`.
 - "Undo that and ..." with a new edit: load the motion the last step loaded (the one before the
   newest) and write the new edit.
 - "Start over" or "from the original" with a new edit loads motion_0; the user may also describe
@@ -663,6 +961,33 @@ Use the context string to know which side or limb the user means ("kick higher" 
 kick moves the right leg), and the facts about the motion (frames, notable moments) to pick
 moments: search with `when` rather than guessing frame numbers, unless the user names a frame or
 the viewer's frame."""
+
+
+def _declining_section() -> str:
+    parts = [f"""\
+## When MEO cannot do it
+
+A program must do everything the instruction asks, every clause of it. Some requests ask for what
+MEO cannot express: fingers, toes or facial expressions (smile, blink, open the mouth), props or
+objects (hold a cup, throw a ball that is not there), another character, playing the motion
+backwards, a different motion altogether (a backflip from a walk, a dance from a kick), adding or
+repeating a movement the motion does not have (a second kick, a loop), turning the whole body
+around (the pelvis keeps its heading; the spine and head can `turn`), the body's proportions
+(longer legs; longer strides are `scale path`), the character's look (clothes, colours), the
+camera or music. When the instruction, or any one clause of it, is like that, do not write a
+program that does the rest or something else instead: decline the whole request with this
+reply, and nothing else:
+```
+{CANNOT_REPLY} <what cannot be done, naming the clause>
+{NEAREST_REPLY} <the nearest thing meojax can do, with the statement it would use>
+```
+Never drop part of a request in silence, and never stand in a different edit for the one asked.
+Decline only when MEO cannot express the request; an edit that MEO can say, however large, is a
+program. Examples:"""]
+    for example in DECLINE_EXAMPLES:
+        parts.append(f"Context: {example.context}\nInstruction: {_quote(example.instruction)}\n"
+                     f"{example.decline}")
+    return "\n\n".join(parts)
 
 
 def _single_examples_section() -> str:
@@ -687,7 +1012,8 @@ _CLOSING = """\
 
 When a program fails to parse, to check, or to fit the motion, you get the error message, with
 its line and column and usually a suggestion. Reply with the whole corrected program, again in one
-```{fence} block, with its comments."""
+```{fence} block, with its comments. A rejected program is a mistake to fix, not a reason to
+decline: decline only when the request itself is beyond MEO."""
 
 
 # Helpers --------------------------------------------------------------------------------------
@@ -710,15 +1036,18 @@ def _grammar_summary() -> tuple[str, str]:
                       if m.group() in KEYWORD_TERMINALS else m.group(), line)
         line = line.replace("_NL", "NEWLINE")
         rules.append(line.rstrip())
+    directions = v.ROTATE_DIRECTIONS + v.TRANSLATE_DIRECTIONS + v.TURN_DIRECTIONS + v.LEAN_DIRECTIONS
     word_sets = {
-        "JOINT": v.JOINT_WORDS, "LIMB": tuple(v.LIMBS),
-        "DIRECTION": v.ROTATE_DIRECTIONS + v.TRANSLATE_DIRECTIONS, "RELATION": v.RELATIONS,
-        "QUERY": v.QUERIES, "TEMPO": v.TEMPOS, "AMOUNT": v.AMOUNT_LEVELS, "UNIT": v.UNITS,
+        "JOINT": v.JOINT_WORDS, "LIMB": tuple(v.LIMBS), "GROUP": tuple(v.GROUPS),
+        "DIRECTION": tuple(dict.fromkeys(directions)), "RELATION": v.RELATIONS,
+        "QUERY": v.QUERIES, "CONTACT": v.CONTACTS, "TEMPO": v.TEMPOS, "AMOUNT": v.AMOUNT_LEVELS,
+        "UNIT": v.UNITS,
     }
     described = [f"{name} = one of {', '.join(words)}" for name, words in word_sets.items()]
     for name, meaning in (("NAME", "a name"), ("INT", "a whole number"),
-                          ("DECIMAL", "a decimal number"), ("SIGN", "a sign")):
-        match = re.search(rf"^{name}:\s*(.+)$", text, re.MULTILINE)
+                          ("DECIMAL", "a decimal number"), ("SECONDS", "seconds"),
+                          ("SIGN", "a sign")):
+        match = re.search(rf"^{name}(?:\.\d+)?:\s*(.+)$", text, re.MULTILINE)
         if match:
             described.append(f"{name} = {meaning}, {match.group(1).strip()}")
     return "\n".join(rules), "; ".join(described) + "."
@@ -730,7 +1059,9 @@ def _format_amount(statement: str, value: float) -> str:
         return f"= {value * 100:g} cm"
     if unit == "x":
         return f"= x{value:g}"
-    return f"= {value:g} of the way ({value * 100:g}%)"
+    if statement == "rotate":  # a named rotation is a fraction of the way to the joint's limit
+        return f"= {value:g} of the way ({value * 100:g}%)"
+    return f"= {value:g} deg"
 
 
 def _keys_of(table: dict, words: tuple[str, ...], what: str) -> tuple[str, ...]:
