@@ -2,7 +2,9 @@
 
 Every call goes through the real `anthropic` SDK to a stub of the Messages API on 127.0.0.1
 (tests/stub_anthropic.py); nothing reaches the network. The prompt's example programs are parsed
-with the sessions they belong to, and the prompt is checked to follow the vocabulary.
+with the sessions they belong to, and the prompt is checked to follow the vocabulary (version 2:
+turn, lean, scale, groups, foot contacts, seconds). A reply `CANNOT: ... NEAREST: ...` declines a
+request MEO cannot express: a one-line TranslationError, no repair round, the session unchanged.
 """
 
 from __future__ import annotations
@@ -13,14 +15,18 @@ import re
 import time
 
 import pytest
+from _shared import need_data
 from stub_anthropic import StubAnthropic, free_port, hang, status, text
 
+import meojax as mj
+from meojax.cli.chat import chat
 from meojax.errors import DSLError, MeojaxError, TranslationError
 from meojax.language import parse, vocabulary
 from meojax.language.parser import GRAMMAR_PATH
+from meojax.session import Session
 from meojax.translate import prompt
 from meojax.translate.anthropic import DEFAULT_MODEL, AnthropicTranslator, extract_program
-from meojax.translate.base import NavigationRequest, TranslationRequest, Translator, Turn
+from meojax.translate.base import DeclinedRequest, NavigationRequest, TranslationRequest, Translator, Turn
 
 KEY = "sk-ant-test-ZQ8v7DISTINCTIVEkey0451"
 CONTEXT = "A person does a side kick with the right leg."
@@ -31,6 +37,11 @@ GOOD_REPLY = (f"Here is the program.\n```meo\n# the kick peaks when the ankle is
               f"{GOOD}```\n")
 GOOD_PROGRAM = f"# the kick peaks when the ankle is highest\n{GOOD}"
 BAD_REPLY = "```meo\nload motion_0\ntranslate right_elbow up at middle\nsave motion_1\n```"
+CANNOT = "MEO has no finger joints; the hand is one joint (the wrist)"
+NEAREST = "rotate the wrists, e.g. `rotate wrists flex slightly at middle`."
+DECLINE_REPLY = f"CANNOT: {CANNOT}.\nNEAREST: {NEAREST}"
+DECLINED = f"meojax cannot do that: {CANNOT}; the nearest it can do: {NEAREST}"
+"""The one-line message of DECLINE_REPLY."""
 
 
 @pytest.fixture(autouse=True)
@@ -121,7 +132,7 @@ def test_the_example_session_teaches_which_motion_to_load():
         program = parse(step.program, session_names=step.names)
         loaded.append(program.loaded)
         previous = steps[number - 1] if number else None
-        if said.startswith("no,") or "not" in said.split() or said.startswith("undo"):
+        if (said.startswith(("no,", "undo")) or {"not", "less", "instead", "instead."} & set(said.split())):
             # a correction, or an undo with an edit: redo from what the last step loaded
             assert previous is not None and not previous.navigation
             assert program.loaded == loaded[number - 1], step.instruction
@@ -145,7 +156,9 @@ def test_the_prompt_spells_out_the_whole_vocabulary():
     words = (vocabulary.JOINT_WORDS + tuple(vocabulary.LIMBS) + vocabulary.ROTATE_DIRECTIONS
              + vocabulary.TRANSLATE_DIRECTIONS + vocabulary.RELATIONS + vocabulary.QUERIES
              + vocabulary.TEMPOS + vocabulary.AMOUNT_LEVELS + vocabulary.STATEMENTS
-             + vocabulary.KEYWORDS + vocabulary.EFFECTORS)
+             + vocabulary.KEYWORDS + vocabulary.EFFECTORS + tuple(vocabulary.GROUPS)
+             + vocabulary.TURN_DIRECTIONS + vocabulary.LEAN_DIRECTIONS + vocabulary.TURNABLE
+             + vocabulary.CONTACTS + vocabulary.CONTACT_JOINTS + vocabulary.SCALE_WHOLES)
     for word in words:
         assert re.search(rf"\b{re.escape(word)}\b", text_), word
     for joint, directions in vocabulary.ROTATABLE.items():
@@ -154,7 +167,7 @@ def test_the_prompt_spells_out_the_whole_vocabulary():
         unit = vocabulary.AMOUNT_UNITS[statement]
         for level, value in values.items():
             shown = {"cm": f"{value * 100:g} cm", "x": f"x{value:g}",
-                     "deg": f"{value:g} of the way"}
+                     "deg": f"{value:g} of the way" if statement == "rotate" else f"{value:g} deg"}
             assert f"`{level}` = {shown[unit]}" in text_, (statement, level)
     for rule in re.findall(r"^\??_?(\w+):", GRAMMAR_PATH.read_text(), re.MULTILINE):
         if rule.islower():
@@ -352,6 +365,322 @@ def test_a_feedback_that_raises_is_taken_as_its_message():
     assert errors == ["line 1, column 1: not on this motion"] * 2
 
 
+# Version 2 in the prompt ------------------------------------------------------------------------
+
+
+def _section(text_: str, title: str) -> str:
+    """The text of the prompt's section `## title`, up to the next section."""
+    start = text_.index(f"## {title}\n")
+    end = text_.find("\n## ", start + 1)
+    return text_[start:end if end >= 0 else None]
+
+
+def _ticked(words) -> str:
+    return ", ".join(f"`{word}`" for word in words)
+
+
+def test_the_prompt_teaches_every_statement_of_version_2():
+    statements = _section(prompt.system_prompt(), "Edit statements")
+    for statement in vocabulary.EDIT_STATEMENTS:
+        assert f"\n- `{statement} " in statements, statement
+    for form in ("turn JOINT DIRECTION [AMOUNT] TIMING", "lean DIRECTION [AMOUNT] TIMING",
+                 "scale PART [AMOUNT] RANGE", "`for Ns`"):
+        assert form in statements, form
+    # each statement's timings, from the vocabulary
+    shown = {"at": "`at M`", "starting": "`starting M`", "from": "`from M1 to M2`",
+             "throughout": "`throughout`", "while": "`while F planted`"}
+    for statement, timings in vocabulary.STATEMENT_TIMINGS.items():
+        line = next(line for line in statements.splitlines() if line.startswith(f"- `{statement} "))
+        assert line.endswith("Timing: " + " or ".join(shown[t] for t in timings) + "."), statement
+
+
+def test_the_prompt_lists_the_new_word_sets_from_the_vocabulary():
+    text_ = prompt.system_prompt()
+    words = _section(text_, "Words")
+    for group, members in vocabulary.GROUPS.items():
+        assert f"- `{group}`: {', '.join(members)}" in words, group
+    assert f"{_ticked(vocabulary.LIMB_GROUPS)} are pairs of\nlimbs, for `scale` only" in words
+    assert f"Joints that `turn` takes: {_ticked(vocabulary.TURNABLE)}" in words
+    turn = words[words.index("Directions for `turn`"):words.index("`lean` takes no joint")]
+    lean = words[words.index("Directions for `lean`"):words.index("What `scale` takes")]
+    assert [line[3:].split("`")[0] for line in turn.splitlines() if line.startswith("- `")] == list(
+        vocabulary.TURN_DIRECTIONS)
+    assert [line[3:].split("`")[0] for line in lean.splitlines() if line.startswith("- `")] == list(
+        vocabulary.LEAN_DIRECTIONS)
+    assert f"it tilts {', '.join(vocabulary.LEAN_JOINTS)} together" in words
+    for whole in vocabulary.SCALE_WHOLES:
+        assert f"\n- `{whole}`: " in words, whole
+    assert (f"Foot contacts for `when F ...` and `while F planted`: {_ticked(vocabulary.CONTACTS)}, "
+            f"where F is one of\n{_ticked(vocabulary.CONTACT_JOINTS)}") in words
+    moments = _section(text_, "Moments")
+    for contact in vocabulary.CONTACTS:
+        assert f"- `when F {contact}`: " in moments, contact
+    assert "`A + Ns`" in moments and "`kick + 0.5s`" in moments
+    assert "- `while F planted`: " in _section(text_, "Timing of an edit")
+    assert "Seconds\n  may be written where frames are counted" in _section(text_, "Shape of a program")
+    amounts = _section(text_, "Amounts")
+    for statement, unit in vocabulary.AMOUNT_UNITS.items():
+        low, high = vocabulary.STATEMENT_LIMITS.get(statement, vocabulary.AMOUNT_LIMITS[unit])
+        assert f"exact: `by N{unit}`, N more than {low:g} and at most {high:g}" in next(
+            line for line in amounts.splitlines() if line.startswith(f"- `{statement}` ")), statement
+    grammar = _section(text_, "Grammar")
+    for name, words_ in (("GROUP", vocabulary.GROUPS), ("CONTACT", vocabulary.CONTACTS)):
+        assert f"{name} = one of {', '.join(words_)};" in grammar, name
+    assert "SECONDS = seconds, " in grammar
+
+
+def test_the_prompt_follows_a_change_of_the_new_word_sets(monkeypatch):
+    monkeypatch.setattr(vocabulary, "GROUPS", {**vocabulary.GROUPS, "thumbs": ("left_wrist", "right_wrist")})
+    monkeypatch.setattr(vocabulary, "TURNABLE", ("neck", "head"))
+    monkeypatch.setattr(vocabulary, "CONTACT_JOINTS", ("left_ankle", "right_ankle"))
+    monkeypatch.setattr(vocabulary, "STATEMENT_LIMITS", {**vocabulary.STATEMENT_LIMITS, "turn": (0.0, 90.0)})
+    fresh = prompt.system_prompt.__wrapped__()
+    assert "- `thumbs`: left_wrist, right_wrist" in fresh and "GROUP = one of hands" in fresh
+    assert "Joints that `turn` takes: `neck`, `head` (" in fresh
+    assert "where F is one of\n`left_ankle`, `right_ankle` (" in fresh
+    assert "exact: `by Ndeg`, N more than 0 and at most 90" in fresh
+    for name, more in (("TURN_DIRECTIONS", ("around",)), ("LEAN_DIRECTIONS", ("around",)),
+                       ("SCALE_WHOLES", ("world",)), ("CONTACTS", ("slides",))):
+        monkeypatch.setattr(vocabulary, name, getattr(vocabulary, name) + more)
+        with pytest.raises(RuntimeError, match=more[0]):  # explained, or the prompt is not built
+            prompt.system_prompt.__wrapped__()
+        monkeypatch.undo()
+
+
+def test_the_examples_use_every_new_statement_group_contact_and_seconds():
+    statements = [line.strip() for example in prompt.all_examples() for line in example.program.splitlines()
+                  if line.strip() and not line.lstrip().startswith("#")]
+    for first in ("turn ", "lean ", "scale "):
+        assert any(line.startswith(first) for line in statements), first
+    for whole in vocabulary.SCALE_WHOLES:
+        assert any(line.startswith(f"scale {whole} ") for line in statements), whole
+    assert any(re.search(r"\bwhen \w+ (lands|lifts)\b", line) for line in statements)
+    assert any(re.search(r"\bwhile \w+ planted\b", line) for line in statements)
+    assert any(re.search(r"\b\d+(\.\d+)?s\b", line) for line in statements)
+    assert any(set(line.split()) & set(vocabulary.GROUPS) for line in statements)
+    programs = {example.instruction: example.program for example in prompt.SINGLE_EXAMPLES}
+    assert "scale arms by 1.5x throughout" in programs["Bigger arm swing."]
+    assert "lean forward throughout" in programs["Lean into the run."]
+
+
+def test_the_prompt_teaches_the_characters_own_left_and_right():
+    text_ = prompt.system_prompt()
+    assert "Left and right are always the character's own left and right" in text_
+    assert "never the viewer's" in _section(text_, "Words")
+    look = next(e for e in prompt.SINGLE_EXAMPLES if "left shoulder" in e.instruction)
+    assert "turn head left a_lot" in look.program and "turn spine3 left slightly" in look.program
+    assert "character's own left" in look.program
+
+
+def test_the_prompt_teaches_corrections_that_replace_the_last_edit():
+    choosing = _section(prompt.system_prompt(), "Which motion to load")
+    replacing, building = choosing.index("A correction of the last edit"), choosing.index("build on the newest")
+    for said in ('"instead"', '"less"', '"not that much"', '"no, ..."'):
+        assert said in choosing[replacing:replacing + 300], said
+    for said in ('"more"', '"even higher"'):
+        assert said in choosing[building:building + 200], said
+    assert "its `load` line" in choosing
+    for said in ('"same for the left leg"', '"only the left\n  one"', '"at the end instead"'):
+        assert said in choosing[choosing.index("names only a side, a time or a size"):], said
+    assert "takes everything else from the last edit's program" in choosing
+    # and the example session does it: a size, a side, a time
+    steps = {step.instruction: step for step in prompt.SESSION_EXAMPLE}
+    assert "load motion_0" in steps["Not that much."].program  # what the last edit loaded
+    assert "rotate left_hip flex slightly" in steps["Not that much."].program
+    assert "load motion_11" in steps["Same for the right leg."].program  # an addition: the newest
+    assert "rotate right_hip flex slightly at end" in steps["At the end instead."].program
+
+
+def test_the_user_message_names_what_the_last_edit_loaded():
+    history = (Turn("Kick higher", GOOD, "motion_0", "motion_1"),
+               Turn("Now guard your face", "load motion_1\nplace hands in_front_of head throughout\nsave motion_2\n",
+                    "motion_1", "motion_2"))
+    names = ("motion_0", "motion_1", "motion_2")
+    message = prompt.user_message(request("Less", history, names))
+    assert "The last edit was step 2: it loaded motion_1 and saved motion_2." in message
+    assert "loads motion_1 again" in message and "loads motion_2." in message
+    assert "CANNOT: ... NEAREST: ..." in message
+    undone = history + (Turn("undo", "# undo\n", "motion_1", "motion_3"),)
+    after_undo = prompt.user_message(request("Less", undone, names + ("motion_3",)))
+    assert "The last edit was" not in after_undo  # the last step ran no program
+
+
+# Declining -------------------------------------------------------------------------------------
+
+
+def test_the_prompt_teaches_the_decline_reply():
+    text_ = prompt.system_prompt()
+    declining = _section(text_, "When MEO cannot do it")
+    assert f"{prompt.CANNOT_REPLY} <what cannot be done" in declining
+    assert f"{prompt.NEAREST_REPLY} <the nearest thing meojax can do" in declining
+    for what in ("fingers", "facial expressions", "props", "another character", "backwards", "backflip"):
+        assert what in declining, what
+    assert "every clause" in declining and "decline the whole request" in declining
+    assert "Never drop part of a request in silence" in declining
+    assert 2 <= len(prompt.DECLINE_EXAMPLES) <= 3
+    for example in prompt.DECLINE_EXAMPLES:
+        assert f"{prompt._quote(example.instruction)}\n{example.decline}\n" in text_
+        cannot, nearest = prompt.decline_of(example.decline)
+        assert cannot and nearest, example.instruction
+        for statement in re.findall(r"`([^`]+)`", nearest):  # what it points to is MEO
+            assert statement.split()[0] in vocabulary.EDIT_STATEMENTS, statement
+    clause = next(e for e in prompt.DECLINE_EXAMPLES if "," in e.instruction)  # a clause of several
+    assert '"smile"' in prompt.decline_of(clause.decline)[0]
+    assert "not a reason to\ndecline" in _section(text_, "If a program is rejected")
+
+
+@pytest.mark.parametrize("reply", [
+    DECLINE_REPLY,
+    f"CANNOT: {CANNOT}. NEAREST: {NEAREST}",
+    f"```\n{DECLINE_REPLY}\n```",
+    f"```meo\n# fingers are not joints of the skeleton\n{DECLINE_REPLY}\n```",
+    f"# the user asks for fingers\n\nCANNOT: {CANNOT}.\n# the wrist is the closest joint\nNEAREST: {NEAREST}",
+    f"**CANNOT:** {CANNOT}.\n**NEAREST:** {NEAREST}\n\nTell me if that would do.",
+    f"I am sorry.\ncannot: {CANNOT}\nnearest: {NEAREST}\n```meo\nload motion_0\nsave motion_1\n```",
+    f"CANNOT: {CANNOT}\n  and never\n  will.\nNEAREST: {NEAREST}",
+])
+def test_a_decline_is_read_in_any_of_its_spellings(reply):
+    cannot, nearest = prompt.decline_of(reply)
+    assert cannot.startswith(CANNOT) and nearest == NEAREST
+
+
+@pytest.mark.parametrize("reply", [
+    GOOD_REPLY, GOOD, BAD_REPLY, "UNDO", "GO BACK TO motion_0", "", "I cannot do that.",
+    "Sorry, CANNOT: fingers", f"```meo\n# CANNOT: fingers, so the wrists\n{GOOD}```",
+])
+def test_what_is_not_a_decline_is_not_read_as_one(reply):
+    assert prompt.decline_of(reply) is None
+
+
+def test_a_decline_without_its_nearest_part_still_declines():
+    assert prompt.decline_of("CANNOT: a backflip is another motion.") == ("a backflip is another motion", "")
+    error = DeclinedRequest("a backflip is another motion")
+    assert str(error) == "meojax cannot do that: a backflip is another motion"
+    assert isinstance(error, TranslationError) and error.nearest == ""
+
+
+def test_a_decline_is_a_one_line_translation_error_with_both_parts():
+    called = []
+    with StubAnthropic([text(DECLINE_REPLY), text(GOOD_REPLY)]) as stub:
+        with pytest.raises(DeclinedRequest) as caught:
+            translator(stub).translate(request("Wiggle your fingers"), called.append)
+    assert str(caught.value) == DECLINED
+    assert isinstance(caught.value, TranslationError)
+    assert (caught.value.cannot, caught.value.nearest) == (CANNOT, NEAREST)
+    assert_one_line(caught.value)
+    assert len(stub.requests) == 1 and stub.unanswered == 1  # an answer: no repair round
+    assert called == [] and caught.value.attempts == []
+
+
+@pytest.mark.parametrize("reply", [
+    f"```\n{DECLINE_REPLY}\n```",
+    f"```meo\n# the user asks for fingers, which MEO has not\n{DECLINE_REPLY}\n```",
+    f"# fingers: no such joint\n# the wrist is the nearest\n{DECLINE_REPLY}\n",
+    f"```meo\n# a partial program beside a decline never runs\nCANNOT: {CANNOT}.\nNEAREST: {NEAREST}\n```\n"
+    f"```meo\n{GOOD}```",
+])
+def test_a_decline_in_a_fence_or_among_comments_still_counts(reply):
+    called = []
+    with StubAnthropic([text(reply)]) as stub:
+        with pytest.raises(DeclinedRequest) as caught:
+            translator(stub).translate(request("Wiggle your fingers"), called.append)
+    assert str(caught.value) == DECLINED and called == [] and len(stub.requests) == 1
+
+
+def test_a_malformed_reply_still_goes_through_the_repair_loop():
+    replies = ["Sorry, I cannot write that: fingers are not joints.", BAD_REPLY, GOOD_REPLY]
+    with StubAnthropic([text(r) for r in replies]) as stub:
+        program = translator(stub).translate(request(), feedback_for(("motion_0",)))
+    assert program == GOOD_PROGRAM and len(stub.requests) == 3
+    repairs = [sent.body["messages"][-1]["content"] for sent in stub.requests[1:]]
+    assert all(r.startswith("That program was rejected:") for r in repairs)
+
+
+def test_a_broken_program_then_a_decline_gives_the_declines_message():
+    with StubAnthropic([text(BAD_REPLY), text(DECLINE_REPLY), text(GOOD_REPLY)]) as stub:
+        with pytest.raises(DeclinedRequest) as caught:
+            translator(stub).translate(request("Wiggle your fingers"), feedback_for(("motion_0",)))
+    assert str(caught.value) == DECLINED and "tries" not in str(caught.value)
+    assert len(stub.requests) == 2 and stub.unanswered == 1
+    assert caught.value.attempts == [(extract_program(BAD_REPLY), error_of(extract_program(BAD_REPLY)))]
+    assert stub.requests[1].body["messages"][-1]["content"].startswith("That program was rejected:")
+
+
+def test_a_long_decline_is_clipped_to_one_line():
+    reply = "CANNOT: " + "no fingers " * 100 + "\nNEAREST: " + "wrists\n" * 100
+    with StubAnthropic([text(reply)]) as stub:
+        with pytest.raises(DeclinedRequest) as caught:
+            translator(stub).translate(request(), feedback_for(("motion_0",)))
+    assert_one_line(caught.value)
+    assert len(str(caught.value)) < 700 and "..." in str(caught.value)
+
+
+@pytest.fixture(scope="module")
+def walk():
+    need_data("deepmimic")
+    return mj.load("deepmimic:walk")
+
+
+def test_a_decline_leaves_the_session_unchanged(walk, tmp_path):
+    with StubAnthropic([text(DECLINE_REPLY)]) as stub:
+        session = Session(walk, context="A person walks forward.", translator=translator(stub),
+                          directory=tmp_path / "s", infill="spline")
+        before = {p.name: p.read_bytes() for p in sorted((tmp_path / "s").iterdir())}
+        with pytest.raises(TranslationError) as caught:
+            session.edit("Wiggle your fingers as you walk")
+    assert str(caught.value) == DECLINED
+    assert session.names == ["motion_0"] and session.history == ()
+    assert {p.name: p.read_bytes() for p in sorted((tmp_path / "s").iterdir())} == before
+    assert Session.open(tmp_path / "s").names == ["motion_0"]
+
+
+def test_chat_shows_a_decline_on_one_line(walk):
+    with StubAnthropic([text(f"```\n{DECLINE_REPLY}\n```")]) as stub:
+        session = Session(walk, context="A person walks forward.", translator=translator(stub), infill="spline")
+        lines = iter(["wiggle your fingers", ":list", ":quit"])
+        said: list[str] = []
+        chat(session, read=lambda _: next(lines), write=said.append)
+    (shown,) = [line for line in said if line.startswith("error:")]
+    assert shown == f"error: {DECLINED}" and "\n" not in shown
+    assert session.names == ["motion_0"] and "  names: motion_0" in said
+
+
+V2_PROGRAM = """\
+# the newest motion: the input walk
+load motion_0
+# the left foot's touch-down
+let land = when left_ankle lands
+# both knees bend as it lands
+rotate knees flex slightly at land
+# a look over the left shoulder (the character's own left) while the right foot is down
+turn head left a_lot while right_ankle planted
+# leaning into the walk a fifth of a second after the landing
+lean forward slightly at land + 0.2s
+# a bigger arm swing
+scale arms by 1.5x throughout
+# longer strides
+scale path by 1.3x throughout
+# hold the last pose for half a second
+pause at end for 0.5s
+# the next free name
+save motion_1
+"""
+
+
+def test_a_reply_with_the_new_statements_runs_through_a_session(walk):
+    with StubAnthropic([text(f"Here it is.\n```meo\n{V2_PROGRAM}```\n")]) as stub:
+        session = Session(walk, context="A person walks forward.", translator=translator(stub), infill="spline")
+        result = session.edit("Bend your knees as the left foot lands, look over your left shoulder, "
+                              "lean in, swing the arms more, take longer strides, and hold at the end.")
+    assert result.program == V2_PROGRAM and len(stub.requests) == 1
+    assert session.names == ["motion_0", "motion_1"] and result.loaded == "motion_0"
+    assert result.motion.num_frames == walk.num_frames + round(0.5 * walk.fps)
+    assert session.history[-1].program == V2_PROGRAM
+    sent = stub.requests[0].body
+    assert "when left_ankle lands" in sent["system"][0]["text"]  # what the model was taught
+    assert "A person walks forward." in sent["messages"][0]["content"]
+
+
 # Transport failures ---------------------------------------------------------------------------
 
 
@@ -433,13 +762,14 @@ def _assert_no_key(error: TranslationError) -> None:
     assert error.__cause__ is None and error.__context__ is None  # no SDK exception kept
 
 
-@pytest.mark.parametrize("case", ["refused key", "bad programs", "timeout", "overloaded"])
+@pytest.mark.parametrize("case", ["refused key", "bad programs", "timeout", "overloaded", "declined"])
 def test_the_api_key_never_appears_in_errors_or_logs(case, caplog):
     scripts = {
         "refused key": [status(401, f"invalid x-api-key: {KEY}")],
         "bad programs": [text(f"```meo\nload {KEY}\n```"), text(BAD_REPLY), text(KEY)],
         "timeout": [hang(10)],
         "overloaded": [status(529, f"overloaded for {KEY}")] * 2,
+        "declined": [text(BAD_REPLY), text(f"CANNOT: {KEY} has no fingers.\nNEAREST: {KEY}'s wrists")],
     }
     caplog.set_level(logging.DEBUG)
     with StubAnthropic(scripts[case]) as stub:
@@ -453,6 +783,9 @@ def test_the_api_key_never_appears_in_errors_or_logs(case, caplog):
         assert "ANTHROPIC_API_KEY" in str(caught.value) and "401" in str(caught.value)
     if case == "bad programs":
         assert len(caught.value.attempts) == 3
+    if case == "declined":
+        assert str(caught.value) == ("meojax cannot do that: [API key] has no fingers; "
+                                     "the nearest it can do: [API key]'s wrists")
 
 
 def test_the_stub_stops_by_itself():
