@@ -640,8 +640,8 @@ def test_chat_shows_a_decline_on_one_line(walk):
         lines = iter(["wiggle your fingers", ":list", ":quit"])
         said: list[str] = []
         chat(session, read=lambda _: next(lines), write=said.append)
-    (shown,) = [line for line in said if line.startswith("error:")]
-    assert shown == f"error: {DECLINED}" and "\n" not in shown
+    (shown,) = [line for line in said if line.startswith("meojax cannot")]
+    assert shown == DECLINED and "\n" not in shown  # an answer, not an error
     assert session.names == ["motion_0"] and "  names: motion_0" in said
 
 

@@ -57,9 +57,20 @@ def _described_as_before(motion) -> str:
 
 
 @pytest.mark.parametrize("clip", sorted(CONTEXTS))
-def test_the_rendered_text_is_the_description_of_before(clips, clip):
+def test_the_rendered_text_is_the_description_of_before_and_the_feet(clips, clip):
+    """The lines of before, then where each foot is planted (the stretches `when F lands` reads)."""
+    from meojax.constraints.moments import foot_contacts
+    from meojax.kinematics import motion_positions
+
     facts = MotionFacts.of(clips[clip])
-    assert facts.render() == _described_as_before(clips[clip])
+    feet = []
+    for side in ("left", "right"):
+        planted = foot_contacts(motion_positions(clips[clip]), f"{side}_ankle", clips[clip].fps)
+        runs = [f"{a}-{b}" for a, b in facts.foot(side).planted]
+        assert all(planted[a:b + 1].all() for a, b in facts.foot(side).planted)
+        assert sum(b - a + 1 for a, b in facts.foot(side).planted) == planted.sum()
+        feet.append(f"the {side} foot is planted on frames {', '.join(runs) or 'none'}.")
+    assert facts.render() == "\n".join([_described_as_before(clips[clip]), *feet])
     assert describe_motion(clips[clip]) == facts.render() and describe_motion(clips[clip]).facts == facts
 
 

@@ -11,6 +11,7 @@ import shlex
 from pathlib import Path
 
 from ..errors import MeojaxError
+from ..translate.base import DeclinedRequest
 
 HELP = """commands:
   :list                 the motions of the session and how each was made
@@ -122,6 +123,8 @@ def chat(session, read=input, write=print) -> None:
                 write(f"wrote {args[1]}")
             else:
                 write(f"unknown command :{cmd} (:help lists them)")
+        except DeclinedRequest as e:  # an answer, not a failure: said as it is
+            write(str(e))
         except (MeojaxError, KeyError, IndexError, ValueError) as e:
             message = f"no motion named {e}" if isinstance(e, KeyError) else str(e) if not isinstance(e, IndexError) else "that command needs more arguments (:help)"
             write(f"error: {message}")

@@ -6,6 +6,7 @@ data (`MotionFacts`) and as text (its `render()`); `offline` the rule-based tran
 `anthropic` the language-model one, imported on first use so that the rest works without it.
 """
 
+from .base import DeclinedRequest as DeclinedRequest
 from .base import Feedback as Feedback
 from .base import NavigationRequest as NavigationRequest
 from .base import TranslationRequest as TranslationRequest

@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-__all__ = ["EXTREMA", "Extreme", "JointFacts", "MotionDescription", "MotionFacts", "PelvisFacts", "Sides"]
+__all__ = ["EXTREMA", "Extreme", "FootFacts", "JointFacts", "MotionDescription", "MotionFacts", "PelvisFacts", "Sides"]
 
 EXTREMA = ("left_wrist", "right_wrist", "left_ankle", "right_ankle", "head")
 """The joints whose peaks are measured, in the order they are told."""
@@ -68,6 +68,28 @@ class Sides:
 
 
 @dataclasses.dataclass(frozen=True)
+class FootFacts:
+    """Where one foot is on the floor (`constraints.moments.foot_contacts`, the rule `when F lands`
+    reads)."""
+
+    side: str
+    planted: tuple[tuple[int, int], ...]
+    """The stretches of frames (first, last) on which the foot is planted, in order."""
+
+    @property
+    def landings(self) -> tuple[int, ...]:
+        """The frames the foot lands on (`when F lands`): each planted stretch's first, but frame 0."""
+        return tuple(a for a, _ in self.planted if a > 0)
+
+    @property
+    def lifts(self) -> tuple[int, ...]:
+        """The frames the foot leaves the floor on (`when F lifts`)."""
+        return tuple(b + 1 for _, b in self.planted if b + 1 < self._frames)
+
+    _frames: int = dataclasses.field(default=0, repr=False)
+
+
+@dataclasses.dataclass(frozen=True)
 class MotionFacts:
     """The loaded motion, measured once for a translator (see the module docstring)."""
 
@@ -77,6 +99,11 @@ class MotionFacts:
     joints: tuple[JointFacts, ...]
     """The peaks of each joint of `EXTREMA`, in that order."""
     sides: Sides
+    feet: tuple[FootFacts, ...] = ()
+    """The left foot's plants, then the right's."""
+
+    def foot(self, side: str) -> FootFacts | None:
+        return next((f for f in self.feet if f.side == side), None)
 
     @property
     def duration(self) -> float:
@@ -97,6 +124,7 @@ class MotionFacts:
     @staticmethod
     def of(motion) -> "MotionFacts":
         """Measure `motion` (NumPy forward kinematics: no compile per clip length)."""
+        from ..constraints.moments import foot_contacts
         from ..kinematics.reference import motion_positions
         from ..skeleton import JOINTS
 
@@ -129,6 +157,7 @@ class MotionFacts:
             ),
             joints=tuple(joints),
             sides=Sides(legs=more("highest", "ankle"), arms=more("furthest_from_body", "wrist")),
+            feet=tuple(FootFacts(side, _stretches(foot_contacts(P, f"{side}_ankle", motion.fps)), T) for side in ("left", "right")),
         )
 
     def render(self) -> str:
@@ -141,7 +170,15 @@ class MotionFacts:
             lines.append(f"{j.name} highest at frame {j.highest.frame} ({j.highest.value:.2f} m), furthest from body at "
                          f"frame {j.furthest_from_body.frame} ({j.furthest_from_body.value:.2f} m).")
         lines.append(f"the pelvis travels {p.travel:.2f} m horizontally.")
+        for f in self.feet:
+            planted = ", ".join(f"{a}-{b}" for a, b in f.planted) or "none"
+            lines.append(f"the {f.side} foot is planted on frames {planted}.")
         return "\n".join(lines)
+
+
+def _stretches(mask: np.ndarray) -> tuple[tuple[int, int], ...]:
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    return tuple((int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2]))
 
 
 class MotionDescription(str):

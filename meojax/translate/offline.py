@@ -29,6 +29,7 @@ from ..language import ast
 from ..language.parser import parse_syntax
 from ..language.vocabulary import ROTATABLE
 from .base import Feedback, NavigationRequest, TranslationRequest
+from .declines import declined
 
 __all__ = ["OfflineTranslator"]
 
@@ -56,6 +57,9 @@ class OfflineTranslator:
         if not text:
             raise TranslationError("the instruction is empty: say what to change, e.g. 'kick higher'")
         _navigation(text, request)
+        refused = declined(text)
+        if refused is not None:
+            raise refused[0].refusal(refused[1])
         ctx = _Context.of(request)
         program = (_follow_up(text, request, ctx) or _fresh(text, request, ctx)).text()
         problem = feedback(program) if feedback is not None else None
@@ -120,6 +124,8 @@ class _Context:
     num_frames: int | None
     said_side: bool
     """Whether the context names the side."""
+    first_landing: str = "right"
+    """The foot that lands first in the motion (`MotionFacts.feet`), else the acting side."""
 
     @staticmethod
     def of(request: TranslationRequest) -> "_Context":
@@ -144,8 +150,9 @@ class _Context:
             kick_side = side
         if said and action == "punch":
             punch_side = side
+        landings = [(f.landings[0], f.side) for f in (facts.feet if facts else ()) if f.landings]
         return _Context(action, side, kick_side, punch_side, facts.fps if facts else 30.0,
-                        facts.frames if facts else None, bool(said))
+                        facts.frames if facts else None, bool(said), min(landings)[1] if landings else side)
 
     def seconds(self, s: float) -> int:
         return max(1, round(s * self.fps))
@@ -178,6 +185,8 @@ class _Program:
         self.load_why = f"edit the newest motion of the session, {self.loaded}"
         self.lets: dict[str, tuple[str, ast.Let]] = {}
         self.edits: list[tuple[str, ast.Statement]] = []
+        self.instead = False
+        """Whether the instruction says "instead": a change that replaces, rather than adds to."""
 
     def moment(self, event: str) -> ast.NamedMoment:
         """The named moment of an event, defining it (and what it depends on) on first use."""
@@ -192,6 +201,8 @@ class _Program:
             elif event == "top":
                 why = "the top of the jump is the moment the pelvis is highest"
                 m = _extremum("pelvis", "highest")
+            elif event == "land" and c.action not in (None, "jump"):
+                return self.moment(f"lands_{c.first_landing}")
             elif event == "land":
                 top = self.moment("top")
                 why = "the landing is the lowest the pelvis gets after the top of the jump"
@@ -199,6 +210,23 @@ class _Program:
             elif event == "step":
                 why = f"the step is the moment the {c.side} ankle is highest"
                 m = _extremum(f"{c.side}_ankle", "highest")
+            elif event == "takeoff":
+                if c.action == "jump":
+                    top = self.moment("top")
+                    why = "the take-off is the moment the left foot leaves the floor before the top of the jump"
+                    m = ast.Contact(ast.Joint("left_ankle"), "lifts", ast.Before(top))
+                else:
+                    why = f"the take-off is the moment the {c.side} foot first leaves the floor"
+                    m = ast.Contact(ast.Joint(f"{c.side}_ankle"), "lifts")
+            elif event.startswith(("lands_", "lifts_")):
+                verb, side = event.split("_")
+                why = f"the moment the {side} foot {verb} on the floor" if verb == "lands" else f"the moment the {side} foot leaves the floor"
+                m = ast.Contact(ast.Joint(f"{side}_ankle"), verb)
+            elif event.startswith("swing_"):
+                side = event.split("_")[1]
+                lift = self.moment(f"lifts_{side}")
+                why = f"the {side} foot's step: the highest its ankle gets after it leaves the floor"
+                m = _extremum(f"{side}_ankle", "highest", ast.After(lift))
             else:
                 raise AssertionError(event)
             self.lets[event] = (why, ast.Let(event, m))
@@ -280,7 +308,8 @@ _OPPOSITE = {"up": "down", "down": "up", "forward": "backward", "backward": "for
              "flex": "extend", "extend": "flex", "abduct": "adduct", "adduct": "abduct",
              "left": "right", "right": "left"}
 _OTHER_SIDE = re.compile(r"\b(?:other|wrong|opposite)\b (?:hand|arm|leg|foot|side|one|knee|elbow|shoulder|hip|ankle|wrist)|\b(?:other|opposite) side\b|\bi meant (?:the |your )?(?:left|right|other)\b|^(?:no ,? )?(?:the |your |with (?:the |your )?)?(left|right) (?:one|hand|arm|leg|foot|side)(?: instead)?$|\b(?:left|right) (?:one|hand|arm|leg|foot|side) instead\b")
-_LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a bit much|overdid it|too far|too high|too big)\b")
+_LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a bit much|overdid it|too far|too high|too big|"
+                   r"shorter (?:pause|hold|freeze|stop|wait)|(?:pause|hold|freeze|stop) (?:for )?(?:less|shorter))\b")
 
 
 def _last_program(request: TranslationRequest):
@@ -300,7 +329,12 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     other = _OTHER_SIDE.search(text)
     if other is not None and re.search(r"\b(?:too|as well|also|same|copy|both)\b", text):
         other = None  # "do the same with your other arm": a mirror, a new edit
+    only = re.fullmatch(r"(?:no ,? |just |but )?(?:only|just) (?:the |your |with (?:the |your )?)?(left|right)(?: one| side| hand| arm| leg| foot| knee| elbow| shoulder)?(?: ,? please)?", text)
+    if only is not None:
+        return _only_side(only.group(1), request, ctx)
     less = _LESS.search(text)
+    if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean)\b", text):
+        less = None  # "tone down the arm swing, it's too much": a request of its own
     if other is None and less is None and not set(words) <= set(_COMPARATIVES):
         return None
     if other is not None and set(words) - set(_COMPARATIVES) - {"other", "wrong", "opposite", "meant", "i", "instead", "side", "left", "right", "hand", "arm", "leg", "foot", "knee", "elbow", "shoulder", "hip", "ankle", "wrist", "with", "your", "use", "one"}:
@@ -369,6 +403,36 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
         else:
             p.add(f"was `{e.to_text()}`: again, one level more", _scale(e, _UP_A_LEVEL, 1.5))
     return p
+
+
+def _only_side(side: str, request: TranslationRequest, ctx: _Context) -> _Program:
+    """"only the left one": the last edit again from the motion it started from, keeping only its
+    statements on that side (and those on no side)."""
+    last = _last_program(request)
+    if last is None:
+        raise TranslationError(f"'{request.instruction}' refers to an earlier edit, but this session has none yet: "
+                               "say the whole edit, e.g. 'raise your left hand at the end'")
+    turn, tree = last
+    other = "right" if side == "left" else "left"
+    edits = [s for s in tree.statements if not isinstance(s, (ast.Load, ast.Save, ast.Let))]
+    kept = [e for e in edits if not _on_side(e, other)]
+    if len(kept) == len(edits) or not kept:
+        raise TranslationError(f"the last edit ({'; '.join(e.to_text() for e in edits)}) has no {other}-side part to "
+                               f"leave out: say the edit you want on the {side} side")
+    p = _Program(request, ctx, loaded=turn.loaded)
+    p.load_why = (f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} on the motion it started "
+                  f"from, {turn.loaded}, with only its {side} side")
+    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    for e in kept:
+        p.add(f"was `{e.to_text()}`: kept", e)
+    return p
+
+
+def _on_side(edit, side: str) -> bool:
+    """Whether a statement edits a joint or limb of `side`."""
+    joint = getattr(edit, "joint", None)
+    name = joint.name if isinstance(joint, ast.Joint) else getattr(edit, "limb", "") or ""
+    return name.startswith(side + "_")
 
 
 def _said_amount(text: str) -> str | None:
@@ -445,6 +509,9 @@ class _When:
     """The words that said it."""
     event: str | None = None
     """The event the timing is at, for `at EVENT` timings."""
+    foot: str | None = None
+    """The side of the foot the timing's words name ("as the left foot lands"), which a pronoun of
+    the clause then means ("lift it higher")."""
 
 
 def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
@@ -460,6 +527,45 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         return ast.FrameAt(f)
 
     ev = _EVENT_PATTERN
+    foot = r"(?:the |your |his |her )?(left|right)(?: foot| leg|'s? foot)?(?:'s)?"
+    secs = r"(\d+(?:\.\d+)?|a|one|two|three|four|five|half a)"
+
+    def seconds(word: str) -> float:
+        return 1.0 if word in ("a", "one") else 0.5 if word == "half a" else float(_NUMBER_WORDS.get(word, word))
+
+    contact_rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None, str | None]]]] = [
+        (rf"\b(?:while|when|whenever|as long as) {foot} (?:foot )?(?:is |stays |are )?(?:planted|on the (?:ground|floor)|down|in contact)\b",
+         lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
+        (rf"\b(?:on|for|at|during) {foot} (?:foot )?(?:next|second|first) step\b|\b(?:on|for|at|during) the next step of {foot}(?: foot)?\b",
+         lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
+        (rf"\b(?:as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes down|plants)\b",
+         lambda m: (ast.At(p.moment(f"lands_{m.group(1)}")), f"lands_{m.group(1)}", m.group(1))),
+        (rf"\b(?:as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes up|takes off)\b",
+         lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
+        (r"\b(?:right |just )?before (?:the |you |your )?take ?off\b",
+         lambda m: (ast.At(ast.Shifted(p.moment("takeoff"), 0, -0.2)), "takeoff", None)),
+        (r"\b(?:on|at|during|for) (?:the |your )?take ?off\b|\b(?:as|when) you (?:take off|leave the (?:ground|floor)|push off)\b",
+         lambda m: (ast.At(p.moment("takeoff")), "takeoff", None)),
+        (r"\b(?:on|during) the way up\b|\bas you (?:rise|go up)\b",
+         lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("top")), None, None)),
+        (r"\b(?:on|during) the way down\b|\bas you (?:come|go) down\b|\bcoming down\b",
+         lambda m: (ast.FromTo(p.moment("top"), p.moment("land")), None, None)),
+        (rf"\b(?:in|for|during|over) the (?:last|final) {secs} seconds?\b|\b(?:in|for|during|over) the (?:last|final) second\b",
+         lambda m: (ast.FromTo(ast.Shifted(ast.End(), 0, -seconds(m.group(1) or "one")), ast.End()), None, None)),
+        (rf"\b(?:in|for|during|over) the first {secs} seconds?\b|\b(?:in|for|during|over) the first second\b",
+         lambda m: (ast.FromTo(ast.Start(), ast.Shifted(ast.Start(), 0, seconds(m.group(1) or "one"))), None, None)),
+        (rf"\b(?:through|throughout|all through) (?:the |your )?{ev}\b",
+         lambda m: (ast.FromTo(ast.Shifted(p.moment(_EVENT_WORDS[m.group(1)]), 0, -AROUND_SECONDS),
+                               ast.Shifted(p.moment(_EVENT_WORDS[m.group(1)]), 0, AROUND_SECONDS)), None, None)),
+        (r"\b(?:finish|end|finishing|ending)(?: up)? (?:with|on|in)\b|\bby the end\b",
+         lambda m: (ast.At(ast.End()), None, None)),
+    ]
+    for pattern, build in contact_rules:
+        m = re.search(pattern, text)
+        if m:
+            timing, event, side = build(m)
+            return _When(timing, m.group(0), event, side), _cut(text, m.span())
+
     rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None]]]] = [
         (r"\b(?:from|between) frames? (\d+) (?:to|and|until|till) (?:frame )?(\d+)\b",
          lambda m: (ast.FromTo(frame(m.group(1)), frame(m.group(2))), None)),
@@ -521,7 +627,8 @@ def _before(p: _Program, event: str):
 def _describe_timing(w: _When | None) -> str:
     if w is None:
         return ""
-    return {ast.At: "at", ast.FromTo: "over", ast.Throughout: "", ast.Starting: "starting at"}[type(w.timing)] + \
+    return {ast.At: "at", ast.FromTo: "over", ast.Throughout: "", ast.Starting: "starting at",
+            ast.WhilePlanted: "over"}[type(w.timing)] + \
         f" '{w.said}' (`{w.timing.to_text()}`)"
 
 
@@ -590,7 +697,7 @@ _PARTS: dict[str, tuple[str, bool]] = {
     "shoulder": ("shoulder", False), "shoulders": ("shoulder", True),
     "foot": ("ankle", False), "feet": ("ankle", True), "ankle": ("ankle", False), "ankles": ("ankle", True),
     "toe": ("ankle", False), "toes": ("ankle", True), "heel": ("ankle", False), "heels": ("ankle", True),
-    "leg": ("leg", False), "legs": ("leg", True),
+    "leg": ("leg", False), "legs": ("leg", True), "legged": ("leg", True),
     "knee": ("knee", False), "knees": ("knee", True), "thigh": ("knee", False), "thighs": ("knee", True),
     "hip": ("hip", False), "hips": ("pelvis", False),
     "head": ("head", False), "face": ("head", False), "neck": ("neck", False), "chin": ("neck", False),
@@ -618,7 +725,7 @@ _DIRECTION_WORDS: dict[str, str] = {
     "to the left": "left", "leftward": "left", "leftwards": "left", "to the right": "right", "rightward": "right",
     "rightwards": "right",
     "higher": "up", "high": "up", "up": "up", "upward": "up", "upwards": "up", "lift": "up", "lifts": "up",
-    "raise": "up", "raised": "up", "elevate": "up", "taller": "up", "hoist": "up",
+    "raise": "up", "raised": "up", "elevate": "up", "taller": "up", "hoist": "up", "shrug": "up",
     "lower": "down", "low": "down", "down": "down", "downward": "down", "downwards": "down", "drop": "down",
     "crouch": "down", "squat": "down", "duck": "down", "deeper": "down", "sink": "down",
     "forward": "forward", "forwards": "forward", "further": "forward", "farther": "forward", "ahead": "forward",
@@ -629,7 +736,7 @@ _DIRECTION_WORDS: dict[str, str] = {
     "hunch": "flex", "bow": "flex", "lean forward": "flex", "lean": "flex",
     "straighten": "extend", "straight": "extend", "straighter": "extend", "extend": "extend",
     "stretch": "extend", "lock": "extend", "arch": "extend", "lean back": "extend", "lean backward": "extend",
-    "point": "extend",
+    "point": "extend", "stiff": "extend",
 }
 _DIRECTION_PATTERN = re.compile(
     r"\b(" + "|".join(re.escape(w) for w in sorted(_DIRECTION_WORDS, key=len, reverse=True)) + r")\b")
@@ -689,17 +796,109 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         p.load_why = f"'{m.group(0).strip(' ,')}': edit {name}, not the newest motion"
         understood.append(f"edit {name}")
         text = _cut(text, m.span())
+    elif re.search(r"\binstead\b", text) and (last := _last_program(request)) is not None:
+        p.loaded = last[0].loaded  # "... instead": in place of the last edit, on the motion it started from
+        p.load_why = (f"'instead': in place of the edit that made {last[0].saved}, on the motion it started from, "
+                      f"{last[0].loaded}")
+        understood.append(f"instead of the edit that made {last[0].saved}")
+    p.instead = bool(re.search(r"\binstead\b", text))
+    text = re.sub(r"\s*\binstead\b\s*", " ", text).strip(" ,")
+    text = re.sub(r"\b(?:like|as if|as though) (?:an? |the )?(?:robot|zombie|boxer|soldier|dancer|ninja|pro|athlete|model)\w*"
+                  r"(?: (?:walking|would|does|style))?\b|\b(?:boxer|robot|zombie|soldier) style\b", " ", text).strip(" ,")
 
-    when, text = _extract_timing(text, p)
-    if when is None and re.search(r"^(?:keep|stay|remain|always|continue)\b", text):
-        when = _When(ast.Throughout(), "keep ... (no time said: the whole motion)")
-    if when is not None:
-        understood.append(f"the time {_describe_timing(when)}")
-    for handler in (_pause, _speed, _mirror, _fix, _guard, _place, _knee_to_chest):
-        if handler(text, p, when, understood):
-            return p
-    _directional(text, p, when, understood)
+    parsed = []
+    for sep, clause in _clauses(text):
+        when, rest = _extract_timing(clause, p)
+        parsed.append((sep, when, rest))
+    timed = [w for _, w, _ in parsed if w is not None]
+    carry: dict = {}
+    previous_event = None
+    for sep, when, rest in parsed:
+        if when is None and sep == "then" and previous_event is not None:
+            when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
+        elif when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then":
+            when = timed[0]  # one time said for the whole instruction
+        if when is None and re.search(r"^(?:keep|stay|remain|always|continue)\b", rest):
+            when = _When(ast.Throughout(), "keep ... (no time said: the whole motion)")
+        if not [w for w in _words(rest) if w not in _FILLER_WORDS]:
+            continue  # the clause only says when ("on landing, ..."): the others take its time
+        _refuse_unread_time(rest, p, understood)
+        if when is not None:
+            understood.append(f"the time {_describe_timing(when)}")
+            if when.foot is not None and not any(w in _PARTS for w in _words(rest)):
+                carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it"
+        _clause(rest, p, when, understood, carry)
+        previous_event = (when.event if when is not None and when.event else _action_event(rest)) or previous_event
     return p
+
+
+_HANDLERS: tuple = ()
+"""The clause handlers, in order (set below, after their definitions): the first that reads a
+clause writes its statements; a clause none reads goes to `_directional`."""
+
+
+def _clause(text: str, p: _Program, when: _When | None, understood: list[str], carry: dict) -> None:
+    for handler in _HANDLERS:
+        if handler(text, p, when, understood):
+            return
+    _directional(text, p, when, understood, carry)
+
+
+_HEAD_WORDS = frozenset({
+    "faster", "slower", "quicker", "speed", "pause", "stop", "freeze", "hold", "wait", "keep", "plant", "pin", "lock",
+    "mirror", "sync", "synchronise", "synchronize", "guard", "cover", "protect", "block", "lean", "look", "turn", "twist",
+    "glance", "hunch", "slouch", "crouch", "squat", "bend", "raise", "lift", "lower", "drop", "straighten", "swing", "pump",
+    "stride", "strides", "step", "steps", "bounce", "energy", "calmer", "exaggerate", "tuck", "put", "place", "touch",
+    "slap", "tap", "reach", "throw", "stand", "sit", "shrug", "stretch", "extend", "kick", "punch", "jump", "eyes", "chin",
+})
+"""Words that begin a request of their own: a clause split off without one belongs to the clause
+before ("arms up and out to the side")."""
+
+
+def _clauses(text: str) -> list[tuple[str, str]]:
+    """The instruction's requests, each with the word that joined it to the one before ("" for the
+    first, "then" after "and then" / "then", "and" otherwise)."""
+    pieces = re.split(r"\s*(,? and then\b|, then\b|\bthen\b|;|, and\b|\band also\b|\bplus\b|\band\b|,)\s*", text)
+    out: list[tuple[str, str]] = []
+    joiner = ""
+    for k, piece in enumerate(pieces):
+        if k % 2:
+            joiner = "then" if "then" in piece else "and"
+            continue
+        piece = piece.strip(" ,")
+        if not piece:
+            continue
+        headless = not (set(_words(piece)) & (_HEAD_WORDS | set(_PARTS)))
+        if out and (headless or out[-1][2]):
+            out[-1] = (out[-1][0], f"{out[-1][1]} {'and ' if joiner == 'and' else ', '}{piece}", headless and out[-1][2])
+        else:
+            out.append((joiner if out else "", piece, headless))
+    return [(joiner, piece) for joiner, piece, _ in out] or [("", text)]
+
+
+def _names_action(text: str) -> bool:
+    return bool(re.search(r"\b(?:kick|kicks|punch|punches|jab|jump|jumps|leap|hop)\b", text))
+
+
+def _action_event(text: str) -> str | None:
+    for word in _words(text):
+        if word in _EVENT_WORDS and _EVENT_WORDS[word] in ("kick", "punch", "top"):
+            return _EVENT_WORDS[word]
+    return None
+
+
+_UNREAD_TIME = re.compile(r"\b(?:before|after|during|while|until|till|whenever|as soon as|take ?off|next step|"
+                          r"first step|second step|way up|way down)\b")
+
+
+def _refuse_unread_time(text: str, p: _Program, understood: list[str]) -> None:
+    """A time the words say but no rule read is refused, not dropped: the edit would happen at
+    another time than the one asked."""
+    m = _UNREAD_TIME.search(re.sub(r"\bthan before\b|\bas before\b", "", text))
+    if m:
+        raise _fail(p.request.instruction, understood, f"when: '{m.group(0)}' in '{text}'",
+                    "Say the time another way: 'when you kick', 'at the top of the jump', 'as the left foot lands', "
+                    "'while the right foot is planted', 'in the last second', 'at frame 40', 'the whole time'.")
 
 
 def _fail(request_text: str, understood: list[str], not_understood: str, how: str) -> TranslationError:
@@ -826,9 +1025,25 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 
 
 def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    sync = re.search(r"\b(?:synchroni[sz]e|sync|in sync|in unison|mirror|mirrored|symmetric|symmetrical|symmetrically)\b", text)
+    swap = re.search(r"\b(kick|punch|jab|step|lead)s? with (?:the |your )?(left|right|other) (leg|foot|arm|hand|fist)\b", text)
+    if swap is not None and (p.instead or not re.search(r"\b(?:same|too|also|as well|both)\b", text)):
+        kind = "leg" if swap.group(3) in ("leg", "foot") else "arm"
+        c = p.ctx
+        acting = c.kick_side if kind == "leg" else c.punch_side
+        new = {"other": "left" if acting == "right" else "right"}.get(swap.group(2), swap.group(2))
+        if new == acting:
+            raise _fail(p.request.instruction, understood, f"the {new} {kind} already does it",
+                        f"Say the other side: the {'left' if new == 'right' else 'right'} {kind}.")
+        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+        p.add(f"'{swap.group(0)}': the {new} {kind} takes the {acting} {kind}'s movement, mirrored ...",
+              ast.Mirror(f"{new}_{kind}", timing))
+        p.add(f"... and the {acting} {kind} the {new}'s as it was: the two swap, so one {kind} does it, not both",
+              ast.Mirror(f"{acting}_{kind}", timing))
+        return True
+    sync = re.search(r"\b(?:synchroni[sz]e|sync|in sync|in unison|mirror|mirrored|symmetric|symmetrical|symmetrically|match|matching|"
+                     r"double up|with both (?:arms|hands|fists|legs|feet))\b", text)
     also = re.search(r"\b(?:too|as well|also|the same|same thing|likewise|copy)\b", text)
-    if also and (not re.search(r"\b(?:arm|arms|hand|hands|leg|legs|foot|feet|side)\b", text)
+    if also and (not re.search(r"\b(?:arm|arms|hand|hands|fist|fists|leg|legs|foot|feet|side)\b", text)
                  or _DIRECTION_PATTERN.search(re.sub(r"\b(?:do|same|too|as well|also|copy)\b", "", text))):
         also = None
     if not sync and not also:
@@ -836,13 +1051,18 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     c = p.ctx
     if re.search(r"\b(?:leg|legs|foot|feet|knee|knees)\b", text):
         kind = "leg"
-    elif re.search(r"\b(?:arm|arms|hand|hands|elbow|elbows)\b", text):
+    elif re.search(r"\b(?:arm|arms|hand|hands|elbow|elbows|fist|fists)\b", text):
         kind = "arm"
     else:
         kind = "leg" if c.action in ("kick", "walk") else "arm"
     acting = c.kick_side if kind == "leg" and not c.said_side else c.punch_side if kind == "arm" and not c.said_side else c.side
     said = re.findall(r"\b(left|right)\b", text)
-    if said:
+    doer = re.search(r"\bwith (?:the |your )?(left|right) (?:arm|hand|fist|leg|foot)\b|\b(left|right) (?:arm|hand|fist|leg|foot) (?:too|as well|also)\b|"
+                     r"\bmatch (?:the |your )?(left|right)\b", text)
+    if doer is not None:
+        follower = doer.group(1) or doer.group(2) or doer.group(3)
+        why = f"the {follower} {kind} as said"
+    elif said:
         follower = said[0]
         why = f"the {follower} {kind} as said"
     else:  # "the other arm", "synchronise your arms": the limb that does not lead follows
@@ -944,7 +1164,8 @@ _TARGETS = {
 
 
 def _place(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    touch = re.search(r"\btouch(?:es|ing)? (?:your |the )?(?:(left|right) )?(\w+)(?: with (?:your |the )?(.+))?$", text)
+    text = re.sub(r"\b(?:over ?head|over your head|above your head)\b", "above head", text)
+    touch = re.search(r"\b(?:touch|slap|tap|hit|pat)(?:es|s|ing)? (?:your |the )?(?:(left|right) )?(\w+)(?: with (?:your |the |both )?(.+))?$", text)
     if touch and touch.group(2) in _TARGETS:
         target_side, target_word = touch.group(1), touch.group(2)
         if touch.group(3) is not None:
@@ -1015,6 +1236,8 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 
 
 def _knee_to_chest(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    if re.search(r"\b(?:elbow|elbows|arm|arms|hand|hands|chin|head)\b", text):
+        return False  # "tuck the elbows in": an arm's move
     m = re.search(r"\b(?:knee|knees|leg|legs)\b(?: up)? (?:to|towards|toward|into|up to) (?:your |the )?chest\b|\btuck(?:s|ed)?\b(?: (?:your |the )?(?:(?:left|right) )?(?:knee|knees|legs|leg))?( up)?", text)
     if not m:
         return False
@@ -1043,10 +1266,13 @@ def _default_moment(p: _Program, when: _When | None, *, posture: bool = False) -
 # ----- a body part and a direction
 
 
-def _directional(text: str, p: _Program, when: _When | None, understood: list[str]) -> None:
+def _directional(text: str, p: _Program, when: _When | None, understood: list[str], carry: dict | None = None) -> None:
+    """Body parts and directions, clause by clause; `carry` keeps the part (and its side) a later
+    clause's pronoun means ("raise your left hand ... and lower it")."""
+    carry = {} if carry is None else carry
     clauses = [c.strip(" ,") for c in re.split(r"\s*(?:,|\band then\b|\bthen\b|\band also\b|\bwhile also\b|\band\b|\bplus\b)\s*", text)]
     clauses = [c for c in clauses if c]
-    last_part: tuple[str, bool, str] | None = None
+    last_part: tuple[str, bool, str] | None = carry.get("part")
     last_direction: str | None = None
     made = 0
     for clause in clauses:
@@ -1060,15 +1286,19 @@ def _directional(text: str, p: _Program, when: _When | None, understood: list[st
             raise _fail(p.request.instruction, understood, f"'{' '.join(unknown)}' (no body part or direction I know)", _HOW)
         if part_hit is not None:
             word, (part, plural) = part_hit
-            last_part = (part, plural, clause_wo_amount)
+            said_side = re.findall(r"\b(left|right)\b", re.sub(r"\bto the (?:left|right)\b", "", clause_wo_amount))
+            last_part = (part, plural, said_side[0] if said_side else "")
+            carry["part"] = last_part
         elif last_part is not None:
-            part, plural, _ = last_part
+            part, plural, side = last_part
             word = part
+            if side and not re.search(r"\b(?:left|right)\b", clause_wo_amount):
+                clause_wo_amount = f"{clause_wo_amount} {side}"  # "lower it": the side said before
         else:
             part, plural, word = _implied_part(clause_wo_amount, direction_hit.group(1), p)
         found = [d.group(1) for d in _DIRECTION_PATTERN.finditer(_strip_part_words(clause_wo_amount))]
         if len(found) > 1:  # "reach higher": the way to go, not the word for going
-            found = [w for w in found if w not in ("reach", "longer", "harder", "extended", "lift", "raise")] or found
+            found = [w for w in found if w not in ("reach", "longer", "harder", "extended", "lift", "raise", "tuck")] or found
         directions = [_DIRECTION_WORDS[w] for w in found]
         if not directions:
             if last_direction is None:
@@ -1093,7 +1323,7 @@ def _implied_part(clause: str, direction_word: str, p: _Program) -> tuple[str, b
     """No body part named: "get lower" moves the body; "higher" alone the action's limb."""
     if re.search(r"\b(?:stand|sit|straighten) (?:up )?(?:straight|straighter|tall|taller|up)\b", clause):
         return "torso", False, "upper body"
-    if re.search(r"\b(?:get|go|stay|be|crouch|squat|duck|sink|stand|deeper|body)\b", clause) or \
+    if re.search(r"\b(?:get|go|stay|be|crouch|squat|duck|sink|stand|deeper|body|sit|stance)\b", clause) or \
             _DIRECTION_WORDS[direction_word] in ("down",) and p.ctx.action in (None, "walk"):
         return "pelvis", False, "body"
     if _DIRECTION_WORDS[direction_word] in ("flex", "extend") and re.search(r"\b(?:lean|bend|bow|hunch|arch|forward|over)\b", clause):
@@ -1215,3 +1445,177 @@ def _direction_said(direction: str) -> str:
     return {"up": "higher", "down": "lower", "forward": "forward", "backward": "back",
             "outward": "out to the side", "inward": "in", "flex": "bent", "extend": "straightened",
             "left": "to the left", "right": "to the right", "abduct": "out", "adduct": "in"}.get(direction, direction)
+
+
+# ----- looking and turning, in the character's frame
+
+
+def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    """"look over your left shoulder", "eyes left", "chin up", "look down at your feet", "twist the
+    upper body to the left": `turn` of the head, neck or spine toward the character's own side."""
+    head = re.search(r"\b(?:look|looks|looking|glance|glancing|gaze|eyes|head|chin|face)\b", text)
+    others = re.sub(r"\bover (?:your |the )?(?:left |right )?shoulder\b|\bat (?:your |the )?feet\b", "", text)
+    if head is not None and head.group(0) in ("head", "chin", "face") and re.search(
+            r"\b(?:hand|hands|arm|arms|fist|fists|wrist|wrists|elbow|elbows|foot|feet|leg|legs|knee|knees|hip|hips|"
+            r"shoulder|shoulders|ankle|ankles|toe|toes)\b", others):
+        head = None  # "your hand above your head": the head is where, not what, moves
+    torso = re.search(r"\b(?:twist|turn|rotate|swivel)\w* (?:your |the |his |her )?(?:upper body|torso|chest|shoulders|trunk|upper half)\b|"
+                      r"\b(?:upper body|torso|chest|trunk|shoulders) (?:twisted|turned)\b", text)
+    if head is None and torso is None:
+        return False
+    side = re.findall(r"\b(left|right)\b", text)
+    vertical = re.search(r"\b(up|upward|upwards|down|downward|downwards|at (?:your |the )?feet|at the (?:floor|ground)|at the sky)\b", text)
+    over = re.search(r"\bover (?:your |the )?(left|right) shoulder\b|\bbehind (?:you|him|her)\b", text)
+    amount, _, amount_said = _extract_amount(text)
+    if torso is not None:
+        if not side:
+            return False
+        s = side[0]
+        timing, where = _default_moment(p, when, posture=True)
+        for j in ("spine2", "spine3"):
+            p.add(f"'{torso.group(0)}' to the {s}: turn {j} toward the character's own {s} (half the turn each), {where}",
+                  ast.Turn(ast.Joint(j), ast.Direction(s), amount, timing))
+        return True
+    if over is not None or (side and not vertical):
+        s = (over.group(1) if over is not None and over.group(1) else side[0] if side else None)
+        if s is None:
+            return False
+        if re.search(r"\b(?:tilt|lean|cock)\b", text):
+            return False  # a tilt of the head is not a turn
+        timing, where = _default_moment(p, when, posture=True)
+        if over is not None:
+            p.add(f"'{over.group(0)}': the head turns far toward the character's {s} ... {where}",
+                  ast.Turn(ast.Joint("neck"), ast.Direction(s), amount, timing))
+            p.add("... the head itself turns the rest of the way", ast.Turn(ast.Joint("head"), ast.Direction(s), amount, timing))
+            p.add("... and the chest turns a little with it", ast.Turn(ast.Joint("spine3"), ast.Direction(s), ast.NamedAmount("slightly"), timing))
+        else:
+            p.add(f"'{head.group(0)} {s}': turn the head toward the character's own {s} (about the vertical), {where}; "
+                  f"{_amount_words(amount, amount_said)}", ast.Turn(ast.Joint("head"), ast.Direction(s), amount, timing))
+        return True
+    if vertical is None:
+        return False
+    word = vertical.group(1)
+    direction = "up" if word.startswith("up") or "sky" in word else "down"
+    if head.group(0) not in ("look", "looks", "looking", "glance", "glancing", "gaze", "eyes", "head", "chin"):
+        return False
+    if re.search(r"\b(?:hand|hands|arm|arms|foot|leg|knee|hip|hips|wrist|elbow|shoulder)\b", re.sub(r"\bat (?:your |the )?feet\b", "", text)):
+        return False  # "put your hands up by your face": not the head's
+    far = re.search(r"\bat (?:your |the )?feet\b|\bat the (?:floor|ground)\b", word)
+    if amount is None and far:
+        amount, amount_said = ast.NamedAmount("a_lot"), "at the feet: far down"
+    if amount is None and head.group(0) == "chin":
+        amount, amount_said = ast.NamedAmount("slightly"), "the chin: a small tilt"
+    timing, where = _default_moment(p, when, posture=True)
+    p.add(f"'{head.group(0)} ... {word}': tip the head {direction} about the character's left-right axis, {where}; "
+          f"{_amount_words(amount, amount_said)}", ast.Turn(ast.Joint("head"), ast.Direction(direction), amount, timing))
+    if amount == ast.NamedAmount("a_lot"):
+        p.add("and the neck comes along a little", ast.Turn(ast.Joint("neck"), ast.Direction(direction), ast.NamedAmount("slightly"), timing))
+    return True
+
+
+# ----- posture: leaning, hunching, standing tall
+
+
+def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    m = re.search(r"\b(?:lean|leans|leaning|lean in|hunch\w*|slouch\w*|stoop\w*|attack it|bend (?:forward|over)|"
+                  r"stand (?:up )?(?:tall|taller|straight|straighter|up straight)|upright|chest out|proud)\b", text)
+    if m is None or re.search(r"\b(?:hand|hands|arm|arms|leg|legs|foot|feet|knee|knees|head)\b", text):
+        return False
+    said = m.group(0)
+    amount, _, amount_said = _extract_amount(text)
+    if re.search(r"\b(?:stand|upright|chest out|proud)\b", said):
+        direction = "backward"
+        amount = amount or ast.NamedAmount("slightly")
+        amount_said = amount_said or "standing tall: a small lean back from the hips up"
+    elif re.search(r"\b(?:back|backward|backwards|away)\b", text):
+        direction = "backward"
+    elif side := re.findall(r"\b(left|right)\b", text):
+        direction = side[0]
+    else:
+        direction = "forward"  # lean in, into the run, hunch, slouch, attack it
+    timing, where = _default_moment(p, when, posture=True)
+    p.add(f"'{said}': tilt the upper body {direction} in the character's frame (spine1-3 sharing it), {where}; "
+          f"{_amount_words(amount, amount_said)}", ast.Lean(ast.Direction(direction), amount, timing))
+    return True
+
+
+# ----- the size of a movement, and the distance travelled
+
+
+_SHRINK = {"slightly": 0.85, None: 0.7, "moderate": 0.7, "a_lot": 0.5}
+"""Factors of a smaller movement, by the words' amount (a larger one writes the named amount)."""
+
+
+def _scale_amount(amount, bigger: bool, said: str):
+    if isinstance(amount, ast.ExactAmount):
+        return amount, said
+    level = amount.level if isinstance(amount, ast.NamedAmount) else None
+    if bigger:
+        return amount, said
+    return ast.ExactAmount(_SHRINK[level], "x"), f"{said or 'smaller'}: {_SHRINK[level]:g}x"
+
+
+def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    """"bigger arm swing", "more bounce", "more energy", "calmer", "exaggerate the wind-up": `scale`
+    of a movement about its own smooth path."""
+    less = bool(re.search(r"\b(?:less|smaller|tone (?:it |that |the \w+ )?down|tone down|reduce|subtler|calmer|calm|gentler|"
+                         r"softer|relaxed|more relaxed|subdued|lazier|lazy|tired|too much|smoother|quieter|"
+                         r"less aggressive|not so|dial (?:it |that )?(?:back|down))\b", text))
+    more = bool(re.search(r"\b(?:more|bigger|larger|wider|exaggerat\w*|pump|amplify|stronger|harder|livelier|lively|"
+                         r"energetic|dynamic|vigorous|bouncier|springier|punchier|over the top)\b", text))
+    swing = re.search(r"\b(?:arm ?swing|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
+                      r"arm movement)\b", text)
+    bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
+    energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|"
+                       r"relaxed|gentler|subdued|lazier|lazy|tired|punchier|wind ?up|windup|anticipation|exaggerat\w*)\b", text)
+    if not (swing or bounce or energy) or not (less or more or (energy and re.search(r"\b(?:calm|calmer|relaxed|gentler|subdued|lazier|lazy|tired|energetic|lively|livelier|dynamic|vigorous|punchier)\b", text))):
+        return False
+    bigger = not less
+    amount, _, amount_said = _extract_amount(re.sub(r"\b(?:too much|so much|it is too much)\b", "", text))
+    amount, amount_said = _scale_amount(amount, bigger, amount_said)
+    if swing:
+        part, what = ast.Group("arms"), "the arms' swing"
+    elif bounce:
+        part, what = ast.Joint("pelvis"), "the pelvis's bounce"
+    else:
+        action = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in ("kick", "punch")), None)
+        c = p.ctx
+        if action == "kick" or (action is None and c.action == "kick" and re.search(r"\bkick", text)):
+            part, what = ast.BodyPart(f"{c.kick_side}_leg"), f"the kick (the {c.kick_side} leg)"
+        elif action == "punch" and bigger:
+            part, what = ast.BodyPart(f"{c.punch_side}_arm"), f"the punch (the {c.punch_side} arm)"
+        else:
+            part, what = ast.BodyPart("body"), "the whole body's movement"
+    if when is not None:
+        timing, where = _as_range(when.timing, p), f"'{when.said}'"
+    elif re.search(r"\b(?:wind ?up|windup|anticipation|preparation|chamber)\b", text) and p.ctx.action in ("kick", "punch", "jump"):
+        event = {"kick": "kick", "punch": "punch", "jump": "top"}[p.ctx.action]
+        timing, where = ast.FromTo(ast.Start(), p.moment(event)), f"the wind-up: from the start to the {event}"
+    else:
+        timing, where = ast.Throughout(), "the whole motion"
+    p.add(f"{'larger' if bigger else 'smaller'}: {what} about its own smooth path, over {where}; "
+          f"{_amount_words(amount, amount_said)}; planted feet stay planted", ast.Scale(part, amount, timing))
+    return True
+
+
+def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
+    grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
+                     r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your )?strides?\b|\bcover (?:more|a lot more) ground\b|"
+                     r"\b(?:travel|go|jump|leap|hop|move) (?:further|farther)(?: forward)?\b", text)
+    shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
+                       r"\bshorten\w* (?:the |your )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:travel|go|jump) less far\b", text)
+    if not grow and not shrink:
+        return False
+    said = (grow or shrink).group(0)
+    amount, _, amount_said = _extract_amount(text)
+    if re.search(r"\bbaby\b|\btiny\b", said) and amount is None:
+        amount, amount_said = ast.NamedAmount("a_lot"), said
+    amount, amount_said = _scale_amount(amount, bool(grow), amount_said)
+    timing, where = (_as_range(when.timing, p), f"'{when.said}'") if when is not None else (ast.Throughout(), "the whole motion")
+    p.add(f"'{said}': the distance travelled {'longer' if grow else 'shorter'}, the steps with it, over {where}; "
+          f"{_amount_words(amount, amount_said)}", ast.Scale(ast.BodyPart("path"), amount, timing))
+    return True
+
+
+_HANDLERS = (_pause, _speed, _mirror, _fix, _guard, _look, _lean, _travel, _size, _place, _knee_to_chest)
