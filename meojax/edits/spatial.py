@@ -5,7 +5,7 @@ covers. They are what the engine calls to turn a resolved plan into keyframes:
 
 - `rotate_toward_limit`: a joint turned about its anatomical axis (in its local frame) a fraction
   of the way from its current angle to its limit, or by exact degrees; a shoulder's flexion,
-  extension, abduction and adduction swing the arm in its plane whatever its pose (`swing_of`);
+  extension swing the arm in the sagittal plane whatever its pose (`swing_of`);
 - `move_effector`: a wrist, ankle, foot or head moved to a world target by IK (two-bone for limbs,
   damped least squares up the spine for the head), or the pelvis translated (moved down, the
   feet stay where they are: a crouch);
@@ -57,17 +57,15 @@ def rotation_delta(quat: jax.Array, axis: jax.Array, limit: float, fraction: jax
     return jnp.where(fraction > 0, toward, jnp.deg2rad(degrees))
 
 
-SHOULDER_SWINGS = {
-    "flex": ((-1.0, 0.0, 0.0), (0.0, 0.0, 1.0)), "extend": ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0)),
-    "abduct": ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0)), "adduct": ((0.0, 0.0, -1.0), (-1.0, 0.0, 0.0)),
-}
+SHOULDER_SWINGS = {"flex": ((-1.0, 0.0, 0.0), (0.0, 0.0, 1.0)), "extend": ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0))}
 """The left shoulder's swings, in its parent's frame (x the character's left, y up, z forward):
 direction -> (plane axis, toward). Flexion and extension turn the arm about the lateral axis (in
-the sagittal plane: a hanging arm goes forward or back, a raised one up or down), abduction and
-adduction about the forward axis (in the frontal plane). An arm lying along the plane axis (a
-T-pose arm, for flexion) would only twist about it: it swings toward `toward` instead (forward,
-back, out, across), the two blended by how far the arm lies along the axis (`swing_toward_limit`). The right shoulder's
-are the mirror images."""
+the sagittal plane: a hanging arm goes forward or back, a raised one up or down; the joint-limit
+table's axis for them, vertical, is the T-pose's, and twisted a hanging arm). An arm lying along
+the lateral axis (a T-pose arm) would only twist about it: it swings toward `toward` instead
+(forward, back), the two blended by how far the arm lies along the axis (`swing_toward_limit`).
+Abduction and adduction keep the table's forward axis, which is the frontal plane's whatever the
+arm's pose. The right shoulder's are the mirror images."""
 
 
 def swing_of(joint: str, direction: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:

@@ -123,7 +123,8 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now):
         axes = np.concatenate([ci.target.axes for ci in cs]).astype(np.float32)
         axes = np.concatenate([axes, np.repeat(axes[-1:], len(bi) - len(axes), 0)])
         joints = tuple(J[j] for j in c.joints)
-        new_q = turn_kernel(q[bi, fi], root[bi, fi], axes, np.float32(np.radians(c.target.degrees)), joints=joints)
+        new_q = turn_kernel(q[bi, fi], root[bi, fi], axes, np.float32(np.radians(c.target.degrees)), joints=joints,
+                            local=c.target.local)
         return batch_frames, _scatter(q, bi, fi, new_q), root
     if isinstance(c.target, ScaleTarget):
         return batch_frames, *_scale(cs, batch_frames, q, root, P_src)
@@ -176,7 +177,7 @@ FEET_JOINTS = (J["left_foot"], J["right_foot"])
 
 def _swing_args(joint: str, direction: str, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The rotation kernel's (axis, toward, rest): for a limb swung in its plane
-    (`edits.spatial.swing_of`: a shoulder's flexion, extension, abduction, adduction) the plane's
+    (`edits.spatial.swing_of`: a shoulder's flexion and extension) the plane's
     axis and the swing's; for a turn about the joint's fixed `axis`, that axis and zeros."""
     swing = swing_of(joint, direction)
     if swing is None:
@@ -253,9 +254,9 @@ def mirror_kernel(q, joints):
     return jax.vmap(lambda qq: mirror_limb(qq, joints))(q)
 
 
-@kernel("engine.turn", static_argnames=("joints",), label=lambda *args, **kw: "the turning kernel")
-def turn_kernel(q, root, axes, radians, *, joints):
-    return jax.vmap(lambda qq, rr, a: turn_chain(qq, rr, joints, a, radians))(q, root, axes)
+@kernel("engine.turn", static_argnames=("joints", "local"), label=lambda *args, **kw: "the turning kernel")
+def turn_kernel(q, root, axes, radians, *, joints, local=False):
+    return jax.vmap(lambda qq, rr, a: turn_chain(qq, rr, joints, a, radians, local))(q, root, axes)
 
 
 @kernel("engine.scale", label=lambda q, *rest: f"the scaling kernel for {q.shape[0]}-frame ranges")

@@ -42,6 +42,22 @@ def _angle_about(q: np.ndarray, axis: np.ndarray) -> np.ndarray:
     return np.degrees(2.0 * np.arctan2(q[..., 1:] @ axis, q[..., 0]))
 
 
+def _turn(q: np.ndarray, c, axis: np.ndarray) -> np.ndarray:
+    """A rotated joint's angle (degrees) the way its statement turns it: about the joint-limit
+    axis, or, for a limb swung in its plane (a shoulder's flexion and extension,
+    `edits.spatial.swing_of`), the limb's `swing_angle` in that plane from the rest pose's."""
+    from ..edits.spatial import swing_angle, swing_of
+    from ..rotations import quat_rotate
+
+    swing = swing_of(c.joints[0], c.node.direction)
+    if swing is None:
+        return _angle_about(q, axis)
+    plane, toward, rest = swing
+    d = np.asarray(quat_rotate(np.asarray(q, np.float32), rest), np.float64)
+    angle = np.arctan2(d @ toward, -d[..., 1] + np.abs(d @ plane))
+    return np.degrees(angle - float(swing_angle(rest, plane, toward)))
+
+
 def fidelity_checks(result, source) -> list[Check]:
     """Every statement's check, plus the unchanged-frames check, for an `ApplyResult`."""
     plan, fmap = result.plan, np.asarray(result.frame_map)
@@ -61,8 +77,7 @@ def fidelity_checks(result, source) -> list[Check]:
             j = J[c.joints[0]]
             axis = np.asarray(t.axis, np.float64)
             frames = np.array([c.frames[-1]]) if c.timing != "range" else np.arange(c.frames[0], c.frames[1] + 1)
-            before = _angle_about(q0[frames, j], axis)
-            after = _angle_about(q1[fmap[frames], j], axis)
+            before, after = _turn(q0[frames, j], c, axis), _turn(q1[fmap[frames], j], c, axis)
             asked = np.maximum(t.limit_deg - before, 0) * t.fraction if t.fraction is not None else np.full_like(before, t.degrees)
             err = np.abs((after - before) - asked).max()
             checks.append(Check(text, line, bool(err <= 5.0), float(err), 5.0, "degrees off the requested turn"))
