@@ -155,6 +155,9 @@ class TurnTarget:
     about it turns the way the statement says."""
     frames: tuple[int, ...]
     """The frames the turned pose holds at."""
+    local: bool = False
+    """Whether `axes` are in the frame of the first joint's parent (a nod: about the neck's own
+    left-right axis) rather than the world's."""
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -177,7 +180,7 @@ class ScaleTarget:
     (`moments.foot_contacts`); those stay planted."""
 
 
-SCALE_SMOOTH_SECONDS = 0.3
+SCALE_SMOOTH_SECONDS = 0.5
 """`scale` measures a movement from its path smoothed by a Gaussian of this standard deviation: a
 swing, a bounce or a kick is faster than that, a drift or a turn slower."""
 
@@ -578,14 +581,21 @@ _TURN_AXES = {
 def _turn(node: TurnNode, context: _Context) -> ResolvedConstraint:
     timing, frames, holds, reached = _timing_frames(node.timing, node.joints[-1], node, context)
     axis, sign = _TURN_AXES[(node.kind, node.direction)]
-    axes = body_directions(context.facing[np.asarray(holds)])[axis] * sign
+    held = np.asarray(holds)
+    local = node.kind == "turn" and axis == "left"
+    if local:  # a nod is about the joint's own left-right axis (its parent's x), wherever the hips face
+        axes = np.tile([sign, 0.0, 0.0], (len(held), 1))
+    else:
+        axes = body_directions(context.facing[held])[axis] * sign
     who = node.joints[0] if node.kind == "turn" else f"the upper body ({', '.join(node.joints)} sharing it)"
     how = {"up": "about the vertical", "left": "about the character's left-right axis",
            "forward": "about the character's forward axis"}[axis]
+    if local:
+        how = "about its own left-right axis"
     text = (f"{who} turns {node.degrees:g} deg {node.direction} of the character ({how}), and what hangs "
             f"from it turns along, {_when(timing, frames, reached)}")
     return ResolvedConstraint(node=node, timing=timing, frames=frames, joints=node.joints,
-                              target=TurnTarget(degrees=node.degrees, axes=_frozen(axes), frames=holds),
+                              target=TurnTarget(degrees=node.degrees, axes=_frozen(axes), frames=holds, local=local),
                               description=text, reached=reached)
 
 

@@ -16,11 +16,14 @@ from ..kinematics import forward_kinematics
 from ..skeleton import SMPL22
 
 
-def turn_chain(quats, root, joints: tuple[int, ...], axis, radians):
+def turn_chain(quats, root, joints: tuple[int, ...], axis, radians, local: bool = False):
     """`quats` (22, 4) with each joint of `joints` (static; each a descendant of the one before)
-    turned by `radians / len(joints)` about the world unit `axis` (3,). Other joints keep their
-    local rotations, so what hangs from the chain turns with it."""
+    turned by `radians / len(joints)` about the unit `axis` (3,): a world axis, or where `local`
+    (static) an axis of the first joint's parent's frame. Other joints keep their local rotations,
+    so what hangs from the chain turns with it."""
     R, _ = forward_kinematics(SMPL22, quats, root)
+    if local:
+        axis = R[SMPL22.parents[joints[0]]] @ axis
     turn = rot.axis_angle_to_matrix(axis * (radians / len(joints)))
     done = jnp.eye(3)  # the turn so far of the joints above: the chain's joints nest
     for j in joints:

@@ -30,8 +30,9 @@ Moments (``at``, ``from``, ``to``), resolved on the reference:
 (from the start, or from the end when negative); ``{extremum = [JOINT, QUERY]}`` with QUERY one of
 ``highest lowest furthest_from_body closest_to_body fastest`` (optionally ``after`` / ``before``
 another moment); ``{contact = [SIDE, "lands" | "lifts", K]}``: the K-th (1-based; -1 the last) time
-that foot lands on / lifts off the floor (`skeleton.foot_planted` on the foot's lowest joint and the
-ankle's speed, runs of at least 0.05 s). Any moment may add ``shift = SECONDS``.
+that foot lands on / lifts off the floor (the language's contact rule, `constraints.moments.foot_contacts`:
+`skeleton.foot_planted` on the foot's lowest joint and the ankle's speed, on the clip's own floor, runs of
+at least 0.05 s). Any moment may add ``shift = SECONDS``.
 
 Ranges (``over``): ``"all"`` (the default), ``[MOMENT, MOMENT]`` (both ends included),
 ``{planted = SIDE}`` (the frames that foot is planted), ``{around = MOMENT, seconds = S}``.
@@ -94,7 +95,8 @@ import numpy as np
 from ..io.trace import EditTrace
 from ..kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from ..motion import Motion, body_axes_from_positions
-from ..skeleton import JOINT_INDEX, SMPL22, foot_planted
+from ..constraints.moments import foot_contacts
+from ..skeleton import JOINT_INDEX, SMPL22
 
 log = logging.getLogger(__name__)
 
@@ -379,12 +381,12 @@ class View:
         R, P = forward_kinematics_np(SMPL22, quat_to_matrix_np(q / np.linalg.norm(q, axis=-1, keepdims=True)),
                                      np.asarray(motion.root, np.float64))
         forward, left = body_axes_from_positions(P)
+        # the language's own contact rule (`when F lands` reads it): the planted-foot rule, on the
+        # clip's own floor where its feet never come down to the standard height (the DeepMimic jump's
+        # toes stay 5 cm up: by the standard height alone it would take off in the crouch)
         planted = {}
         for side, (ankle, foot) in FEET.items():
-            lowest = np.minimum(P[:, JOINT_INDEX[ankle], 1], P[:, JOINT_INDEX[foot], 1])
-            speed = (np.linalg.norm(np.gradient(P[:, JOINT_INDEX[ankle]], axis=0), axis=-1) * float(motion.fps)
-                     if len(P) > 1 else np.zeros(len(P)))
-            planted[side] = _drop_short(np.asarray(foot_planted(lowest, speed)),
+            planted[side] = _drop_short(foot_contacts(P, ankle, float(motion.fps)),
                                         max(1, round(MIN_CONTACT_SECONDS * float(motion.fps))))
         return cls(motion, P, R, forward, left, planted)
 

@@ -43,6 +43,8 @@ BEFORE_SECONDS = 20 / 30
 """`before you punch` covers this long before the punch (`punch - 20` at 30 fps)."""
 AROUND_SECONDS = 0.5
 """A range-only edit said at a moment covers this long either side of it."""
+JUMP_RISE_M = 0.2
+"""A motion whose pelvis rises this much above its first frame is a jump, whatever its context says."""
 
 
 # --------------------------------------------------------------------------- the translator
@@ -126,6 +128,8 @@ class _Context:
     """Whether the context names the side."""
     first_landing: str = "right"
     """The foot that lands first in the motion (`MotionFacts.feet`), else the acting side."""
+    last_lift: str = "left"
+    """The foot that leaves the floor last before the pelvis's highest frame (a jump's take-off)."""
 
     @staticmethod
     def of(request: TranslationRequest) -> "_Context":
@@ -135,6 +139,8 @@ class _Context:
         context = _normalise(request.context)
         action = next((a for a, pattern in _ACTIONS if re.search(pattern, context)), None)
         facts = request.motion_facts
+        if action is None and facts is not None and facts.pelvis.rise > JUMP_RISE_M:
+            action = "jump"  # no context said it, but the body leaves the floor
         said = re.findall(r"\b(left|right)\b", context)
         kick_side = facts.sides.legs if facts else "right"
         punch_side = facts.sides.arms if facts else "right"
@@ -151,8 +157,11 @@ class _Context:
         if said and action == "punch":
             punch_side = side
         landings = [(f.landings[0], f.side) for f in (facts.feet if facts else ()) if f.landings]
+        top = facts.pelvis.highest.frame if facts else 0
+        lifts = [(max(t for t in f.lifts if t < top), f.side) for f in (facts.feet if facts else ()) if any(t < top for t in f.lifts)]
         return _Context(action, side, kick_side, punch_side, facts.fps if facts else 30.0,
-                        facts.frames if facts else None, bool(said), min(landings)[1] if landings else side)
+                        facts.frames if facts else None, bool(said), min(landings)[1] if landings else side,
+                        max(lifts)[1] if lifts else "left")
 
     def seconds(self, s: float) -> int:
         return max(1, round(s * self.fps))
@@ -213,8 +222,8 @@ class _Program:
             elif event == "takeoff":
                 if c.action == "jump":
                     top = self.moment("top")
-                    why = "the take-off is the moment the left foot leaves the floor before the top of the jump"
-                    m = ast.Contact(ast.Joint("left_ankle"), "lifts", ast.Before(top))
+                    why = f"the take-off is the moment the {c.last_lift} foot, the last to go, leaves the floor before the top of the jump"
+                    m = ast.Contact(ast.Joint(f"{c.last_lift}_ankle"), "lifts", ast.Before(top))
                 else:
                     why = f"the take-off is the moment the {c.side} foot first leaves the floor"
                     m = ast.Contact(ast.Joint(f"{c.side}_ankle"), "lifts")
@@ -848,7 +857,7 @@ _HEAD_WORDS = frozenset({
     "faster", "slower", "quicker", "speed", "pause", "stop", "freeze", "hold", "wait", "keep", "plant", "pin", "lock",
     "mirror", "sync", "synchronise", "synchronize", "guard", "cover", "protect", "block", "lean", "look", "turn", "twist",
     "glance", "hunch", "slouch", "crouch", "squat", "bend", "raise", "lift", "lower", "drop", "straighten", "swing", "pump",
-    "stride", "strides", "step", "steps", "bounce", "energy", "calmer", "exaggerate", "tuck", "put", "place", "touch",
+    "stride", "strides", "step", "steps", "bounce", "energy", "exaggerate", "tuck", "put", "place", "touch",
     "slap", "tap", "reach", "throw", "stand", "sit", "shrug", "stretch", "extend", "kick", "punch", "jump", "eyes", "chin",
 })
 """Words that begin a request of their own: a clause split off without one belongs to the clause
@@ -1155,6 +1164,7 @@ _RELATIONS = [
     (r"\b(?:onto|on|touching|touches|touch|against|to)\b", "on"),
 ]
 _TARGETS = {
+    "you": "spine3", "yourself": "spine3", "body": "spine3",
     "head": "head", "face": "head", "chin": "head", "forehead": "head", "neck": "neck", "chest": "spine3",
     "belly": "spine1", "back": "spine2", "stomach": "spine1", "waist": "pelvis", "pelvis": "pelvis", "hip": "hip",
     "hips": "hip", "knee": "knee", "knees": "knee", "shoulder": "shoulder", "shoulders": "shoulder",
@@ -1369,7 +1379,7 @@ _ROTATION_FOR: dict[tuple[str, str], tuple[str, str]] = {
     ("chest", "flex"): ("spine3", "flex"), ("chest", "down"): ("spine3", "flex"),
     ("chest", "backward"): ("spine3", "flex"),
 }
-_TRANSLATED = {"wrist": "wrist", "ankle": "ankle", "leg": "ankle", "head": "head", "pelvis": "pelvis",
+_TRANSLATED = {"wrist": "wrist", "ankle": "ankle", "leg": "ankle", "head": "head", "pelvis": "pelvis", "arm": "wrist",
                "kick": "ankle", "punch": "wrist", "jump": "pelvis"}
 _TRANSLATE_DIRS = {"up", "down", "forward", "backward", "left", "right", "outward", "inward"}
 _POSTURE = {"pelvis", "torso", "chest", "neck", "head"}
@@ -1404,10 +1414,13 @@ def _part_edit(p: _Program, part: str, plural: bool, directions: list[str], clau
               ast.Translate(ast.Joint(joint), ast.Direction(direction), amount, timing))
         return
     sides, why_side = _sides_of(clause, part, plural, c)
-    posture = part in _POSTURE and not (part == "head" and direction in _TRANSLATE_DIRS)
+    posture = (part in _POSTURE and not (part == "head" and direction in _TRANSLATE_DIRS)) or bool(re.search(r"\btuck", clause))
+    if re.search(r"\bshrug", clause) and amount is None:
+        amount, amount_said = ast.ExactAmount(20.0, "deg"), "a shrug: the shoulders well up"
     timing, where = _default_moment(p, when, posture=posture)
     rotation = _ROTATION_FOR.get((part, direction))
-    if part in _TRANSLATED and direction in _TRANSLATE_DIRS and not (part == "leg" and direction in ("outward", "inward", "forward", "backward")):
+    if part in _TRANSLATED and direction in _TRANSLATE_DIRS and not (part == "leg" and direction in ("outward", "inward", "forward", "backward")) \
+            and not (part == "arm" and direction not in ("up", "forward")):  # an arm out, back or down: the shoulder swings
         base = _TRANSLATED[part]
         for s in sides:
             joint = f"{s}_{base}" if base in _SIDED or base in ("wrist", "ankle") else base
@@ -1542,7 +1555,7 @@ def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
 # ----- the size of a movement, and the distance travelled
 
 
-_SHRINK = {"slightly": 0.85, None: 0.7, "moderate": 0.7, "a_lot": 0.5}
+_SHRINK = {"slightly": 0.8, None: 0.6, "moderate": 0.6, "a_lot": 0.4}
 """Factors of a smaller movement, by the words' amount (a larger one writes the named amount)."""
 
 
@@ -1572,6 +1585,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         return False
     bigger = not less
     amount, _, amount_said = _extract_amount(re.sub(r"\b(?:too much|so much|it is too much)\b", "", text))
+    if amount is None and re.search(r"\bexaggerat", text):
+        amount, amount_said = ast.NamedAmount("a_lot"), "exaggerate: twice the size"
     amount, amount_said = _scale_amount(amount, bigger, amount_said)
     if swing:
         part, what = ast.Group("arms"), "the arms' swing"
@@ -1584,6 +1599,13 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             part, what = ast.BodyPart(f"{c.kick_side}_leg"), f"the kick (the {c.kick_side} leg)"
         elif action == "punch" and bigger:
             part, what = ast.BodyPart(f"{c.punch_side}_arm"), f"the punch (the {c.punch_side} arm)"
+        elif action in ("kick", "punch"):  # a calmer kick or punch: it reaches less far, at its height
+            joint = f"{c.kick_side}_ankle" if action == "kick" else f"{c.punch_side}_wrist"
+            direction = "down" if action == "kick" else "backward"
+            when_at = when.timing if when is not None and isinstance(when.timing, ast.At) else ast.At(p.moment(action))
+            p.add(f"a calmer {action}: the {joint.replace('_', ' ')} reaches less far at the {action}'s height; "
+                  f"{_amount_words(None, '')}", ast.Translate(ast.Joint(joint), ast.Direction(direction), None, when_at))
+            return True
         else:
             part, what = ast.BodyPart("body"), "the whole body's movement"
     if when is not None:
