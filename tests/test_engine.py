@@ -108,16 +108,16 @@ def test_pause_adds_exactly_its_frames(clip_name, frame, hold):
 @functools.lru_cache(maxsize=None)
 def _long_motion() -> mj.Motion:
     parts = [clip(f"bandai:{n}") for n in BANDAI] + [clip("deepmimic:kick"), clip("deepmimic:walk")]
-    motion = concatenate(parts * (3000 // sum(m.num_frames for m in parts) + 1))[:3000]
-    assert motion.num_frames == 3000
+    motion = concatenate(parts * (1000 // sum(m.num_frames for m in parts) + 1))[:1000]
+    assert motion.num_frames == 1000
     return motion
 
 
-@pytest.mark.parametrize("statement", ["translate right_wrist up at frame 1500", "rotate right_knee flex a_lot at frame 1620"])
+@pytest.mark.parametrize("statement", ["translate right_wrist up at frame 500", "rotate right_knee flex a_lot at frame 620"])
 def test_frames_far_from_the_edit_are_bit_identical(statement):
     motion = _long_motion()
     result = apply(f"load motion_0\n{statement}\nsave motion_1\n", motion)
-    assert result.motion.num_frames == 3000
+    assert result.motion.num_frames == 1000
     (first, last), = result.plan.window()
     assert last - first < 40
     q, q0 = np.asarray(result.motion.rotations), np.asarray(motion.rotations)

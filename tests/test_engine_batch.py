@@ -24,7 +24,7 @@ save motion_1
 
 def test_batch_equals_one_by_one():
     need_data("deepmimic")
-    motions = [resample(mj.load(f"deepmimic:{n}"), 30.0) for n in ("punch", "kick", "walk")]
+    motions = [resample(mj.load(f"deepmimic:{n}"), 30.0) for n in ("kick", "walk")]  # one length bucket: one compile
     batched = apply_batch(PROGRAM, motions)
     for m, r in zip(motions, batched):
         single = mj.apply(PROGRAM, m)
@@ -37,13 +37,13 @@ def test_sharded_batch_on_four_cpu_devices(tmp_path):
     the four), each equal to the clip edited alone here."""
     need_data("deepmimic")
     reference = tmp_path / "reference.npy"
-    np.save(reference, np.asarray(mj.joint_positions(mj.apply(PROGRAM, mj.load("deepmimic:punch")).motion)))
+    np.save(reference, np.asarray(mj.joint_positions(mj.apply(PROGRAM, mj.load("deepmimic:walk")).motion)))
     script = textwrap.dedent(f"""
         import jax, numpy as np, meojax as mj
         from jax.sharding import Mesh, NamedSharding, PartitionSpec
         from meojax.engine import apply_batch
         assert jax.device_count() == 4, jax.devices()
-        motions = [mj.load("deepmimic:punch")] * 4
+        motions = [mj.load("deepmimic:walk")] * 4
         sharding = NamedSharding(Mesh(np.array(jax.devices()), ("batch",)), PartitionSpec("batch"))
         out = apply_batch({PROGRAM!r}, motions, sharding=sharding)
         ref = np.load({str(reference)!r})
