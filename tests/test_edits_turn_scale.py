@@ -180,3 +180,35 @@ def test_a_foot_that_never_lands_where_searched_is_an_error_that_says_where_it_i
 def test_hands_on_hips_place_each_hand_on_its_own_hip():
     p = plan(clip("deepmimic:walk"), "place hands on hips at middle")
     assert [(c.joints[0], c.target.target) for c in p.constraints] == [("left_wrist", "left_hip"), ("right_wrist", "right_hip")]
+
+
+# --------------------------------------------------------------------------- mirror body, two mirrors, a held head
+
+
+def test_mirror_body_kicks_with_the_other_leg_and_twice_gives_the_motion_back():
+    src = clip("deepmimic:kick")
+    out = edit(src, "mirror body throughout")
+    P0, P = motion_positions(src), motion_positions(out)
+    kick = int(np.argmax(P0[:, J["right_ankle"], 1]))
+    np.testing.assert_allclose(P[kick, J["left_ankle"], 1], P0[kick, J["right_ankle"], 1], atol=0.01)
+    np.testing.assert_allclose(P[kick, J["right_ankle"], 1], P0[kick, J["left_ankle"], 1], atol=0.01)
+    back = motion_positions(edit(out, "mirror body throughout"))
+    assert np.abs(back - P0).max() < 0.02
+
+
+def test_two_mirrors_swap_the_limbs():
+    src = clip("deepmimic:punch")
+    out = edit(src, "mirror left_arm throughout", "mirror right_arm throughout")
+    once_left = edit(src, "mirror left_arm throughout")
+    once_right = edit(src, "mirror right_arm throughout")
+    q, ql, qr = (np.asarray(m.rotations) for m in (out, once_left, once_right))
+    left = [J[n] for n in ("left_collar", "left_shoulder", "left_elbow", "left_wrist")]
+    right = [J[n] for n in ("right_collar", "right_shoulder", "right_elbow", "right_wrist")]
+    np.testing.assert_allclose(q[:, left], ql[:, left], atol=1e-6)
+    np.testing.assert_allclose(q[:, right], qr[:, right], atol=1e-6)
+
+
+def test_a_held_head_stays_where_it_was_though_the_body_travels():
+    src = clip("deepmimic:walk")
+    P = motion_positions(edit(src, "fix head throughout"))
+    assert np.linalg.norm(P[:, J["head"]] - P[0, J["head"]], axis=-1).max() < 0.02

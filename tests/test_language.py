@@ -410,7 +410,7 @@ REFUSALS = {
     "upper case": ("Load motion_0\n", None, 1, 1, "unknown word 'Load'", "write load"),
     "word of another kind": (
         wrap("mirror left_wrist"), None, 2, 8,
-        "expected a limb (left_arm, right_arm, left_leg, right_leg), found the joint 'left_wrist'", None),
+        "expected a limb (left_arm, right_arm, left_leg, right_leg) or body, found the joint 'left_wrist'", None),
     "number without by": (
         wrap("rotate right_hip flex 12 at end"), None, 2, 23, "found the number 12", None),
     "incomplete statement": (

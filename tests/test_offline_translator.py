@@ -270,7 +270,8 @@ CASES = [
     ("walk", "bend your knees as the left foot lands", "let lands_left = when left_ankle lands; rotate left_knee flex at lands_left; rotate right_knee flex at lands_left"),
     ("walk", "turn your head to the right in the last second", "turn head right from end - 1s to end"),
     ("kick", "kick higher and then guard your face", KICK + "translate right_ankle up at kick; place left_wrist in_front_of head from kick + 5 to end; place right_wrist in_front_of head from kick + 5 to end"),
-    ("kick", "now kick with the left leg instead", "mirror left_leg throughout; mirror right_leg throughout"),
+    ("kick", "now kick with the left leg instead", "mirror body throughout"),
+    ("kick", "mirror the whole motion", "mirror body throughout"),
 ]
 
 

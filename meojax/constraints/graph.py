@@ -302,7 +302,8 @@ class MirrorNode(ConstraintNode):
     limb (its local rotations become the reflected rotations of the other side)."""
 
     limb: str
-    """left_arm, right_arm, left_leg or right_leg: the limb that changes."""
+    """left_arm, right_arm, left_leg or right_leg: the limb that changes; or `body`: every joint and
+    the path, mirrored left for right about the character's facing at the range's first frame."""
     source: str
     """The opposite limb, whose movement is copied."""
     joints: tuple[str, ...]
@@ -519,6 +520,8 @@ def _compile_edit(edit: Edit, add) -> Constraint:
                          path=path, factor=factor, level=level, range=frames)
     assert isinstance(edit, Mirror), edit
     frames = _range(edit.timing, add)
+    if edit.limb == "body":
+        return MirrorNode(**common, depends_on=frames.moments, limb="body", source="body", joints=JOINTS, range=frames)
     source = opposite_limb(edit.limb)
     return MirrorNode(
         **common, depends_on=frames.moments, limb=edit.limb, source=source,

@@ -26,7 +26,7 @@ from meojax.infill.base import TRANSITION_SECONDS, window_margin
 from meojax.limits import MAX_FRAMES
 from meojax.kinematics.reference import motion_positions
 from meojax.motion import facing_from_positions
-from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS
+from meojax.skeleton import JOINT_INDEX, JOINT_LIMITS, JOINTS, MIRROR as _MIRROR_INDEX
 
 from .graph import (
     AtTiming, Constraint, ConstraintGraph, FixNode, GraphTiming, MirrorNode, PauseNode, PlaceNode,
@@ -142,6 +142,9 @@ class MirrorTarget:
     """The opposite limb, whose movement it takes, mirrored."""
     source_joints: tuple[str, ...]
     """The joints of `source`, matching `ResolvedConstraint.joints` one to one."""
+    plane: np.ndarray | None = None
+    """For `mirror body`: (origin (3,), facing angle) of the vertical plane the motion is mirrored
+    about, the pelvis and facing at the range's first frame, as ((4,) array); None for a limb."""
 
 
 @dataclass(frozen=True, eq=False, kw_only=True)
@@ -629,6 +632,15 @@ LEG_JOINTS = ("left_hip", "left_knee", "left_ankle", "left_foot", "right_hip", "
 
 def _mirror(node: MirrorNode, context: _Context) -> ResolvedConstraint:
     first, last = _range_frames(node.range, node, context)
+    if node.limb == "body":
+        origin = context.positions[first, JOINT_INDEX["pelvis"]] * [1.0, 0.0, 1.0]
+        plane = _frozen(np.r_[origin, context.facing[first]])
+        target = MirrorTarget(limb="body", source="body", source_joints=tuple(JOINTS[m] for m in _MIRROR_INDEX), plane=plane)
+        text = (f"the whole motion is mirrored, left for right, on every frame {first}-{last}: each joint takes its "
+                f"opposite's movement and the path is reflected about the vertical plane the character faces along "
+                f"at frame {first}")
+        return ResolvedConstraint(node=node, timing="range", frames=(first, last), joints=JOINTS, target=target,
+                                  description=text)
     side, other = node.limb.split("_")[0], node.source.split("_")[0]
     source_joints = tuple(name.replace(side, other, 1) for name in node.joints)
     target = MirrorTarget(limb=node.limb, source=node.source, source_joints=source_joints)

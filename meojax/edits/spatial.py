@@ -211,11 +211,13 @@ def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     A wrist or ankle beyond its limb's reach pulls the body after it (the root translates, taking
     the other limbs along: contacts the statement did not ask for give way) until the limb
     reaches, then two-bone IK puts it there. A foot moves its ankle by the same offset; the head
-    and pelvis move as in `move_effector`. Returns (quats, root)."""
+    and pelvis move as in `move_effector`, and the root translates the rest of the way. Returns
+    (quats, root)."""
     _, P = forward_kinematics(SK, quats, root)
     joint, target = _ankle_for_foot(P, joint, target)
-    if joint not in LIMB_CHAINS:
-        return move_effector(quats, root, joint, target)
+    if joint not in LIMB_CHAINS:  # the head, the pelvis: what the spine cannot take up, the whole body does
+        quats, root = move_effector(quats, root, joint, target)
+        return quats, root + (target - forward_kinematics(SK, quats, root)[1][joint])
     chain = LIMB_CHAINS[joint]
     offsets = SK.offsets_array
     reach = HOLD_SLACK * float(np.linalg.norm(offsets[chain[1]]) + np.linalg.norm(offsets[chain[2]]))

@@ -33,6 +33,7 @@ from ..edits.turn import turn_chain
 from ..errors import EditError
 from ..kernels import kernel
 from ..kinematics import forward_kinematics
+from ..kinematics.reference import matrix_to_quat_np, quat_to_matrix_np
 from ..motion import body_axes_from_positions
 from ..skeleton import FOOT_CONTACT_HEIGHT, JOINT_INDEX, SMPL22
 
@@ -85,11 +86,15 @@ def solve_keyframes(plans: list[Plan], root: np.ndarray, rotations: np.ndarray, 
     q, root = rotations.copy(), root.copy()
     lengths = [len(P) for P in P_src]
     known = np.zeros(q.shape[:2], bool)
+    mirrored_from = None  # the poses before the first mirror: mirrors copy from them, so two swap
     for steps in sweeps(plans[0]):
         for k in steps:
             c0 = plans[0].constraints[k]
             current = _positions_now(q, root, lengths) if isinstance(c0.target, PlaceTarget) else None
-            batch_frames, q, root = apply_statement([p.constraints[k] for p in plans], q, root, P_src, current)
+            if isinstance(c0.target, MirrorTarget) and mirrored_from is None:
+                mirrored_from = q.copy()
+            batch_frames, q, root = apply_statement([p.constraints[k] for p in plans], q, root, P_src, current,
+                                                    mirrored_from)
             bad = ~(np.isfinite(np.asarray(q)).all(axis=(1, 2, 3)) & np.isfinite(np.asarray(root)).all(axis=(1, 2)))
             if bad.any():
                 fr = batch_frames[int(np.flatnonzero(bad)[0])]
@@ -99,11 +104,13 @@ def solve_keyframes(plans: list[Plan], root: np.ndarray, rotations: np.ndarray, 
     return Keyframes(root, q, known)
 
 
-def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now):
+def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now, mirrored_from=None):
     """Edit the poses of the frames each motion's constraint covers (the same statement resolved
     on each motion of the batch); only those frames are computed. A placement aims at its target
-    joint where it is now (`P_now`), after the statements before it. Returns (each motion's
-    frames, rotations, root)."""
+    joint where it is now (`P_now`), after the statements before it; a mirror copies the opposite
+    limb as it was before the program's first mirror (`mirrored_from`, default `q`), so that
+    `mirror left_leg` with `mirror right_leg` swaps the legs. Returns (each motion's frames,
+    rotations, root)."""
     c = cs[0]
     batch_frames = [frames_of(ci) for ci in cs]
     bi, fi = _gather_index(batch_frames)
@@ -117,8 +124,15 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now):
         new_q = rotate_kernel(q[bi, fi], np.int32(joint), axis, np.float32(limit), np.float32(fraction),
                               np.float32(degrees), toward, rest)
         return batch_frames, _scatter(q, bi, fi, new_q), root
+    if isinstance(c.target, MirrorTarget) and c.target.plane is not None:
+        return batch_frames, *_mirror_body(cs, batch_frames, q, root, q if mirrored_from is None else mirrored_from)
     if isinstance(c.target, MirrorTarget):
-        return batch_frames, _scatter(q, bi, fi, mirror_kernel(q[bi, fi], np.array([J[j] for j in c.joints], np.int32))), root
+        opposite = [J[j] for j in c.target.source_joints]
+        poses = q[bi, fi].copy()
+        poses[:, opposite] = (q if mirrored_from is None else mirrored_from)[bi, fi][:, opposite]
+        new_q = np.array(mirror_kernel(poses, np.array([J[j] for j in c.joints], np.int32)))
+        new_q[:, opposite] = q[bi, fi][:, opposite]
+        return batch_frames, _scatter(q, bi, fi, new_q), root
     if isinstance(c.target, TurnTarget):
         axes = np.concatenate([ci.target.axes for ci in cs]).astype(np.float32)
         axes = np.concatenate([axes, np.repeat(axes[-1:], len(bi) - len(axes), 0)])
@@ -165,6 +179,26 @@ def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
             np.float32(t.smooth_frames), planted.astype(np.float32), P_src[b][pad][:, list(ANKLES)].astype(np.float32),
             (root[b, frames[0]] * [1, 0, 1]).astype(np.float32))
         q[b, frames], root[b, frames] = np.asarray(new_q)[:n], np.asarray(new_root)[:n]
+    return q, root
+
+
+def _mirror_body(cs: list[ResolvedConstraint], batch_frames, q, root, source):
+    """`mirror body` on each motion's range: every joint takes its opposite's local rotation,
+    reflected (`edits.spatial.mirror_limb` over all joints), and the pelvis's world rotation and the
+    path are reflected about the vertical plane through the pelvis at the range's first frame, along
+    the facing there (M = Y(θ) F Y(-θ), F the reflection x -> -x of the character's frame)."""
+    q, root = q.copy(), root.copy()
+    every = np.arange(len(J), dtype=np.int32)
+    F = np.diag([-1.0, 1.0, 1.0])
+    for b, (ci, frames) in enumerate(zip(cs, batch_frames)):
+        origin, theta = ci.target.plane[:3], float(ci.target.plane[3])
+        Y = np.array([[np.cos(theta), 0, np.sin(theta)], [0, 1, 0], [-np.sin(theta), 0, np.cos(theta)]])
+        M = Y @ F @ Y.T
+        poses = np.array(mirror_kernel(source[b, frames], every), np.float64)
+        pelvis = quat_to_matrix_np(np.asarray(source[b, frames, 0], np.float64))
+        poses[:, 0] = matrix_to_quat_np(M @ pelvis @ M)
+        q[b, frames] = poses.astype(q.dtype)
+        root[b, frames] = (origin + (np.asarray(root[b, frames], np.float64) - origin) @ M.T).astype(root.dtype)
     return q, root
 
 

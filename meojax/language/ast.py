@@ -447,7 +447,8 @@ class Pause(Node):
 class Mirror(Node):
     keyword: ClassVar[str] = "mirror"
     limb: str
-    """One of `LIMBS`: it takes the mirrored movement of the opposite limb."""
+    """One of `LIMBS`: it takes the mirrored movement of the opposite limb; or `body`: the whole motion
+    is mirrored, left for right, its path too."""
     timing: Timing | None = None
     """The range to mirror over (a range in a checked program); None: the whole motion."""
 

@@ -171,7 +171,7 @@ class _ToAst(Transformer):
 
     def mirror(self, meta, children):
         limb, timing = children
-        return ast.Mirror(str(limb), timing, **_at(meta))
+        return ast.Mirror(limb.name if isinstance(limb, ast.BodyPart) else str(limb), timing, **_at(meta))
 
     def turn(self, meta, children):
         joint, direction, amount, timing = children

@@ -1044,10 +1044,15 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
             raise _fail(p.request.instruction, understood, f"the {new} {kind} already does it",
                         f"Say the other side: the {'left' if new == 'right' else 'right'} {kind}.")
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
-        p.add(f"'{swap.group(0)}': the {new} {kind} takes the {acting} {kind}'s movement, mirrored ...",
-              ast.Mirror(f"{new}_{kind}", timing))
-        p.add(f"... and the {acting} {kind} the {new}'s as it was: the two swap, so one {kind} does it, not both",
-              ast.Mirror(f"{acting}_{kind}", timing))
+        p.add(f"'{swap.group(0)}': the whole motion mirrored, left for right, so the {new} {kind} does what the "
+              f"{acting} one did (and the rest of the body follows, as it would)", ast.Mirror("body", timing))
+        return True
+    whole = re.search(r"\b(?:mirror|flip|reflect)\w* (?:the |this |it |everything)?(?:whole |entire )?(?:motion|thing|animation|clip|"
+                      r"it|everything|move)?(?: left (?:to|for) right| to the other side| horizontally)?\b|"
+                      r"\b(?:do|perform) (?:it|this|that|the whole thing) (?:on|with|to) the (?:other|opposite) side\b", text)
+    if whole is not None and not re.search(r"\b(?:arm|arms|hand|hands|leg|legs|foot|feet|fist|fists)\b", text):
+        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+        p.add(f"'{whole.group(0)}': the whole motion mirrored, left for right, its path too", ast.Mirror("body", timing))
         return True
     sync = re.search(r"\b(?:synchroni[sz]e|sync|in sync|in unison|mirror|mirrored|symmetric|symmetrical|symmetrically|match|matching|"
                      r"double up|with both (?:arms|hands|fists|legs|feet))\b", text)
@@ -1416,7 +1421,7 @@ def _part_edit(p: _Program, part: str, plural: bool, directions: list[str], clau
     sides, why_side = _sides_of(clause, part, plural, c)
     posture = (part in _POSTURE and not (part == "head" and direction in _TRANSLATE_DIRS)) or bool(re.search(r"\btuck", clause))
     if re.search(r"\bshrug", clause) and amount is None:
-        amount, amount_said = ast.ExactAmount(20.0, "deg"), "a shrug: the shoulders well up"
+        amount, amount_said = ast.ExactAmount(35.0, "deg"), "a shrug: the collars turn the shoulders well up"
     timing, where = _default_moment(p, when, posture=posture)
     rotation = _ROTATION_FOR.get((part, direction))
     if part in _TRANSLATED and direction in _TRANSLATE_DIRS and not (part == "leg" and direction in ("outward", "inward", "forward", "backward")) \
