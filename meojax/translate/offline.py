@@ -859,6 +859,8 @@ _HEAD_WORDS = frozenset({
     "glance", "hunch", "slouch", "crouch", "squat", "bend", "raise", "lift", "lower", "drop", "straighten", "swing", "pump",
     "stride", "strides", "step", "steps", "bounce", "energy", "exaggerate", "tuck", "put", "place", "touch",
     "slap", "tap", "reach", "throw", "stand", "sit", "shrug", "stretch", "extend", "kick", "punch", "jump", "eyes", "chin",
+    "slow", "fast", "quick", "hurry", "linger", "copy", "flip", "slouch", "stoop", "arch", "nod", "tilt", "tip", "bob",
+    "widen", "spread", "cross", "point", "open", "close",
 })
 """Words that begin a request of their own: a clause split off without one belongs to the clause
 before ("arms up and out to the side")."""
