@@ -536,6 +536,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         return ast.FrameAt(f)
 
     ev = _EVENT_PATTERN
+    acting = {"kicking": c.kick_side, "standing": "left" if c.kick_side == "right" else "right"}
+    text = re.sub(r"\b(kicking|standing) (foot|leg)\b", lambda m: f"{acting[m.group(1)]} {m.group(2)}", text)
     foot = r"(?:the |your |his |her )?(left|right)(?: foot| leg|'s? foot)?(?:'s)?"
     secs = r"(\d+(?:\.\d+)?|a|one|two|three|four|five|half a)"
 
@@ -547,7 +549,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
         (rf"\b(?:on|for|at|during) {foot} (?:foot )?(?:next|second|first) step\b|\b(?:on|for|at|during) the next step of {foot}(?: foot)?\b",
          lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
-        (rf"\b(?:as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes down|plants)\b",
+        (rf"\b(?:as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants|returns to the (?:ground|floor))\b",
          lambda m: (ast.At(p.moment(f"lands_{m.group(1)}")), f"lands_{m.group(1)}", m.group(1))),
         (rf"\b(?:as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes up|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
@@ -566,6 +568,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:through|throughout|all through) (?:the |your )?{ev}\b",
          lambda m: (ast.FromTo(ast.Shifted(p.moment(_EVENT_WORDS[m.group(1)]), 0, -AROUND_SECONDS),
                                ast.Shifted(p.moment(_EVENT_WORDS[m.group(1)]), 0, AROUND_SECONDS)), None, None)),
+        (rf"\binto (?:the |your )?{ev}\b",
+         lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None, None)),
         (r"\b(?:finish|end|finishing|ending)(?: up)? (?:with|on|in)\b|\bby the end\b",
          lambda m: (ast.At(ast.End()), None, None)),
     ]
@@ -744,7 +748,7 @@ _DIRECTION_WORDS: dict[str, str] = {
     "bend": "flex", "bent": "flex", "flex": "flex", "curl": "flex", "tuck": "flex", "fold": "flex",
     "hunch": "flex", "bow": "flex", "lean forward": "flex", "lean": "flex",
     "straighten": "extend", "straight": "extend", "straighter": "extend", "extend": "extend",
-    "stretch": "extend", "lock": "extend", "arch": "extend", "lean back": "extend", "lean backward": "extend",
+    "stretch": "extend", "lock": "extend", "lock out": "extend", "locked out": "extend", "arch": "extend", "lean back": "extend", "lean backward": "extend",
     "point": "extend", "stiff": "extend",
 }
 _DIRECTION_PATTERN = re.compile(
@@ -771,6 +775,11 @@ def _sides_of(clause: str, part: str, plural: bool, ctx: _Context) -> tuple[tupl
     if re.search(r"\b(?:standing|supporting|support)\b", clause) and part in _LEG_PARTS and not re.search(r"\b(?:left|right)\b", clause):
         standing = "left" if ctx.kick_side == "right" else "right"
         return (standing,), f"the standing leg is the {standing} one (the {ctx.kick_side} leg kicks)"
+    off = re.search(r"\b(?:non ?punching|non ?kicking|free|off|idle|spare)\b", clause)
+    if off is not None and part in (_ARM_PARTS if "kick" not in off.group(0) else _LEG_PARTS):
+        acting = ctx.kick_side if "kick" in off.group(0) else ctx.punch_side
+        other = "left" if acting == "right" else "right"
+        return (other,), f"the {off.group(0)} one is the {other} (the {acting} one acts)"
     if re.search(r"\bkicking\b", clause) and part in _LEG_PARTS:
         return (ctx.kick_side,), f"the kicking leg is the {ctx.kick_side} one"
     if re.search(r"\bpunching\b", clause) and part in _ARM_PARTS:
@@ -810,6 +819,11 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         p.load_why = (f"'instead': in place of the edit that made {last[0].saved}, on the motion it started from, "
                       f"{last[0].loaded}")
         understood.append(f"instead of the edit that made {last[0].saved}")
+    def not_acting(m: re.Match) -> str:
+        acting = ctx.punch_side if m.group(1) == "punching" else ctx.kick_side
+        return f"{'left' if acting == 'right' else 'right'} {m.group(2)}"
+
+    text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
     p.instead = bool(re.search(r"\binstead\b", text))
     text = re.sub(r"\s*\binstead\b\s*", " ", text).strip(" ,")
     text = re.sub(r"\b(?:like|as if|as though) (?:an? |the )?(?:robot|zombie|boxer|soldier|dancer|ninja|pro|athlete|model)\w*"
@@ -837,7 +851,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             if when.foot is not None and not any(w in _PARTS for w in _words(rest)):
                 carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it"
         _clause(rest, p, when, understood, carry)
-        previous_event = (when.event if when is not None and when.event else _action_event(rest)) or previous_event
+        previous_event = ((when.event if when is not None and when.event else _action_event(rest)) or previous_event
+                          or {"kick": "kick", "punch": "punch", "jump": "top"}.get(ctx.action or ""))
     return p
 
 
@@ -855,11 +870,11 @@ def _clause(text: str, p: _Program, when: _When | None, understood: list[str], c
 
 _HEAD_WORDS = frozenset({
     "faster", "slower", "quicker", "speed", "pause", "stop", "freeze", "hold", "wait", "keep", "plant", "pin", "lock",
-    "mirror", "sync", "synchronise", "synchronize", "guard", "cover", "protect", "block", "lean", "look", "turn", "twist",
+    "mirror", "guard", "cover", "protect", "block", "lean", "look", "turn", "twist",
     "glance", "hunch", "slouch", "crouch", "squat", "bend", "raise", "lift", "lower", "drop", "straighten", "swing", "pump",
     "stride", "strides", "step", "steps", "bounce", "energy", "exaggerate", "tuck", "put", "place", "touch",
     "slap", "tap", "reach", "throw", "stand", "sit", "shrug", "stretch", "extend", "kick", "punch", "jump", "eyes", "chin",
-    "slow", "fast", "quick", "hurry", "linger", "copy", "flip", "slouch", "stoop", "arch", "nod", "tilt", "tip", "bob",
+    "slow", "fast", "quick", "hurry", "linger", "copy", "flip", "stoop", "arch", "nod", "tilt", "tip", "bob",
     "widen", "spread", "cross", "point", "open", "close",
 })
 """Words that begin a request of their own: a clause split off without one belongs to the clause
@@ -1056,7 +1071,8 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
         p.add(f"'{whole.group(0)}': the whole motion mirrored, left for right, its path too", ast.Mirror("body", timing))
         return True
-    sync = re.search(r"\b(?:synchroni[sz]e|sync|in sync|in unison|mirror|mirrored|symmetric|symmetrical|symmetrically|match|matching|"
+    sync = re.search(r"\b(?:swing|move|pump)\w* (?:both |your |the )?(?:arms|hands|legs) together\b|"
+                     r"\b(?:synchroni[sz]e|sync|in sync|in unison|mirror|mirrored|symmetric|symmetrical|symmetrically|match|matching|"
                      r"double up|with both (?:arms|hands|fists|legs|feet))\b", text)
     also = re.search(r"\b(?:too|as well|also|the same|same thing|likewise|copy)\b", text)
     if also and (not re.search(r"\b(?:arm|arms|hand|hands|fist|fists|leg|legs|foot|feet|side)\b", text)
@@ -1207,6 +1223,10 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
             mover_text = text[m.end():]  # "with your hand above your head" ... mover after
     if re.search(r"\b(?:knee|knees)\b", mover_text) and _TARGETS[target_word] == "spine3":
         return False  # knee to chest: a hip and knee flexion
+    target_phrase = said_relation if not touch else touch.group(0).split(" with ")[0]
+    elsewhere = re.findall(r"\b(left|right)\b", text.replace(target_phrase, " "))
+    if not re.search(r"\b(?:left|right|both)\b", mover_text) and len(set(elsewhere)) == 1:
+        mover_text = f"{mover_text} {elsewhere[0]}"  # "hand on your hip as you walk, the left one"
     movers, why_side = _effectors(mover_text, p, default=None)
     if not movers:
         if re.search(r"\b(?:arm|arms)\b", text):
@@ -1215,6 +1235,8 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
             return False
     target_name = _TARGETS[target_word]
     amount, _, amount_said = _extract_amount(text)
+    if amount is None and relation == "behind" and target_name in ("head", "neck"):
+        amount, amount_said = ast.NamedAmount("slightly"), "behind the head: just behind it"
     if relation == "on":
         amount = None
     c = p.ctx
@@ -1422,12 +1444,14 @@ def _part_edit(p: _Program, part: str, plural: bool, directions: list[str], clau
         return
     sides, why_side = _sides_of(clause, part, plural, c)
     posture = (part in _POSTURE and not (part == "head" and direction in _TRANSLATE_DIRS)) or bool(re.search(r"\btuck", clause))
+    if re.search(r"\bstraighten", clause) and amount is None and part in ("leg", "knee", "arm", "elbow"):
+        amount, amount_said = ast.NamedAmount("a_lot"), "straighten: all but straight"
     if re.search(r"\bshrug", clause) and amount is None:
         amount, amount_said = ast.ExactAmount(35.0, "deg"), "a shrug: the collars turn the shoulders well up"
     timing, where = _default_moment(p, when, posture=posture)
     rotation = _ROTATION_FOR.get((part, direction))
     if part in _TRANSLATED and direction in _TRANSLATE_DIRS and not (part == "leg" and direction in ("outward", "inward", "forward", "backward")) \
-            and not (part == "arm" and direction not in ("up", "forward")):  # an arm out, back or down: the shoulder swings
+            and not (part == "arm" and direction not in ("up", "down", "forward")):  # an arm out or back: the shoulder swings
         base = _TRANSLATED[part]
         for s in sides:
             joint = f"{s}_{base}" if base in _SIDED or base in ("wrist", "ankle") else base
@@ -1473,6 +1497,20 @@ def _direction_said(direction: str) -> str:
 def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     """"look over your left shoulder", "eyes left", "chin up", "look down at your feet", "twist the
     upper body to the left": `turn` of the head, neck or spine toward the character's own side."""
+    if re.search(r"\b(?:bob|bobs|bobbing|bounce|bouncing|bouncy)\b", text):
+        return False  # "keep the head level, no bobbing": the size of a movement
+    tip = re.search(r"\b(?:tip|tilt|throw|drop|nod)\w* (?:your |the )?(?:head|chin) (back|backward|backwards|forward|down|up)\b", text)
+    if tip is not None:
+        direction = "up" if tip.group(1) in ("back", "backward", "backwards", "up") else "down"
+        amount, _, amount_said = _extract_amount(text)
+        timing, where = _default_moment(p, when, posture=True)
+        p.add(f"'{tip.group(0)}': tip the head {direction} about its own left-right axis, {where}; "
+              f"{_amount_words(amount, amount_said)}", ast.Turn(ast.Joint("head"), ast.Direction(direction), amount, timing))
+        return True
+    if re.search(r"\b(?:tilt|cock)\w* (?:your |the )?head\b", text):
+        raise _fail(p.request.instruction, understood, "a sideways tilt of the head",
+                    "MEO turns the head left or right (about the vertical) and up or down: say 'turn your head to the left' "
+                    "or 'look up'.")
     head = re.search(r"\b(?:look|looks|looking|glance|glancing|gaze|eyes|head|chin|face)\b", text)
     others = re.sub(r"\bover (?:your |the )?(?:left |right )?shoulder\b|\bat (?:your |the )?feet\b", "", text)
     if head is not None and head.group(0) in ("head", "chin", "face") and re.search(
@@ -1547,6 +1585,9 @@ def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         direction = "backward"
         amount = amount or ast.NamedAmount("slightly")
         amount_said = amount_said or "standing tall: a small lean back from the hips up"
+        timing, where = _default_moment(p, when, posture=True)
+        p.add(f"'{said}': the knees straighten a little, so the body rises over the planted feet, {where}",
+              ast.Rotate(ast.Group("knees"), ast.Direction("extend"), ast.NamedAmount("slightly"), timing))
     elif re.search(r"\b(?:back|backward|backwards|away)\b", text):
         direction = "backward"
     elif side := re.findall(r"\b(left|right)\b", text):
@@ -1578,6 +1619,16 @@ def _scale_amount(amount, bigger: bool, said: str):
 def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     """"bigger arm swing", "more bounce", "more energy", "calmer", "exaggerate the wind-up": `scale`
     of a movement about its own smooth path."""
+    steady = re.search(r"\b(?:no|not|don't|do not|without|stop|less|level|steady|steadier|still)\b[^,]*\b(?:bob|bobs|bobbing|bounce|bouncing)\b|"
+                       r"\b(?:bob|bobs|bobbing|bounce|bouncing)\b[^,]*\b(?:less|so much)\b|\b(?:head|body) level\b", text)
+    if steady is not None:
+        amount, _, amount_said = _extract_amount(text)
+        amount, amount_said = _scale_amount(amount if amount is not None else ast.NamedAmount("a_lot"), False,
+                                            amount_said or "no bobbing")
+        timing, where = (_as_range(when.timing, p), f"'{when.said}'") if when is not None else (ast.Throughout(), "the whole motion")
+        p.add(f"'{steady.group(0)}': the pelvis's bounce, which the head rides on, smaller, over {where}; "
+              f"{_amount_words(amount, amount_said)}", ast.Scale(ast.Joint("pelvis"), amount, timing))
+        return True
     less = bool(re.search(r"\b(?:less|smaller|tone (?:it |that |the \w+ )?down|tone down|reduce|subtler|calmer|calm|gentler|"
                          r"softer|relaxed|more relaxed|subdued|lazier|lazy|tired|too much|smoother|quieter|"
                          r"less aggressive|not so|dial (?:it |that )?(?:back|down))\b", text))
@@ -1631,9 +1682,11 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                      r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your )?strides?\b|\bcover (?:more|a lot more) ground\b|"
-                     r"\b(?:travel|go|jump|leap|hop|move) (?:further|farther)(?: forward)?\b", text)
+                     r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
-                       r"\bshorten\w* (?:the |your )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:travel|go|jump) less far\b", text)
+                       r"\bshorten\w* (?:the |your )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:travel|go|jump) less far\b|"
+                       r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
+                       r"\b(?:drift|travel)\w* less\b", text)
     if not grow and not shrink:
         return False
     said = (grow or shrink).group(0)
