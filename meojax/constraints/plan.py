@@ -183,7 +183,7 @@ class ScaleTarget:
     (`moments.foot_contacts`); those stay planted."""
 
 
-SCALE_SMOOTH_SECONDS = 0.5
+SCALE_SMOOTH_SECONDS = 1.0
 """`scale` measures a movement from its path smoothed by a Gaussian of this standard deviation: a
 swing, a bounce or a kick is faster than that, a drift or a turn slower."""
 

@@ -299,7 +299,7 @@ def _has_edit_words(text: str) -> bool:
 
 
 _FILLER = {
-    "even", "still", "a", "bit", "little", "please", "now", "can", "you", "make", "it", "do",
+    "hmm", "uh", "um", "erm", "oops", "whoa", "wow", "even", "still", "a", "bit", "little", "please", "now", "can", "you", "make", "it", "do",
     "that", "again", "some", "than", "before", "go", "get", "try", "let", "us", "ok", "okay",
     "yes", "good", "great", "nice", "but", "just", "much", "lot", "way", "the", "more", "and",
     "could", "this", "time", "one", "no", "not", "enough", "yet", "bring", "keep", "going",
@@ -334,6 +334,9 @@ def _last_program(request: TranslationRequest):
 
 def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
     """"higher", "even more", "less", "no, the other hand": the last edit again, changed."""
+    again = _again(text, request, ctx)
+    if again is not None:
+        return again
     words = [w for w in _words(text) if w not in _FILLER]
     other = _OTHER_SIDE.search(text)
     if other is not None and re.search(r"\b(?:too|as well|also|same|copy|both)\b", text):
@@ -342,7 +345,8 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     if only is not None:
         return _only_side(only.group(1), request, ctx)
     less = _LESS.search(text)
-    if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean)\b", text):
+    if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean|kick|punch|"
+                                      r"jump|tap|movement|movements|motion|gesture|travel|drift|distance|ground|spot)\b", text):
         less = None  # "tone down the arm swing, it's too much": a request of its own
     if other is None and less is None and not set(words) <= set(_COMPARATIVES):
         return None
@@ -412,6 +416,76 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
         else:
             p.add(f"was `{e.to_text()}`: again, one level more", _scale(e, _UP_A_LEVEL, 1.5))
     return p
+
+
+def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
+    """Corrections that take the rest from the last edit: "same for the left hand" / "do the right one
+    too" (that edit on the other side, on top of the newest motion), "at the end instead" (that edit
+    at another time, in its place), "the other way" (that edit the other way, in its place)."""
+    same = re.fullmatch(r"(?:now |and )?(?:do )?(?:the )?same(?: thing)? (?:for|with|on) (?:the |your )?(left|right|other) ?(?:\w+)?|"
+                        r"(?:now |and )?(?:do )?(?:the |your )?(left|right|other) (?:one|side|hand|arm|leg|foot|knee|elbow|shoulder) "
+                        r"(?:too|as well|also)", text)
+    other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?: ,? please)?", text)
+    instead = re.fullmatch(r"(?:no ,? )?(?:do it |make it |put it )?(.+?) instead", text)
+    if same is None and other_way is None and instead is None:
+        return None
+    last = _last_program(request)
+    if last is None:
+        return None
+    turn, tree = last
+    edits = [e for e in tree.statements if not isinstance(e, (ast.Load, ast.Save, ast.Let))]
+    lets = [e for e in tree.statements if isinstance(e, ast.Let)]
+    if same is not None:
+        side = same.group(1) or same.group(2)
+        to = None if side == "other" else side
+        new = [_swap_sides(e, to=to) for e in edits]
+        if all(a == b for a, b in zip(new, edits)):
+            raise TranslationError(f"the last edit ({'; '.join(e.to_text() for e in edits)}) is on that side already: "
+                                   "say what to do on the other side")
+        p = _Program(request, ctx)
+        p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved} again, on the {side} side, on top of it"
+        _keep_lets(p, lets)
+        for before, after in zip(edits, new):
+            p.add(f"was `{before.to_text()}`: the same on the {side} side", after)
+        return p
+    if other_way is not None:
+        flipped = [_opposite(e) for e in edits]
+        if any(f is None for f in flipped):
+            raise TranslationError(f"the last edit ({'; '.join(e.to_text() for e in edits)}) has no other way to go: "
+                                   "say what to change instead")
+        p = _Program(request, ctx, loaded=turn.loaded)
+        p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved} the other way, in its place, from {turn.loaded}"
+        _keep_lets(p, lets)
+        for before, after in zip(edits, flipped):
+            p.add(f"was `{before.to_text()}`: the other way", after)
+        return p
+    probe = _Program(request, ctx, loaded=turn.loaded)
+    when, rest = _extract_timing(instead.group(1), probe)
+    if when is None or [w for w in _words(rest) if w not in _FILLER_WORDS]:
+        return None  # more than a time: an edit of its own, in place of the last one (`_fresh`)
+    p = probe
+    p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved}, {when.said} instead, in its place, from {turn.loaded}"
+    _keep_lets(p, lets)
+    for e in edits:
+        timing = when.timing
+        if isinstance(e, (ast.Fix, ast.Speed, ast.Mirror, ast.Scale)):
+            timing = _as_range(timing, p)
+        elif isinstance(e, ast.Pause):
+            timing = ast.At(timing.moment) if isinstance(timing, (ast.At, ast.Starting)) else ast.At(timing.start) if isinstance(timing, ast.FromTo) else timing
+        p.add(f"was `{e.to_text()}`: {when.said} instead", dataclasses.replace(e, timing=timing))
+    return p
+
+
+def _opposite(edit):
+    """`edit` the other way: the opposite direction, tempo or relation; a scale's inverse; None if it has none."""
+    if isinstance(edit, (ast.Rotate, ast.Translate, ast.Turn, ast.Lean)) and edit.direction.name in _OPPOSITE:
+        return dataclasses.replace(edit, direction=ast.Direction(_OPPOSITE[edit.direction.name]))
+    if isinstance(edit, ast.Speed):
+        return dataclasses.replace(edit, tempo=_OPPOSITE[edit.tempo])
+    if isinstance(edit, ast.Scale):
+        factor = edit.amount.value if isinstance(edit.amount, ast.ExactAmount) else 1.5
+        return dataclasses.replace(edit, amount=ast.ExactAmount(round(1 / factor, 3), "x"))
+    return None
 
 
 def _only_side(side: str, request: TranslationRequest, ctx: _Context) -> _Program:
@@ -618,6 +692,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:in|at) the middle(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bhalfway(?: through)?\b|\bmidway\b",
          lambda m: (ast.At(ast.Middle()), None)),
         (r"\b(?:land|landing|the landing)\b", lambda m: (ast.At(p.moment("land")), "land")),
+        (r"\b(?:until|till|up to|through to|right to) the (?:very )?end\b|\ball the way through\b",
+         lambda m: (ast.Throughout(), None)),
+        (r"\b(?:while|as) you (?:dance|move|walk|run|go|throw it|do it|do this|do that|perform|spin|turn)\b",
+         lambda m: (ast.Throughout(), None)),
     ]
     for pattern, build in rules:
         m = re.search(pattern, text)
@@ -824,6 +902,10 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         return f"{'left' if acting == 'right' else 'right'} {m.group(2)}"
 
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
+    text = re.sub(r"\b(?:explode|burst|spring|push|power) (?:up )?(?:out of|from|off) (?:the |your )?(?:crouch|squat|floor|ground)\b",
+                  "jump higher", text)
+    text = re.sub(r"\b(?:land|landing|come down) (?:softly|softer|soft)\b|\b(?:soft|softer) landing\b|\bcushion the landing\b",
+                  "bend your knees more when you land", text)
     p.instead = bool(re.search(r"\binstead\b", text))
     text = re.sub(r"\s*\binstead\b\s*", " ", text).strip(" ,")
     text = re.sub(r"\b(?:like|as if|as though) (?:an? |the )?(?:robot|zombie|boxer|soldier|dancer|ninja|pro|athlete|model)\w*"
@@ -1067,6 +1149,16 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     whole = re.search(r"\b(?:mirror|flip|reflect)\w* (?:the |this |it |everything)?(?:whole |entire )?(?:motion|thing|animation|clip|"
                       r"it|everything|move)?(?: left (?:to|for) right| to the other side| horizontally)?\b|"
                       r"\b(?:do|perform) (?:it|this|that|the whole thing) (?:on|with|to) the (?:other|opposite) side\b", text)
+    other_side = re.search(r"\b(?:same|that|the) (?:kick|punch|jab|move|motion|thing)\b.*\b(?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
+                           r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b", text)
+    if other_side is not None:
+        said = other_side.group(0)
+        acting = p.ctx.kick_side if re.search(r"kick|foot|leg", said) else p.ctx.punch_side
+        wanted = "left" if re.search(r"left|lefty|southpaw", said) else "right" if "right" in said else None
+        if wanted is None or wanted != acting:
+            timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+            p.add(f"'{said}': the whole motion mirrored, left for right, so the other side does it", ast.Mirror("body", timing))
+            return True
     if whole is not None and not re.search(r"\b(?:arm|arms|hand|hands|leg|legs|foot|feet|fist|fists)\b", text):
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
         p.add(f"'{whole.group(0)}': the whole motion mirrored, left for right, its path too", ast.Mirror("body", timing))
@@ -1114,7 +1206,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 
 
 def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    m = re.search(r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|stuck|where (?:it is|they are)|on the (?:ground|floor) the whole|do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding))\b", text)
+    m = re.search(r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|stuck|glued|nailed|cemented|rooted|where (?:it is|they are)|on the (?:ground|floor) the whole|do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding))\b", text)
     if not m:
         return False
     joints, why_side = _effectors(text, p, default="ankle")
@@ -1198,7 +1290,7 @@ _TARGETS = {
 
 def _place(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     text = re.sub(r"\b(?:over ?head|over your head|above your head)\b", "above head", text)
-    touch = re.search(r"\b(?:touch|slap|tap|hit|pat)(?:es|s|ing)? (?:your |the )?(?:(left|right) )?(\w+)(?: with (?:your |the |both )?(.+))?$", text)
+    touch = re.search(r"\b(?:touch|slap|tap|hit|pat|scratch|rub)(?:es|s|ing)? (?:your |the )?(?:(left|right) )?(\w+)(?: with (?:your |the |both )?(.+))?$", text)
     if touch and touch.group(2) in _TARGETS:
         target_side, target_word = touch.group(1), touch.group(2)
         if touch.group(3) is not None:
@@ -1430,6 +1522,13 @@ def _part_edit(p: _Program, part: str, plural: bool, directions: list[str], clau
         side = said[0] if said else c.kick_side if part == "kick" else c.punch_side
         joint = {"kick": f"{side}_ankle", "punch": f"{side}_wrist", "jump": "pelvis"}[part]
         event = {"kick": "kick", "punch": "punch", "jump": "top"}[part]
+        if direction in ("extend", "flex") and part != "jump":  # "lock out the punching arm": its elbow
+            hinge = f"{side}_{'knee' if part == 'kick' else 'elbow'}"
+            timing = when.timing if when is not None else ast.At(p.moment(event))
+            level = amount if amount is not None else ast.NamedAmount("a_lot") if re.search(r"\b(?:fully|lock|all the way|completely)\b", clause) else None
+            p.add(f"'{word} {direction}': the {hinge.replace('_', ' ')} ({direction}) at the {part}; {_amount_words(level, amount_said)}",
+                  ast.Rotate(ast.Joint(hinge), ast.Direction(direction), _rotate_amount(level), timing))
+            return
         if direction not in _TRANSLATE_DIRS:
             raise _fail(p.request.instruction, understood, f"'{direction}' for the {part}",
                         f"Say how the {part} should change: higher, lower, further, wider.")
@@ -1635,7 +1734,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     more = bool(re.search(r"\b(?:more|bigger|larger|wider|exaggerat\w*|pump|amplify|stronger|harder|livelier|lively|"
                          r"energetic|dynamic|vigorous|bouncier|springier|punchier|over the top)\b", text))
     swing = re.search(r"\b(?:arm ?swing|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
-                      r"arm movement)\b", text)
+                      r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms)\b", text)
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
     energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|"
                        r"relaxed|gentler|subdued|lazier|lazy|tired|punchier|wind ?up|windup|anticipation|exaggerat\w*)\b", text)
@@ -1682,7 +1781,8 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                      r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your )?strides?\b|\bcover (?:more|a lot more) ground\b|"
-                     r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b", text)
+                     r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b|"
+                     r"\bmore (?:distance|ground)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                        r"\bshorten\w* (?:the |your )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
@@ -1700,4 +1800,42 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     return True
 
 
-_HANDLERS = (_pause, _speed, _mirror, _fix, _guard, _look, _lean, _travel, _size, _place, _knee_to_chest)
+def _stance(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    """"wider stance", "feet further apart": the ankles out to their sides (their plants move)."""
+    m = re.search(r"\b(wider|broader|bigger|narrower|closer) stance\b|\bstance (wider|narrower)\b|"
+                  r"\bfeet (?:further |wider )?(apart|together|closer)\b|\bspread (?:your |the )?feet\b", text)
+    if m is None:
+        return False
+    said = next((g for g in m.groups() if g), "wider")
+    direction = "inward" if said in ("narrower", "closer", "together") else "outward"
+    amount, _, amount_said = _extract_amount(text)
+    amount = amount or ast.NamedAmount("slightly")
+    timing, where = _default_moment(p, when, posture=True)
+    for side in SIDES:
+        p.add(f"'{m.group(0)}': the {side} foot {direction} (away from the midline: {direction == 'outward'}), {where}; "
+              f"{_amount_words(amount, amount_said or 'a stance: a little')}",
+              ast.Translate(ast.Joint(f"{side}_ankle"), ast.Direction(direction), _translate_amount(amount), timing))
+    return True
+
+
+def _action_size(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    """"a bigger jump", "a smaller kick", "less of a kick": the action's height (its reach, for a punch)."""
+    m = re.search(r"\b(bigger|larger|huge|higher|smaller|little|tiny|less of an?|more of an?) (jump|kick|punch|jab|hop|leap)\b", text)
+    if m is None:
+        return False
+    grow = m.group(1) in ("bigger", "larger", "huge", "higher", "more of a", "more of an")
+    action = {"jab": "punch", "hop": "jump", "leap": "jump"}.get(m.group(2), m.group(2))
+    c = p.ctx
+    joint = {"kick": f"{c.kick_side}_ankle", "punch": f"{c.punch_side}_wrist", "jump": "pelvis"}[action]
+    direction = {"kick": "up", "punch": "forward", "jump": "up"}[action]
+    if not grow:
+        direction = {"up": "down", "forward": "backward"}[direction]
+    event = {"kick": "kick", "punch": "punch", "jump": "top"}[action]
+    amount, _, amount_said = _extract_amount(text)
+    timing = when.timing if when is not None else ast.At(p.moment(event))
+    p.add(f"'{m.group(0)}': the {joint.replace('_', ' ')} {direction} at the {action}'s height; {_amount_words(amount, amount_said)}",
+          ast.Translate(ast.Joint(joint), ast.Direction(direction), _translate_amount(amount), timing))
+    return True
+
+
+_HANDLERS = (_pause, _speed, _mirror, _fix, _guard, _look, _lean, _stance, _travel, _size, _action_size, _place, _knee_to_chest)
