@@ -21,7 +21,9 @@ from meojax.evaluation import phrasings as ph
 from meojax.io.trace import EditTrace
 
 CASES = ph.load_cases()
+"""Both files: phrasings.toml (dev, held_out) and phrasings_fresh.toml (fresh)."""
 EDITS = [c for c in CASES if c.expect == "edit"]
+FRESH = ph.load_cases(ph.FRESH_FILE)
 
 
 def _swap_sides(text: str) -> str:
@@ -37,6 +39,7 @@ def _swap_sides(text: str) -> str:
 
 
 def test_the_data_file_has_enough_cases_of_every_kind_level_and_half():
+    CASES = ph.load_cases(ph.CASES_FILE)
     assert len(CASES) >= 160
     assert len({c.id for c in CASES}) == len(CASES)
     per = collections.Counter((c.kind, c.level) for c in CASES)
@@ -51,6 +54,17 @@ def test_the_data_file_has_enough_cases_of_every_kind_level_and_half():
             assert abs(halves["dev"] - halves["held_out"]) <= 1, (kind, level, halves)
     assert sum(c.expect == "decline" for c in CASES) >= 15
     assert all(c.kind == "correction" for c in CASES if c.before) and any(c.before for c in CASES)
+
+
+def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
+    assert len(FRESH) == 84 and {c.half for c in FRESH} == {"fresh"}
+    assert len({c.id for c in CASES}) == len(CASES), "ids are unique across both files"
+    per = collections.Counter((c.kind, c.level) for c in FRESH)
+    assert per == {(kind, level): 3 for kind in ph.KINDS for level in ph.LEVELS}
+    assert all(c.before for c in FRESH if c.kind == "correction")
+    assert all(c.kind in ("correction", "compound") for c in FRESH if c.before)
+    assert ph.select(CASES, "fresh") == FRESH
+    assert {c.half for c in ph.select(CASES, "all")} == {"dev", "held_out"}
 
 
 def test_every_clip_loads_and_every_moment_and_range_exists_on_it():

@@ -1,7 +1,9 @@
 """The phrasings benchmark (issue 31, "Say it as an animator would"): instructions as animators type
 them, each judged on the edited motion, never on the program text.
 
-The cases are data, `phrasings.toml` beside this module (`load_cases`). Each names a DeepMimic clip,
+The cases are data, `phrasings.toml` beside this module (halves ``dev`` and ``held_out``) and
+`phrasings_fresh.toml` (half ``fresh``: written blind, after the translator was tuned on the other two;
+``half = "all"`` still means dev and held_out), read together by `load_cases`. Each names a DeepMimic clip,
 optional `context` and earlier instructions of the same conversation (`before`), the instruction,
 whether an edit or a refusal is `expect`ed, and `checks` on the motion. A translator (the offline
 one, the Anthropic one, any `Translator`) runs each case in a fresh `Session` (`run_case`); every
@@ -101,10 +103,14 @@ from ..skeleton import JOINT_INDEX, SMPL22
 log = logging.getLogger(__name__)
 
 CASES_FILE = Path(__file__).with_name("phrasings.toml")
+FRESH_FILE = Path(__file__).with_name("phrasings_fresh.toml")
+"""The fresh half: cases written after the translator was tuned on the other two."""
 KINDS = ("part", "placement", "fix", "timing", "mirror", "size", "travel", "look", "posture", "contact",
          "group", "correction", "compound", "decline")
 LEVELS = ("plain", "hard")
-HALVES = ("dev", "held_out")
+HALVES = ("dev", "held_out", "fresh")
+ALL_HALVES = ("dev", "held_out")
+"""What ``half = "all"`` selects (the fresh half is run on its own)."""
 OUTCOMES = ("right", "refused", "silent_wrong", "error", "setup")
 ALIASES = {"waist": "pelvis", "chest": "spine3", "left_hand": "left_wrist", "right_hand": "right_wrist"}
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -154,7 +160,7 @@ class Case:
     """``plain`` (one clear request in common words) or ``hard`` (unusual wording, two clauses,
     implicit sides, slang, conversations)."""
     half: str
-    """``dev`` or ``held_out``."""
+    """``dev``, ``held_out`` or ``fresh``."""
     clip: str
     """The source, as `meojax.load` names it ("deepmimic:kick")."""
     instruction: str
@@ -173,11 +179,12 @@ class Case:
 
 
 def load_cases(path: str | Path | None = None) -> tuple[Case, ...]:
-    """The cases of `path` (default: the package's `phrasings.toml`), each checked for its format:
-    known kinds, levels, halves, checks, joints, moments (CaseFormatError otherwise)."""
-    data = tomllib.loads(Path(path or CASES_FILE).read_text("utf-8"))
+    """The cases of `path` (default: the package's `phrasings.toml` and `phrasings_fresh.toml`, joined),
+    each checked for its format: known kinds, levels, halves, checks, joints, moments, ids used once
+    (CaseFormatError otherwise)."""
+    paths = [Path(path)] if path else [CASES_FILE] + ([FRESH_FILE] if FRESH_FILE.exists() else [])
     cases, seen = [], set()
-    for raw in data.get("case", []):
+    for raw in (raw for p in paths for raw in tomllib.loads(p.read_text("utf-8")).get("case", [])):
         case = _case(raw)
         if case.id in seen:
             raise CaseFormatError(f"case id {case.id!r} is used twice")
@@ -1033,18 +1040,19 @@ class PhrasingsReport:
 
 
 def select(cases: Sequence[Case], half: str = "all") -> tuple[Case, ...]:
-    """The cases of one half ("dev", "held_out") or all of them."""
+    """The cases of one half ("dev", "held_out", "fresh"), or "all": dev and held_out."""
     if half not in ("all",) + HALVES:
-        raise ValueError(f"half is dev, held_out or all, not {half!r}")
-    return tuple(c for c in cases if half == "all" or c.half == half)
+        raise ValueError(f"half is dev, held_out, fresh or all, not {half!r}")
+    return tuple(c for c in cases if c.half == half or (half == "all" and c.half in ALL_HALVES))
 
 
 def run_phrasings(translator=None, half: str = "all", infill: Any = "diffusion", *,
                   cases: Sequence[Case] | None = None, pattern: str | None = None, seed: int = 0,
                   progress: Callable[[CaseResult], None] | None = None) -> PhrasingsReport:
-    """Run the benchmark's cases of `half` (all: both) through `translator` (None: the offline
-    one) with the `infill` engine; `pattern`: only the ids that match this glob ("look-*"). Logs a line
-    per case (logger ``meojax.evaluation.phrasings``) and calls `progress` with each result."""
+    """Run the benchmark's cases of `half` (all: dev and held_out; or fresh) through `translator`
+    (None: the offline one) with the `infill` engine; `pattern`: only the ids that match this glob
+    ("look-*"). Logs a line per case (logger ``meojax.evaluation.phrasings``) and calls `progress` with
+    each result."""
     if translator is None:
         from ..translate.offline import OfflineTranslator
         translator = OfflineTranslator()
