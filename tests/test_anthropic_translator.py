@@ -515,6 +515,10 @@ def test_the_prompt_teaches_the_decline_reply():
     assert f"{prompt.NEAREST_REPLY} <the nearest thing meojax can do" in declining
     for what in ("fingers", "facial expressions", "props", "another character", "backwards", "backflip"):
         assert what in declining, what
+    from meojax.translate.declines import DECLINES
+
+    for decline in DECLINES:  # the table the offline translator refuses by: one table, two translators
+        assert decline.cannot in declining and decline.nearest in declining, decline.cannot
     assert "every clause" in declining and "decline the whole request" in declining
     assert "Never drop part of a request in silence" in declining
     assert 2 <= len(prompt.DECLINE_EXAMPLES) <= 3

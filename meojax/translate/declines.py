@@ -39,7 +39,7 @@ DECLINES: tuple[Decline, ...] = (
     Decline(r"\b(?:smile|smiling|frown\w*|blink\w*|wink\w*|mouth|lips?|eyebrows?|facial|expression|grimace|jaw|"
             r"eyes? (?:closed|open|shut)|close (?:your |the )?eyes)\b",
             "the skeleton has no face: the head is one joint",
-            "turn or tilt the head, e.g. 'look down' or 'chin up'"),
+            "turn the head, or tip it up or down, e.g. 'look down' or 'chin up'"),
     Decline(r"\b(?:play|run|do|show)\b[^,]*\b(?:backwards?|in reverse)\b|\bin reverse\b|\brewind\w*\b|"
             r"\breversed? (?:the )?(?:clip|motion|animation|it|order|whole thing)\b|\bplay (?:it|the (?:clip|motion|animation)) back\b",
             "a motion cannot be played backwards",
@@ -50,17 +50,17 @@ DECLINES: tuple[Decline, ...] = (
             "change how it moves: where a part goes, when, and how fast"),
     Decline(r"\b(?:sword|balls?(?! of)|box|chair|table|wall|stairs?|ladder|cup|bottle|bag|bat|racket|gun|"
             r"shield|prop|object|door|rope|ledge|platform|bench|hurdle|obstacle)\b",
-            "there are no objects in the scene, only the character and the floor",
+            "there are no objects or props in the scene, only the character and the floor",
             "place a hand or foot where the object would be, e.g. 'put your right hand in front of your chest' "
             "or 'raise your right foot by 30 cm'"),
     Decline(r"\b(?:another|second|other) (?:person|character|dancer|partner|fighter|opponent)\b|"
             r"\b(?:partner|opponent|crowd|audience|together with)\b",
-            "meojax edits one character", "edit this character's motion"),
+            "meojax edits one character, not another character beside it", "edit this character's motion"),
     Decline(r"\b(?:turn (?:it|the \w+|this) into|make (?:it|this) into|replace (?:it|the \w+) with|instead of "
             r"(?:walking|running|kicking|jumping|punching)|(?:do|into) a (?:back ?flip|front ?flip|cartwheel|somersault|"
             r"handstand|split|moonwalk|dance|breakdance)|backflip|back flip|front flip|frontflip|somersault|cartwheel|"
             r"handstand|moonwalk|breakdance)\b",
-            "meojax edits the motion it has, it does not make another kind of motion",
+            "meojax edits the motion it has, it does not make another kind of motion (a backflip from a walk)",
             "change a part of this motion: its height, reach, speed or timing"),
     Decline(r"\b(?:spin|turn|rotate) (?:around )?(?:\d+|two|three|four|several|many) times\b|\b(?:spin|twirl) (?:around|in the air)\b|"
             r"\bturn around\b|\bface the other way\b|\bturn (?:your |the )?(?:whole )?body around\b|\b(?:do )?a (?:full )?(?:360|180)\b",

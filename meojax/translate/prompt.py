@@ -963,20 +963,24 @@ moments: search with `when` rather than guessing frame numbers, unless the user 
 the viewer's frame."""
 
 
+def _declines_list() -> str:
+    """What meojax cannot do, one line each, from the table the offline translator refuses by
+    (`translate.declines.DECLINES`): one table, two translators."""
+    from .declines import DECLINES
+
+    return "\n".join(f"- {d.cannot}; the nearest: {d.nearest}" for d in DECLINES)
+
+
 def _declining_section() -> str:
     parts = [f"""\
 ## When MEO cannot do it
 
 A program must do everything the instruction asks, every clause of it. Some requests ask for what
-MEO cannot express: fingers, toes or facial expressions (smile, blink, open the mouth), props or
-objects (hold a cup, throw a ball that is not there), another character, playing the motion
-backwards, a different motion altogether (a backflip from a walk, a dance from a kick), adding or
-repeating a movement the motion does not have (a second kick, a loop), turning the whole body
-around (the pelvis keeps its heading; the spine and head can `turn`), the body's proportions
-(longer legs; longer strides are `scale path`), the character's look (clothes, colours), the
-camera or music. When the instruction, or any one clause of it, is like that, do not write a
-program that does the rest or something else instead: decline the whole request with this
-reply, and nothing else:
+MEO cannot express, such as fingers, toes or facial expressions (smile, blink, open the mouth),
+and these (each with the nearest thing meojax can do):
+{_declines_list()}
+When the instruction, or any one clause of it, is like that, do not write a program that does the
+rest or something else instead: decline the whole request with this reply, and nothing else:
 ```
 {CANNOT_REPLY} <what cannot be done, naming the clause>
 {NEAREST_REPLY} <the nearest thing meojax can do, with the statement it would use>
