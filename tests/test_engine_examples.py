@@ -2,9 +2,11 @@
 `_clips`), held to the fidelity tests of "What each statement must achieve"; a correct refusal (a
 frame the clip lacks) passes too.
 
-Compile time dominates: `apply` compiles its infill and foot kernels once per padded length bucket
-(64, 128: the Bandai clips are cut to 128 frames) and its IK kernels once per joint and power-of-two
-count of edited frames; the edited motions are cached per module.
+The spline infills the transitions: what is checked here is the keyframes and the frames left
+alone, which the infiller does not decide (the diffusion infiller's own laws are in
+tests/test_diffusion.py). Compile time dominates: `apply` compiles its foot kernels once per padded
+length bucket (64, 128: the Bandai clips are cut to 128 frames) and its IK kernels once per joint
+and power-of-two count of edited frames; the edited motions are cached per module.
 """
 
 from __future__ import annotations
@@ -69,7 +71,7 @@ def outcome(example: int, clip_name: str) -> Outcome:
     """Cached, so that the matrix tests and the summary share one run per pair."""
     motion = clip(clip_name)
     try:
-        result = apply(EXAMPLES[example], motion)
+        result = apply(EXAMPLES[example], motion, infill="spline")
     except mj.EditError as e:
         return Outcome(str(e))
     return Outcome(None, result, tuple(fidelity_checks(result, motion)))
