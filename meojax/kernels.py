@@ -70,10 +70,14 @@ def disable() -> None:
     _STORE = None
     if _SAVED:
         import jax
+        from jax.experimental.compilation_cache import compilation_cache
 
         for name, value in _SAVED.items():
             jax.config.update(name, value)
         _SAVED.clear()
+        # JAX opens its cache once and keeps writing to it whatever the settings say after: forget it,
+        # so a later compile does not write into a folder that may be gone (a test's, removed)
+        compilation_cache.reset_cache()
 
 
 def store() -> Path | None:
