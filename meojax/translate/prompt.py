@@ -588,7 +588,9 @@ _STATEMENT_FORMS: dict[str, tuple[str, str]] = {
     "mirror": (
         "mirror LIMB [RANGE]",
         "the limb takes the mirrored movement of the opposite limb (\"do that with the other arm "
-        "too\", \"swing both legs alike\"); with no range, the whole motion",
+        "too\", \"swing both legs alike\"); with no range, the whole motion. `mirror body [RANGE]` "
+        "mirrors the whole motion, left for right, its path too (\"kick with the left leg instead\": "
+        "never `mirror left_leg` alone, which would make both legs kick)",
     ),
     "turn": (
         "turn JOINT DIRECTION [AMOUNT] TIMING",
