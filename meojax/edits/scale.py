@@ -18,7 +18,7 @@ import jax
 import jax.numpy as jnp
 
 from .. import rotations as rot
-from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
+from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, limb_reach, reach_with_end
 from ..skeleton import SMPL22
 
 
@@ -63,8 +63,7 @@ def scale_path(quats, root, ankles, valid, factor, anchor, sigma):
     horizontal = jnp.array([factor, 1.0, factor])
     root, ankles = anchor + (root - anchor) * horizontal, anchor + (ankles - anchor) * horizontal
     hips = jax.vmap(lambda q, r: forward_kinematics(SMPL22, q, r)[1])(quats, root)[:, [LEFT_LEG[0], RIGHT_LEG[0]]]
-    reach = jnp.array([REACH_SLACK * (jnp.linalg.norm(SMPL22.offsets_array[c[1]]) + jnp.linalg.norm(SMPL22.offsets_array[c[2]]))
-                       for c in (LEFT_LEG, RIGHT_LEG)])
+    reach = jnp.array([limb_reach(SMPL22, c) for c in (LEFT_LEG, RIGHT_LEG)])
     across = jnp.linalg.norm((hips - ankles)[..., [0, 2]], axis=-1)
     drop = (hips - ankles)[..., 1] - jnp.sqrt(jnp.maximum(reach**2 - across**2, 0.0))
     drop = jnp.maximum(drop.max(-1), 0.0) * valid
@@ -75,18 +74,12 @@ def scale_path(quats, root, ankles, valid, factor, anchor, sigma):
     return root.at[:, 1].add(-lowered), ankles
 
 
-REACH_SLACK = 0.995
-"""A leg on a scaled path reaches at most this fraction of its length (a locked knee has no give)."""
-
-
 def plant_feet(quats, root, goals, feet, weight):
     """One pose (22, 4) with each leg (left, right) solved so its ankle reaches `goals` (2, 3) and
     its foot has the world rotation `feet` (2, 3, 3), blended in by `weight` (2,) in [0, 1] (0
     leaves the leg bit for bit)."""
     for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-        solved = two_bone_ik(SMPL22, quats, root, chain, goals[k])
-        R_knee = forward_kinematics(SMPL22, solved, root)[0][chain[1]]
-        solved = solved.at[chain[2]].set(rot.matrix_to_quat(R_knee.T @ feet[k]))
+        solved = reach_with_end(SMPL22, quats, root, chain, goals[k], feet[k])
         quats = jnp.where(weight[k] > 0, rot.quat_slerp(quats, solved, weight[k]), quats)
     return quats
 

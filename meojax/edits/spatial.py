@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import rotations as rot
-from ..kinematics import LEFT_ARM, LEFT_LEG, RIGHT_ARM, RIGHT_LEG, forward_kinematics, solve_ik, two_bone_ik
+from ..kinematics import LEFT_ARM, LEFT_LEG, RIGHT_ARM, RIGHT_LEG, forward_kinematics, limb_reach, solve_ik, two_bone_ik
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, MIRROR, SMPL22
 
 SK = SMPL22
@@ -200,11 +200,6 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     raise ValueError(f"joint {SK.names[joint]} is not an effector")
 
 
-HOLD_SLACK = 0.995
-"""A held limb reaches at most this fraction of its length (a locked knee or elbow would leave the
-transitions no give)."""
-
-
 def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Array) -> tuple[jax.Array, jax.Array]:
     """Put `joint` exactly at the world `target`, as `fix` asks: its goal is the hard constraint.
 
@@ -219,8 +214,7 @@ def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
         quats, root = move_effector(quats, root, joint, target)
         return quats, root + (target - forward_kinematics(SK, quats, root)[1][joint])
     chain = LIMB_CHAINS[joint]
-    offsets = SK.offsets_array
-    reach = HOLD_SLACK * float(np.linalg.norm(offsets[chain[1]]) + np.linalg.norm(offsets[chain[2]]))
+    reach = limb_reach(SK, chain)
     to_target = target - P[chain[0]]
     distance = jnp.linalg.norm(to_target)
     root = root + to_target / jnp.maximum(distance, 1e-9) * jnp.maximum(distance - reach, 0.0)

@@ -41,7 +41,7 @@ import numpy as np
 from .. import rotations as rot
 from ..constraints.plan import FixTarget, MirrorTarget, Plan, PlaceTarget, RotateTarget, ScaleTarget, TranslateTarget
 from ..kernels import kernel
-from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, two_bone_ik
+from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, limb_reach, reach_with_end, two_bone_ik
 from ..motion import Motion
 from ..infill.contacts import ease_weights
 from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_CONTACT_MARGIN, FOOT_PLANTED_SPEED, JOINT_INDEX, SMPL22, foot_planted
@@ -62,8 +62,6 @@ FEET = ((J["left_ankle"], J["left_foot"]), (J["right_ankle"], J["right_foot"]))
 LIFTED_M = 0.01
 """A keyframe whose pelvis the program put this much above the source's is a lift (a jump): its
 feet leave the floor with it."""
-PLANT_SLACK = 0.995
-"""A planted leg reaches at most this fraction of its length (a locked knee leaves no give)."""
 MOVED_M = 1e-4
 """A leg whose ankle is this close to its plant, with the pelvis not moving, is left as it is."""
 
@@ -221,11 +219,10 @@ def plant_pose(q, root, src_q, src_root, lock, bent):
     docstring). Returns (q, root)."""
     R_src, P_src = forward_kinematics(SMPL22, src_q, src_root)
     _, P = forward_kinematics(SMPL22, q, root)
-    offsets = SMPL22.offsets_array
     drops, needs, moved = [], [], []
     for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
         hip, ankle = chain[0], chain[2]
-        reach = PLANT_SLACK * float(np.linalg.norm(offsets[chain[1]]) + np.linalg.norm(offsets[chain[2]]))
+        reach = limb_reach(SMPL22, chain)
         goal = P_src[ankle]
         bend = jnp.minimum(jnp.linalg.norm(P[hip] - P[ankle]), reach)
         drops.append(jnp.where(lock[k] & bent[k], _drop_to_reach(P[hip], goal, bend), -jnp.inf))
@@ -239,9 +236,7 @@ def plant_pose(q, root, src_q, src_root, lock, bent):
     new_root = root - jnp.array([0.0, 1.0, 0.0]) * drop
     out = q
     for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-        planted = two_bone_ik(SMPL22, out, new_root, chain, P_src[chain[2]])
-        R_knee = forward_kinematics(SMPL22, planted, new_root)[0][chain[1]]
-        planted = planted.at[chain[2]].set(rot.matrix_to_quat(R_knee.T @ R_src[chain[2]]))
+        planted = reach_with_end(SMPL22, out, new_root, chain, P_src[chain[2]], R_src[chain[2]])
         kept = two_bone_ik(SMPL22, out, new_root, chain, P[chain[2]])  # a free foot stays where the statements put it
         out = jnp.where(lock[k] & ~lifted & (moved[k] | (drop != 0.0)), planted, jnp.where(drop != 0.0, kept, out))
     return out, new_root
@@ -280,8 +275,7 @@ def empty_args(size: int, n: int):
 
 @kernel("engine.feet", label=lambda q, *rest: f"the foot-contact kernel for {q.shape[1]}-frame clips")
 def feet_kernel(q, root, src_q, src_root, weight, free):
-    reach = [PLANT_SLACK * float(np.linalg.norm(SMPL22.offsets_array[c[1]]) + np.linalg.norm(SMPL22.offsets_array[c[2]]))
-             for c in (LEFT_LEG, RIGHT_LEG)]
+    reach = [limb_reach(SMPL22, c) for c in (LEFT_LEG, RIGHT_LEG)]
 
     def one(qq, rr, sq, sr, w, is_free):
         R_src, P_src = forward_kinematics(SMPL22, sq, sr)
@@ -291,11 +285,8 @@ def feet_kernel(q, root, src_q, src_root, weight, free):
         need = [w[k] * jnp.maximum(_drop_to_reach(P0[c[0]], P_src[c[2]], reach[k]), 0.0) for k, c in enumerate((LEFT_LEG, RIGHT_LEG))]
         rr = rr - jnp.array([0.0, 1.0, 0.0]) * jnp.maximum(need[0], need[1])
         for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-            # the ankle back where it was (IK), then the foot turned as it was, so that the toe
-            # stays planted too: the ankle's local rotation under the knee's new world rotation
-            planted = two_bone_ik(SMPL22, qq, rr, chain, P_src[chain[2]])
-            R_knee = forward_kinematics(SMPL22, planted, rr)[0][chain[1]]
-            planted = planted.at[chain[2]].set(rot.matrix_to_quat(R_knee.T @ R_src[chain[2]]))
+            # the ankle back where it was, the foot turned as it was: the toe stays planted too
+            planted = reach_with_end(SMPL22, qq, rr, chain, P_src[chain[2]], R_src[chain[2]])
             eased = rot.quat_slerp(qq, planted, w[k])
             qq = jnp.where(w[k] > 0, eased, qq)  # frames left alone stay bit-identical
         _, P = forward_kinematics(SMPL22, qq, rr)

@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import rotations as rot
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, Skeleton
+from .fk import forward_kinematics
 
 
 def _chain(*names: str) -> tuple[int, int, int]:
@@ -210,3 +211,25 @@ def two_bone_ik(
     if keep_end_orientation:
         out = out.at[c].set(mul(conj(R_b, (swing_limb @ turn_middle).T), quats[c]))
     return out
+
+
+REACH_SLACK = 0.995
+"""A limb that must hold its end somewhere (a planted foot, a held hand, a longer step) reaches at
+most this fraction of its length: a locked knee or elbow would leave the motion no give."""
+
+
+def limb_reach(skeleton: Skeleton, chain: tuple[int, int, int]) -> float:
+    """How far a three-joint chain reaches: its two bones' rest lengths, times `REACH_SLACK`
+    (metres)."""
+    offsets = skeleton.offsets_array
+    return REACH_SLACK * float(np.linalg.norm(offsets[chain[1]]) + np.linalg.norm(offsets[chain[2]]))
+
+
+def reach_with_end(skeleton: Skeleton, quats: jax.Array, root: jax.Array, chain: tuple[int, int, int],
+                   target: jax.Array, end_rotation: jax.Array) -> jax.Array:
+    """`two_bone_ik` to `target`, then the end joint turned to the world rotation `end_rotation`
+    (3, 3) under the middle joint's new world rotation: a planted foot's ankle back on its plant and
+    the foot turned as it was, so the toe stays too."""
+    solved = two_bone_ik(skeleton, quats, root, chain, target)
+    R_middle = forward_kinematics(skeleton, solved, root)[0][chain[1]]
+    return solved.at[chain[2]].set(rot.matrix_to_quat(R_middle.T @ end_rotation))
