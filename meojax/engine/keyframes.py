@@ -175,9 +175,9 @@ def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
         valid = np.arange(size) < n
         planted = np.concatenate([t.planted, np.zeros((size - n, 2), bool)]) & (t.root or bool(joints[LOWER_BODY].any()))
         new_q, new_root = scale_kernel(
-            q[b, pad], root[b, pad], valid, joints, np.bool_(t.root), np.bool_(t.path), np.float32(t.factor),
-            np.float32(t.smooth_frames), planted.astype(np.float32), P_src[b][pad][:, list(ANKLES)].astype(np.float32),
-            (root[b, frames[0]] * [1, 0, 1]).astype(np.float32))
+            q[b, pad], root[b, pad], valid, joints, np.bool_(t.root), np.float32(t.factor), np.float32(t.smooth_frames),
+            planted.astype(np.float32), P_src[b][pad][:, list(ANKLES)].astype(np.float32),
+            (root[b, frames[0]] * [1, 0, 1]).astype(np.float32), path=t.path)
         q[b, frames], root[b, frames] = np.asarray(new_q)[:n], np.asarray(new_root)[:n]
     return q, root
 
@@ -293,18 +293,18 @@ def turn_kernel(q, root, axes, radians, *, joints, local=False):
     return jax.vmap(lambda qq, rr, a: turn_chain(qq, rr, joints, a, radians, local))(q, root, axes)
 
 
-@kernel("engine.scale", label=lambda q, *rest: f"the scaling kernel for {q.shape[0]}-frame ranges")
-def scale_kernel(q, root, valid, joints, bounce, path, factor, sigma, planted, ankles, anchor):
-    """One clip's range: the movement (or the path) scaled, then the planted feet planted."""
-    R_src = jax.vmap(lambda qq, rr: forward_kinematics(SMPL22, qq, rr)[0])(q, root)
-    feet = R_src[:, list(FEET_JOINTS)]
-    moved_q, moved_root = scale_movement(q, root, valid, joints, bounce, factor, sigma)
-    path_root, path_ankles = scale_path(q, root, ankles, valid, factor, anchor, sigma)
-    q = jnp.where(path, q, moved_q)
-    root = jnp.where(path, path_root, moved_root)
-    goals = jnp.where(path, path_ankles, ankles)
-    weight = jnp.where(path, jnp.ones_like(planted), planted) * valid[:, None]
-    return plant_feet_frames(q, root, goals, feet, weight), root
+@kernel("engine.scale", static_argnames=("path",), label=lambda q, *rest: f"the scaling kernel for {q.shape[0]}-frame ranges")
+def scale_kernel(q, root, valid, joints, bounce, factor, sigma, planted, ankles, anchor, *, path):
+    """One clip's range: the movement scaled (or, `path`, the path travelled), then the feet
+    planted: where the source plants them, or on every frame where the scaled floor puts them."""
+    feet = jax.vmap(lambda qq, rr: forward_kinematics(SMPL22, qq, rr)[0])(q, root)[:, list(FEET_JOINTS)]
+    if path:
+        root, goals = scale_path(q, root, ankles, valid, factor, anchor, sigma)
+        weight = jnp.ones_like(planted)
+    else:
+        q, root = scale_movement(q, root, valid, joints, bounce, factor, sigma)
+        goals, weight = ankles, planted
+    return plant_feet_frames(q, root, goals, feet, weight * valid[:, None]), root
 
 
 @kernel("engine.move", static_argnames=("joint", "hold"), label=lambda *args: "an inverse-kinematics kernel")
