@@ -132,6 +132,11 @@ def _runs(values: np.ndarray) -> list[tuple[int, int, bool]]:
     return [(int(a), int(b), bool(values[a])) for a, b in zip(starts, ends)] if len(values) else []
 
 
+def stretches(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) of each stretch of True frames, in order (a foot's plants)."""
+    return [(a, b) for a, b, v in _runs(np.asarray(mask, bool)) if v]
+
+
 def best_frame(values: np.ndarray, largest: bool) -> int:
     """Index of the largest (smallest) value; ties, within TIE_TOLERANCE, to the earliest."""
     best = values.max() if largest else values.min()
@@ -288,7 +293,7 @@ def _contact(
     hits = t[planted[t] & ~planted[t - 1]] if moment.event == "lands" else t[~planted[t] & planted[t - 1]]
     foot = moment.joint.name.split("_")[0] + " foot"
     if not len(hits):
-        runs = [f"{a}-{b}" if a < b else f"{a}" for a, b, v in _runs(planted) if v]
+        runs = [f"{a}-{b}" if a < b else f"{a}" for a, b in stretches(planted)]
         on = f"it is planted on frames {', '.join(runs)}" if runs else "it is never planted"
         raise EditError(f"{where}: the {foot} never {moment.event[:-1]}s over {_over(first_frame, last_frame, bounds)} "
                         f"({on}): search other frames, or name the frame")
@@ -308,12 +313,12 @@ def _stance_edge(
     last = len(positions) - 1
     first_frame, last_frame, bounds = _searched(timing.restriction, resolved, last, timing.to_text(), where)
     planted = foot_contacts(positions, timing.joint.name, fps)[first_frame:last_frame + 1]
-    stretches = [(first_frame + a, first_frame + b) for a, b, v in _runs(planted) if v]
+    plants = [(first_frame + a, first_frame + b) for a, b in stretches(planted)]
     foot = timing.joint.name.split("_")[0] + " foot"
-    if not stretches:
+    if not plants:
         raise EditError(f"{where}: the {foot} is never planted over {_over(first_frame, last_frame, bounds)}: "
                         "search other frames, or name the range")
-    a, b = stretches[0]
+    a, b = plants[0]
     frame = a if moment.edge == "first" else b
     text = f"the {foot} is planted over frames {a}-{b}, the first such stretch of {_over(first_frame, last_frame, bounds)}"
     return ResolvedMoment(name=node.name, frame=frame, line=node.line, searched=(first_frame, last_frame),

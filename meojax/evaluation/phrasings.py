@@ -97,7 +97,7 @@ import numpy as np
 from ..io.trace import EditTrace
 from ..kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from ..motion import Motion, body_axes_from_positions
-from ..constraints.moments import foot_contacts
+from ..constraints.moments import foot_contacts, stretches
 from ..skeleton import JOINT_INDEX, SMPL22
 
 log = logging.getLogger(__name__)
@@ -403,23 +403,10 @@ class View:
 
 def _drop_short(mask: np.ndarray, n: int) -> np.ndarray:
     out = mask.copy()
-    for a, b in _runs(mask):
+    for a, b in stretches(mask):
         if b - a + 1 < n:
             out[a:b + 1] = False
     return out
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    runs, start = [], None
-    for t, m in enumerate(mask):
-        if m and start is None:
-            start = t
-        if not m and start is not None:
-            runs.append((start, t - 1))
-            start = None
-    if start is not None:
-        runs.append((start, len(mask) - 1))
-    return runs
 
 
 def source_times(trace: EditTrace, num_frames: int) -> np.ndarray:
@@ -488,7 +475,7 @@ def resolve_moment(view: View, m) -> int:
         frame = lo + int(np.argmax(_query(view, _joint(joint), query)[lo:hi + 1]))
     else:
         side, event, k = m["contact"]
-        runs = _runs(view.planted[side])
+        runs = stretches(view.planted[side])
         events = [a for a, _ in runs if a > 0] if event == "lands" else [b + 1 for _, b in runs if b < T - 1]
         if "after" in m:
             after = resolve_moment(view, m["after"])

@@ -124,7 +124,7 @@ class MotionFacts:
     @staticmethod
     def of(motion) -> "MotionFacts":
         """Measure `motion` (NumPy forward kinematics: no compile per clip length)."""
-        from ..constraints.moments import foot_contacts
+        from ..constraints.moments import foot_contacts, stretches
         from ..kinematics.reference import motion_positions
         from ..skeleton import JOINTS
 
@@ -157,7 +157,8 @@ class MotionFacts:
             ),
             joints=tuple(joints),
             sides=Sides(legs=more("highest", "ankle"), arms=more("furthest_from_body", "wrist")),
-            feet=tuple(FootFacts(side, _stretches(foot_contacts(P, f"{side}_ankle", motion.fps)), T) for side in ("left", "right")),
+            feet=tuple(FootFacts(side, tuple(stretches(foot_contacts(P, f"{side}_ankle", motion.fps))), T)
+                       for side in ("left", "right")),
         )
 
     def render(self) -> str:
@@ -174,11 +175,6 @@ class MotionFacts:
             planted = ", ".join(f"{a}-{b}" for a, b in f.planted) or "none"
             lines.append(f"the {f.side} foot is planted on frames {planted}.")
         return "\n".join(lines)
-
-
-def _stretches(mask: np.ndarray) -> tuple[tuple[int, int], ...]:
-    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
-    return tuple((int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2]))
 
 
 class MotionDescription(str):
