@@ -23,6 +23,7 @@ import numpy as np
 
 from meojax.errors import EditError
 from meojax.infill.base import TRANSITION_SECONDS, window_margin
+from meojax.language.vocabulary import LIMBS
 from meojax.limits import MAX_FRAMES
 from meojax.kinematics.reference import motion_positions
 from meojax.motion import facing_from_positions
@@ -607,7 +608,7 @@ def _scale(node: ScaleNode, context: _Context) -> ResolvedConstraint:
     P = context.positions
     planted = np.stack([foot_contacts(P, f"{side}_ankle", context.fps)[first:last + 1] for side in ("left", "right")], 1)
     target = ScaleTarget(factor=node.factor, joints=node.joints, root=node.root, path=node.path,
-                         smooth_frames=SCALE_SMOOTH_SECONDS * context.fps, planted=_frozen_bool(planted))
+                         smooth_frames=SCALE_SMOOTH_SECONDS * context.fps, planted=_frozen(planted, bool))
     if node.path:
         pelvis = context.positions[first:last + 1, JOINT_INDEX["pelvis"]][:, [0, 2]]
         travelled = float(np.linalg.norm(np.diff(pelvis, axis=0), axis=-1).sum())
@@ -625,8 +626,7 @@ def _scale(node: ScaleNode, context: _Context) -> ResolvedConstraint:
                               target=target, description=text)
 
 
-LEG_JOINTS = ("left_hip", "left_knee", "left_ankle", "left_foot", "right_hip", "right_knee", "right_ankle",
-              "right_foot")
+LEG_JOINTS = LIMBS["left_leg"] + LIMBS["right_leg"]
 """The joints of both legs: a path's scale moves them all."""
 
 
@@ -662,14 +662,8 @@ _ROTATE_VERBS = {
 }
 
 
-def _frozen_bool(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, bool)
-    a.setflags(write=False)
-    return a
-
-
-def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, np.float64)
+def _frozen(a: np.ndarray, dtype=np.float64) -> np.ndarray:
+    a = np.array(a, dtype)
     a.setflags(write=False)
     return a
 

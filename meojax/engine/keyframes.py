@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..constraints.plan import (
-    FixTarget, MirrorTarget, PauseTarget, PlaceTarget, Plan, ResolvedConstraint, RetimeTarget,
+    LEG_JOINTS, FixTarget, MirrorTarget, PauseTarget, PlaceTarget, Plan, ResolvedConstraint, RetimeTarget,
     RotateTarget, ScaleTarget, TranslateTarget, TurnTarget,
 )
 from ..edits.scale import plant_feet_frames, scale_movement, scale_path
@@ -203,8 +203,7 @@ def _mirror_body(cs: list[ResolvedConstraint], batch_frames, q, root, source):
 
 
 ANKLES = (J["left_ankle"], J["right_ankle"])
-LOWER_BODY = [J[n] for n in ("pelvis", "left_hip", "left_knee", "left_ankle", "left_foot", "right_hip", "right_knee",
-                             "right_ankle", "right_foot")]
+LOWER_BODY = [J[n] for n in ("pelvis",) + LEG_JOINTS]
 """A scale of any of these moves the feet: they are planted again."""
 FEET_JOINTS = (J["left_foot"], J["right_foot"])
 
