@@ -360,7 +360,7 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
                 "say the whole edit, e.g. 'kick higher' or 'raise your left hand at the end'")
         return None  # a bare "higher" with nothing before: read it against the motion's action
     turn, tree = last
-    edits = tuple(s for s in tree.statements if not isinstance(s, (ast.Load, ast.Save, ast.Let)))
+    edits = tree.edits
     lets = [s for s in tree.statements if isinstance(s, ast.Let)]
 
     if other is not None:
@@ -433,7 +433,7 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
     if last is None:
         return None
     turn, tree = last
-    edits = [e for e in tree.statements if not isinstance(e, (ast.Load, ast.Save, ast.Let))]
+    edits = tree.edits
     lets = [e for e in tree.statements if isinstance(e, ast.Let)]
     if same is not None:
         side = same.group(1) or same.group(2)
@@ -497,7 +497,7 @@ def _only_side(side: str, request: TranslationRequest, ctx: _Context) -> _Progra
                                "say the whole edit, e.g. 'raise your left hand at the end'")
     turn, tree = last
     other = "right" if side == "left" else "left"
-    edits = [s for s in tree.statements if not isinstance(s, (ast.Load, ast.Save, ast.Let))]
+    edits = tree.edits
     kept = [e for e in edits if not _on_side(e, other)]
     if len(kept) == len(edits) or not kept:
         raise TranslationError(f"the last edit ({'; '.join(e.to_text() for e in edits)}) has no {other}-side part to "
