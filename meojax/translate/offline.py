@@ -938,11 +938,6 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     return p
 
 
-_HANDLERS: tuple = ()
-"""The clause handlers, in order (set below, after their definitions): the first that reads a
-clause writes its statements; a clause none reads goes to `_directional`."""
-
-
 def _clause(text: str, p: _Program, when: _When | None, understood: list[str], carry: dict) -> None:
     for handler in _HANDLERS:
         if handler(text, p, when, understood):
@@ -1839,3 +1834,5 @@ def _action_size(text: str, p: _Program, when: _When | None, understood: list[st
 
 
 _HANDLERS = (_pause, _speed, _mirror, _fix, _guard, _look, _lean, _stance, _travel, _size, _action_size, _place, _knee_to_chest)
+"""The clause handlers, in order: the first that reads a clause writes its statements; a clause none
+reads goes to `_directional` (`_clause`)."""
