@@ -56,10 +56,11 @@ class Motion:
 
 def motion_from_arrays(root, rotations, fps: float) -> Motion:
     """Build a Motion from array-likes, normalising the quaternions (in NumPy: clips of every
-    length pass through here, and eager JAX would compile once per length)."""
+    length pass through here, and eager JAX would compile once per length). `jax.device_put` of a
+    fresh copy, not `jnp.asarray`, which compiles a copy program per shape."""
     q = np.asarray(rotations, np.float64)
     q = q / np.maximum(np.linalg.norm(q, axis=-1, keepdims=True), 1e-12)
-    return Motion(jnp.asarray(np.asarray(root, np.float32)), jnp.asarray(q.astype(np.float32)), snap_fps(fps))
+    return Motion(jax.device_put(np.array(root, np.float32)), jax.device_put(q.astype(np.float32)), snap_fps(fps))
 
 
 def snap_fps(fps: float) -> float:

@@ -175,3 +175,29 @@ def test_knees_and_elbows_bend_about_their_flexion_axis(source):
         axis, _ = limit_of(joint, "flex")
         angle = np.degrees(np.asarray(jax.vmap(lambda q: joint_angle(q, jnp.asarray(axis)))(motion.rotations[:, JOINTS.index(joint)])))
         assert np.percentile(angle, 90) > 20 and np.percentile(angle, 10) > -10, joint
+
+
+def test_reading_any_format_compiles_nothing(tmp_path):
+    """A file is read in NumPy: the first `mj.load` of each format in a fresh process compiles no
+    XLA program (eager JAX on the load path compiled one per operation and clip length: 5 s for the
+    AMASS fixture). One process: each file's shapes are new to it, as in a fresh one."""
+    import subprocess
+    import sys
+
+    from _shared import xla_flags
+
+    own = tmp_path / "own.npz"
+    mj.save(mj.load("deepmimic:walk"), own)
+    sources = [str(need_data("fixtures", n)) for n in ("amass_sample.npz", "cmu_01_01.bvh", "reactidle_003.bvh")]
+    sources += ["deepmimic:kick", str(own)]
+    code = ("import logging, sys, jax\njax.config.update('jax_log_compiles', True)\n"
+            "seen = []\nclass H(logging.Handler):\n    def emit(self, r):\n"
+            "        m = r.getMessage()\n        if m.startswith('Finished XLA compilation'): seen.append(m)\n"
+            "logging.getLogger('jax').addHandler(H())\nimport meojax as mj\n"
+            "for s in sys.argv[1:]:\n    seen.clear(); mj.load(s); print(s, len(seen), seen[:2])\n")
+    env = {"PATH": "/usr/bin:/bin", "MEOJAX_COMPILE_CACHE": "0", "JAX_PLATFORMS": "cpu", "XLA_FLAGS": xla_flags()}
+    done = subprocess.run([sys.executable, "-c", code, *sources], capture_output=True, text=True, env=env, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    counts = {line.split(" ", 2)[0]: line.split(" ", 2)[1:] for line in done.stdout.splitlines()}
+    assert sorted(counts) == sorted(sources)
+    assert all(n == "0" for n, _ in counts.values()), counts

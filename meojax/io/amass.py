@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MotionFormatError
-from ..kinematics.reference import matrix_to_quat_np, quat_to_matrix_np
+from ..kinematics.reference import forward_kinematics_np, matrix_to_quat_np, quat_to_matrix_np
 from ..limits import MAX_FRAMES
 from ..motion import Motion, motion_from_arrays
 from ..skeleton import FOOT_CONTACT_HEIGHT, SMPL22
@@ -47,12 +47,8 @@ def load_amass(path, data) -> Motion:
 
 def _amass_motion(path, data) -> tuple[Motion, float]:
     """The motion an AMASS file's arrays hold, on the canonical skeleton, and the floor shift (metres,
-    added to the root's height) that put its feet on y = 0."""
-    import jax.numpy as jnp
-
-    from ..kinematics import forward_kinematics
-    from ..rotations import axis_angle_to_quat, matrix_to_quat, quat_to_matrix
-
+    added to the root's height) that put its feet on y = 0. In NumPy (float64): eager JAX here
+    compiled a dozen small programs per clip length, seconds on the first read of a file."""
     poses, trans = float_array(path, data, "poses"), float_array(path, data, "trans")
     if poses.ndim != 2 or poses.shape[1] < BODY_COLUMNS or trans.shape != (poses.shape[0], 3):
         raise MotionFormatError(path, f"AMASS needs poses (T, >=66) and trans (T, 3), found {poses.shape} and {trans.shape}")
@@ -61,13 +57,12 @@ def _amass_motion(path, data) -> tuple[Motion, float]:
     fps = checked_fps(path, number(path, data, "mocap_framerate", 120.0))
     if poses.shape[0] > MAX_FRAMES:
         raise MotionFormatError(path, f"{poses.shape[0]} frames: meojax reads motions of up to {MAX_FRAMES} frames")
-    q = np.array(axis_angle_to_quat(jnp.asarray(poses[:, :BODY_COLUMNS].reshape(-1, 22, 3))))
-    R0 = _Z_UP_TO_Y_UP @ np.asarray(quat_to_matrix(jnp.asarray(q[:, 0])))
-    q[:, 0] = np.asarray(matrix_to_quat(jnp.asarray(R0)))
+    q = _axis_angle_to_quat_np(poses[:, :BODY_COLUMNS].reshape(-1, 22, 3))
+    q[:, 0] = matrix_to_quat_np(_Z_UP_TO_Y_UP @ quat_to_matrix_np(q[:, 0]))
     root = (trans + _SMPL_PELVIS_OFFSET) @ _Z_UP_TO_Y_UP.T
-    _, P = forward_kinematics(SMPL22, jnp.asarray(q), jnp.asarray(root))
+    _, P = forward_kinematics_np(SMPL22, quat_to_matrix_np(q), root)
     feet = [SMPL22.index(n) for n in ("left_ankle", "right_ankle", "left_foot", "right_foot")]
-    shift = FOOT_CONTACT_HEIGHT - float(np.percentile(np.asarray(P)[:, feet, 1].min(1), 5))
+    shift = FOOT_CONTACT_HEIGHT - float(np.percentile(P[:, feet, 1].min(1), 5))
     root[:, 1] += shift
     return motion_from_arrays(root, q, fps), shift
 

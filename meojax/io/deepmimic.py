@@ -34,7 +34,7 @@ import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import jax.numpy as jnp
+import jax
 import numpy as np
 
 from ..errors import MotionFormatError
@@ -398,7 +398,7 @@ def _canonical(F: np.ndarray, fps: float, urdf: Path, path, turn=None) -> tuple[
     # DeepMimic's floor is y = 0 and its toe points lie on the sole: a foot on the floor has its
     # lowest joint there, which on the canonical skeleton sits FOOT_CONTACT_HEIGHT up
     lifted = np.asarray(motion.root) + np.array([0.0, FOOT_CONTACT_HEIGHT, 0.0], np.float32)
-    return motion.replace(root=jnp.asarray(lifted)), report
+    return motion.replace(root=jax.device_put(lifted)), report
 
 
 def load_deepmimic(name: str) -> tuple[Motion, RetargetReport]:
