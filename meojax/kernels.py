@@ -10,9 +10,21 @@ it and only loads the compiled code from the compilation cache beside it.
 A signature is the kernel's name, the structure, shapes and dtypes of its arguments and its
 static arguments, the platform, the JAX version and a fingerprint of meojax's own source, so
 editing the code never runs a stale kernel; a kernel exported from new source replaces the old
-one's file, and JAX's cache is kept under `CACHE_MAX_BYTES`. Not enabled (the library's default), a kernel is plain
-`jax.jit`. The command line enables it (`meojax.cli.main.use_compile_cache`), in
-$MEOJAX_CACHE_DIR (default ~/.cache/meojax).
+one's file, and JAX's cache is kept under `CACHE_MAX_BYTES`.
+
+The store is on by default, for the Python API and the command line alike, in one folder
+(`default_directory`: $MEOJAX_CACHE_DIR, default ~/.cache/meojax), chosen when a kernel is first
+needed (`enable_default`), so that a kernel compiled by `meojax edit` is loaded by `mj.apply` in
+another process and the other way round. MEOJAX_COMPILE_CACHE=0 in the environment turns it off,
+as does `disable()`; a JAX_COMPILATION_CACHE_DIR in the environment leaves JAX's cache to JAX (and
+the store off). `enable(directory)` chooses another folder. Off, a kernel is plain `jax.jit`.
+While the store is on, JAX's persistent compilation cache is in its folder for every program the
+process compiles, not only meojax's.
+
+A kernel about to be traced and compiled is announced through `logging` (logger
+"meojax.kernels", level INFO) and the `on_compile` callback; `timings()` says how long each took.
+A store write is atomic (a temporary file renamed), and `abandon()` lets a process end at once
+without cutting one short: what a later process reads is a whole kernel or none.
 
 Kernels take pytrees of arrays and return tuples or arrays (the store keeps the output structure
 only for those); everything else about them is an ordinary jitted function.
@@ -22,9 +34,11 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import logging
 import os
 import sys
 import threading
+import time
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
@@ -32,7 +46,15 @@ import numpy as np
 
 CACHE_MAX_BYTES = 1 << 30
 """JAX's compilation cache beside the store is kept under this size (least recently used go)."""
+log = logging.getLogger(__name__)
 _STORE: Path | None = None
+_CHOSEN = [False]
+"""Whether the store was chosen in this process (`enable`, `disable`, or the default when a kernel
+was first needed)."""
+_CHOOSING = threading.Lock()
+_WRITING = threading.Lock()
+"""Held while a kernel is written to the store (`abandon` waits for it)."""
+_ABANDONED = [False]
 _SAVED: dict = {}
 """JAX settings as they were before `enable` changed them."""
 _LOCK = threading.Lock()
@@ -41,6 +63,35 @@ _PENDING: set[Future] = set()
 """Background preparations (`Kernel.prefetch`) started in this process."""
 _ON_COMPILE: list = [None]
 """The callback `f(what)` run before a kernel is traced and compiled in this process (`on_compile`)."""
+_TIMINGS: list[dict] = []
+"""What each kernel prepared in this process cost (`timings`)."""
+
+
+def default_directory() -> Path:
+    """The store's folder unless `enable` names another: $MEOJAX_CACHE_DIR, default ~/.cache/meojax
+    (the command line's and the Python API's alike)."""
+    return Path(os.environ.get("MEOJAX_CACHE_DIR") or Path.home() / ".cache" / "meojax")
+
+
+def enable_default() -> bool:
+    """`enable(default_directory())`, unless the environment says otherwise: MEOJAX_COMPILE_CACHE=0
+    turns the store off, and a JAX_COMPILATION_CACHE_DIR leaves JAX's cache to JAX (the store off
+    too). What the library does when a kernel is first needed, and the command line at its start.
+    True when the store is on."""
+    if os.environ.get("MEOJAX_COMPILE_CACHE", "1") == "0" or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+        _CHOSEN[0] = True
+        return False
+    enable(default_directory())
+    return True
+
+
+def _active() -> Path | None:
+    """The store, chosen by default the first time it is asked for."""
+    if not _CHOSEN[0]:
+        with _CHOOSING:
+            if not _CHOSEN[0]:
+                enable_default()
+    return _STORE
 
 
 def enable(directory: str | Path) -> None:
@@ -49,6 +100,7 @@ def enable(directory: str | Path) -> None:
     reads when it is, so that a command can fail on a bad argument without loading JAX."""
     global _STORE
     directory = Path(directory)
+    _CHOSEN[0] = True
     settings = {"jax_compilation_cache_dir": str(directory / "jax"),
                 "jax_persistent_cache_min_compile_time_secs": 0.0,  # the small kernels add up
                 "jax_persistent_cache_min_entry_size_bytes": -1,
@@ -56,9 +108,14 @@ def enable(directory: str | Path) -> None:
     if "jax" in sys.modules:
         import jax
 
+        from jax.experimental.compilation_cache import compilation_cache
+
+        moved = jax.config.jax_compilation_cache_dir != settings["jax_compilation_cache_dir"]
         for name, value in settings.items():
             _SAVED.setdefault(name, getattr(jax.config, name))
             jax.config.update(name, value)
+        if moved:  # JAX opens its cache once, with the settings of its first compile: open it again
+            compilation_cache.reset_cache()
     else:
         os.environ.update({name.upper(): str(value) for name, value in settings.items()})
     _STORE = directory / "kernels"
@@ -68,6 +125,7 @@ def disable() -> None:
     """Stop keeping kernels (and put back the compilation-cache settings `enable` changed)."""
     global _STORE
     _STORE = None
+    _CHOSEN[0] = True
     if _SAVED:
         import jax
         from jax.experimental.compilation_cache import compilation_cache
@@ -81,15 +139,25 @@ def disable() -> None:
 
 
 def store() -> Path | None:
-    """The folder exported kernels are kept in, or None when the store is off."""
-    return _STORE
+    """The folder exported kernels are kept in, or None when the store is off (asked before any
+    kernel ran, this chooses the default: `enable_default`)."""
+    return _active()
 
 
 def on_compile(callback) -> None:
     """Call `callback(what)` (e.g. "the infill kernels for 64-frame clips") whenever a kernel is
     about to be traced and compiled, not when it is loaded from the store: how the command line
-    says "compiling ...". One callback at a time; None: none."""
+    says "compiling ...". One callback at a time; None: none. (Whatever the callback, it is also
+    logged: logger "meojax.kernels", INFO.)"""
     _ON_COMPILE[0] = callback
+
+
+def timings() -> list[dict]:
+    """One row per kernel prepared through the store in this process, in the order they were
+    ready: name, what (as `on_compile` says it), loaded (True: from the store, nothing traced),
+    trace_lower_s (tracing and lowering, i.e. the export; 0 when loaded) and compile_s (XLA's
+    compile, or loading it from JAX's cache)."""
+    return [dict(row) for row in _TIMINGS]
 
 
 @functools.cache
@@ -118,6 +186,26 @@ def wait() -> None:
     for pending in list(_PENDING):
         pending.exception()
     _PENDING.clear()
+
+
+def abandon(timeout: float = 10.0) -> None:
+    """For a process about to end without waiting for its background preparations (the command
+    line after an error, `os._exit`): no write to the store starts after this, and one under way is
+    finished first (a write takes milliseconds; a compile, which may take seconds, is not waited
+    for), so that what a later process reads is whole. JAX's own cache writes its entries in place
+    under its file lock: that is taken too, for the same reason."""
+    _ABANDONED[0] = True
+    _WRITING.acquire(timeout=timeout)
+    if all(p.done() for p in _PENDING) or "jax" not in sys.modules:
+        return
+    try:
+        from jax._src import compilation_cache
+
+        lock = getattr(getattr(compilation_cache, "_cache", None), "lock", None)
+        if lock is not None:
+            lock.acquire(timeout=timeout)
+    except Exception:  # another JAX, another cache: nothing to hold
+        pass
 
 
 def _settle(future: Future, fn, *args) -> None:
@@ -152,7 +240,7 @@ class Kernel:
     def __call__(self, *args, **static):
         import jax
 
-        if _STORE is None:
+        if _active() is None:
             return self._plain(args, static)
         leaves, treedef = _flatten(args)
         if any(isinstance(l, jax.core.Tracer) or (isinstance(l, jax.Array) and len(l.sharding.device_set) > 1) for l in leaves):
@@ -168,7 +256,7 @@ class Kernel:
     def prefetch(self, *args, **static) -> None:
         """Start loading (or exporting and compiling) the kernel for arguments shaped like
         `args` in a background thread, so that it is ready when the call comes."""
-        if _STORE is None:
+        if _active() is None:
             return
         leaves, treedef = _flatten(args)
         self._call_for(leaves, treedef, static, wait=False)
@@ -205,8 +293,9 @@ class Kernel:
         text = "\n".join([self.name, str(treedef_text), repr(shapes), repr(static_items), jax.default_backend(),
                           str(jax.config.jax_enable_x64)])
         stem = f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:20]}"
-        path = _STORE / f"{stem}-{_source_fingerprint()}.jaxexport"
-        exported = None
+        store = _STORE
+        path = store / f"{stem}-{_source_fingerprint()}.jaxexport"
+        exported, what, t0 = None, None, time.perf_counter()
         if path.exists():
             try:
                 exported = jax.export.deserialize(bytearray(path.read_bytes()))
@@ -214,8 +303,10 @@ class Kernel:
                 exported = None
         if exported is None:
             what = self.label(*jax.tree.unflatten(treedef, specs)) if self.label else f"the {self.name} kernel"
+            log.info("compiling %s (first time only, kept in %s)", what, store.parent)
             if _ON_COMPILE[0] is not None:
                 _ON_COMPILE[0](what)
+            t0 = time.perf_counter()
 
             def flat(*xs):
                 return self.fn(*jax.tree.unflatten(treedef, xs), **static)
@@ -227,14 +318,21 @@ class Kernel:
                 return lambda *xs: self._plain(jax.tree.unflatten(treedef, xs), static)
             from .io.atomic import atomic_write_bytes
 
-            try:
-                atomic_write_bytes(path, bytes(blob))
-                for old in _STORE.glob(f"{stem}-*.jaxexport"):  # the same kernel from other source: stale
-                    if old != path:
-                        old.unlink(missing_ok=True)
-            except Exception:  # a read-only or full cache costs speed, not the edit
-                pass
-        return jax.jit(exported.call).lower(*specs).compile()
+            with _WRITING:  # whole or not at all, and never cut short by `abandon`
+                try:
+                    if not _ABANDONED[0]:
+                        atomic_write_bytes(path, bytes(blob))
+                        for old in store.glob(f"{stem}-*.jaxexport"):  # the same kernel from other source: stale
+                            if old != path:
+                                old.unlink(missing_ok=True)
+                except Exception:  # a read-only or full cache costs speed, not the edit
+                    pass
+        t1 = time.perf_counter()
+        compiled = jax.jit(exported.call).lower(*specs).compile()
+        _TIMINGS.append({"name": self.name, "what": what or f"the {self.name} kernel", "loaded": what is None,
+                         "trace_lower_s": round(t1 - t0, 3) if what is not None else 0.0,
+                         "compile_s": round(time.perf_counter() - t1, 3)})
+        return compiled
 
 
 def kernel(name: str, static_argnames: tuple[str, ...] = (), label=None):

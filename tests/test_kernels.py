@@ -3,6 +3,7 @@ again, the engine's results do not change with it, the weights load without Flax
 parses the same without its proof, and the command line's light paths do not load JAX."""
 
 import io
+import os
 import subprocess
 import sys
 
@@ -215,3 +216,57 @@ def test_field_less_pytrees_of_different_types_get_their_own_programs():
         type(f"Fieldless{i}", (), {"__call__": lambda self, x, _i=i: x + _i}))) for i in range(64)]
     x = np.zeros(3, np.float32)
     assert [float(k(t(), x)[0]) for t in types] == [float(i) for i in range(64)]
+
+
+def _store_env(cache) -> dict:
+    """The environment of a process a user starts: the store on by default, in `cache`."""
+    from _shared import xla_flags
+
+    env = {k: v for k, v in os.environ.items() if k not in ("MEOJAX_COMPILE_CACHE", "JAX_COMPILATION_CACHE_DIR")}
+    return {**env, "MEOJAX_CACHE_DIR": str(cache), "JAX_PLATFORMS": "cpu", "XLA_FLAGS": xla_flags()}
+
+
+def test_the_command_line_and_python_share_one_store_by_default(tmp_path):
+    """A Python process keeps its kernels in the command line's store without being told to, and
+    each loads what the other compiled: a Python edit, then `meojax edit` of the same clip and
+    program, then a Python edit again, each in a fresh process; only the first compiles."""
+    program = tmp_path / "p.meo"
+    program.write_text("load motion_0\ntranslate right_wrist up by 15cm at frame 20\nsave motion_1\n")
+    env = _store_env(tmp_path / "cache")
+    code = ("import sys, meojax as mj\nfrom meojax import kernels\ncompiled = []\nkernels.on_compile(compiled.append)\n"
+            "mj.apply(open(sys.argv[1]).read(), mj.load('deepmimic:kick'), infill='spline')\n"
+            "print(len(compiled), kernels.store())")
+
+    def python_edit():
+        done = subprocess.run([sys.executable, "-c", code, str(program)], capture_output=True, text=True, env=env, timeout=600)
+        assert done.returncode == 0, done.stderr[-2000:]
+        count, where = done.stdout.split()
+        assert where == str(tmp_path / "cache" / "kernels")
+        return int(count)
+
+    assert python_edit() > 0
+    kept = sorted(p.name for p in (tmp_path / "cache" / "kernels").glob("*.jaxexport"))
+    cli = subprocess.run([sys.executable, "-m", "meojax.cli.main", "edit", "deepmimic:kick", "-p", str(program), "-o",
+                          str(tmp_path / "out.bvh"), "--infill", "spline"], capture_output=True, text=True, env=env, timeout=600)
+    assert cli.returncode == 0 and (tmp_path / "out.bvh").exists(), cli.stderr[-2000:]
+    assert "compiling" not in cli.stderr, cli.stderr
+    assert python_edit() == 0
+    assert sorted(p.name for p in (tmp_path / "cache" / "kernels").glob("*.jaxexport")) == kept
+
+
+def test_a_user_error_ends_the_command_at_once_and_leaves_the_store_whole(tmp_path):
+    """`meojax edit` of a frame past the clip's end, the diffusion kernels being prepared in the
+    background when the program is found not to fit: its one-line error, status 2, and a store
+    with nothing half written (each file a whole kernel, no temporary files)."""
+    program = tmp_path / "p.meo"
+    program.write_text("load motion_0\ntranslate right_wrist up by 15cm at frame 500\nsave motion_1\n")
+    cache = tmp_path / "cache"
+    done = subprocess.run([sys.executable, "-m", "meojax.cli.main", "edit", "deepmimic:kick", "-p", str(program), "-o",
+                           str(tmp_path / "out.bvh")], capture_output=True, text=True, env=_store_env(cache), timeout=600)
+    lines = [line for line in done.stderr.splitlines() if not line.startswith(("reading ", "editing ", "compiling "))]
+    assert done.returncode == 2 and len(lines) == 1 and lines[0].startswith("meojax: error:") and "500" in lines[0], done.stderr
+    assert not (tmp_path / "out.bvh").exists()
+    for path in (cache / "kernels").glob("*") if (cache / "kernels").exists() else ():
+        assert path.suffix == ".jaxexport" and not path.name.startswith("."), path.name
+        jax.export.deserialize(bytearray(path.read_bytes()))
+    assert not [p for p in cache.rglob(".*.tmp")]

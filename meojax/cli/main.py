@@ -191,25 +191,28 @@ def cmd_warmup(args) -> int:
 
 
 COMPILE_CACHED = ("edit", "chat", "studio", "eval", "warmup")
-"""Commands that keep their compiled kernels on disk between runs (`use_compile_cache`); not
-`bench`, which times compiling, nor `train`, which compiles once per run."""
+"""Commands that keep their compiled kernels on disk between runs (`use_compile_cache`), chosen at
+their start and announcing what they compile; not `bench`, which times compiling, nor `train`,
+which compiles once per run (`UNCACHED`: the store off). The others have the library's default."""
+UNCACHED = ("bench", "train")
 
 
 def use_compile_cache() -> None:
     """Keep compiled kernels on disk between runs (`meojax.kernels`: the exported kernels and
     JAX's persistent compilation cache), so that a second `meojax edit` loads its kernels instead
-    of tracing and compiling them: in $MEOJAX_CACHE_DIR (default ~/.cache/meojax).
-    MEOJAX_COMPILE_CACHE=0 turns it off; a JAX_COMPILATION_CACHE_DIR in the environment also
-    leaves JAX's cache to JAX."""
-    if os.environ.get("MEOJAX_COMPILE_CACHE", "1") == "0" or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
-        return
+    of tracing and compiling them: in $MEOJAX_CACHE_DIR (default ~/.cache/meojax), the store the
+    Python API uses by default too (`kernels.enable_default`, which this is, done at the start so
+    that JAX reads the settings when it is imported). MEOJAX_COMPILE_CACHE=0 turns it off; a
+    JAX_COMPILATION_CACHE_DIR in the environment also leaves JAX's cache to JAX."""
     from .. import kernels
 
-    kernels.enable(cache_dir())
+    kernels.enable_default()
 
 
 def cache_dir() -> Path:
-    return Path(os.environ.get("MEOJAX_CACHE_DIR") or Path.home() / ".cache" / "meojax")
+    from ..kernels import default_directory
+
+    return default_directory()
 
 
 def _check_arguments(args) -> None:
@@ -233,6 +236,10 @@ def main(argv: list[str] | None = None) -> int:
                 from ..progress import Progress
 
                 Progress().announce_compiles(str(cache_dir()))
+        elif args.command in UNCACHED:
+            from .. import kernels
+
+            kernels.disable()
         status = args.func(args)
     except MeojaxError as e:
         if args.debug:
@@ -256,17 +263,38 @@ def entry() -> None:
     """The `meojax` command: `main`, then the process ends at once. Tearing down the loaded XLA
     executables and JAX's runtime costs half a second that a finished command need not wait for;
     everything it wrote is complete (files are written whole). Kernels still being prepared in
-    the background are waited for after a success, so the next run finds them; after an error the
-    process ends without them (the store takes a kernel whole or not at all), so a mistake is
-    answered at once, not after a compile it no longer needs."""
-    status = main()
-    if status == 0 and "meojax.kernels" in sys.modules:
+    the background are waited for after a success, so the next run finds them; after any failure
+    (a user error, an interruption, a usage error, a bug's traceback, Ctrl-C while waiting) the
+    process ends without them (`kernels.abandon`: the store takes a kernel whole or not at all),
+    so a mistake is answered at once, not after a compile it no longer needs."""
+    try:
+        status = main()
+    except SystemExit as e:  # argparse: --help, a usage error (its message already written)
+        status = e.code if isinstance(e.code, int) else 0 if e.code is None else 2
+        if isinstance(e.code, str):
+            print(e.code, file=sys.stderr)
+    except BaseException:  # a bug, or --debug: the traceback, then out as any failure
+        import traceback
+
+        traceback.print_exc()
+        status = 1
+    os._exit(_finish(status))
+
+
+def _finish(status: int) -> int:
+    """The exit status, once the background kernels are finished (a success) or abandoned."""
+    if "meojax.kernels" in sys.modules:
         from .. import kernels
 
-        kernels.wait()
+        try:
+            kernels.wait() if status == 0 else kernels.abandon()
+        except KeyboardInterrupt:  # no longer wanted: leave them
+            print("meojax: interrupted", file=sys.stderr)
+            kernels.abandon()
+            status = 130
     sys.stdout.flush()
     sys.stderr.flush()
-    os._exit(status)
+    return status
 
 
 if __name__ == "__main__":
