@@ -10,7 +10,8 @@ chunks padded to a power of two (so that compiled kernels are shared between run
 policy of `engine.apply_many`); one file per source is written into DIR, named after it. A clip that cannot be
 read, or that the program does not fit (a frame past its end), is reported and skipped; the
 others are written. Exit status: 0 when every clip was edited, 1 when some failed, 2 for a usage
-error (a program that does not parse, no sources, `-o` naming a file).
+error (a program that does not parse, no sources, `-o` naming a file). `--cluster ADDRESS` edits
+them on a Dask cluster instead (`meojax.cluster`, docs/scale.md).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ def cmd_edit(args) -> int:
         raise MeojaxError("give either -p PROGRAM.meo or --say \"instruction\"")
     progress = Progress(quiet=args.quiet)
     infill = infill_option(args.infill, args.weights)
+    if getattr(args, "cluster", None):
+        return _edit_on_cluster(args, infill, progress)
     if is_batch(args):
         return _edit_many(args, infill, progress)
     if args.format:
@@ -125,6 +128,32 @@ def _edit_many(args, infill, progress: Progress) -> int:
             bar.update()
     _summary(edited, len(sources), out_dir, failed, time.perf_counter() - t0)
     return 0 if not failed else 1
+
+
+def _edit_on_cluster(args, infill, progress: Progress) -> int:
+    """`--cluster ADDRESS`: the clips edited on a Dask cluster (`meojax.cluster`; docs/scale.md),
+    outputs already done for this program skipped; exit status as for a folder of outputs."""
+    from .. import kernels
+    from ..cluster import edit_files
+
+    if args.program is None:
+        raise MeojaxError("--cluster edits with -p PROGRAM.meo (translate --say against one clip first)")
+    if Path(args.output).exists() and not Path(args.output).is_dir():
+        raise MeojaxError(f"-o {args.output}: with --cluster -o names a folder, and this is a file")
+    if Path(args.output).suffix.lower() in MOTION_SUFFIXES and not args.output.endswith(("/", "\\")):
+        raise MeojaxError(f"-o {args.output}: with --cluster -o names a folder (end it with /)")
+    program = read_program(args.program)
+    sources = expand_sources(args.source)
+    with progress.bar(len(sources), "editing on the cluster") as bar:
+        report = edit_files(sources, program, args.output, address=args.cluster, infill=infill, seed=args.seed,
+                            fmt=args.format or "bvh", skeleton=args.skeleton, mapping=read_mapping(args.map),
+                            cache_dir=kernels.store().parent if kernels.store() is not None else False,
+                            on_result=lambda *_: bar.update())
+    first, *failures = report.summary().splitlines()
+    print(first.replace(" failed:", " failed") if failures else first)
+    for line in failures:
+        print(line, file=sys.stderr)
+    return 0 if not report.failed else 1
 
 
 def _summary(edited: int, total: int, out_dir: Path, failed: dict[str, str], seconds: float) -> None:

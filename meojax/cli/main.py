@@ -107,6 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="auto (default): an output in the source's own format (a .bvh of a .bvh, an .npz of an AMASS .npz) "
                         "is written on the source's skeleton, with only the edit in it; canonical: SMPL-22")
     p.add_argument("--quiet", action="store_true", help="say nothing on stderr about what it is doing")
+    p.add_argument("--cluster", metavar="ADDRESS", help="edit the clips on a Dask cluster: a scheduler (tcp://host:8786) or "
+                                                        "local:N worker processes (pip install 'meojax[cluster]'; docs/scale.md)")
     p.set_defaults(func=cmd_edit)
 
     p = sub.add_parser("chat", help="edit a motion by conversation")
