@@ -312,9 +312,132 @@ def bench_startup(cfg: BenchConfig, clips: int = 40) -> list[dict]:
     return rows
 
 
+def _fresh_process(code: str, cache: Path, *args: str) -> tuple[float, list[dict]]:
+    """Run `code` in a fresh Python process whose kernel store is `cache` (on, as a user's is by
+    default): its wall time and the JSON rows it printed, one a line."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "MEOJAX_CACHE_DIR": str(cache)}
+    env.pop("JAX_COMPILATION_CACHE_DIR", None)
+    env.pop("MEOJAX_COMPILE_CACHE", None)
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", code, *args], env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(f"a benchmark process failed: {done.stderr.strip()[-800:]}")
+    return seconds, [json.loads(line) for line in done.stdout.splitlines() if line.startswith("{")]
+
+
+_COLD_EDIT = """
+import json, sys, time
+t0 = time.perf_counter()
+import meojax as mj
+from meojax import kernels
+motion = mj.load("deepmimic:kick")
+t1 = time.perf_counter()
+mj.apply(sys.argv[1], motion, infill=sys.argv[2]).motion.root.block_until_ready()
+t2 = time.perf_counter()
+for row in kernels.timings():
+    print(json.dumps(row))
+print(json.dumps({"total": True, "import_load_s": t1 - t0, "edit_s": t2 - t1}))
+"""
+
+
+def bench_kernels(cfg: BenchConfig, infills=("diffusion", "spline")) -> list[dict]:
+    """Each kernel the engine compiles for one edit ("kick higher" on deepmimic:kick, 47 frames),
+    cold: a fresh process with an empty kernel store and compilation cache, as after a fresh
+    install. One row per kernel: trace_lower_s (tracing and lowering, the export) and compile_s
+    (XLA), and whether it was prepared in the background while the keyframes were solved (then it
+    shared the CPU with them). Then the whole edit in that process (`edit_cold_python`: wall time,
+    interpreter start included) and against T_jax, a bare `python -c "import jax.numpy as jnp;
+    jnp.zeros(1)"` timed in the same run; then the same process again with the store warm
+    (`edit_warm_python`: nothing traced or compiled)."""
+    import shutil
+    import sys
+    import tempfile
+
+    rows = []
+    for infill in infills:
+        tmp = Path(tempfile.mkdtemp(prefix="meojax-bench-"))
+        try:
+            t_jax = _fresh_process("import jax.numpy as jnp; jnp.zeros(1)", tmp / "none")[0]
+            for state in ("cold", "warm"):
+                wall, out = _fresh_process(_COLD_EDIT, tmp / "cache", KICK_HIGHER, infill)
+                total = out.pop()
+                if state == "cold":
+                    rows += [{"bench": "kernel_cold", "infill": infill, **r} for r in out]
+                rows.append({"bench": f"edit_{state}_python", "infill": infill, "frames": 47, "wall_s": wall,
+                             "edit_s": total["edit_s"], "import_load_s": total["import_load_s"], "t_jax_s": t_jax,
+                             "x_t_jax": wall / t_jax, "kernels_compiled": sum(not r["loaded"] for r in out),
+                             "kernels_loaded": sum(r["loaded"] for r in out), "python": sys.version.split()[0]})
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return rows
+
+
+_COLD_LOAD = """
+import json, logging, sys, time
+t0 = time.perf_counter()
+import jax
+jax.config.update("jax_log_compiles", True)
+compiles = []
+class _Seen(logging.Handler):
+    def emit(self, record):
+        if record.getMessage().startswith("Finished XLA compilation"):
+            compiles.append(record.getMessage())
+logging.getLogger("jax").addHandler(_Seen())
+import meojax as mj
+import meojax.io
+t1 = time.perf_counter()
+mj.load(sys.argv[1])
+t2 = time.perf_counter()
+first = len(compiles)
+motion = mj.load(sys.argv[1])
+t3 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "first_s": t2 - t1, "second_s": t3 - t2, "xla_compiles": first,
+                  "frames": motion.num_frames, "fps": motion.fps}))
+"""
+
+
+def load_fixtures(folder: Path) -> dict[str, str]:
+    """One file of each format `mj.load` reads, by a name for it: the shared fixtures (AMASS,
+    a CMU BVH, a Blender-rig BVH) where ../shared/data has them, a DeepMimic clip, and a meojax
+    .npz (written into `folder`)."""
+    from .io import load, save
+
+    shared = REPO.parent / "shared" / "data" / "fixtures"
+    out = {name: str(shared / f) for name, f in (("amass_npz", "amass_sample.npz"), ("bvh_cmu", "cmu_01_01.bvh"),
+                                                 ("bvh_blender_rig", "reactidle_003.bvh")) if (shared / f).exists()}
+    out["deepmimic"] = "deepmimic:kick"
+    folder.mkdir(parents=True, exist_ok=True)
+    save(load("deepmimic:walk"), folder / "walk.npz")
+    out["meojax_npz"] = str(folder / "walk.npz")
+    return out
+
+
+def bench_load(cfg: BenchConfig) -> list[dict]:
+    """Reading a file cold: for each format, a fresh process (JAX imported first, timed apart as
+    import_s) times its first `mj.load` (first_s: what a user waits for) and its second
+    (second_s), and counts the XLA programs the first compiled (xla_compiles: 0, reading is NumPy)."""
+    import shutil
+    import tempfile
+
+    tmp = Path(tempfile.mkdtemp(prefix="meojax-bench-"))
+    try:
+        rows = []
+        for name, source in load_fixtures(tmp / "files").items():
+            _, (row,) = _fresh_process(_COLD_LOAD, tmp / "cache", source)
+            rows.append({"bench": "load_cold", "format": name, "source": Path(source).name, **row})
+        return rows
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {
     "fk": bench_fk, "ik": bench_ik, "io": bench_io, "edit": bench_edit, "edit_batch": bench_edit_batch,
-    "sampler": bench_sampler, "startup": bench_startup,
+    "sampler": bench_sampler, "startup": bench_startup, "kernels": bench_kernels, "load": bench_load,
 }
 
 

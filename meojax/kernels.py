@@ -76,9 +76,10 @@ def default_directory() -> Path:
 def enable_default() -> bool:
     """`enable(default_directory())`, unless the environment says otherwise: MEOJAX_COMPILE_CACHE=0
     turns the store off, and a JAX_COMPILATION_CACHE_DIR leaves JAX's cache to JAX (the store off
-    too). What the library does when a kernel is first needed, and the command line at its start.
-    True when the store is on."""
-    if os.environ.get("MEOJAX_COMPILE_CACHE", "1") == "0" or os.environ.get("JAX_COMPILATION_CACHE_DIR"):
+    too), as does a compilation cache the process gave JAX itself (`jax.config`). What the library
+    does when a kernel is first needed, and the command line at its start. True when the store is on."""
+    own_cache = "jax" in sys.modules and not _SAVED and sys.modules["jax"].config.jax_compilation_cache_dir
+    if os.environ.get("MEOJAX_COMPILE_CACHE", "1") == "0" or os.environ.get("JAX_COMPILATION_CACHE_DIR") or own_cache:
         _CHOSEN[0] = True
         return False
     enable(default_directory())
@@ -155,6 +156,7 @@ def on_compile(callback) -> None:
 def timings() -> list[dict]:
     """One row per kernel prepared through the store in this process, in the order they were
     ready: name, what (as `on_compile` says it), loaded (True: from the store, nothing traced),
+    background (prepared ahead in a background thread, `Kernel.prefetch`, while other work ran),
     trace_lower_s (tracing and lowering, i.e. the export; 0 when loaded) and compile_s (XLA's
     compile, or loading it from JAX's cache)."""
     return [dict(row) for row in _TIMINGS]
@@ -330,6 +332,7 @@ class Kernel:
         t1 = time.perf_counter()
         compiled = jax.jit(exported.call).lower(*specs).compile()
         _TIMINGS.append({"name": self.name, "what": what or f"the {self.name} kernel", "loaded": what is None,
+                         "background": threading.current_thread().name.startswith("meojax-kernels"),
                          "trace_lower_s": round(t1 - t0, 3) if what is not None else 0.0,
                          "compile_s": round(time.perf_counter() - t1, 3)})
         return compiled

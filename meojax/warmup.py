@@ -9,10 +9,12 @@ lengths only load what was compiled here.
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Callable
+
 import numpy as np
 
-from .progress import Progress
-
+log = logging.getLogger(__name__)
 EFFECTORS = ("right_ankle", "left_ankle", "right_wrist", "left_wrist")
 
 
@@ -28,17 +30,34 @@ def standing_clip(frames: int, fps: float):
     return Motion(root, q, fps)
 
 
-def warmup(frames: list[int], *, fps: float = 30.0, infill="diffusion", effectors=EFFECTORS, quiet: bool = False, cache: str = "") -> None:
-    from .engine import apply, length_bucket
+def buckets(frames) -> list[int]:
+    """The length buckets (`engine.length_bucket`) that clips of these lengths fall in, sorted."""
+    from .engine import length_bucket
 
-    progress = Progress(quiet=quiet)
-    buckets = sorted({length_bucket(max(int(f), 2)) for f in frames})
-    with progress.bar(len(buckets) * len(effectors), "warming up") as bar:
-        for n in buckets:
-            clip = standing_clip(n, fps)
-            for joint in effectors:
-                if not progress.live:
-                    progress.say(f"warming up: {n}-frame clips, moving the {joint.replace('_', ' ')}")
-                apply(f"load motion_0\ntranslate {joint} up by 10cm at frame {n // 2}\nsave motion_1", clip, infill=infill)
-                bar.update()
-    progress.say(f"ready: the edit kernels for {', '.join(map(str, buckets))}-frame clips at {fps:g} fps" + (f" are in {cache}" if cache else ""))
+    return sorted({length_bucket(max(int(f), 2)) for f in frames})
+
+
+def warmup(frames, *, fps: float = 30.0, infill="diffusion", effectors=EFFECTORS,
+           progress: Callable[[int, int, str], None] | None = None) -> list[int]:
+    """Run the warm-up edits for clips of `frames` lengths; the buckets warmed up, sorted. Each
+    step is logged (logger "meojax.warmup", INFO) and, given `progress`, reported to it as
+    `progress(done, total, text)` before it runs, and once more when all are done (done == total);
+    nothing is printed (`meojax warmup` shows these lines)."""
+    from .engine import apply
+
+    warmed = buckets(frames)
+    total, done = len(warmed) * len(effectors), 0
+
+    def report(text: str) -> None:
+        log.info(text)
+        if progress is not None:
+            progress(done, total, text)
+
+    for n in warmed:
+        clip = standing_clip(n, fps)
+        for joint in effectors:
+            report(f"warming up: {n}-frame clips, moving the {joint.replace('_', ' ')}")
+            apply(f"load motion_0\ntranslate {joint} up by 10cm at frame {n // 2}\nsave motion_1", clip, infill=infill)
+            done += 1
+    report(f"ready: the edit kernels for {', '.join(map(str, warmed))}-frame clips at {fps:g} fps")
+    return warmed

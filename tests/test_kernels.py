@@ -94,10 +94,20 @@ def test_an_edit_is_bit_identical_with_the_kernel_store(store):
     np.testing.assert_array_equal(np.asarray(stored.motion.root), np.asarray(plain.motion.root))
 
 
-def test_warmup_leaves_the_kernels_an_edit_of_that_length_needs(store):
+def test_warmup_leaves_the_kernels_an_edit_of_that_length_needs(store, capfd, caplog):
+    """... and, called from Python, says what it does through logging and its callback, printing
+    nothing (the kernels it compiles are logged by meojax.kernels)."""
+    import logging
+
     from meojax.warmup import warmup
 
-    warmup([40], infill="spline", effectors=("left_wrist",), quiet=True)
+    steps = []
+    with caplog.at_level(logging.INFO, logger="meojax"):
+        warmup([40], infill="spline", effectors=("left_wrist",), progress=lambda *step: steps.append(step))
+    assert capfd.readouterr() == ("", "")
+    assert [s[:2] for s in steps] == [(0, 1), (1, 1)] and steps[-1][2].startswith("ready:")
+    said = {(r.name, r.getMessage().split(" ")[0]) for r in caplog.records}
+    assert {("meojax.warmup", "warming"), ("meojax.warmup", "ready:"), ("meojax.kernels", "compiling")} <= said
     kept = sorted(p.name for p in store.glob("*.jaxexport"))
     compiled = []
     kernels.on_compile(compiled.append)

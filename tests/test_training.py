@@ -218,7 +218,8 @@ def test_two_processes_train_as_one(tmp_path, base_run):
     settings = {k: str(v) if isinstance(v, Path) else v for k, v in one.__dict__.items()}
     settings |= {"out": str(tmp_path / "two"), "export_to": str(tmp_path / "w2"), "coordinator": f"127.0.0.1:{_free_port()}",
                  "num_processes": 2}
-    code = ("import json, sys; from pathlib import Path; from meojax.infill.trainer import RunConfig, run; "
+    code = ("import json, logging, sys; from pathlib import Path; from meojax.infill.trainer import RunConfig, run; "
+            "logging.basicConfig(stream=sys.stdout, level=logging.INFO, format='%(message)s'); "
             "s = json.loads(sys.argv[1]); s.update({k: Path(s[k]) for k in ('dataset', 'out', 'export_to')}); "
             "run(RunConfig(**s))")
     env = {**os.environ, "JAX_PLATFORMS": "cpu", "XLA_FLAGS": xla_flags()}

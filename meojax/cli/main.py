@@ -66,10 +66,20 @@ def cmd_bench(args) -> None:
 
 
 def cmd_train(args) -> None:
+    import logging
+
     from ..infill.config import config_from_args
     from ..infill.trainer import run
 
-    run(config_from_args(args))
+    handler = logging.StreamHandler(sys.stdout)  # the trainer logs what it does; the command shows it
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    logger = logging.getLogger("meojax.infill.trainer")
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    try:
+        run(config_from_args(args), bar=True)
+    finally:
+        logger.removeHandler(handler)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -154,7 +164,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_blender_parser(sub)
 
     p = sub.add_parser("bench", help="speed figures as JSON rows")
-    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, edit, edit_batch, sampler, startup)")
+    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, load, edit, edit_batch, sampler, startup, kernels)")
     p.add_argument("--repeats", type=int, default=10)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("-o", "--output", help="also append the JSON rows to this file")
@@ -186,9 +196,23 @@ def cmd_edit(args) -> int:
 
 
 def cmd_warmup(args) -> int:
-    from ..warmup import warmup
+    from .. import kernels
+    from ..progress import Progress
+    from ..warmup import EFFECTORS, buckets, warmup
 
-    warmup(args.frames, fps=args.fps, infill=infill_option(args.infill, None), quiet=args.quiet, cache=str(cache_dir()))
+    progress = Progress(quiet=args.quiet)
+    with progress.bar(len(buckets(args.frames)) * len(EFFECTORS), "warming up") as bar:
+        def step(done: int, total: int, text: str) -> None:
+            bar.n = done
+            bar.refresh()
+            if done == total:
+                bar.close()
+                kept = kernels.store()
+                progress.say(text + (f" are in {kept.parent}" if kept is not None else ""))
+            elif not progress.live:
+                progress.say(text)
+
+        warmup(args.frames, fps=args.fps, infill=infill_option(args.infill, None), progress=step)
     return 0
 
 

@@ -29,6 +29,7 @@ batches them (`batch.chunk_sizes`), saying per motion what came of it.
 from __future__ import annotations
 
 import dataclasses
+import logging
 from collections import defaultdict
 from collections.abc import Callable, Iterator
 
@@ -58,6 +59,8 @@ __all__ = [
     "ApplyResult", "apply", "apply_batch", "apply_many", "prefetch", "make_infiller", "length_bucket", "prng_key",
     "output_frames", "edit_trace", "place_goals", "KERNELS",
 ]
+
+log = logging.getLogger(__name__)
 
 KERNELS = (fk_kernel, rotate_kernel, mirror_kernel, move_kernel, plant_kernel, run_infill, feet_kernel)
 """The engine's compiled kernels (`meojax.kernels`), every stage's."""
@@ -160,7 +163,8 @@ def apply_many(program: str | Program, motions, *, infill: str | Infiller = "dif
     chunks of at most `most` motions (`batch.chunk_sizes`), each padded to a power of two of
     motions (the last repeated) so that its kernels are shared between runs. A chunk that fails
     runs again motion by motion, so that only the motions at fault fail. `on_batch(motions,
-    bucket, fps)` is called before each chunk runs. The program is parsed and compiled at once (a
+    bucket, fps)` is called before each chunk runs (and each is logged: logger "meojax.engine",
+    INFO). The program is parsed and compiled at once (a
     program that does not parse raises here); the edits run as the results are taken.
     """
     if isinstance(program, str):
@@ -185,6 +189,7 @@ def apply_many(program: str | Program, motions, *, infill: str | Infiller = "dif
                 start += size
                 batch = [motions[i] for i in chunk]
                 batch += [batch[-1]] * (batch_size(len(batch)) - len(batch))  # kernels per power of two
+                log.info("editing %d clip%s of up to %d frames at %g fps", len(chunk), "s" * (len(chunk) > 1), bucket, fps)
                 if on_batch is not None:
                     on_batch(len(chunk), bucket, fps)
                 prefetch(batch, infill=infill, seed=seed, key=key)

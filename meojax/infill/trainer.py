@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import time
 from pathlib import Path
 
@@ -35,7 +36,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from flax import serialization
-from tqdm import tqdm
 
 from ..errors import MeojaxError
 from ..io.atomic import atomic_write_bytes
@@ -168,7 +168,14 @@ def _from_weights(directory: Path):
     return w.params, w.normalizer, int(w.meta.get("steps", 0))
 
 
-def run(cfg: RunConfig) -> None:
+logger = logging.getLogger(__name__)
+
+
+def run(cfg: RunConfig, *, progress=None, bar: bool = False) -> None:
+    """Train (or resume, or export) as `cfg` says. What it does is logged (logger
+    "meojax.infill.trainer", INFO; `meojax train` shows it on stdout), never printed; `progress`,
+    if given, is called with each history row (step, seconds, losses) as it is written, and `bar`
+    shows a tqdm bar of the steps on stderr (the command line's)."""
     devices = _Devices(cfg)
     ds = MotionDataset.open(cfg.dataset)
     if abs(ds.fps - FEATURE_FPS) > 1e-6:
@@ -194,7 +201,7 @@ def run(cfg: RunConfig) -> None:
                            position_weight=cfg.position_weight, foot_weight=cfg.foot_weight,
                            train_models=(cfg.train_only,) if cfg.train_only else MODELS)
 
-    log = print if devices.main else (lambda *_: None)
+    log = logger.info if devices.main else (lambda *_: None)
 
     def settings_of(train_cfg):
         """What a checkpoint must match to resume (the step count may grow between parts)."""
@@ -307,7 +314,9 @@ def run(cfg: RunConfig) -> None:
     t_start = time.perf_counter()
     t_before = history[-1]["seconds"] if history else 0.0  # training time of earlier parts
     end = min(cfg.steps, start + cfg.stop_after) if cfg.stop_after > 0 else cfg.steps
-    bar = tqdm(total=cfg.steps, initial=start, desc="training", unit="step", mininterval=5.0, disable=not devices.main)
+    from tqdm import tqdm
+
+    bar = tqdm(total=cfg.steps, initial=start, desc="training", unit="step", mininterval=5.0, disable=not (bar and devices.main))
     try:
         for step in range(start, end):
             rng = np.random.default_rng([cfg.seed, step])
@@ -326,6 +335,8 @@ def run(cfg: RunConfig) -> None:
                 history.append(row)
                 running = {k: [] for k in running}
                 bar.set_postfix(body=f"{row['val_body_loss']:.4f}", root=f"{row['val_root_loss']:.4f}")
+                if progress is not None and devices.main:
+                    progress(dict(row))
                 save()
     except KeyboardInterrupt:
         save()  # keep the steps since the last checkpoint
