@@ -7,12 +7,14 @@ Prints one table (a column per engine, the sources' own figures and the paper's 
 whole clips, then the changed stretches alone against real windows of their lengths) and a line
 per pair on stderr as it runs.
 
-    meojax eval --task phrasings [--llm offline|anthropic] [--half dev|held_out|fresh|all] [--infill spline] [--json out.json]
+    meojax eval --task phrasings [--llm offline|anthropic] [--half dev|held_out|fresh|blind|all] [--infill spline] [--json out.json]
 
 runs the phrasings benchmark (`meojax.evaluation.phrasings`): instructions as animators type them,
 translated and edited, each judged on the edited motion; a table per kind and level, the totals per
 half, and every silent wrong edit with the check it failed. `all` is dev and held_out; `fresh` is the
-blind half written after the translator was tuned on those two (phrasings_fresh.toml), run on its own.
+blind half written after the translator was tuned on those two (phrasings_fresh.toml), and `blind` a
+second one written without sight of the translator or the other cases (phrasings_blind.toml), each run
+on its own.
 """
 
 from __future__ import annotations
@@ -33,9 +35,9 @@ def add_eval_parser(subparsers):
                    help="edit: the .meo pairs of --benchmark; inbetween: reconstruct held-out motion across gaps (LaFAN1's protocol); "
                         "phrasings: instructions in words, translated, edited and judged on the motion")
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="phrasings: the translator")
-    p.add_argument("--half", choices=("dev", "held_out", "fresh", "all"), default="all",
-                   help="phrasings: which half of the cases (all: dev and held_out; fresh: the blind half, on its own)")
-    p.add_argument("--cases", help="phrasings: a cases file instead of the shipped ones (meojax/evaluation/phrasings.toml and phrasings_fresh.toml)")
+    p.add_argument("--half", choices=("dev", "held_out", "fresh", "blind", "all"), default="all",
+                   help="phrasings: which half of the cases (all: dev and held_out; fresh, blind: the blind halves, each on its own)")
+    p.add_argument("--cases", help="phrasings: a cases file instead of the shipped ones (meojax/evaluation/phrasings.toml, phrasings_fresh.toml and phrasings_blind.toml)")
     p.add_argument("--clips", nargs="+", metavar="PATH", help="inbetween: clips, folders or globs to cut windows from (default: the dataset's validation split)")
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
     p.add_argument("--infill", nargs="+", metavar="ENGINE",
