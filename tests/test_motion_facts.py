@@ -70,7 +70,8 @@ def test_the_rendered_text_is_the_description_of_before_and_the_feet(clips, clip
         assert all(planted[a:b + 1].all() for a, b in facts.foot(side).planted)
         assert sum(b - a + 1 for a, b in facts.foot(side).planted) == planted.sum()
         feet.append(f"the {side} foot is planted on frames {', '.join(runs) or 'none'}.")
-    assert facts.render() == "\n".join([_described_as_before(clips[clip]), *feet])
+    back = f"the {facts.sides.back} foot is the back foot (further behind the pelvis on average)."
+    assert facts.render() == "\n".join([_described_as_before(clips[clip]), *feet, back])
     assert describe_motion(clips[clip]) == facts.render() and describe_motion(clips[clip]).facts == facts
 
 
@@ -91,7 +92,13 @@ def test_a_mirrored_motion_is_a_tie_and_goes_right(clips):
     facts = MotionFacts.of(clips["walk"])
     left, right = facts.joint("left_ankle").highest.value, facts.joint("right_ankle").highest.value
     assert left != right and round(left, 2) == round(right, 2)
-    assert facts.sides == type(facts.sides)(legs="right", arms="right")
+    assert (facts.sides.legs, facts.sides.arms) == ("right", "right")
+
+
+def test_the_back_foot_is_the_one_behind_the_pelvis(clips):
+    """The DeepMimic punch steps in with the right foot: the left stays behind, 11 cm behind the
+    pelvis on average against the right's 0.3 cm."""
+    assert MotionFacts.of(clips["punch"]).sides.back == "left"
 
 
 def test_a_request_takes_the_facts_from_a_description(clips):

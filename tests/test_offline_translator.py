@@ -116,8 +116,8 @@ CASES = [
     ("kick", "slow the whole thing down", "speed slower throughout"),
     ("kick", "After you kick, guard your face with your hands.",
      KICK + "place left_wrist in_front_of head from kick + 5 to end; place right_wrist in_front_of head from kick + 5 to end"),
-    ("kick", "keep your hands up by your face the whole time",
-     "place left_wrist in_front_of head throughout; place right_wrist in_front_of head throughout"),
+    ("kick", "keep your hands up by your face the whole time",  # by the face: close in front of it
+     "place left_wrist in_front_of head slightly throughout; place right_wrist in_front_of head slightly throughout"),
     ("kick", "Get your right hand above your head at the end.", "place right_wrist above head at end"),
     ("kick", "put both hands on your head at the end", "place left_wrist on head at end; place right_wrist on head at end"),
     ("kick", "put your left hand on your hip", KICK + "place left_wrist on left_hip at kick"),
@@ -154,7 +154,7 @@ CASES = [
     ("punch", "Before you punch, cover your face with your left hand.",
      PUNCH + "place left_wrist in_front_of head from punch - 20 to punch"),
     ("punch", "guard your face with your left hand the whole time", "place left_wrist in_front_of head throughout"),
-    ("punch", "keep your left hand by your face", "place left_wrist in_front_of head throughout"),
+    ("punch", "keep your left hand by your face", "place left_wrist in_front_of head slightly throughout"),
     ("punch", "move your left fist in front of your chin", "place left_wrist in_front_of head throughout"),
     ("punch", "put your left hand behind your back", PUNCH + "place left_wrist behind spine2 at punch"),
     ("punch", "raise your left elbow when you punch", PUNCH + "rotate left_shoulder abduct at punch"),
@@ -272,6 +272,18 @@ CASES = [
     ("kick", "kick higher and then guard your face", KICK + "translate right_ankle up at kick; place left_wrist in_front_of head from kick + 5 to end; place right_wrist in_front_of head from kick + 5 to end"),
     ("kick", "now kick with the left leg instead", "mirror body throughout"),
     ("kick", "mirror the whole motion", "mirror body throughout"),
+    # feet by their role (the back foot from the motion's facts), spans that end at an event, and
+    # clauses that only say what is wrong or what to leave
+    ("punch", "his back foot slides around during the punch, pin it", PUNCH + "fix left_ankle from punch - 15 to punch + 15"),
+    ("jump", "keep the right foot flat on the floor until take-off",
+     TOP + "let takeoff = when left_ankle lifts before top; fix right_ankle from start to takeoff"),
+    ("kick", "glue the standing foot down till the kick is done",
+     KICK + "let kick_done = when right_ankle lands after kick; fix left_ankle from start to kick_done"),
+    ("walk", "make the left arm copy what the right arm does", "mirror left_arm throughout"),
+    ("walk", "bigger arm swing, double it", "scale arms by 2x throughout"),
+    ("kick", "he is too stiff, lean forward a bit", "lean forward slightly throughout"),
+    ("punch", "aim the punch higher - chest height, not the belly", PUNCH + "translate right_wrist up at punch"),
+    ("walk", "leave the second half alone, first half faster", "speed faster from start to middle"),
 ]
 
 
@@ -499,3 +511,12 @@ def test_a_whole_session_on_the_kick(clips, tmp_path):
     assert resumed.history == s.history and resumed.names == s.names
     for name in s.names:
         np.testing.assert_array_equal(np.asarray(resumed[name].rotations), np.asarray(s[name].rotations))
+
+
+def test_a_motion_named_by_the_context_is_this_motion_not_another():
+    """"cartwheel" asks for another motion on a walk, and names this one on a cartwheel."""
+    from meojax.translate.declines import declined
+
+    assert declined("do a cartwheel at the end") is not None
+    assert declined("do a cartwheel at the end", "a person walks forward") is not None
+    assert declined("the cartwheel should travel a third less", "a person does a cartwheel") is None

@@ -86,10 +86,13 @@ DECLINES: tuple[Decline, ...] = (
 """What cannot be done, most specific first."""
 
 
-def declined(text: str) -> tuple[Decline, str] | None:
-    """The first request of `text` (normalised) that meojax cannot do, with the words that said it."""
+def declined(text: str, context: str = "") -> tuple[Decline, str] | None:
+    """The first request of `text` (normalised) that meojax cannot do, with the words that said it.
+    Words that name what the motion already is (`context`, normalised: "a person does a cartwheel")
+    are not a request for another motion: "the cartwheel should travel less" edits this one."""
     for decline in DECLINES:
-        m = re.search(decline.pattern, text)
-        if m:
-            return decline, m.group(0)
+        for m in re.finditer(decline.pattern, text):
+            named = re.sub(r"^(?:do|into) an? ", "", m.group(0))
+            if not (context and re.search(rf"\b{re.escape(named)}", context)):
+                return decline, m.group(0)
     return None

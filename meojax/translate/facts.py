@@ -65,6 +65,9 @@ class Sides:
     """"left" or "right": the side whose wrist reaches further from the body (a punch's arm).
 
     Both compare the peaks to the centimetre, as `MotionFacts.render` tells them; a tie is "right"."""
+    back: str = "left"
+    """"left" or "right": the back foot, the one whose ankle is further behind the pelvis along the body's
+    forward axis on average over the motion (a boxer's rear foot); a tie within 2 cm is "left"."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -126,6 +129,7 @@ class MotionFacts:
         """Measure `motion` (NumPy forward kinematics: no compile per clip length)."""
         from ..constraints.moments import foot_contacts, stretches
         from ..kinematics.reference import motion_positions
+        from ..motion import body_axes_from_positions
         from ..skeleton import JOINTS
 
         P = motion_positions(motion)
@@ -139,6 +143,10 @@ class MotionFacts:
             hi, far = int(np.argmax(p[:, 1])), int(np.argmax(reach))
             joints.append(JointFacts(name, Extreme(hi, float(p[hi, 1])), Extreme(far, float(reach[far]))))
         by_name = {j.name: j for j in joints}
+
+        forward = body_axes_from_positions(P)[0]
+        behind = {s: float(np.mean(np.sum((P[:, JOINTS.index(f"{s}_ankle")] - pelvis) * forward, axis=-1)))
+                  for s in ("left", "right")}
 
         def more(measure: str, joint: str) -> str:
             # compared to the centimetre, as `render` tells them: a mirrored motion (the walk) is
@@ -156,7 +164,8 @@ class MotionFacts:
                 travel=float(np.linalg.norm((pelvis[-1] - pelvis[0])[[0, 2]])),
             ),
             joints=tuple(joints),
-            sides=Sides(legs=more("highest", "ankle"), arms=more("furthest_from_body", "wrist")),
+            sides=Sides(legs=more("highest", "ankle"), arms=more("furthest_from_body", "wrist"),
+                        back="right" if behind["right"] < behind["left"] - 0.02 else "left"),
             feet=tuple(FootFacts(side, tuple(stretches(foot_contacts(P, f"{side}_ankle", motion.fps))), T)
                        for side in ("left", "right")),
         )
@@ -174,6 +183,7 @@ class MotionFacts:
         for f in self.feet:
             planted = ", ".join(f"{a}-{b}" for a, b in f.planted) or "none"
             lines.append(f"the {f.side} foot is planted on frames {planted}.")
+        lines.append(f"the {self.sides.back} foot is the back foot (further behind the pelvis on average).")
         return "\n".join(lines)
 
 

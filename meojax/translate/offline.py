@@ -59,7 +59,7 @@ class OfflineTranslator:
         if not text:
             raise TranslationError("the instruction is empty: say what to change, e.g. 'kick higher'")
         _navigation(text, request)
-        refused = declined(text)
+        refused = declined(text, _normalise(request.context))
         if refused is not None:
             raise refused[0].refusal(refused[1])
         ctx = _Context.of(request)
@@ -80,6 +80,7 @@ def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\b(\w+)n't\b", lambda m: {"ca": "can", "wo": "will"}.get(m.group(1), m.group(1)) + " not", t)
     t = re.sub(r"'(s|re|ll|ve|d|m)\b", "", t)
+    t = re.sub(r"\s+[-\u2013\u2014]+\s+|\s*[\u2013\u2014]\s*", " , ", t)  # a dash between words parts clauses
     t = re.sub(r"(?<=\d)\.(?=\d)", "<dot>", t)
     t = re.sub(r"[.!?;:]", ",", t)
     t = t.replace("<dot>", ".")
@@ -130,6 +131,10 @@ class _Context:
     """The foot that lands first in the motion (`MotionFacts.feet`), else the acting side."""
     last_lift: str = "left"
     """The foot that leaves the floor last before the pelvis's highest frame (a jump's take-off)."""
+    back: str = "left"
+    """The back foot (`Sides.back`): further behind the pelvis on average."""
+    feet: tuple = ()
+    """Where each foot is planted (`MotionFacts.feet`)."""
 
     @staticmethod
     def of(request: TranslationRequest) -> "_Context":
@@ -161,7 +166,8 @@ class _Context:
         lifts = [(max(t for t in f.lifts if t < top), f.side) for f in (facts.feet if facts else ()) if any(t < top for t in f.lifts)]
         return _Context(action, side, kick_side, punch_side, facts.fps if facts else 30.0,
                         facts.frames if facts else None, bool(said), min(landings)[1] if landings else side,
-                        max(lifts)[1] if lifts else "left")
+                        max(lifts)[1] if lifts else "left", facts.sides.back if facts else "left",
+                        facts.feet if facts else ())
 
     def seconds(self, s: float) -> int:
         return max(1, round(s * self.fps))
@@ -227,6 +233,22 @@ class _Program:
                 else:
                     why = f"the take-off is the moment the {c.side} foot first leaves the floor"
                     m = ast.Contact(ast.Joint(f"{c.side}_ankle"), "lifts")
+            elif event == "kick_done":
+                kick = self.moment("kick")
+                why = f"the kick is done when the {c.kick_side} foot lands after it"
+                m = ast.Contact(ast.Joint(f"{c.kick_side}_ankle"), "lands", ast.After(kick))
+            elif event.startswith("lands_") and event.count("_") == 2:
+                _, side, k = event.split("_")
+                if k == "last":  # the earliest landing after the frame before the last one the facts know
+                    landings = next((f.landings for f in c.feet if f.side == side), ())
+                    if not landings:
+                        return self.moment(f"lands_{side}")
+                    why = f"the {side} foot's last landing, at frame {landings[-1]} of the motion"
+                    m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(ast.FrameAt(landings[-1] - 1)))
+                else:
+                    earlier = self.moment(f"lands_{side}" if int(k) == 2 else f"lands_{side}_{int(k) - 1}")
+                    why = f"the {side} foot's landing number {k}: the first after landing number {int(k) - 1}"
+                    m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(earlier))
             elif event.startswith(("lands_", "lifts_")):
                 verb, side = event.split("_")
                 why = f"the moment the {side} foot {verb} on the floor" if verb == "lands" else f"the moment the {side} foot leaves the floor"
@@ -304,6 +326,7 @@ _FILLER = {
     "yes", "good", "great", "nice", "but", "just", "much", "lot", "way", "the", "more", "and",
     "could", "this", "time", "one", "no", "not", "enough", "yet", "bring", "keep", "going",
     "slightly", "tiny", "really", "so", "too", "maybe", "is", "its", "thing", "same", "edit",
+    "sorry", "lol", "haha", "pls", "plz", "like", "kinda", "hey", "ah", "oh", "yeah", "nah",
 }
 _UP_A_LEVEL = {None: "a_lot", "slightly": "moderate", "moderate": "a_lot", "a_lot": "a_lot"}
 _DOWN_A_LEVEL = {None: "slightly", "moderate": "slightly", "a_lot": "moderate", "slightly": "slightly"}
@@ -316,7 +339,7 @@ _OPPOSITE = {"up": "down", "down": "up", "forward": "backward", "backward": "for
              "outward": "inward", "inward": "outward", "faster": "slower", "slower": "faster",
              "flex": "extend", "extend": "flex", "abduct": "adduct", "adduct": "abduct",
              "left": "right", "right": "left"}
-_OTHER_SIDE = re.compile(r"\b(?:other|wrong|opposite)\b (?:hand|arm|leg|foot|side|one|knee|elbow|shoulder|hip|ankle|wrist)|\b(?:other|opposite) side\b|\bi meant (?:the |your )?(?:left|right|other)\b|^(?:no ,? )?(?:the |your |with (?:the |your )?)?(left|right) (?:one|hand|arm|leg|foot|side)(?: instead)?$|\b(?:left|right) (?:one|hand|arm|leg|foot|side) instead\b")
+_OTHER_SIDE = re.compile(r"\b(?:other|wrong|opposite)\b (?:hand|arm|leg|foot|side|one|knee|elbow|shoulder|hip|ankle|wrist)|\b(?:other|opposite) side\b|\bi meant (?:to |on )?(?:the |your |his |her )?(?:left|right|other)\b|^(?:no ,? )?(?:the |your |with (?:the |your )?)?(left|right) (?:one|hand|arm|leg|foot|side)(?: instead)?$|\b(?:left|right) (?:one|hand|arm|leg|foot|side) instead\b")
 _LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a bit much|overdid it|too far|too high|too big|"
                    r"shorter (?:pause|hold|freeze|stop|wait)|(?:pause|hold|freeze|stop) (?:for )?(?:less|shorter))\b")
 
@@ -344,16 +367,25 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     only = re.fullmatch(r"(?:no ,? |just |but )?(?:only|just) (?:the |your |with (?:the |your )?)?(left|right)(?: one| side| hand| arm| leg| foot| knee| elbow| shoulder)?(?: ,? please)?", text)
     if only is not None:
         return _only_side(only.group(1), request, ctx)
+    factor = _factor(text)
+    if factor is not None and set(words) - set(_COMPARATIVES) <= {"twice", "double", "half", "times", "x", "original", "as", "the", "first",
+                                                                    "that", "it", "size", "amount", "big", "much", "to", "of", "about",
+                                                                    "around", "third", "quarter", *re.findall(r"[\d.]+", text)}:
+        last = _last_program(request)
+        if last is not None:
+            return _times(factor, request, ctx, *last)
     less = _LESS.search(text)
     if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean|kick|punch|"
                                       r"jump|tap|movement|movements|motion|gesture|travel|drift|distance|ground|spot)\b", text):
         less = None  # "tone down the arm swing, it's too much": a request of its own
     if other is None and less is None and not set(words) <= set(_COMPARATIVES):
         return None
-    if other is not None and set(words) - set(_COMPARATIVES) - {"other", "wrong", "opposite", "meant", "i", "instead", "side", "left", "right", "hand", "arm", "leg", "foot", "knee", "elbow", "shoulder", "hip", "ankle", "wrist", "with", "your", "use", "one"}:
+    if other is not None and set(words) - set(_COMPARATIVES) - {"other", "wrong", "opposite", "meant", "i", "instead", "side", "left", "right", "hand", "arm", "leg", "foot", "knee", "elbow", "shoulder", "hip", "ankle", "wrist", "with", "your", "use", "one", "to", "on", "his", "her"}:
         return None
     last = _last_program(request)
     if last is None:
+        if less is not None and other is None and re.search(r"\b(?:dial (?:it |that |this )?(?:back|down)|tone (?:it |this )?down|way too much)\b", text):
+            return None  # "way too much, dial it back": the motion's own size (`_size`)
         if other is not None or less is not None or not words:
             raise TranslationError(
                 f"{request.instruction!r} refers to an earlier edit, but this session has none yet: "
@@ -366,6 +398,8 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     if other is not None:
         side = re.search(r"\b(left|right)\b", other.group(0))
         new = [_swap_sides(e, to=side.group(1) if side else None) for e in edits]
+        if all(a == b for a, b in zip(new, edits)):  # "I meant to the right" after a turn to the left: the direction
+            new = [_toward(e, side.group(1) if side else None) for e in edits]
         if all(a == b for a, b in zip(new, edits)):
             raise TranslationError(
                 f"the last edit ({turn.saved}) has no left or right side to swap: "
@@ -383,11 +417,15 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
         comparative = "less"
     if comparative == "less":
         p = _Program(request, ctx, loaded=turn.loaded)
+        level = "slightly" if re.search(r"\b(?:just|only) (?:a )?(?:touch|tad|bit|little|hair|smidge)\b|\bbarely\b|\bsubtl", text) else None  # "too much, just a touch"
         p.load_why = (f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from "
-                      f"{turn.loaded}, one level less")
+                      f"{turn.loaded}, " + (f"{level.replace('_', ' ')}" if level else "one level less"))
         _keep_lets(p, lets)
         for e in edits:
-            p.add(f"was `{e.to_text()}`: one level less", _scale(e, _DOWN_A_LEVEL, 1 / 1.5))
+            if level is not None:  # "too much, just a touch": the amount said, not one level down
+                p.add(f"was `{e.to_text()}`: {level.replace('_', ' ')} instead", _scale(e, {k: level for k in _UP_A_LEVEL}, 1 / 1.5 if level != "a_lot" else 1.0))
+            else:
+                p.add(f"was `{e.to_text()}`: one level less", _scale(e, _DOWN_A_LEVEL, 1 / 1.5))
         return p
     directions = {_direction_of(e) for e in edits}
     if comparative is not None and comparative not in directions:
@@ -415,6 +453,24 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
                   _scale(e, {k: level for k in _UP_A_LEVEL}, 1.0))
         else:
             p.add(f"was `{e.to_text()}`: again, one level more", _scale(e, _UP_A_LEVEL, 1.5))
+    return p
+
+
+def _times(factor: tuple[float, str], request: TranslationRequest, ctx: _Context, turn, tree) -> _Program:
+    """"like twice the original", "half that": the last edit again, in its place, by that factor."""
+    value, said = factor
+    p = _Program(request, ctx, loaded=turn.loaded)
+    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, '{said}' ({value:g}x)"
+    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    for e in tree.edits:
+        if isinstance(e, ast.Scale):
+            new = dataclasses.replace(e, amount=ast.ExactAmount(value, "x"))
+        elif isinstance(e, ast.Speed) and value > 1:
+            new = dataclasses.replace(e, amount=ast.ExactAmount(value, "x"))
+        else:
+            level = "a_lot" if value >= 1.75 else "slightly" if value <= 0.6 else "moderate"
+            new = _scale(e, {k: level for k in _UP_A_LEVEL}, value)
+        p.add(f"was `{e.to_text()}`: {value:g}x", new)
     return p
 
 
@@ -474,6 +530,15 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
             timing = ast.At(timing.moment) if isinstance(timing, (ast.At, ast.Starting)) else ast.At(timing.start) if isinstance(timing, ast.FromTo) else timing
         p.add(f"was `{e.to_text()}`: {when.said} instead", dataclasses.replace(e, timing=timing))
     return p
+
+
+def _toward(edit, side: str | None):
+    """`edit` toward the character's `side` (None: the other side) where its direction is left or right."""
+    direction = getattr(edit, "direction", None)
+    if isinstance(direction, ast.Direction) and direction.name in SIDES:
+        new = side or _OPPOSITE[direction.name]
+        return dataclasses.replace(edit, direction=ast.Direction(new))
+    return edit
 
 
 def _opposite(edit):
@@ -546,7 +611,11 @@ def _scale(edit, levels: dict, factor: float):
     """`edit` with its amount moved by `levels` (named) or `factor` (exact)."""
     if isinstance(edit, ast.Pause):
         return dataclasses.replace(edit, frames=max(1, round(edit.frames * factor)))
-    if not isinstance(edit, (ast.Rotate, ast.Translate, ast.Place, ast.Speed)):
+    if isinstance(edit, ast.Scale):  # a size: its factor's distance from 1 grows or shrinks
+        value = edit.amount.value if isinstance(edit.amount, ast.ExactAmount) else {"slightly": 1.25, "a_lot": 2.0}.get(
+            getattr(edit.amount, "level", None), 1.5)
+        return dataclasses.replace(edit, amount=ast.ExactAmount(round(max(0.05, 1 + (value - 1) * factor), 2), "x"))
+    if not isinstance(edit, (ast.Rotate, ast.Translate, ast.Place, ast.Speed, ast.Turn, ast.Lean)):
         return edit
     if isinstance(edit, ast.Place) and edit.relation == "on":
         return edit  # contact has no clearance to change
@@ -619,14 +688,27 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         return 1.0 if word in ("a", "one") else 0.5 if word == "half a" else float(_NUMBER_WORDS.get(word, word))
 
     contact_rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None, str | None]]]] = [
+        (r"\b(?:when|as|once|where) (?:the |your |his |her |that )?(punch|jab|strike|kick|hit|blow) (?:lands|hits|connects|makes contact)\b",
+         lambda m: (ast.At(p.moment("kick" if m.group(1) == "kick" else "punch")), "kick" if m.group(1) == "kick" else "punch", None)),
         (rf"\b(?:while|when|whenever|as long as) {foot} (?:foot )?(?:is |stays |are )?(?:planted|on the (?:ground|floor)|down|in contact)\b",
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
         (rf"\b(?:on|for|at|during) {foot} (?:foot )?(?:next|second|first) step\b|\b(?:on|for|at|during) the next step of {foot}(?: foot)?\b",
          lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
-        (rf"\b(?:as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants|returns to the (?:ground|floor))\b",
-         lambda m: (ast.At(p.moment(f"lands_{m.group(1)}")), f"lands_{m.group(1)}", m.group(1))),
+        (rf"\b(?:(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
+         rf"comes (?:back )?down|plants|returns to the (?:ground|floor)|is (?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
+         rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
+         lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
         (rf"\b(?:as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes up|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
+        (r"\b(?:until|till|up to|before) (?:the |your |he |she |they )?(?:take ?off|takes off|leaves? the (?:ground|floor)|jumps?)\b",
+         lambda m: (ast.FromTo(ast.Start(), p.moment("takeoff")), "takeoff", None)),
+        (rf"\b(?:until|till|up to) (?:the |your |his |her )?{ev} (?:is )?(?:done|over|finished|ends|complete|completed|lands)\b",
+         lambda m: (ast.FromTo(ast.Start(), p.moment(_done(_EVENT_WORDS[m.group(1)]))), None, None)),
+        (r"\bwhile (?:he |she |you |they )?(?:throws?|throwing|does|doing|lands?|fires?|delivers?) (?:the |a |his |her |that |your )(?:left |right )?(?:one|punch|jab|kick|strike|hit)?\b",
+         lambda m: (_before(p, "kick" if "kick" in m.group(0) or (p.ctx.action == "kick" and "punch" not in m.group(0)) else "punch")[0], None, None)),
+        (r"\bbefore (?:it|they|the \w+) (?:comes?|goes?|pulls?|snaps?|returns?|drops?|gets?|springs?) back\b",
+         lambda m: (ast.At(p.moment(_action_event(text) or {"kick": "kick", "jump": "top"}.get(p.ctx.action or "", "punch"))),
+                    _action_event(text) or {"kick": "kick", "jump": "top"}.get(p.ctx.action or "", "punch"), None)),
         (r"\b(?:right |just )?before (?:the |you |your )?take ?off\b",
          lambda m: (ast.At(ast.Shifted(p.moment("takeoff"), 0, -0.2)), "takeoff", None)),
         (r"\b(?:on|at|during|for) (?:the |your )?take ?off\b|\b(?:as|when) you (?:take off|leave the (?:ground|floor)|push off)\b",
@@ -667,9 +749,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          r"(?:for|during|over|in) the (?:whole|entire) (?:motion|clip|thing|move|movement|animation)|"
          r"(?:for|during) all of it|the whole thing|constantly|at all times|all through)\b",
          lambda m: (ast.Throughout(), None)),
-        (r"\b(?:for|during|in|over) the first half(?: of the (?:motion|clip))?\b",
+        (r"\b(?:(?:for|during|in|over) )?the first half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^first half\b",
          lambda m: (ast.FromTo(ast.Start(), ast.Middle()), None)),
-        (r"\b(?:for|during|in|over) the (?:second|last) half(?: of the (?:motion|clip))?\b",
+        (r"\b(?:(?:for|during|in|over) )?the (?:second|last) half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^(?:second|last) half\b",
          lambda m: (ast.FromTo(ast.Middle(), ast.End()), None)),
         (rf"\b(?:right |just |soon )?after (?:you |the |your |each |that |he |she |they )?{ev}\b",
          lambda m: _after(p, _EVENT_WORDS[m.group(1)])),
@@ -685,16 +767,20 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:when|as|while|whenever|once) (?:you |the |your |he |she |they )?(?:are |do |do the |do your |throw |throw the |throw your )?{ev}\b|"
          rf"\b(?:during|at|on|with|in|for|at the moment of|at the time of) (?:the |your |that |each |every |this )?{ev}\b",
          lambda m: (ast.At(p.moment(_EVENT_WORDS[m.group(1) or m.group(2)])), _EVENT_WORDS[m.group(1) or m.group(2)])),
-        (r"\b(?:at|in|by|toward|towards|near) the (?:very )?(?:end|finish)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bat the last frame\b|\bin the end\b",
+        (r"\b(?:at|in|by|toward|towards|near) the (?:very )?(?:end|finish)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|"
+         r"\b(?:at|on|in) the (?:very )?(?:last|final) frame\b|\bin the end\b|\b(?:the )?(?:last|final|end|ending) (?:pose|frame|position)\b",
          lambda m: (ast.At(ast.End()), None)),
-        (r"\b(?:at|in|from) the (?:very )?(?:start|beginning)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bat the first frame\b|\bto begin with\b",
+        (r"\b(?:at|in|from) the (?:very )?(?:start|beginning)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|"
+         r"\b(?:at|on|in) the (?:very )?first frame\b|\bto begin with\b|\b(?:the )?(?:first|starting|opening) (?:pose|frame|position)\b",
          lambda m: (ast.At(ast.Start()), None)),
         (r"\b(?:in|at) the middle(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bhalfway(?: through)?\b|\bmidway\b",
          lambda m: (ast.At(ast.Middle()), None)),
         (r"\b(?:land|landing|the landing)\b", lambda m: (ast.At(p.moment("land")), "land")),
         (r"\b(?:until|till|up to|through to|right to) the (?:very )?end\b|\ball the way through\b",
          lambda m: (ast.Throughout(), None)),
-        (r"\b(?:while|as) you (?:dance|move|walk|run|go|throw it|do it|do this|do that|perform|spin|turn)\b",
+        (r"\b(?:while|as|when) (?:you |he |she |they )?(?:are |is )?(?:dance|dances|dancing|move|moves|moving|walk|walks|walking|run|runs|running|"
+         r"jog|jogs|jogging|go|goes|going|throw it|do it|do this|do that|perform|performs|spin|spins|spinning|turn|turns|turning)\b|"
+         r"\b(?:the )?(?:whole|entire) (?:dance|walk|run|routine|sequence|take|shot|performance|cycle)\b",
          lambda m: (ast.Throughout(), None)),
     ]
     for pattern, build in rules:
@@ -703,6 +789,22 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
             timing, event = build(m)
             return _When(timing, m.group(0), event), _cut(text, m.span())
     return None, text
+
+
+def _landing(p: _Program, side: str, nth: str | None):
+    """The moment the `side` foot lands ("as the left foot lands"), or its `nth` landing ("the second time
+    the right foot comes down"; "next" is the first, "last" the last)."""
+    k = {"second": 2, "third": 3, "fourth": 4}.get(nth or "", 1)
+    event = f"lands_{side}" if k == 1 and nth != "last" else f"lands_{side}_{nth if nth == 'last' else k}"
+    return ast.At(p.moment(event)), event, side
+
+
+def _done(event: str) -> str:
+    """The event at which the action `event` is over: a kick when its foot is back on the floor, a
+    jump at its landing; any other at its own moment (a punch's furthest reach)."""
+    if event == "kick":
+        return "kick_done"
+    return "land" if event in ("top", "land") else event
 
 
 def _after(p: _Program, event: str):
@@ -758,7 +860,7 @@ def _extract_amount(text: str) -> tuple[ast.Amount | None, str, str]:
         if m:
             return build(float(m.group(1) or m.group(2))), _cut(text, m.span()), m.group(0)
     levels = [
-        ("slightly", r"\b(?:ever so )?(?:slightly|a (?:little|tiny|wee|small) (?:bit )?(?:more )?|a (?:bit|touch|tad|smidge|hair|little)(?: more)?|just a bit|"
+        ("slightly", r"\b(?:ever so )?(?:slightly|(?:a )?slight|a (?:little|tiny|wee|small) (?:bit )?(?:more )?|a (?:bit|touch|tad|smidge|hair|little)(?: more)?|just a bit|"
                      r"little bit|somewhat|barely|subtly|gently|a small amount|marginally)\b"),
         ("a_lot", r"\b(?:a lot|a ton|lots|loads|heaps|much|way|far|really|very|significantly|a great deal|massively|hugely|"
                   r"dramatically|all the way|as (?:high|far|much|low|wide|hard) as (?:you |he |she |they )?can|super|extremely|a whole lot)\b"),
@@ -843,6 +945,7 @@ _FILLER_WORDS = {
     "each", "every", "one", "time", "there", "here", "up", "when", "how", "than", "before", "after",
     "well", "really", "very", "kind", "sort", "slightly", "lot", "whole", "bigger", "big", "wide",
     "need", "needs", "id", "we", "lets", "not", "same", "thing", "quite", "tiny",
+    "sorry", "lol", "haha", "pls", "plz", "kinda", "hey", "ah", "oh", "yeah", "nah",
 }
 
 
@@ -902,6 +1005,14 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         return f"{'left' if acting == 'right' else 'right'} {m.group(2)}"
 
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
+    front = "left" if ctx.back == "right" else "right"
+    standing = "left" if ctx.kick_side == "right" else "right"
+    text = re.sub(r"\b(?:back|rear|trailing|hind) (foot|leg|heel|knee)\b", lambda m: f"{ctx.back} {m.group(1)}", text)
+    text = re.sub(r"\b(?:front|lead|leading) (foot|leg|heel|knee)\b", lambda m: f"{front} {m.group(1)}", text)
+    if ctx.action == "kick":
+        text = re.sub(r"\b(?:support|supporting|plant|standing) (foot|leg|heel|knee)\b", lambda m: f"{standing} {m.group(1)}", text)
+    text = re.sub(r"\b(?:more|less|bigger|smaller|much) up and down\b|\bup and down(?= (?:in|of|through) (?:the |his |her |your )?(?:hips|pelvis|body|walk|run|steps?)\b)",
+                  lambda m: m.group(0).replace("up and down", "bounce"), text)
     text = re.sub(r"\b(?:explode|burst|spring|push|power) (?:up )?(?:out of|from|off) (?:the |your )?(?:crouch|squat|floor|ground)\b",
                   "jump higher", text)
     text = re.sub(r"\b(?:land|landing|come down) (?:softly|softer|soft)\b|\b(?:soft|softer) landing\b|\bcushion the landing\b",
@@ -912,9 +1023,20 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                   r"(?: (?:walking|would|does|style))?\b|\b(?:boxer|robot|zombie|soldier) style\b", " ", text).strip(" ,")
 
     parsed = []
-    for sep, clause in _clauses(text):
+    clauses = _clauses(text)
+    if len(clauses) > 1:
+        for sep, clause in [c for c in clauses if _ASIDE.search(c[1])]:
+            understood.append(f"'{clause}' rules out or keeps: the other clauses say what to do")
+        clauses = [c for c in clauses if not _ASIDE.search(c[1])] or clauses
+    for sep, clause in clauses:
         when, rest = _extract_timing(clause, p)
         parsed.append((sep, when, rest))
+    for k in range(1, len(parsed)):  # "once the left foot is down, keep it there till the end": from that moment on
+        sep, when, rest = parsed[k]
+        before = parsed[k - 1][1]
+        if (when is not None and isinstance(when.timing, ast.Throughout) and re.search(r"\b(?:until|till|up to|to|through to|right to) the (?:very )?end\b", when.said)
+                and before is not None and isinstance(before.timing, ast.At)):
+            parsed[k] = (sep, _When(ast.FromTo(before.timing.moment, ast.End()), f"{before.said} ... {when.said}", None, before.foot), rest)
     timed = [w for _, w, _ in parsed if w is not None]
     carry: dict = {}
     previous_event = None
@@ -925,7 +1047,10 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             when = timed[0]  # one time said for the whole instruction
         if when is None and re.search(r"^(?:keep|stay|remain|always|continue)\b", rest):
             when = _When(ast.Throughout(), "keep ... (no time said: the whole motion)")
-        if not [w for w in _words(rest) if w not in _FILLER_WORDS]:
+        if not [w for w in _words(rest) if w not in _FILLER_WORDS] and not _FIX_WORDS.search(rest):
+            continue
+        if len(parsed) > 1 and (_COMPLAINT.search(rest) or _ASIDE.search(rest)):
+            understood.append(f"'{rest}' says what is wrong, or what to leave: the other clauses say what to do")
             continue  # the clause only says when ("on landing, ..."): the others take its time
         _refuse_unread_time(rest, p, understood)
         if when is not None:
@@ -936,6 +1061,18 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         previous_event = ((when.event if when is not None and when.event else _action_event(rest)) or previous_event
                           or {"kick": "kick", "punch": "punch", "jump": "top"}.get(ctx.action or ""))
     return p
+
+
+_QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|your|their) )?(?:left |right |other )?(?:arms?|legs?|hands?|feet|foot|sides?|knees?|elbows?|ones?)(?: too)?")
+"""A clause that only says which parts ("both arms", "the left one"): it belongs to the clause before."""
+_COMPLAINT = re.compile(r"^(?:he|she|they|it|this|that|there|its)(?: is| are| was| keeps| kind of| sort of)? (?!should|needs?|has to|must|could|would|can)\w+")
+"""A clause that describes the motion ("he's dropping his eyes", "he's too upright"), beside one that says
+what to do about it."""
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
+                    r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
+                    r"^(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$")
+"""A clause that rules an alternative out ("not the gut") or keeps what is there ("leave the second half
+alone", "keep that")."""
 
 
 def _clause(text: str, p: _Program, when: _When | None, understood: list[str], carry: dict) -> None:
@@ -971,7 +1108,10 @@ def _clauses(text: str) -> list[tuple[str, str]]:
         piece = piece.strip(" ,")
         if not piece:
             continue
-        headless = not (set(_words(piece)) & (_HEAD_WORDS | set(_PARTS)))
+        headless = not (set(_words(piece)) & (_HEAD_WORDS | set(_PARTS))) and not _COMPLAINT.search(piece) and not _ASIDE.search(piece)
+        if out and _QUALIFIER.fullmatch(piece):  # "tuck the elbows in, both arms": which ones, of the clause before
+            out[-1] = (out[-1][0], f"{out[-1][1]} {piece}", out[-1][2])
+            continue
         if out and (headless or out[-1][2]):
             out[-1] = (out[-1][0], f"{out[-1][1]} {'and ' if joiner == 'and' else ', '}{piece}", headless and out[-1][2])
         else:
@@ -991,7 +1131,7 @@ def _action_event(text: str) -> str | None:
 
 
 _UNREAD_TIME = re.compile(r"\b(?:before|after|during|while|until|till|whenever|as soon as|take ?off|next step|"
-                          r"first step|second step|way up|way down)\b")
+                          r"first step|second step|the way up|the way down)\b")
 
 
 def _refuse_unread_time(text: str, p: _Program, understood: list[str]) -> None:
@@ -1033,13 +1173,13 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         return False  # "hold your foot still": a fix
     c = p.ctx
     m = re.search(rf"\bfor {_NUMBER} (second|seconds|sec|secs|frame|frames|moment|moments|beat|beats)\b|"
-                  r"\bfor (?:a )?(second|moment|beat|while|bit|split second|half second)\b|\bfor (half a second)\b", text)
+                  r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b|\bfor (second|moment|beat|while|bit)\b|\bfor (half a second)\b", text)
     if m and m.group(1):
         n, unit = _number(m.group(1)), m.group(2)
         frames = round(n) if unit.startswith("frame") else c.seconds(n * (0.5 if unit.startswith(("moment", "beat")) else 1))
         said = m.group(0)
     elif m:
-        unit = m.group(3) or m.group(4)
+        unit = m.group(3) or m.group(4) or m.group(5)
         frames = c.seconds({"second": 1, "moment": 0.5, "beat": 0.5, "while": 2, "bit": 0.5,
                             "split second": 0.2, "half second": 0.5, "half a second": 0.5}[unit])
         said = m.group(0)
@@ -1070,7 +1210,8 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 # ----- speed
 
 
-_FASTER = r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|quick|rapidly|double speed|double time|snappier|brisker|briskly)\b"
+_FASTER = (r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|quick|rapidly|double speed|"
+           r"double time|snappier|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow)\b")
 _SLOWER = r"\b(?:slower|slow (?:it |this |that |things )?down|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|sluggish)\b"
 
 
@@ -1128,7 +1269,8 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 
 
 def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    swap = re.search(r"\b(kick|punch|jab|step|lead)s? with (?:the |your )?(left|right|other) (leg|foot|arm|hand|fist)\b", text)
+    swap = re.search(r"\b(kick|punch|jab|step|lead|throw|do|perform|hit|deliver|land|strike)\w* (?:it |that |this |the (?:punch|kick|jab|move|strike) )?"
+                     r"(?:with|off|on) (?:the |your |his |her )?(left|right|other) (leg|foot|arm|hand|fist)\b", text)
     if swap is not None and (p.instead or not re.search(r"\b(?:same|too|also|as well|both)\b", text)):
         kind = "leg" if swap.group(3) in ("leg", "foot") else "arm"
         c = p.ctx
@@ -1144,7 +1286,16 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     whole = re.search(r"\b(?:mirror|flip|reflect)\w* (?:the |this |it |everything)?(?:whole |entire )?(?:motion|thing|animation|clip|"
                       r"it|everything|move)?(?: left (?:to|for) right| to the other side| horizontally)?\b|"
                       r"\b(?:do|perform) (?:it|this|that|the whole thing) (?:on|with|to) the (?:other|opposite) side\b", text)
+    copy = re.search(r"\b(left|right) (arm|leg|hand|foot)s? (?:should |to |must )?(?:be )?(?:do|does|doing|copy|copies|copying|follow|follows|following|match|matches|"
+                     r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
+    if copy is not None and copy.group(1) != copy.group(3):
+        kind = "leg" if copy.group(2) in ("leg", "foot") else "arm"
+        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+        p.add(f"'{copy.group(0)}': the {copy.group(1)} {kind} does the {copy.group(3)} {kind}'s movement, mirrored",
+              ast.Mirror(f"{copy.group(1)}_{kind}", timing))
+        return True
     other_side = re.search(r"\b(?:same|that|the) (?:kick|punch|jab|move|motion|thing)\b.*\b(?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
+                           r"^(?:can we |could we |let us |lets )?(?:have|do|try) (?:it|this|that) (?:off|on|from|with) the (?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b", text)
     if other_side is not None:
         said = other_side.group(0)
@@ -1200,10 +1351,24 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 # ----- fix
 
 
+_FIX_WORDS = re.compile(
+    r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|stuck|glued|glue|nailed|nail|cemented|rooted|"
+    r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
+    r"keep (?:it|them|that foot|the foot) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
+    r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping))\b")
+_FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
+                        r"wanders?|wobbles?|moves? around|shuffles?|hops?|hopping)\b")
+
+
 def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    m = re.search(r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|stuck|glued|nailed|cemented|rooted|where (?:it is|they are)|on the (?:ground|floor) the whole|do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding))\b", text)
+    m = _FIX_WORDS.search(text) or _FOOT_SLIP.search(text)
     if not m:
         return False
+    if not any(w in _PARTS for w in _words(text)) and re.search(r"\b(?:it|them|that|there)\b", text):
+        if when is not None and when.foot is not None:  # "once the left foot is down, keep it there"
+            text = f"{text} {when.foot} foot"
+        elif any(isinstance(s, ast.Fix) for _, s in p.edits):
+            return True  # "his back foot slides around, pin it": the fix the clause before wrote
     joints, why_side = _effectors(text, p, default="ankle")
     if not joints:
         return False
@@ -1237,7 +1402,7 @@ def _effectors(clause: str, p: _Program, *, default: str | None) -> tuple[list[s
 
 
 def _guard(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    m = re.search(r"\b(?:guard|cover|protect|shield|block)(?:s|ing)? (?:your |the |his |her )?(?:face|head|chin)\b|\b(?:keep |get |put )?(?:your )?guard up\b|\b(?:(?:left|right|both) )?(?:hand|hands|fist|fists)(?: up)? (?:to|by|near|at|beside|next to|in front of) (?:your |the )?(?:face|chin)\b", text)
+    m = re.search(r"\b(?:guard|cover|protect|shield|block)(?:s|ing)? (?:your |the |his |her )?(?:face|head|chin)\b|\b(?:keep |get |put )?(?:your )?guard up\b|\b(?:(?:left|right|both) )?(?:hand|hands|fist|fists)(?: up)? (?:up )?(?:to|by|near|at|beside|next to|in front of) (?:your |the |his |her )?(?:face|chin)\b", text)
     if not m:
         return False
     rest = text if re.search(r"\b(?:hand|hands|fist|fists)\b", m.group(0)) else _cut(text, m.span())
@@ -1250,12 +1415,14 @@ def _guard(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     else:
         joints, why = ["left_wrist", "right_wrist"], "with both hands"
     amount, _, amount_said = _extract_amount(rest)
+    if amount is None and re.search(r"\b(?:by|near|at|beside|next to|to) (?:your |the |his |her )?(?:face|chin)\b", m.group(0)):
+        amount, amount_said = ast.NamedAmount("slightly"), f"'{m.group(0)}': close to it"
     if when is None:
         timing, where = ast.Throughout(), "the whole motion (no time was said)"
     else:
         timing, where = when.timing, f"'{when.said}'"
     for j in joints:
-        p.add(f"'{m.group(0)}' {why}: the hand in front of the head, over {where}",
+        p.add(f"'{m.group(0)}' {why}: the hand in front of the head, over {where}; clearance {_amount_words(amount, amount_said)}",
               ast.Place(ast.Joint(j), "in_front_of", ast.Joint("head"), amount, timing))
     return True
 
@@ -1326,6 +1493,8 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         amount, amount_said = ast.NamedAmount("slightly"), "behind the head: just behind it"
     if relation == "on":
         amount = None
+    if amount is None and said_relation.startswith("on top of"):
+        amount, amount_said = ast.ExactAmount(5, "cm"), "on top of: just above"
     c = p.ctx
     default_event = {"kick": "kick", "punch": "punch", "jump": "top"}.get(c.action or "")
     for mover in movers:
@@ -1669,7 +1838,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
 
 
 def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    m = re.search(r"\b(?:lean|leans|leaning|lean in|hunch\w*|slouch\w*|stoop\w*|attack it|bend (?:forward|over)|"
+    m = re.search(r"\b(?:lean|leans|leaning|lean in|hunch\w*|slouch\w*|stoop\w*|attack it|bend (?:forward|over)|(?:tilt|tip)\w* (?:him |her |them |the body |the torso |your body )?over|"
                   r"stand (?:up )?(?:tall|taller|straight|straighter|up straight)|upright|chest out|proud)\b", text)
     if m is None or re.search(r"\b(?:hand|hands|arm|arms|leg|legs|foot|feet|knee|knees|head)\b", text):
         return False
@@ -1701,7 +1870,33 @@ _SHRINK = {"slightly": 0.8, None: 0.6, "moderate": 0.6, "a_lot": 0.4}
 """Factors of a smaller movement, by the words' amount (a larger one writes the named amount)."""
 
 
-def _scale_amount(amount, bigger: bool, said: str):
+_FACTOR = re.compile(r"\b(?:(twice|double|two times|2 times|three times|triple|3 times)|(half|halve|halved)|a (third|quarter) (less|more)|"
+                     r"(\d+(?:\.\d+)?) ?(?:x|times)|(\d+(?:\.\d+)?) ?% (more|less|bigger|smaller|longer|shorter))\b")
+"""A size said as a factor: "double it", "twice the distance", "to half", "a third less", "1.5x", "20% more"."""
+
+
+def _factor(text: str) -> tuple[float, str] | None:
+    m = _FACTOR.search(text)
+    if m is None:
+        return None
+    if m.group(1):
+        value = 3.0 if m.group(1) in ("three times", "triple", "3 times") else 2.0
+    elif m.group(2):
+        value = 0.5
+    elif m.group(3):
+        part = 1 / 3 if m.group(3) == "third" else 0.25
+        value = 1 + part if m.group(4) == "more" else 1 - part
+    elif m.group(5):
+        value = float(m.group(5))
+    else:
+        value = 1 + float(m.group(6)) / 100 * (1 if m.group(7) in ("more", "bigger", "longer") else -1)
+    return round(value, 2), m.group(0)
+
+
+def _scale_amount(amount, bigger: bool, said: str, text: str = ""):
+    factor = _factor(text)
+    if factor is not None:
+        return ast.ExactAmount(factor[0], "x"), f"'{factor[1]}': {factor[0]:g}x"
     if isinstance(amount, ast.ExactAmount):
         return amount, said
     level = amount.level if isinstance(amount, ast.NamedAmount) else None
@@ -1728,18 +1923,26 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
                          r"less aggressive|not so|dial (?:it |that )?(?:back|down))\b", text))
     more = bool(re.search(r"\b(?:more|bigger|larger|wider|exaggerat\w*|pump|amplify|stronger|harder|livelier|lively|"
                          r"energetic|dynamic|vigorous|bouncier|springier|punchier|over the top)\b", text))
+    overall = re.search(r"\b(?:dial (?:it |that |this )?(?:back|down)|tone (?:it |this )?down|way too much|too much|overdone|over the top|"
+                        r"(?:really )?go for it|double it|twice as big|half as big)\b", text)
+    factor = _factor(text)
+    if overall is not None or (factor is not None and not _DIRECTION_PATTERN.search(text)):
+        more = more or bool(re.search(r"\bgo for it\b", text)) or (factor is not None and factor[0] > 1)
+        less = less or (factor is not None and factor[0] < 1)
     swing = re.search(r"\b(?:arm ?swing|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
                       r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms)\b", text)
+    if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
+        swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
     energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|"
                        r"relaxed|gentler|subdued|lazier|lazy|tired|punchier|wind ?up|windup|anticipation|exaggerat\w*)\b", text)
-    if not (swing or bounce or energy) or not (less or more or (energy and re.search(r"\b(?:calm|calmer|relaxed|gentler|subdued|lazier|lazy|tired|energetic|lively|livelier|dynamic|vigorous|punchier)\b", text))):
+    if not (swing or bounce or energy or overall) or not (less or more or (energy and re.search(r"\b(?:calm|calmer|relaxed|gentler|subdued|lazier|lazy|tired|energetic|lively|livelier|dynamic|vigorous|punchier)\b", text))):
         return False
     bigger = not less
     amount, _, amount_said = _extract_amount(re.sub(r"\b(?:too much|so much|it is too much)\b", "", text))
     if amount is None and re.search(r"\bexaggerat", text):
         amount, amount_said = ast.NamedAmount("a_lot"), "exaggerate: twice the size"
-    amount, amount_said = _scale_amount(amount, bigger, amount_said)
+    amount, amount_said = _scale_amount(amount, bigger, amount_said, text)
     if swing:
         part, what = ast.Group("arms"), "the arms' swing"
     elif bounce:
@@ -1775,20 +1978,26 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
 def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
-                     r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your )?strides?\b|\bcover (?:more|a lot more) ground\b|"
+                     r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your |his |her )?strides?\b|"
+                     r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover (?:more|a lot more) ground\b|"
                      r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b|"
-                     r"\bmore (?:distance|ground)\b", text)
+                     r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
+                     r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
-                       r"\bshorten\w* (?:the |your )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:travel|go|jump) less far\b|"
+                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:more )?on the spot\b|"
+                       r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
-                       r"\b(?:drift|travel)\w* less\b", text)
+                       r"\b(?:drift|travel)\w* less\b|\bhalf (?:the |as much )?(?:distance|ground|travel)\b", text)
+    factor = _factor(text)
+    if not grow and not shrink and factor is not None and re.search(r"\b(?:travel|travels|distance|ground)\b", text):
+        grow, shrink = (_FACTOR.search(text), None) if factor[0] > 1 else (None, _FACTOR.search(text))
     if not grow and not shrink:
         return False
     said = (grow or shrink).group(0)
     amount, _, amount_said = _extract_amount(text)
     if re.search(r"\bbaby\b|\btiny\b", said) and amount is None:
         amount, amount_said = ast.NamedAmount("a_lot"), said
-    amount, amount_said = _scale_amount(amount, bool(grow), amount_said)
+    amount, amount_said = _scale_amount(amount, bool(grow), amount_said, text)
     timing, where = (_as_range(when.timing, p), f"'{when.said}'") if when is not None else (ast.Throughout(), "the whole motion")
     p.add(f"'{said}': the distance travelled {'longer' if grow else 'shorter'}, the steps with it, over {where}; "
           f"{_amount_words(amount, amount_said)}", ast.Scale(ast.BodyPart("path"), amount, timing))
@@ -1797,12 +2006,12 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
 
 def _stance(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     """"wider stance", "feet further apart": the ankles out to their sides (their plants move)."""
-    m = re.search(r"\b(wider|broader|bigger|narrower|closer) stance\b|\bstance (wider|narrower)\b|"
+    m = re.search(r"\b(wider|broader|bigger|narrower|closer) stance\b|\bstance (wider|narrower)\b|\b(widen|narrow)\w* (?:the |his |her |your |their )?stance\b|"
                   r"\bfeet (?:further |wider )?(apart|together|closer)\b|\bspread (?:your |the )?feet\b", text)
     if m is None:
         return False
     said = next((g for g in m.groups() if g), "wider")
-    direction = "inward" if said in ("narrower", "closer", "together") else "outward"
+    direction = "inward" if said in ("narrower", "closer", "together", "narrow") else "outward"
     amount, _, amount_said = _extract_amount(text)
     amount = amount or ast.NamedAmount("slightly")
     timing, where = _default_moment(p, when, posture=True)
