@@ -10,10 +10,10 @@ files, in batches on the workers of a Dask distributed cluster.
 wrong program fails before anything is sent) and expands the sources; everything that reads or
 writes a file runs on the workers, which must see the same paths (a shared file system):
 
-1. *plan*: tasks of `PLAN_CHUNK` sources each read each file's header (frame rate and frame count,
-   not the motion) and say which outputs are already done for this job (`Job.key`: the program,
-   infill, seed and output options; a sidecar beside the output names it and the source's size and
-   modification time), so a rerun skips them;
+1. *plan*: tasks of up to `PLAN_CHUNK` sources each read each file's header (frame rate and
+   frame count, not the motion) and say which outputs are already done for this job (`Job.key`:
+   the program, infill, seed and output options; a sidecar beside the output names it and the
+   source's size and modification time), so a rerun skips them;
 2. *batch*: the client groups the clips as `engine.apply_many` does, by frame rate and length
    bucket, and cuts each group into chunks of at most `batch_size` (`engine.batch.chunk_sizes`),
    each padded to a power of two, so a worker's compiled kernels serve every chunk of that shape;
@@ -46,7 +46,8 @@ from .errors import MeojaxError
 log = logging.getLogger(__name__)
 
 PLAN_CHUNK = 256
-"""Sources per planning task (each reads the headers of its files)."""
+"""Most sources per planning task (each reads the headers of its files); fewer when that spreads
+a small job's planning over every worker (at least 16)."""
 IN_FLIGHT_PER_THREAD = 3
 """Tasks the client keeps submitted per worker thread: enough that a worker never waits for the
 next batch, few enough that the scheduler's queue stays short."""
@@ -136,7 +137,7 @@ def edit_files(sources: Iterable[str], program, out_dir, *, address, infill="dif
     ("diffusion", "spline", ...) or an `Infiller` (sent to each worker once). batch_size: most
     clips per batch (`engine.batch.CHUNK` by default). fmt: "bvh" or "npz". skeleton, mapping,
     scale: as `meojax edit` (`io.save_edit`, `io.load`). cache_dir: the kernel store's folder on
-    the workers (default: the client's store if enabled, else $MEOJAX_CACHE_DIR or
+    the workers (default: the client's, `meojax.kernels.store()`: $MEOJAX_CACHE_DIR or
     ~/.cache/meojax unless MEOJAX_COMPILE_CACHE=0; False: none). redo: edit outputs already done.
     on_result(source, "done" | "skipped" | "failed", output or reason) is called as each clip is
     settled (also logged on this module's logger).
@@ -211,11 +212,8 @@ def _cache_folder(cache_dir) -> str | None:
         return str(Path(cache_dir).absolute())
     from . import kernels
 
-    if kernels.store() is not None:
-        return str(kernels.store().parent)
-    if os.environ.get("MEOJAX_COMPILE_CACHE", "1") == "0":
-        return None
-    return str(Path(os.environ.get("MEOJAX_CACHE_DIR") or Path.home() / ".cache" / "meojax"))
+    store = kernels.store()  # the client's, as the library chooses it ($MEOJAX_CACHE_DIR, MEOJAX_COMPILE_CACHE=0, ...)
+    return str(store.parent.absolute()) if store is not None else None
 
 
 def _client(distributed, address):
@@ -242,7 +240,8 @@ def _run(client, distributed, job, infill_arg, sources, targets, most, limit, re
     in flight; each clip's outcome into `report`."""
     from .engine.batch import chunk_sizes
 
-    plans = deque(sources[i:i + PLAN_CHUNK] for i in range(0, len(sources), PLAN_CHUNK))
+    step = max(16, min(PLAN_CHUNK, -(-len(sources) // max(1, limit // IN_FLIGHT_PER_THREAD))))
+    plans = deque(sources[i:i + step] for i in range(0, len(sources), step))
     groups: dict[tuple, list[str]] = defaultdict(list)
     ready: deque[list[str]] = deque()
     running = distributed.as_completed()
@@ -314,9 +313,10 @@ def _bucket(frames: int) -> int:
 # on the workers
 
 
-_WORKER: dict = {"store": None, "infillers": {}, "programs": {}}
-"""This worker process's state: the kernel store's folder once enabled, the infill engines by
-name, the parsed programs by text."""
+_WORKER: dict = {"store": False, "infillers": {}, "programs": {}}
+"""This worker process's state: the kernel store's folder as the last job set it (None: off;
+False: not set yet, so the first job's choice is applied, not the library's default), the infill
+engines by name, the parsed programs by text."""
 
 
 def _prepare(job: Job) -> str:
