@@ -57,6 +57,8 @@ _WRITING = threading.Lock()
 _ABANDONED = [False]
 _SAVED: dict = {}
 """JAX settings as they were before `enable` changed them."""
+_ENVIRON: dict = {}
+"""The environment variables `enable` set before JAX was imported, as they were before."""
 _LOCK = threading.Lock()
 _POOL = ThreadPoolExecutor(max_workers=2, thread_name_prefix="meojax-kernels")
 _PENDING: set[Future] = set()
@@ -118,7 +120,9 @@ def enable(directory: str | Path) -> None:
         if moved:  # JAX opens its cache once, with the settings of its first compile: open it again
             compilation_cache.reset_cache()
     else:
-        os.environ.update({name.upper(): str(value) for name, value in settings.items()})
+        for name, value in settings.items():
+            _ENVIRON.setdefault(name.upper(), os.environ.get(name.upper()))
+            os.environ[name.upper()] = str(value)
     _STORE = directory / "kernels"
 
 
@@ -127,6 +131,14 @@ def disable() -> None:
     global _STORE
     _STORE = None
     _CHOSEN[0] = True
+    for name, value in _ENVIRON.items():  # set before JAX was imported (and read by it at its import, if it was since)
+        if value is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = value
+    if _ENVIRON and "jax" in sys.modules:  # the cache's folder is what turns it on: give JAX back the one it had
+        _SAVED.setdefault("jax_compilation_cache_dir", _ENVIRON["JAX_COMPILATION_CACHE_DIR"])
+    _ENVIRON.clear()
     if _SAVED:
         import jax
         from jax.experimental.compilation_cache import compilation_cache

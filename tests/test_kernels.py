@@ -280,3 +280,25 @@ def test_a_user_error_ends_the_command_at_once_and_leaves_the_store_whole(tmp_pa
         assert path.suffix == ".jaxexport" and not path.name.startswith("."), path.name
         jax.export.deserialize(bytearray(path.read_bytes()))
     assert not [p for p in cache.rglob(".*.tmp")]
+
+
+def test_a_store_enabled_before_jax_is_imported_is_off_in_jax_once_disabled(tmp_path):
+    """`enable` before JAX is imported only sets the environment, which JAX reads at its import;
+    `disable` takes it back there and in JAX, so a later compile writes into no folder of the store
+    (a test's, removed by then: writing into it crashed a test worker)."""
+    code = (
+        "import os, sys\n"
+        "from meojax import kernels\n"
+        f"kernels.enable({str(tmp_path)!r})\n"
+        "assert 'jax' not in sys.modules and os.environ['JAX_COMPILATION_CACHE_DIR']\n"
+        "import jax\n"
+        "assert jax.config.jax_compilation_cache_dir\n"
+        "kernels.disable()\n"
+        "assert 'JAX_COMPILATION_CACHE_DIR' not in os.environ, os.environ.get('JAX_COMPILATION_CACHE_DIR')\n"
+        "assert jax.config.jax_compilation_cache_dir is None, jax.config.jax_compilation_cache_dir\n"
+        "jax.jit(lambda x: x + 1)(1.0)\n"
+        "print('ok')\n")
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert out.returncode == 0 and "ok" in out.stdout, out.stderr[-2000:]
+    assert not (tmp_path / "jax").exists() or not any((tmp_path / "jax").iterdir())
