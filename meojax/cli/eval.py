@@ -15,6 +15,12 @@ half, and every silent wrong edit with the check it failed. `all` is dev and hel
 blind half written after the translator was tuned on those two (phrasings_fresh.toml), and `blind` a
 second one written without sight of the translator or the other cases (phrasings_blind.toml), each run
 on its own.
+
+    meojax eval --task transitions [--infill spline diffusion] [--clips N] [--limit N] [--json out.json]
+
+runs the edit-transition benchmark (`meojax.evaluation.transitions`): edits that make an extreme
+bigger on the validation clips (the first N with --clips N; the first --limit edits per event),
+their windows against real windows of the same event in other clips, with bootstrap ranges.
 """
 
 from __future__ import annotations
@@ -31,14 +37,16 @@ from .common import infill_option, load_motion
 def add_eval_parser(subparsers):
     """Add the `eval` subcommand to an `argparse` subparsers object; returns its parser."""
     p = subparsers.add_parser("eval", help="quality figures: the edit benchmark (fidelity, G-MPJPE, FID_g, FID_k, foot skate), or in-betweening")
-    p.add_argument("--task", choices=("edit", "inbetween", "phrasings"), default="edit",
+    p.add_argument("--task", choices=("edit", "inbetween", "phrasings", "transitions"), default="edit",
                    help="edit: the .meo pairs of --benchmark; inbetween: reconstruct held-out motion across gaps (LaFAN1's protocol); "
-                        "phrasings: instructions in words, translated, edited and judged on the motion")
+                        "phrasings: instructions in words, translated, edited and judged on the motion; "
+                        "transitions: edits of extremes against real windows of the same event")
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="phrasings: the translator")
     p.add_argument("--half", choices=("dev", "held_out", "fresh", "blind", "all"), default="all",
                    help="phrasings: which half of the cases (all: dev and held_out; fresh, blind: the blind halves, each on its own)")
     p.add_argument("--cases", help="phrasings: a cases file instead of the shipped ones (meojax/evaluation/phrasings.toml, phrasings_fresh.toml and phrasings_blind.toml)")
-    p.add_argument("--clips", nargs="+", metavar="PATH", help="inbetween: clips, folders or globs to cut windows from (default: the dataset's validation split)")
+    p.add_argument("--clips", nargs="+", metavar="PATH", help="inbetween: clips, folders or globs to cut windows from (default: the dataset's validation split); "
+                        "transitions: N, the first N validation clips")
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
     p.add_argument("--infill", nargs="+", metavar="ENGINE",
                    help="engines to compare, each an infill name apply() accepts (diffusion, diffusion-single, diffusion:STEPS, spline, slerp, "
@@ -61,6 +69,8 @@ def cmd_eval(args) -> None:
         return cmd_inbetween(args)
     if args.task == "phrasings":
         return cmd_phrasings(args)
+    if args.task == "transitions":
+        return cmd_transitions(args)
     if args.clips:
         raise MeojaxError("--clips is for --task inbetween")
     args.infill = args.infill or ["diffusion", "spline"]
@@ -102,6 +112,28 @@ def cmd_eval(args) -> None:
     if args.plot:
         result.plot(args.plot)
         print(f"wrote {args.plot}")
+
+
+def cmd_transitions(args) -> None:
+    from ..evaluation import DEFAULT_DATASET, Engine
+    from ..evaluation.transitions import evaluate_transitions, validation_clips
+
+    if args.clips and (len(args.clips) != 1 or not args.clips[0].isdigit()):
+        raise MeojaxError("--task transitions takes --clips N: the first N validation clips")
+    t0 = time.perf_counter()
+    clips = validation_clips(args.dataset or DEFAULT_DATASET, limit=int(args.clips[0]) if args.clips else None)
+    engines = [Engine(name, infill_option(name, args.weights)) for name in args.infill or ["spline", "diffusion"]]
+
+    def progress(name, done, total):
+        if not args.quiet:
+            print(f"[{name}] {done}/{total} edits ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+
+    result = evaluate_transitions(clips, engines, seed=args.seed, limit=args.limit, known_answer=10, progress=progress)
+    print(result.table())
+    print(f"total {time.perf_counter() - t0:.1f} s ({', '.join(f'{k} {v:.1f} s' for k, v in result.seconds.items())})")
+    if args.json:
+        result.write_json(args.json)
+        print(f"wrote {args.json}")
 
 
 def cmd_phrasings(args) -> None:
