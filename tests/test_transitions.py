@@ -10,7 +10,7 @@
 * the events, the edits' cuts and the CLI's `--task transitions`.
 
 No engine runs here (its compile alone would take half a minute on CPU): the engines are plain
-functions of the motions. The clips are the validation clips of two Bandai tarballs, read in place
+functions of the motions. The clips are the validation clips of three Bandai tarballs, read in place
 (a few seconds), or the dataset cache's when it is there. Skips when the shared data is absent.
 """
 
