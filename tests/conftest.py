@@ -35,10 +35,17 @@ settings.load_profile("meojax")
 
 @pytest.fixture(autouse=True)
 def _no_kernel_store_left_on():
-    """A test that turns the kernel store on (the CLI's `use_compile_cache`) leaves it off."""
+    """A test that turns the kernel store on (the CLI's `use_compile_cache`) leaves it off, and no
+    test leaves JAX a compilation cache (one JAX read from an environment a test set while JAX was
+    first imported, say): the worker's later compiles would go on writing into a removed folder."""
     yield
     from meojax import kernels
 
     if kernels.store() is not None:
         kernels.disable()
     kernels.on_compile(None)
+    if "jax" in sys.modules and sys.modules["jax"].config.jax_compilation_cache_dir:
+        from jax.experimental.compilation_cache import compilation_cache
+
+        sys.modules["jax"].config.update("jax_compilation_cache_dir", None)
+        compilation_cache.reset_cache()

@@ -27,6 +27,7 @@ and process 0 alone writes checkpoints and exports.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import logging
 import time
@@ -171,6 +172,28 @@ def _from_weights(directory: Path):
 logger = logging.getLogger(__name__)
 
 
+_PROGRAMS: dict = {}
+"""The jitted step and evaluation of each run's settings in this process (`_programs`)."""
+
+
+def _programs(train_cfg: TrainConfig, body: ModelConfig, root: ModelConfig, normalizer, seed: int, replicated):
+    """(train_step, eval_fn) for these settings: jitted once per process, so that a run resumed or
+    repeated in the same process (a fine-tune after its base, a test's second part) compiles nothing
+    again. The normaliser is a constant of the programs: its values are part of the key."""
+    values = hashlib.sha256(np.asarray(normalizer.mean).tobytes() + np.asarray(normalizer.std).tobytes()).hexdigest()
+    key = (train_cfg, body, root, values, seed, replicated)
+    if key not in _PROGRAMS:
+        step_fn = make_train_step(train_cfg, body, root, normalizer)
+        # the keys are drawn inside the programs, from the step and the batch's place, so that every
+        # process passes only arrays it holds the same values of
+        train_step = jax.jit(lambda state, r, q: step_fn(state, r, q, jax.random.fold_in(jax.random.key(seed), state.step)),
+                             donate_argnums=0, out_shardings=replicated)
+        eval_fn = jax.jit(lambda params, r, q, i: step_fn.eval_losses(params, r, q, jax.random.fold_in(jax.random.key(seed + 2), i)),
+                          out_shardings=replicated)
+        _PROGRAMS[key] = train_step, eval_fn
+    return _PROGRAMS[key]
+
+
 def run(cfg: RunConfig, *, progress=None, bar: bool = False) -> None:
     """Train (or resume, or export) as `cfg` says. What it does is logged (logger
     "meojax.infill.trainer", INFO; `meojax train` shows it on stdout), never printed; `progress`,
@@ -284,14 +307,7 @@ def run(cfg: RunConfig, *, progress=None, bar: bool = False) -> None:
         export()
         return
 
-    step_fn = make_train_step(train_cfg, body, root, normalizer)
-    seed = cfg.seed
-    # the keys are drawn inside the programs, from the step and the batch's place, so that every
-    # process passes only arrays it holds the same values of
-    train_step = jax.jit(lambda state, r, q: step_fn(state, r, q, jax.random.fold_in(jax.random.key(seed), state.step)),
-                         donate_argnums=0, out_shardings=devices.replicated)
-    eval_fn = jax.jit(lambda params, r, q, i: step_fn.eval_losses(params, r, q, jax.random.fold_in(jax.random.key(seed + 2), i)),
-                      out_shardings=devices.replicated)
+    train_step, eval_fn = _programs(train_cfg, body, root, normalizer, cfg.seed, devices.replicated)
     val_rng = np.random.default_rng(cfg.seed + 1)
     val_windows = np.sort(val_rng.choice(val_starts, cfg.validation_windows, replace=False))
     state = devices.put(state, devices.replicated)
