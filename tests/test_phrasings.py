@@ -21,7 +21,7 @@ from meojax.evaluation import phrasings as ph
 from meojax.io.trace import EditTrace
 
 CASES = ph.load_cases()
-"""Both files: phrasings.toml (dev, held_out) and phrasings_fresh.toml (fresh)."""
+"""All the files: phrasings.toml (dev, held_out), phrasings_fresh.toml (fresh) and phrasings_blind.toml (blind)."""
 EDITS = [c for c in CASES if c.expect == "edit"]
 FRESH = ph.load_cases(ph.FRESH_FILE)
 
