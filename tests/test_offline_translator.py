@@ -284,6 +284,8 @@ CASES = [
     ("kick", "he is too stiff, lean forward a bit", "lean forward slightly throughout"),
     ("punch", "aim the punch higher - chest height, not the belly", PUNCH + "translate right_wrist up at punch"),
     ("walk", "leave the second half alone, first half faster", "speed faster from start to middle"),
+    ("kick", "that kick needs to be higher, and faster",  # a request about "that kick", not a complaint to skip
+     KICK + "translate right_ankle up at kick; speed faster throughout"),
 ]
 
 

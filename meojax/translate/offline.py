@@ -1065,9 +1065,11 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
 
 _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|your|their) )?(?:left |right |other )?(?:arms?|legs?|hands?|feet|foot|sides?|knees?|elbows?|ones?)(?: too)?")
 """A clause that only says which parts ("both arms", "the left one"): it belongs to the clause before."""
-_COMPLAINT = re.compile(r"^(?:he|she|they|it|this|that|there|its)(?: is| are| was| keeps| kind of| sort of)? (?!should|needs?|has to|must|could|would|can)\w+")
-"""A clause that describes the motion ("he's dropping his eyes", "he's too upright"), beside one that says
-what to do about it."""
+_COMPLAINT = re.compile(r"^(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
+                        r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|"
+                        r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic)\b)")
+"""A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
+looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$")
