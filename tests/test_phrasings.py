@@ -24,6 +24,7 @@ CASES = ph.load_cases()
 """All the files: phrasings.toml (dev, held_out), phrasings_fresh.toml (fresh) and phrasings_blind.toml (blind)."""
 EDITS = [c for c in CASES if c.expect == "edit"]
 FRESH = ph.load_cases(ph.FRESH_FILE)
+BLIND = ph.load_cases(ph.BLIND_FILE)
 
 
 def _swap_sides(text: str) -> str:
@@ -65,6 +66,19 @@ def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
     assert all(c.kind in ("correction", "compound") for c in FRESH if c.before)
     assert ph.select(CASES, "fresh") == FRESH
     assert {c.half for c in ph.select(CASES, "all")} == {"dev", "held_out"}
+
+
+def test_the_blind_file_is_a_balanced_half_of_its_own():
+    """phrasings_blind.toml: a third writer's half, loaded with the others and run on its own."""
+    assert len(BLIND) == 84 and {c.half for c in BLIND} == {"blind"}
+    assert all(c.id.startswith("b-") for c in BLIND)
+    per = collections.Counter((c.kind, c.level) for c in BLIND)
+    assert all(per[kind, level] == 3 for kind in ph.KINDS for level in ph.LEVELS)
+    assert all(c.before for c in BLIND if c.kind == "correction")
+    assert all(c.oracle for c in BLIND if c.expect == "edit")
+    cases = ph.load_cases()
+    assert ph.select(cases, "blind") == BLIND
+    assert not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh"}
 
 
 def test_every_clip_loads_and_every_moment_and_range_exists_on_it():
@@ -203,6 +217,16 @@ def test_a_program_that_does_what_is_asked_passes_and_one_on_the_wrong_side_fail
     if [sorted(p.splitlines()) for p in swapped] != [sorted(p.splitlines()) for p in case.oracle]:
         wrong = ph.run_case(case, infill="spline", programs=swapped)
         assert wrong.outcome == "silent_wrong", [c.measured for c in wrong.checks]
+
+
+@pytest.mark.parametrize("case_id", ["b-part-4", "b-fix-2", "b-contact-4", "b-correction-4"])
+def test_a_sample_of_the_blind_oracles_passes_and_fails_on_the_wrong_side(case_id):
+    case = next(c for c in BLIND if c.id == case_id)
+    right = ph.run_case(case, programs=case.oracle, infill="spline")
+    assert right.outcome == "right", [(c.check, c.measured) for c in right.failed]
+    swapped = [_swap_sides(p) for p in case.oracle]
+    assert swapped != list(case.oracle)
+    assert ph.run_case(case, programs=swapped, infill="spline").outcome != "right"
 
 
 def test_most_edit_cases_carry_an_oracle():

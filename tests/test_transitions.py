@@ -27,6 +27,7 @@ from _shared import need_data
 
 from meojax.errors import MeojaxError
 from meojax.evaluation import transitions as T
+from meojax.infill.base import window_margin
 from meojax.kinematics.reference import motion_positions
 from meojax.language import parse
 from meojax.metrics import fid_k
@@ -185,7 +186,7 @@ def test_events_frames_and_cuts(clips):
     assert T.clip_extreme(P, T.EVENTS[0], 5) == 60
     assert T.clip_extreme(P, T.EVENTS[0], 60) is None  # its window would leave the clip
     for edit in T.edits_of(clips[:20]):
-        half = T.half_window(edit.motion.fps)
+        half = window_margin(edit.motion.fps)
         P = motion_positions(edit.motion)
         assert half + 1 <= edit.frame <= edit.motion.num_frames - half - 2
         assert T.clip_extreme(P, edit.event, half) == edit.frame  # the cut's extreme is the clip's

@@ -16,7 +16,7 @@ The protocol, on the validation clips of the dataset cache (clips the infill was
   with each engine;
 * real windows of the same event: in every validation clip, each frame where the joint is at
   its extreme over the window centred on it (`2 * 15 + 1` frames at 30 fps: the engine's
-  transition window, `TRANSITION_SECONDS` each side; the first of ties) that rises at least
+  transition window, `infill.base.TRANSITION_SECONDS` each side; the first of ties) that rises at least
   `PROMINENCE_M` above (or dips below) both of the window's ends, the window inside the clip with
   a frame to spare each side (`extreme_frames`);
 * edits: every validation clip and event whose extreme (the frame `when J highest` finds) is
@@ -78,6 +78,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import MeojaxError
+from ..infill.base import window_margin
 from ..kinematics.reference import motion_positions
 from ..metrics import fid_k, jerk, kinetic_features
 from ..metrics.contact import contact_steps
@@ -86,9 +87,6 @@ from ..skeleton import JOINT_INDEX
 from .dataset import DEFAULT_DATASET, open_dataset
 from .engines import Engine, as_engines
 
-TRANSITION_SECONDS = 0.5
-"""Half the window: the engine's default transition window each side of an edited frame
-(`infill.base.TRANSITION_SECONDS`)."""
 CONTEXT = 16
 """Frames of the clip kept either side of the window when it is cut for the edit."""
 PROMINENCE_M = 0.01
@@ -137,10 +135,6 @@ EVENTS = (
 def fold_of(name: str) -> int:
     """The clip's fold (0 or 1), a stable hash of its name."""
     return int(hashlib.sha1(Path(name).stem.encode()).hexdigest()[:8], 16) % FOLDS
-
-
-def half_window(fps: float) -> int:
-    return int(round(fps * TRANSITION_SECONDS))
 
 
 def extreme_frames(P: np.ndarray, event: Event, half: int, prominence: float = PROMINENCE_M) -> np.ndarray:
@@ -231,7 +225,7 @@ def edits_of(clips: Sequence[tuple[str, Motion]], events: Sequence[Event] = EVEN
 
     out = []
     for name, motion in clips:
-        half = half_window(motion.fps)
+        half = window_margin(motion.fps)
         n = crop or 2 * (half + CONTEXT) + 1
         P = motion_positions(motion)
         root, rotations = np.asarray(motion.root), np.asarray(motion.rotations)
@@ -250,7 +244,7 @@ def real_event_windows(clips: Sequence[tuple[str, Motion]], events: Sequence[Eve
     """(event, fold) -> the real windows of the event (`extreme_frames`) in the fold's clips."""
     out: dict[tuple[Event, int], list[np.ndarray]] = {(e, f): [] for e in events for f in range(FOLDS)}
     for name, motion in clips:
-        half = half_window(motion.fps)
+        half = window_margin(motion.fps)
         P = motion_positions(motion)
         for event in events:
             for t in extreme_frames(P, event, half):
@@ -259,7 +253,7 @@ def real_event_windows(clips: Sequence[tuple[str, Motion]], events: Sequence[Eve
 
 
 def source_window(edit: Edit) -> np.ndarray:
-    half = half_window(edit.motion.fps)
+    half = window_margin(edit.motion.fps)
     return motion_positions(edit.motion)[edit.frame - half : edit.frame + half + 1]
 
 
@@ -313,7 +307,7 @@ def run_edits(edits: Sequence[Edit], edit_fn: EditFn, *, batch: int = 64,
                 if m.num_frames != edits[i].motion.num_frames:
                     failures.append((f"{edits[i].clip} {event.label}", f"the edit changed the length ({m.num_frames} frames)"))
                     continue
-                half = half_window(m.fps)
+                half = window_margin(m.fps)
                 windows[i] = motion_positions(m)[edits[i].frame - half : edits[i].frame + half + 1]
             done += len(chunk)
             if progress is not None:
@@ -663,7 +657,7 @@ def known_answer_edits(clips: Sequence[tuple[str, Motion]], events: Sequence[Eve
         j = JOINT_INDEX[event.joint]
         cases = []
         for edit in edits_of(clips, [event]):
-            half = half_window(edit.motion.fps)
+            half = window_margin(edit.motion.fps)
             truth = motion_positions(edit.motion)
             low = lowered(edit.motion, edit.frame, half, BLUR_SIGMA_S * edit.motion.fps)
             P_low = motion_positions(low)
@@ -674,7 +668,7 @@ def known_answer_edits(clips: Sequence[tuple[str, Motion]], events: Sequence[Eve
             if len(cases) >= per_event:
                 break
         for edit, low, truth, cm in cases:
-            half = half_window(edit.motion.fps)
+            half = window_margin(edit.motion.fps)
             span = slice(edit.frame - half, edit.frame + half + 1)
 
             def errors(P):

@@ -681,6 +681,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
     ev = _EVENT_PATTERN
     acting = {"kicking": c.kick_side, "standing": "left" if c.kick_side == "right" else "right"}
     text = re.sub(r"\b(kicking|standing) (foot|leg)\b", lambda m: f"{acting[m.group(1)]} {m.group(2)}", text)
+    # the action the words name, else the motion's ("before it comes back": at its height)
+    action_event = _action_event(text) or {"kick": "kick", "jump": "top"}.get(c.action or "", "punch")
     foot = r"(?:the |your |his |her )?(left|right)(?: foot| leg|'s? foot)?(?:'s)?"
     secs = r"(\d+(?:\.\d+)?|a|one|two|three|four|five|half a)"
 
@@ -707,8 +709,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\bwhile (?:he |she |you |they )?(?:throws?|throwing|does|doing|lands?|fires?|delivers?) (?:the |a |his |her |that |your )(?:left |right )?(?:one|punch|jab|kick|strike|hit)?\b",
          lambda m: (_before(p, "kick" if "kick" in m.group(0) or (p.ctx.action == "kick" and "punch" not in m.group(0)) else "punch")[0], None, None)),
         (r"\bbefore (?:it|they|the \w+) (?:comes?|goes?|pulls?|snaps?|returns?|drops?|gets?|springs?) back\b",
-         lambda m: (ast.At(p.moment(_action_event(text) or {"kick": "kick", "jump": "top"}.get(p.ctx.action or "", "punch"))),
-                    _action_event(text) or {"kick": "kick", "jump": "top"}.get(p.ctx.action or "", "punch"), None)),
+         lambda m: (ast.At(p.moment(action_event)), action_event, None)),
         (r"\b(?:right |just )?before (?:the |you |your )?take ?off\b",
          lambda m: (ast.At(ast.Shifted(p.moment("takeoff"), 0, -0.2)), "takeoff", None)),
         (r"\b(?:on|at|during|for) (?:the |your )?take ?off\b|\b(?:as|when) you (?:take off|leave the (?:ground|floor)|push off)\b",
@@ -1895,8 +1896,9 @@ def _factor(text: str) -> tuple[float, str] | None:
     return round(value, 2), m.group(0)
 
 
-def _scale_amount(amount, bigger: bool, said: str, text: str = ""):
-    factor = _factor(text)
+def _scale_amount(amount, bigger: bool, said: str, factor: tuple[float, str] | None = None):
+    """The `scale` amount: the `factor` said (`_factor`), else the amount's words, a smaller
+    movement's as a factor under 1 (`_SHRINK`)."""
     if factor is not None:
         return ast.ExactAmount(factor[0], "x"), f"'{factor[1]}': {factor[0]:g}x"
     if isinstance(amount, ast.ExactAmount):
@@ -1944,7 +1946,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     amount, _, amount_said = _extract_amount(re.sub(r"\b(?:too much|so much|it is too much)\b", "", text))
     if amount is None and re.search(r"\bexaggerat", text):
         amount, amount_said = ast.NamedAmount("a_lot"), "exaggerate: twice the size"
-    amount, amount_said = _scale_amount(amount, bigger, amount_said, text)
+    amount, amount_said = _scale_amount(amount, bigger, amount_said, factor)
     if swing:
         part, what = ast.Group("arms"), "the arms' swing"
     elif bounce:
@@ -1999,7 +2001,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     amount, _, amount_said = _extract_amount(text)
     if re.search(r"\bbaby\b|\btiny\b", said) and amount is None:
         amount, amount_said = ast.NamedAmount("a_lot"), said
-    amount, amount_said = _scale_amount(amount, bool(grow), amount_said, text)
+    amount, amount_said = _scale_amount(amount, bool(grow), amount_said, factor)
     timing, where = (_as_range(when.timing, p), f"'{when.said}'") if when is not None else (ast.Throughout(), "the whole motion")
     p.add(f"'{said}': the distance travelled {'longer' if grow else 'shorter'}, the steps with it, over {where}; "
           f"{_amount_words(amount, amount_said)}", ast.Scale(ast.BodyPart("path"), amount, timing))
