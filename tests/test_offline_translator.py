@@ -286,6 +286,25 @@ CASES = [
     ("walk", "leave the second half alone, first half faster", "speed faster from start to middle"),
     ("kick", "that kick needs to be higher, and faster",  # a request about "that kick", not a complaint to skip
      KICK + "translate right_ankle up at kick; speed faster throughout"),
+    # ordinals and shorthand as typed, pronouns that mean the part an earlier clause named, spans to
+    # the end, similes and "but don't ..." clauses that say why or what to leave
+    ("walk", "Mirror the whole walk.", "mirror body throughout"),
+    ("walk", "she should barely get anywhere, almost marching on the spot", "scale path by 0.25x throughout"),
+    ("walk", "lft foot needs more clearance on the swing, its scraping",
+     "let swing_left = when left_ankle highest; translate left_ankle up at swing_left"),
+    ("punch", "the left arm is flailing around, tone it down", "scale left_arm by 0.6x throughout"),
+    ("punch", "punch should land higher", PUNCH + "translate right_wrist up at punch"),
+    ("punch", "step in deeper w/ the punch, eat up more ground", "scale path throughout"),
+    ("kick", "snap the kick out quicker but dont rush the landing", KICK + "speed faster from start to kick"),
+    ("walk", "once the left foot comes down, pin it there for the rest of the walk",
+     "let lands_left = when left_ankle lands; fix left_ankle from lands_left to end"),
+    ("walk", "on the right foot's push-off drive the other knee up", "let push = when right_ankle lifts; rotate left_hip flex at push"),
+    ("walk", "quick glance back over the right shoulder mid-walk, like someone's chasing him",
+     "turn head right at middle; turn neck right at middle; turn spine3 right slightly at middle"),
+    ("walk", "when the right arm goes up, really straighten it out, it looks limp",
+     "let raised = when right_wrist highest; rotate right_elbow extend a_lot at raised"),
+    ("walk", "finish w/ the left foot tucked in behind the right", "place left_ankle behind right_ankle at end"),
+    ("walk", "first half feels rushed, give it more time, the ending's fine as is", "speed slower from start to middle"),
 ]
 
 
@@ -522,3 +541,16 @@ def test_a_motion_named_by_the_context_is_this_motion_not_another():
     assert declined("do a cartwheel at the end") is not None
     assert declined("do a cartwheel at the end", "a person walks forward") is not None
     assert declined("the cartwheel should travel a third less", "a person does a cartwheel") is None
+
+
+@pytest.mark.parametrize("typed, read", [
+    ("2nd time the right foot touches down", "second time the right foot touches down"),
+    ("dont rush the landing", "do not rush the landing"),
+    ("finish w/ the lft foot", "finish with the left foot"),
+    ("open the chest to stage left", "open the chest to left"),
+    ("really straighten it out", "really straighten it"),
+])
+def test_typed_shorthand_reads_as_words(typed, read):
+    from meojax.translate.offline import _normalise
+
+    assert _normalise(typed) == read

@@ -78,6 +78,14 @@ class OfflineTranslator:
 
 def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
+    t = re.sub(r"\bw/(?=\s)", "with", t)
+    t = re.sub(r"\b(do|does|did|is|are|was|ca|wo|should|could|would|has|have)nt\b", r"\1n't", t)  # "dont", typed without the apostrophe
+    t = re.sub(r"\b(\d+)(?:st|nd|rd|th)\b", lambda m: _ORDINALS.get(m.group(1), m.group(0)), t)
+    t = re.sub(r"\bstage (left|right)\b", r"\1", t)  # stage directions are the performer's own sides
+    t = re.sub(r"\blft\b", "left", t)
+    t = re.sub(r"\b(?:more|extra|better) (?:ground )?clearance\b", "higher", t)  # a foot's clearance is its height over the floor
+    t = re.sub(r"\b(punch|jab|strike|hook|cross|kick)(?:es|s)? (?:should |needs to |has to |must |to )?land\b", r"\1", t)  # "the punch should land higher": the punch higher
+    t = re.sub(r"\b(straighten\w*)((?: \w+){0,3}?) out\b", r"\1\2", t)  # "straighten it out": straighten it
     t = re.sub(r"\b(\w+)n't\b", lambda m: {"ca": "can", "wo": "will"}.get(m.group(1), m.group(1)) + " not", t)
     t = re.sub(r"'(s|re|ll|ve|d|m)\b", "", t)
     t = re.sub(r"\s+[-\u2013\u2014]+\s+|\s*[\u2013\u2014]\s*", " , ", t)  # a dash between words parts clauses
@@ -90,6 +98,12 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\s+", " ", t).strip(" ,")
     return t
 
+
+_ORDINALS = {"1": "first", "2": "second", "3": "third", "4": "fourth", "5": "fifth"}
+"""Ordinals typed as numbers ("2nd time"), as words."""
+
+_LIMB_END = {"arm": "wrist", "hand": "wrist", "wrist": "wrist", "foot": "ankle", "leg": "ankle", "ankle": "ankle", "knee": "knee"}
+"""The joint whose height says where a limb is ("when the right arm goes up": the wrist)."""
 
 _NUMBER_WORDS = {"a": 1, "an": 1, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
                  "seven": 7, "eight": 8, "nine": 9, "ten": 10, "half a": 0.5, "a half": 0.5,
@@ -253,6 +267,14 @@ class _Program:
                 verb, side = event.split("_")
                 why = f"the moment the {side} foot {verb} on the floor" if verb == "lands" else f"the moment the {side} foot leaves the floor"
                 m = ast.Contact(ast.Joint(f"{side}_ankle"), verb)
+            elif event.startswith("highest_"):  # "when the right arm goes up": its end at its highest
+                joint = event.removeprefix("highest_")
+                why = f"the moment the {joint.replace('_', ' ')} is highest"
+                m = _extremum(joint, "highest")
+            elif event.startswith("swing_") and not next((f.lifts for f in c.feet if f.side == event.split("_")[1]), ()):
+                side = event.split("_")[1]  # a clip that starts with the foot in the air and never lifts it again
+                why = f"the {side} foot's step: the highest its ankle gets (it does not leave the floor within this clip)"
+                m = _extremum(f"{side}_ankle", "highest")
             elif event.startswith("swing_"):
                 side = event.split("_")[1]
                 lift = self.moment(f"lifts_{side}")
@@ -700,7 +722,15 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          rf"comes (?:back )?down|plants|returns to the (?:ground|floor)|is (?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
+        (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
+         r"(?: (?:up|highest|at its highest|to its highest|the highest|at the top))+\b",
+         lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
         (rf"\b(?:as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes up|takes off)\b",
+         lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
+        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b",  # "left foot needs more clearance on the swing"
+         lambda m: (lambda side: (ast.At(p.moment(f"swing_{side}")), f"swing_{side}", side))(
+             (re.findall(r"\b(left|right) (?:foot|leg|ankle|knee)\b", text) or [c.side])[0])),
+        (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
         (r"\b(?:until|till|up to|before) (?:the |your |he |she |they )?(?:take ?off|takes off|leaves? the (?:ground|floor)|jumps?)\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment("takeoff")), "takeoff", None)),
@@ -752,7 +782,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.Throughout(), None)),
         (r"\b(?:(?:for|during|in|over) )?the first half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^first half\b",
          lambda m: (ast.FromTo(ast.Start(), ast.Middle()), None)),
-        (r"\b(?:(?:for|during|in|over) )?the (?:second|last) half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^(?:second|last) half\b",
+        (r"\b(?:(?:for|during|in|over) )?the (?:second|last|back|latter) half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^(?:second|last) half\b",
          lambda m: (ast.FromTo(ast.Middle(), ast.End()), None)),
         (rf"\b(?:right |just |soon )?after (?:you |the |your |each |that |he |she |they )?{ev}\b",
          lambda m: _after(p, _EVENT_WORDS[m.group(1)])),
@@ -774,10 +804,13 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:at|in|from) the (?:very )?(?:start|beginning)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|"
          r"\b(?:at|on|in) the (?:very )?first frame\b|\bto begin with\b|\b(?:the )?(?:first|starting|opening) (?:pose|frame|position)\b",
          lambda m: (ast.At(ast.Start()), None)),
-        (r"\b(?:in|at) the middle(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bhalfway(?: through)?\b|\bmidway\b",
+        (r"\b(?:in|at) the middle(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bhalfway(?: through)?\b|\bmidway\b|"
+         r"\bmid (?:run|walk|dance|stride|step|motion|clip|routine|move|sequence|spin|turn)\b",
          lambda m: (ast.At(ast.Middle()), None)),
         (r"\b(?:land|landing|the landing)\b", lambda m: (ast.At(p.moment("land")), "land")),
-        (r"\b(?:until|till|up to|through to|right to) the (?:very )?end\b|\ball the way through\b",
+        (r"\b(?:until|till|up to|through to|right to) the (?:very )?end\b|\ball the way through\b|"
+         r"\b(?:for |over |during |through )?the rest of (?:the |it|her |his |their |your )?(?:dance|motion|clip|walk|run|routine|move|animation|shot|take)?\b|"
+         r"\bfrom (?:then|there|that point|that moment|here) on(?:wards?)?\b",
          lambda m: (ast.Throughout(), None)),
         (r"\b(?:while|as|when) (?:you |he |she |they )?(?:are |is )?(?:dance|dances|dancing|move|moves|moving|walk|walks|walking|run|runs|running|"
          r"jog|jogs|jogging|go|goes|going|throw it|do it|do this|do that|perform|performs|spin|spins|spinning|turn|turns|turning)\b|"
@@ -1022,6 +1055,10 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     text = re.sub(r"\s*\binstead\b\s*", " ", text).strip(" ,")
     text = re.sub(r"\b(?:like|as if|as though) (?:an? |the )?(?:robot|zombie|boxer|soldier|dancer|ninja|pro|athlete|model)\w*"
                   r"(?: (?:walking|would|does|style))?\b|\b(?:boxer|robot|zombie|soldier) style\b", " ", text).strip(" ,")
+    simile = re.search(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b[^,]*", text)
+    if simile is not None:  # "..., like someone's chasing him": why, not what
+        understood.append(f"'{simile.group(0).strip(' ,')}' says why: the rest says what to do")
+        text = _cut(text, simile.span())
 
     parsed = []
     clauses = _clauses(text)
@@ -1035,13 +1072,19 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     for k in range(1, len(parsed)):  # "once the left foot is down, keep it there till the end": from that moment on
         sep, when, rest = parsed[k]
         before = parsed[k - 1][1]
-        if (when is not None and isinstance(when.timing, ast.Throughout) and re.search(r"\b(?:until|till|up to|to|through to|right to) the (?:very )?end\b", when.said)
+        if (when is not None and isinstance(when.timing, ast.Throughout) and re.search(r"\b(?:until|till|up to|to|through to|right to) the (?:very )?end\b|\brest of\b|\bon(?:wards?)?$", when.said)
                 and before is not None and isinstance(before.timing, ast.At)):
             parsed[k] = (sep, _When(ast.FromTo(before.timing.moment, ast.End()), f"{before.said} ... {when.said}", None, before.foot), rest)
     timed = [w for _, w, _ in parsed if w is not None]
     carry: dict = {}
     previous_event = None
+    named = None  # the last sided part a clause named: what a later clause's "it" means
     for sep, when, rest in parsed:
+        said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b", f"{when.said if when else ''} {rest}")
+        if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", rest) and not _COMPLAINT.search(rest)
+                and not any(w in _PARTS for w in _words(rest))):
+            rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1)  # "when the right arm goes up, straighten it"
+        named = said_part[-1] if said_part else named
         if when is None and sep == "then" and previous_event is not None:
             when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
         elif when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then":
@@ -1056,6 +1099,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         _refuse_unread_time(rest, p, understood)
         if when is not None:
             understood.append(f"the time {_describe_timing(when)}")
+            if when.foot is not None:  # "on the right foot's push-off, drive the other knee up": the left
+                other = "left" if when.foot == "right" else "right"
+                rest = re.sub(r"\b(?:the )?other (knee|leg|foot|hip|ankle|heel|thigh)\b", lambda m: f"the {other} {m.group(1)}", rest)
             if when.foot is not None and not any(w in _PARTS for w in _words(rest)):
                 carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it"
         _clause(rest, p, when, understood, carry)
@@ -1066,14 +1112,18 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
 
 _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|your|their) )?(?:left |right |other )?(?:arms?|legs?|hands?|feet|foot|sides?|knees?|elbows?|ones?)(?: too)?")
 """A clause that only says which parts ("both arms", "the left one"): it belongs to the clause before."""
-_COMPLAINT = re.compile(r"^(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
+_COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
                         r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|"
-                        r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic)\b)")
+                        r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic|scraping|scrapes|dragging|"
+                        r"catching|wandering|wanders)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+                    r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
-                    r"^(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$")
+                    r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
+                    r"^(?:the |his |her |that |this )?\w+ (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
+                    r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$")
 """A clause that rules an alternative out ("not the gut") or keeps what is there ("leave the second half
 alone", "keep that")."""
 
@@ -1101,7 +1151,7 @@ before ("arms up and out to the side")."""
 def _clauses(text: str) -> list[tuple[str, str]]:
     """The instruction's requests, each with the word that joined it to the one before ("" for the
     first, "then" after "and then" / "then", "and" otherwise)."""
-    pieces = re.split(r"\s*(,? and then\b|, then\b|\bthen\b|;|, and\b|\band also\b|\bplus\b|\band\b|,)\s*", text)
+    pieces = re.split(r"\s*(,? and then\b|, then\b|\bthen\b|;|, and\b|\band also\b|\bplus\b|\band\b|,? but\b|,)\s*", text)
     out: list[tuple[str, str]] = []
     joiner = ""
     for k, piece in enumerate(pieces):
@@ -1213,9 +1263,11 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 # ----- speed
 
 
-_FASTER = (r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|quick|rapidly|double speed|"
+_FASTER = (r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|"
+           r"quick(?! (?:glance|look|peek|check|turn|nod|shrug|flick|tap))|rapidly|double speed|"
            r"double time|snappier|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow)\b")
-_SLOWER = r"\b(?:slower|slow (?:it |this |that |things )?down|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|sluggish)\b"
+_SLOWER = (r"\b(?:slower|slow (?:it |this |that |things )?down|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|sluggish|"
+           r"(?:give|let) (?:it|this|that|them|him|her) (?:more )?(?:time|room|breathe)|take (?:more|its) time)\b")
 
 
 def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
@@ -1288,7 +1340,8 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
         return True
     whole = re.search(r"\b(?:mirror|flip|reflect)\w* (?:the |this |it |everything)?(?:whole |entire )?(?:motion|thing|animation|clip|"
                       r"it|everything|move)?(?: left (?:to|for) right| to the other side| horizontally)?\b|"
-                      r"\b(?:do|perform) (?:it|this|that|the whole thing) (?:on|with|to) the (?:other|opposite) side\b", text)
+                      r"\b(?:do|perform) (?:it|this|that|the whole thing) (?:on|with|to) the (?:other|opposite) side\b|"
+                      r"^(?:mirror|flip|reflect)(?:ed)?$", text)  # "mirror the whole walk", its time cut off
     copy = re.search(r"\b(left|right) (arm|leg|hand|foot)s? (?:should |to |must )?(?:be )?(?:do|does|doing|copy|copies|copying|follow|follows|following|match|matches|"
                      r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
     if copy is not None and copy.group(1) != copy.group(3):
@@ -1355,7 +1408,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 
 
 _FIX_WORDS = re.compile(
-    r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|stuck|glued|glue|nailed|nail|cemented|rooted|"
+    r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|stuck|glued|glue|nailed|nail|cemented|rooted|"
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
     r"keep (?:it|them|that foot|the foot) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
     r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping))\b")
@@ -1455,6 +1508,9 @@ _TARGETS = {
 
 def _place(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     text = re.sub(r"\b(?:over ?head|over your head|above your head)\b", "above head", text)
+    other = re.search(r"\b(foot|hand|knee|wrist|elbow)\b.*\b(?:behind|in front of|beside|next to|above|below|against) (?:the |your |his |her )?(?:left|right|other)$", text)
+    if other is not None:  # "the left foot tucked behind the right": the right one, the heel for a foot
+        text = f"{text} {'ankle' if other.group(1) == 'foot' else other.group(1)}"
     touch = re.search(r"\b(?:touch|slap|tap|hit|pat|scratch|rub)(?:es|s|ing)? (?:your |the )?(?:(left|right) )?(\w+)(?: with (?:your |the |both )?(.+))?$", text)
     if touch and touch.group(2) in _TARGETS:
         target_side, target_word = touch.group(1), touch.group(2)
@@ -1784,6 +1840,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             r"shoulder|shoulders|ankle|ankles|toe|toes)\b", others):
         head = None  # "your hand above your head": the head is where, not what, moves
     torso = re.search(r"\b(?:twist|turn|rotate|swivel)\w* (?:your |the |his |her )?(?:upper body|torso|chest|shoulders|trunk|upper half)\b|"
+                      r"\bopen\w* (?:up )?(?:the |your |his |her )?(?:upper body|torso|chest|shoulders|trunk)(?: up)? (?:to|toward|towards) (?:the )?(?:left|right)\b|"
                       r"\b(?:upper body|torso|chest|trunk|shoulders) (?:twisted|turned)\b", text)
     if head is None and torso is None:
         return False
@@ -1841,7 +1898,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
 
 
 def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    m = re.search(r"\b(?:lean|leans|leaning|lean in|hunch\w*|slouch\w*|stoop\w*|attack it|bend (?:forward|over)|(?:tilt|tip)\w* (?:him |her |them |the body |the torso |your body )?over|"
+    m = re.search(r"\b(?:lean|leans|leaning|lean in|hunch\w*|slouch\w*|stoop\w*|attack it|bend (?:forward|over)|sit (?:back|into it)|(?:tilt|tip)\w* (?:him |her |them |the body |the torso |your body )?over|"
                   r"stand (?:up )?(?:tall|taller|straight|straighter|up straight)|upright|chest out|proud)\b", text)
     if m is None or re.search(r"\b(?:hand|hands|arm|arms|leg|legs|foot|feet|knee|knees|head)\b", text):
         return False
@@ -1922,10 +1979,10 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         p.add(f"'{steady.group(0)}': the pelvis's bounce, which the head rides on, smaller, over {where}; "
               f"{_amount_words(amount, amount_said)}", ast.Scale(ast.Joint("pelvis"), amount, timing))
         return True
-    less = bool(re.search(r"\b(?:less|smaller|tone (?:it |that |the \w+ )?down|tone down|reduce|subtler|calmer|calm|gentler|"
+    less = bool(re.search(r"\b(?:less|smaller|tone (?:it |that |the \w+ )?down|tone down|reduce|subtler|calmer|calm|gentler|busy|halve|"
                          r"softer|relaxed|more relaxed|subdued|lazier|lazy|tired|too much|smoother|quieter|"
                          r"less aggressive|not so|dial (?:it |that )?(?:back|down))\b", text))
-    more = bool(re.search(r"\b(?:more|bigger|larger|wider|exaggerat\w*|pump|amplify|stronger|harder|livelier|lively|"
+    more = bool(re.search(r"\b(?:more|bigger|larger|wider|exaggerat\w*|pump|amplify|stronger|harder|livelier|lively|sell|"
                          r"energetic|dynamic|vigorous|bouncier|springier|punchier|over the top)\b", text))
     overall = re.search(r"\b(?:dial (?:it |that |this )?(?:back|down)|tone (?:it |this )?down|way too much|too much|overdone|over the top|"
                         r"(?:really )?go for it|double it|twice as big|half as big)\b", text)
@@ -1938,7 +1995,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
-    energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|"
+    energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|oomph|juice|pizzazz|"
+                       r"sell (?:it|the \w+)|busy|"
                        r"relaxed|gentler|subdued|lazier|lazy|tired|punchier|wind ?up|windup|anticipation|exaggerat\w*)\b", text)
     if not (swing or bounce or energy or overall) or not (less or more or (energy and re.search(r"\b(?:calm|calmer|relaxed|gentler|subdued|lazier|lazy|tired|energetic|lively|livelier|dynamic|vigorous|punchier)\b", text))):
         return False
@@ -1965,6 +2023,11 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             p.add(f"a calmer {action}: the {joint.replace('_', ' ')} reaches less far at the {action}'s height; "
                   f"{_amount_words(None, '')}", ast.Translate(ast.Joint(joint), ast.Direction(direction), None, when_at))
             return True
+        elif re.search(r"\bfootwork\b", text):
+            part, what = ast.Group("legs"), "the footwork (the legs)"
+        elif (limb := re.search(r"\b(left|right) (arm|hand|leg|foot)\b", text)) is not None:  # "the left arm is flailing, tone it down"
+            kind = "arm" if limb.group(2) in ("arm", "hand") else "leg"
+            part, what = ast.BodyPart(f"{limb.group(1)}_{kind}"), f"the {limb.group(1)} {kind}'s movement"
         else:
             part, what = ast.BodyPart("body"), "the whole body's movement"
     if when is not None:
@@ -1983,12 +2046,12 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                      r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your |his |her )?strides?\b|"
-                     r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover (?:more|a lot more) ground\b|"
+                     r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|eat up|eats up|gain) (?:more|a lot more) ground\b|"
                      r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
-                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:more )?on the spot\b|"
+                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
                        r"\b(?:drift|travel)\w* less\b|\bhalf (?:the |as much )?(?:distance|ground|travel)\b", text)
@@ -1999,10 +2062,16 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
         return False
     said = (grow or shrink).group(0)
     amount, _, amount_said = _extract_amount(text)
+    spot = re.search(r"\b(?:on the spot|in one place|in place)\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?(?:anywhere|forward)\b", text)
+    if spot and factor is None:  # "marching on the spot", "barely gets anywhere": almost no travel
+        amount, factor = None, (0.25, f"{spot.group(0)}: almost no travel")
     if re.search(r"\bbaby\b|\btiny\b", said) and amount is None:
         amount, amount_said = ast.NamedAmount("a_lot"), said
     amount, amount_said = _scale_amount(amount, bool(grow), amount_said, factor)
-    timing, where = (_as_range(when.timing, p), f"'{when.said}'") if when is not None else (ast.Throughout(), "the whole motion")
+    if when is not None and not isinstance(when.timing, ast.At):
+        timing, where = _as_range(when.timing, p), f"'{when.said}'"
+    else:  # "step in deeper with the punch": the steps that carry it, not a moment
+        timing, where = ast.Throughout(), "the whole motion" + (f" ('{when.said}' names the action, not a stretch)" if when else "")
     p.add(f"'{said}': the distance travelled {'longer' if grow else 'shorter'}, the steps with it, over {where}; "
           f"{_amount_words(amount, amount_said)}", ast.Scale(ast.BodyPart("path"), amount, timing))
     return True
@@ -2017,11 +2086,10 @@ def _stance(text: str, p: _Program, when: _When | None, understood: list[str]) -
     said = next((g for g in m.groups() if g), "wider")
     direction = "inward" if said in ("narrower", "closer", "together", "narrow") else "outward"
     amount, _, amount_said = _extract_amount(text)
-    amount = amount or ast.NamedAmount("slightly")
     timing, where = _default_moment(p, when, posture=True)
     for side in SIDES:
         p.add(f"'{m.group(0)}': the {side} foot {direction} (away from the midline: {direction == 'outward'}), {where}; "
-              f"{_amount_words(amount, amount_said or 'a stance: a little')}",
+              f"{_amount_words(amount, amount_said)}",
               ast.Translate(ast.Joint(f"{side}_ankle"), ast.Direction(direction), _translate_amount(amount), timing))
     return True
 
