@@ -49,7 +49,8 @@ def test_fk_after_an_edit_reaches_the_ik_target(clip_name, joint, directions):
     reached = 0
     for k, direction in enumerate(directions):
         frame = (k + 1) * motion.num_frames // (len(directions) + 1)
-        result = apply(f"load motion_0\ntranslate {joint} {direction} by 8cm at frame {frame}\nsave motion_1\n", motion)
+        result = apply(f"load motion_0\ntranslate {joint} {direction} by 8cm at frame {frame}\nsave motion_1\n", motion,
+                       infill="spline")  # the keyframe is the engine's, whatever infills around it
         (c,) = result.plan.constraints
         assert isinstance(c.target, TranslateTarget) and c.target.frames == (frame,)
         target = c.target.target[0]
@@ -116,7 +117,8 @@ def _long_motion() -> mj.Motion:
 @pytest.mark.parametrize("statement", ["translate right_wrist up at frame 500", "rotate right_knee flex a_lot at frame 620"])
 def test_frames_far_from_the_edit_are_bit_identical(statement):
     motion = _long_motion()
-    result = apply(f"load motion_0\n{statement}\nsave motion_1\n", motion)
+    # the engine's select, whatever the infiller (the diffusion infiller's own: tests/test_diffusion.py)
+    result = apply(f"load motion_0\n{statement}\nsave motion_1\n", motion, infill="spline")
     assert result.motion.num_frames == 1000
     (first, last), = result.plan.window()
     assert last - first < 40
@@ -244,3 +246,21 @@ def test_cli_malformed_program(tmp_path, capsys):
         assert len(lines) == 1 and lines[0].startswith("meojax: error: ") and "line 2" in lines[0], captured.err
         assert captured.out == ""
     assert not out.exists() and list(tmp_path.iterdir()) == [program]
+
+
+@pytest.mark.parametrize("statement", ["speed faster by 2x from frame 10 to frame 30", "pause at frame 10 for 5 frames"])
+def test_a_retime_alone_runs_no_infill(statement):
+    """A program that only retimes or pauses has no frame to infill: no infill kernel runs (nor
+    compiles, which cold took longer than the edit), and the result is the one the infill's select
+    would give, the source's frames warped."""
+    need_data("deepmimic")
+    motion = mj.load("deepmimic:punch")
+
+    def never(problem, key):
+        raise AssertionError("the infiller ran")
+
+    program = f"load motion_0\n{statement}\nsave motion_1\n"
+    alone = apply(program, motion, infill=never)
+    spline = apply(program, motion, infill="spline")
+    np.testing.assert_array_equal(np.asarray(alone.motion.rotations), np.asarray(spline.motion.rotations))
+    np.testing.assert_array_equal(np.asarray(alone.motion.root), np.asarray(spline.motion.root))

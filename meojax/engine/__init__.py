@@ -38,7 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..constraints import compile_program, resolve
-from ..constraints.plan import Plan
+from ..constraints.plan import PauseTarget, Plan, RetimeTarget
 from ..errors import EditError, MeojaxError
 from ..infill import InfillProblem, Infiller
 from ..infill.base import TRANSITION_SECONDS
@@ -133,7 +133,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
     source = Motion(pad_batch([m.root for m in motions], n), pad_batch([m.rotations for m in motions], n), fps)
     rng = host_key(key, seed)
     keys = batch_keys(rng, B)
-    if sharding is None:  # load the infill and foot kernels while the keyframes are solved
+    poses = any(not isinstance(c.target, (RetimeTarget, PauseTarget)) for plan in plans for c in plan.constraints)
+    if sharding is None and poses:  # load the infill and foot kernels while the keyframes are solved
         _prefetch(infiller, B, n, fps, rng)
 
     edited = solve_keyframes(plans, source.root, source.rotations, P_src)
@@ -141,11 +142,14 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
     edited = plant_keyframes(plans, edited, source, locks)
     margins = [plan.transition_frames for plan in plans]
     keep, free, preserved = batch_windows(edited.known, margins, P_src, preserve if preserve is not None else [()] * B)
-    problem = InfillProblem(source, Motion(edited.root, edited.rotations, fps), keep, free, padding_mask(lengths, n))
-    if sharding is not None:
-        problem, keys = jax.device_put((problem, keys), sharding)
-    out = Motion(*run_infill(infiller, problem, keys), fps)
-    out = clean_feet(source, out, locks, free, sharding)
+    if free.any():
+        problem = InfillProblem(source, Motion(edited.root, edited.rotations, fps), keep, free, padding_mask(lengths, n))
+        if sharding is not None:
+            problem, keys = jax.device_put((problem, keys), sharding)
+        out = Motion(*run_infill(infiller, problem, keys), fps)
+        out = clean_feet(source, out, locks, free, sharding)
+    else:  # nothing to infill (a retime or a pause alone): what the infill's select gives, with no kernel
+        out = Motion(np.where(keep[..., None], edited.root, source.root), np.where(keep[..., None, None], edited.rotations, source.rotations), fps)
 
     out_root, out_q = np.asarray(out.root), np.asarray(out.rotations)
     return [_result(Motion(jnp.asarray(out_root[b, :T]), jnp.asarray(out_q[b, :T]), fps), plans[b], program,
