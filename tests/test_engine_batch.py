@@ -37,7 +37,9 @@ def test_sharded_batch_on_four_cpu_devices(tmp_path):
     the four), each equal to the clip edited alone here."""
     need_data("deepmimic")
     reference = tmp_path / "reference.npy"
-    np.save(reference, np.asarray(mj.joint_positions(mj.apply(PROGRAM, mj.load("deepmimic:walk")).motion)))
+    # the spline: what is tested is the engine splitting its batch (the diffusion infiller's batching:
+    # test_batch_equals_one_by_one and tests/test_diffusion.py)
+    np.save(reference, np.asarray(mj.joint_positions(mj.apply(PROGRAM, mj.load("deepmimic:walk"), infill="spline").motion)))
     script = textwrap.dedent(f"""
         import jax, numpy as np, meojax as mj
         from jax.sharding import Mesh, NamedSharding, PartitionSpec
@@ -45,7 +47,7 @@ def test_sharded_batch_on_four_cpu_devices(tmp_path):
         assert jax.device_count() == 4, jax.devices()
         motions = [mj.load("deepmimic:walk")] * 4
         sharding = NamedSharding(Mesh(np.array(jax.devices()), ("batch",)), PartitionSpec("batch"))
-        out = apply_batch({PROGRAM!r}, motions, sharding=sharding)
+        out = apply_batch({PROGRAM!r}, motions, sharding=sharding, infill="spline")
         ref = np.load({str(reference)!r})
         for r in out:
             np.testing.assert_allclose(mj.joint_positions(r.motion), ref, atol=1e-3)  # 1 mm: batched damped least squares rounds differently

@@ -150,7 +150,9 @@ def test_a_fine_tune_starts_from_a_checkpoint_or_exported_weights(tmp_path, base
     # the same shapes with another output parameterisation may start from it
     # (and a run outside the default folder exports into its own, not over the shipped weights)
     shipped = (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes()
-    run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": None, "body_precondition": True}))
+    # (without the fine-tuning terms: one program less to compile, and the terms are not what is tested here)
+    run(RunConfig(**{**tune.__dict__, "out": tmp_path / "pre", "export_to": None, "body_precondition": True, "velocity_weight": 0.0,
+                     "acceleration_weight": 0.0, "gap_prob": 0.0, "position_weight": 0.0, "foot_weight": 0.0}))
     assert json.loads((tmp_path / "pre" / "weights" / "infill.json").read_text())["body"]["precondition"] is True
     assert (checkpoint.WEIGHTS_DIR / "infill.msgpack").read_bytes() == shipped
     # a checkpoint from before the smoothness terms and preconditioning resumes when they are left off

@@ -175,23 +175,32 @@ logger = logging.getLogger(__name__)
 _PROGRAMS: dict = {}
 """The jitted step and evaluation of each run's settings in this process (`_programs`)."""
 
+_STEP_ONLY = ("learning_rate", "warmup_steps", "total_steps", "end_learning_rate_fraction", "weight_decay", "clip_norm",
+              "ema_decay", "train_models", "mirror_prob")
+"""The `TrainConfig` fields that only the train step reads (its optimiser, EMA and mirroring): the
+evaluation of a run resumed with more steps, or another learning rate, is the same program."""
+
 
 def _programs(train_cfg: TrainConfig, body: ModelConfig, root: ModelConfig, normalizer, seed: int, replicated):
     """(train_step, eval_fn) for these settings: jitted once per process, so that a run resumed or
     repeated in the same process (a fine-tune after its base, a test's second part) compiles nothing
-    again. The normaliser is a constant of the programs: its values are part of the key."""
+    again, and the evaluation not even when only the optimiser's settings changed. The normaliser is
+    a constant of the programs: its values are part of the key."""
     values = hashlib.sha256(np.asarray(normalizer.mean).tobytes() + np.asarray(normalizer.std).tobytes()).hexdigest()
     key = (train_cfg, body, root, values, seed, replicated)
+    eval_cfg = dataclasses.replace(train_cfg, **{f: getattr(TrainConfig(), f) for f in _STEP_ONLY})
+    eval_key = ("eval", eval_cfg, body, root, values, seed, replicated)
     if key not in _PROGRAMS:
         step_fn = make_train_step(train_cfg, body, root, normalizer)
         # the keys are drawn inside the programs, from the step and the batch's place, so that every
         # process passes only arrays it holds the same values of
-        train_step = jax.jit(lambda state, r, q: step_fn(state, r, q, jax.random.fold_in(jax.random.key(seed), state.step)),
-                             donate_argnums=0, out_shardings=replicated)
-        eval_fn = jax.jit(lambda params, r, q, i: step_fn.eval_losses(params, r, q, jax.random.fold_in(jax.random.key(seed + 2), i)),
-                          out_shardings=replicated)
-        _PROGRAMS[key] = train_step, eval_fn
-    return _PROGRAMS[key]
+        _PROGRAMS[key] = jax.jit(lambda state, r, q: step_fn(state, r, q, jax.random.fold_in(jax.random.key(seed), state.step)),
+                                 donate_argnums=0, out_shardings=replicated)
+    if eval_key not in _PROGRAMS:
+        eval_step = make_train_step(eval_cfg, body, root, normalizer)
+        _PROGRAMS[eval_key] = jax.jit(lambda params, r, q, i: eval_step.eval_losses(params, r, q, jax.random.fold_in(jax.random.key(seed + 2), i)),
+                                      out_shardings=replicated)
+    return _PROGRAMS[key], _PROGRAMS[eval_key]
 
 
 def run(cfg: RunConfig, *, progress=None, bar: bool = False) -> None:
