@@ -305,6 +305,11 @@ CASES = [
      "let raised = when right_wrist highest; rotate right_elbow extend a_lot at raised"),
     ("walk", "finish w/ the left foot tucked in behind the right", "place left_ankle behind right_ankle at end"),
     ("walk", "first half feels rushed, give it more time, the ending's fine as is", "speed slower from start to middle"),
+    ("punch", "hunch him over more, he's exhausted by this point", "lean forward throughout"),
+    ("walk", "tilt the upper body over to her right a bit, like she's carrying something heavy on the left",
+     "lean right slightly throughout"),
+    ("kick", "head's popping up too much on the wind-up, tuck the chin a touch", KICK + "turn head down slightly from start to kick"),
+    ("walk", "get the walk going the other way", "mirror body throughout"),
 ]
 
 
@@ -554,3 +559,18 @@ def test_typed_shorthand_reads_as_words(typed, read):
     from meojax.translate.offline import _normalise
 
     assert _normalise(typed) == read
+
+
+@pytest.mark.parametrize("words, refused", [
+    ("tighter cartwheel, he's travelling way too far", False),  # the motion there is
+    ("can we get the cartwheel going the other way", False),
+    ("do a cartwheel at the end", True),  # another motion
+    ("do a tighter cartwheel", True),
+    ("a backflip please", True),
+    ("backflip at the end", True),
+])
+def test_a_motion_named_as_the_one_there_is_not_a_request_for_another(words, refused):
+    from meojax.translate.declines import declined
+    from meojax.translate.offline import _normalise
+
+    assert (declined(_normalise(words)) is not None) == refused

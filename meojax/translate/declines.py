@@ -25,6 +25,8 @@ class Decline:
     """What cannot be done, and why (the skeleton, the language)."""
     nearest: str
     """The nearest thing meojax can do, with its words."""
+    motions: bool = False
+    """Whether the pattern names motions ("cartwheel"), which may be the motion there is."""
 
     def refusal(self, said: str) -> DeclinedRequest:
         """The refusal of a request that said it in the words `said`."""
@@ -61,7 +63,7 @@ DECLINES: tuple[Decline, ...] = (
             r"handstand|split|moonwalk|dance|breakdance)|backflip|back flip|front flip|frontflip|somersault|cartwheel|"
             r"handstand|moonwalk|breakdance)\b",
             "meojax edits the motion it has, it does not make another kind of motion (a backflip from a walk)",
-            "change a part of this motion: its height, reach, speed or timing"),
+            "change a part of this motion: its height, reach, speed or timing", motions=True),
     Decline(r"\b(?:spin|turn|rotate) (?:around )?(?:\d+|two|three|four|several|many) times\b|\b(?:spin|twirl) (?:around|in the air)\b|"
             r"\bturn around\b|\bface the other way\b|\bturn (?:your |the )?(?:whole )?body around\b|\b(?:do )?a (?:full )?(?:360|180)\b",
             "meojax cannot turn the whole body around: the pelvis keeps its heading",
@@ -93,6 +95,15 @@ def declined(text: str, context: str = "") -> tuple[Decline, str] | None:
     for decline in DECLINES:
         for m in re.finditer(decline.pattern, text):
             named = re.sub(r"^(?:do|into) an? ", "", m.group(0))
-            if not (context and re.search(rf"\b{re.escape(named)}", context)):
-                return decline, m.group(0)
+            if context and re.search(rf"\b{re.escape(named)}", context):
+                continue
+            if decline.motions and named == m.group(0) and re.search(_THIS_MOTION, text[: m.start()]):
+                continue  # "the cartwheel should travel less", "a tighter cartwheel": this motion, not another
+            return decline, m.group(0)
     return None
+
+
+_THIS_MOTION = r"(?:\b(?:the|his|her|their|your|this|that|its) (?:\w+ )?|^\w+er )$"
+"""What comes before a motion's name when the name means the motion there is: a definite word, and
+at most one word between ("the cartwheel", "his whole cartwheel"), or a comparative that opens the
+instruction ("tighter cartwheel, ..."); "do a cartwheel" and "backflip at the end" ask for another."""

@@ -398,8 +398,11 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
             return _times(factor, request, ctx, *last)
     less = _LESS.search(text)
     if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean|kick|punch|"
-                                      r"jump|tap|movement|movements|motion|gesture|travel|drift|distance|ground|spot)\b", text):
+                                      r"jump|tap|movement|movements|motion|gesture|travel\w*|drift\w*|distance|ground|spot)\b", text):
         less = None  # "tone down the arm swing, it's too much": a request of its own
+    if less is not None and any(_has_edit_words(c) and not _LESS.search(c) for _, c in _clauses(text)[1:] + _clauses(text)[:1]
+                                if len(_clauses(text)) > 1):
+        less = None  # "the head pops up too much, tuck the chin": the "too much" says what is wrong, the other clause what to do
     if other is None and less is None and not set(words) <= set(_COMPARATIVES):
         return None
     if other is not None and set(words) - set(_COMPARATIVES) - {"other", "wrong", "opposite", "meant", "i", "instead", "side", "left", "right", "hand", "arm", "leg", "foot", "knee", "elbow", "shoulder", "hip", "ankle", "wrist", "with", "your", "use", "one", "to", "on", "his", "her"}:
@@ -732,6 +735,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
              (re.findall(r"\b(left|right) (?:foot|leg|ankle|knee)\b", text) or [c.side])[0])),
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
+        (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
+         lambda m: (ast.FromTo(ast.Start(), p.moment(action_event)), None, None)),
         (r"\b(?:until|till|up to|before) (?:the |your |he |she |they )?(?:take ?off|takes off|leaves? the (?:ground|floor)|jumps?)\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment("takeoff")), "takeoff", None)),
         (rf"\b(?:until|till|up to) (?:the |your |his |her )?{ev} (?:is )?(?:done|over|finished|ends|complete|completed|lands)\b",
@@ -979,7 +984,7 @@ _FILLER_WORDS = {
     "each", "every", "one", "time", "there", "here", "up", "when", "how", "than", "before", "after",
     "well", "really", "very", "kind", "sort", "slightly", "lot", "whole", "bigger", "big", "wide",
     "need", "needs", "id", "we", "lets", "not", "same", "thing", "quite", "tiny",
-    "sorry", "lol", "haha", "pls", "plz", "kinda", "hey", "ah", "oh", "yeah", "nah",
+    "sorry", "lol", "haha", "pls", "plz", "kinda", "hey", "ah", "oh", "yeah", "nah", "hmm", "hm", "um", "umm", "uh",
 }
 
 
@@ -1115,7 +1120,10 @@ _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|you
 _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
                         r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|"
                         r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic|scraping|scrapes|dragging|"
-                        r"catching|wandering|wanders)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$)")
+                        r"catching|wandering|wanders)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
+                        r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
+                        r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
+                        r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
@@ -1361,6 +1369,11 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
             timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
             p.add(f"'{said}': the whole motion mirrored, left for right, so the other side does it", ast.Mirror("body", timing))
             return True
+    reverse = re.search(r"\b(?:go|goes|going|travel\w*|mov\w+|head\w*|turn\w*|spin\w*|roll\w*) (?:the )?(?:other|opposite) (?:way|direction)\b", text)
+    if reverse is not None and not re.search(r"\b(?:arm|arms|hand|hands|leg|legs|foot|feet|fist|fists|head)\b", text):
+        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+        p.add(f"'{reverse.group(0)}': the whole motion mirrored, left for right, so it goes the other way", ast.Mirror("body", timing))
+        return True
     if whole is not None and not re.search(r"\b(?:arm|arms|hand|hands|leg|legs|foot|feet|fist|fists)\b", text):
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
         p.add(f"'{whole.group(0)}': the whole motion mirrored, left for right, its path too", ast.Mirror("body", timing))
@@ -1821,7 +1834,8 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     upper body to the left": `turn` of the head, neck or spine toward the character's own side."""
     if re.search(r"\b(?:bob|bobs|bobbing|bounce|bouncing|bouncy)\b", text):
         return False  # "keep the head level, no bobbing": the size of a movement
-    tip = re.search(r"\b(?:tip|tilt|throw|drop|nod)\w* (?:your |the )?(?:head|chin) (back|backward|backwards|forward|down|up)\b", text)
+    tip = re.search(r"\b(?:tip|tilt|throw|drop|nod)\w* (?:your |the )?(?:head|chin) (back|backward|backwards|forward|down|up)\b|"
+                    r"\b(tuck)\w* (?:in )?(?:your |the |his |her )?chin\b", text)
     if tip is not None:
         direction = "up" if tip.group(1) in ("back", "backward", "backwards", "up") else "down"
         amount, _, amount_said = _extract_amount(text)
@@ -1898,7 +1912,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
 
 
 def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    m = re.search(r"\b(?:lean|leans|leaning|lean in|hunch\w*|slouch\w*|stoop\w*|attack it|bend (?:forward|over)|sit (?:back|into it)|(?:tilt|tip)\w* (?:him |her |them |the body |the torso |your body )?over|"
+    m = re.search(r"\b(?:lean|leans|leaning|lean in|hunch\w*|slouch\w*|stoop\w*|attack it|bend (?:forward|over)|sit (?:back|into it)|(?:tilt|tip)\w* (?:him |her |them |the body |the torso |your body |the upper body |his upper body |her upper body )?over|"
                   r"stand (?:up )?(?:tall|taller|straight|straighter|up straight)|upright|chest out|proud)\b", text)
     if m is None or re.search(r"\b(?:hand|hands|arm|arms|leg|legs|foot|feet|knee|knees|head)\b", text):
         return False
@@ -2054,7 +2068,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                        r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
-                       r"\b(?:drift|travel)\w* less\b|\bhalf (?:the |as much )?(?:distance|ground|travel)\b", text)
+                       r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel)\b", text)
     factor = _factor(text)
     if not grow and not shrink and factor is not None and re.search(r"\b(?:travel|travels|distance|ground)\b", text):
         grow, shrink = (_FACTOR.search(text), None) if factor[0] > 1 else (None, _FACTOR.search(text))
