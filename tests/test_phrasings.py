@@ -21,10 +21,12 @@ from meojax.evaluation import phrasings as ph
 from meojax.io.trace import EditTrace
 
 CASES = ph.load_cases()
-"""All the files: phrasings.toml (dev, held_out), phrasings_fresh.toml (fresh) and phrasings_blind.toml (blind)."""
+"""All the files: phrasings.toml (dev, held_out), phrasings_fresh.toml (fresh), phrasings_blind.toml (blind) and
+phrasings_unseen.toml (unseen)."""
 EDITS = [c for c in CASES if c.expect == "edit"]
 FRESH = ph.load_cases(ph.FRESH_FILE)
 BLIND = ph.load_cases(ph.BLIND_FILE)
+UNSEEN = ph.load_cases(ph.UNSEEN_FILE)
 
 
 def _swap_sides(text: str) -> str:
@@ -68,17 +70,32 @@ def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
     assert {c.half for c in ph.select(CASES, "all")} == {"dev", "held_out"}
 
 
-def test_the_blind_file_is_a_balanced_half_of_its_own():
-    """phrasings_blind.toml: a third writer's half, loaded with the others and run on its own."""
-    assert len(BLIND) == 84 and {c.half for c in BLIND} == {"blind"}
-    assert all(c.id.startswith("b-") for c in BLIND)
-    per = collections.Counter((c.kind, c.level) for c in BLIND)
+@pytest.mark.parametrize("half, prefix", [("blind", "b-"), ("unseen", "u-")])
+def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
+    """phrasings_blind.toml and phrasings_unseen.toml: a third and a fourth writer's halves, loaded
+    with the others and run on their own (`--half blind`, `--half unseen`)."""
+    own = {"blind": BLIND, "unseen": UNSEEN}[half]
+    assert len(own) == 84 and {c.half for c in own} == {half}
+    assert all(c.id.startswith(prefix) for c in own)
+    per = collections.Counter((c.kind, c.level) for c in own)
     assert all(per[kind, level] == 3 for kind in ph.KINDS for level in ph.LEVELS)
-    assert all(c.before for c in BLIND if c.kind == "correction")
-    assert all(c.oracle for c in BLIND if c.expect == "edit")
+    assert all(c.before for c in own if c.kind == "correction")
+    assert all(c.oracle for c in own if c.expect == "edit") and not any(c.oracle for c in own if c.expect == "decline")
     cases = ph.load_cases()
-    assert ph.select(cases, "blind") == BLIND
-    assert not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh"}
+    assert len({c.id for c in cases}) == len(cases)
+    assert ph.select(cases, half) == own
+    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen"}
+
+
+def test_eval_takes_each_half():
+    import argparse
+
+    from meojax.cli.eval import add_eval_parser
+
+    parser = argparse.ArgumentParser()
+    add_eval_parser(parser.add_subparsers(dest="command"))
+    for half in ph.HALVES + ("all",):
+        assert parser.parse_args(["eval", "--task", "phrasings", "--half", half]).half == half
 
 
 def test_every_clip_loads_and_every_moment_and_range_exists_on_it():
@@ -219,9 +236,9 @@ def test_a_program_that_does_what_is_asked_passes_and_one_on_the_wrong_side_fail
         assert wrong.outcome == "silent_wrong", [c.measured for c in wrong.checks]
 
 
-@pytest.mark.parametrize("case_id", ["b-part-4", "b-fix-2", "b-contact-4", "b-correction-4"])
+@pytest.mark.parametrize("case_id", ["b-part-4", "b-fix-2", "b-contact-4", "b-correction-4", "u-part-6", "u-placement-5", "u-mirror-3"])
 def test_a_sample_of_the_blind_oracles_passes_and_fails_on_the_wrong_side(case_id):
-    case = next(c for c in BLIND if c.id == case_id)
+    case = next(c for c in BLIND + UNSEEN if c.id == case_id)
     right = ph.run_case(case, programs=case.oracle, infill="spline")
     assert right.outcome == "right", [(c.check, c.measured) for c in right.failed]
     swapped = [_swap_sides(p) for p in case.oracle]
