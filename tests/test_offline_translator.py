@@ -310,6 +310,20 @@ CASES = [
      "lean right slightly throughout"),
     ("kick", "head's popping up too much on the wind-up, tuck the chin a touch", KICK + "turn head down slightly from start to kick"),
     ("walk", "get the walk going the other way", "mirror body throughout"),
+    # arms over the head by the shoulder, "up by his ear", the last second, "copy ... onto", sinking
+    # with the feet left to stay planted, the kick itself
+    ("jump", "right as he leaves the ground, fling the right arm up over his head",
+     TOP + "let takeoff = when left_ankle lifts before top; rotate right_shoulder flex a_lot at takeoff"),
+    ("jump", "Throw both arms straight up at the top of the jump.",
+     TOP + "rotate left_shoulder flex a_lot at top; rotate right_shoulder flex a_lot at top"),
+    ("walk", "hold his left hand up by his ear the whole walk", "place left_wrist beside head slightly throughout"),
+    ("walk", "the last second drags. tighten it up, the rest is fine", "speed faster from end - 1s to end"),
+    ("walk", "Copy the right arm's movement onto the left arm for the whole walk.", "mirror left_arm throughout"),
+    ("walk", "his weight's riding too high - sink him into his legs a touch more on every step, feet stay glued where they are",
+     "translate pelvis down slightly throughout"),
+    ("kick", "Kick higher, and slow the kick itself down a little.",
+     KICK + "let lift = when right_ankle lifts; let done = when right_ankle lands after kick; "
+            "translate right_ankle up at kick; speed slower slightly from lift to done"),
 ]
 
 
@@ -567,6 +581,7 @@ def test_typed_shorthand_reads_as_words(typed, read):
     ("do a cartwheel at the end", True),  # another motion
     ("do a tighter cartwheel", True),
     ("a backflip please", True),
+    ("make the last frame match the first so it loops seamlessly", True),
     ("backflip at the end", True),
 ])
 def test_a_motion_named_as_the_one_there_is_not_a_request_for_another(words, refused):

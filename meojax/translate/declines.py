@@ -80,6 +80,13 @@ DECLINES: tuple[Decline, ...] = (
     Decline(r"\b(?:fly|flying|float\w*|levitate\w*|hover\w*|teleport\w*|walk on the (?:wall|ceiling)|through the (?:floor|wall))\b",
             "meojax keeps the character on the floor it has and under gravity's timing",
             "lift the body for a moment, e.g. 'jump higher', or hold a pose ('pause at the top')"),
+    Decline(r"\b(?:loops? (?:seamlessly|cleanly|smoothly|perfectly)|(?:seamless|clean|perfect|smooth) loop|cycles? (?:seamlessly|cleanly)|"
+            r"(?:last|final|end) (?:frame|pose) (?:match|matches|line up with|lines up with|be the same as|equal) (?:the )?(?:first|start)|"
+            r"(?:match|line up) the (?:last|final|end) (?:frame|pose) (?:with|to) the (?:first|start))\b",
+            "meojax does not make a clip loop: it edits poses at moments of this motion, and has no statement that joins "
+            "its end to its start",
+            "set the last pose by parts, e.g. 'raise your right hand at the end', or keep a part where it is ('keep the left foot "
+            "planted')"),
     Decline(r"\b(?:loop|again and again|twice in a row|do it (?:twice|three times)|"
             r"(?:two|three|four) (?:kicks|punches|jumps|steps) in a row|add (?:a|another) (?:kick|punch|jump|step))\b",
             "meojax edits the motion it has; it does not add or repeat movements",

@@ -83,6 +83,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(\d+)(?:st|nd|rd|th)\b", lambda m: _ORDINALS.get(m.group(1), m.group(0)), t)
     t = re.sub(r"\bstage (left|right)\b", r"\1", t)  # stage directions are the performer's own sides
     t = re.sub(r"\blft\b", "left", t)
+    t = re.sub(r"\bsink (?:him |her |them |it )?(?:down )?into (?:his |her |their |the |your )?(?:legs|knees|hips)\b", "sink lower", t)
     t = re.sub(r"\b(?:more|extra|better) (?:ground )?clearance\b", "higher", t)  # a foot's clearance is its height over the floor
     t = re.sub(r"\b(punch|jab|strike|hook|cross|kick)(?:es|s)? (?:should |needs to |has to |must |to )?land\b", r"\1", t)  # "the punch should land higher": the punch higher
     t = re.sub(r"\b(straighten\w*)((?: \w+){0,3}?) out\b", r"\1\2", t)  # "straighten it out": straighten it
@@ -400,13 +401,22 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean|kick|punch|"
                                       r"jump|tap|movement|movements|motion|gesture|travel\w*|drift\w*|distance|ground|spot)\b", text):
         less = None  # "tone down the arm swing, it's too much": a request of its own
-    if less is not None and any(_has_edit_words(c) and not _LESS.search(c) for _, c in _clauses(text)[1:] + _clauses(text)[:1]
+    def names_part(clause: str) -> bool:  # "bring it back down": a way back, not the back
+        return bool(set(_words(re.sub(r"\b(?:bring|put|get|take|come|go|set|move)\w* (?:it |that |this |them )?back\b", " ", clause))) & set(_PARTS))
+
+    if less is not None and any(names_part(c) and not _LESS.search(c) for _, c in _clauses(text)[1:] + _clauses(text)[:1]
                                 if len(_clauses(text)) > 1):
         less = None  # "the head pops up too much, tuck the chin": the "too much" says what is wrong, the other clause what to do
     if other is None and less is None and not set(words) <= set(_COMPARATIVES):
         return None
     if other is not None and set(words) - set(_COMPARATIVES) - {"other", "wrong", "opposite", "meant", "i", "instead", "side", "left", "right", "hand", "arm", "leg", "foot", "knee", "elbow", "shoulder", "hip", "ankle", "wrist", "with", "your", "use", "one", "to", "on", "his", "her"}:
         return None
+    if (less is not None or other is not None) and (_UNREAD_TIME.search(text) or re.search(
+            r"\b(?:only|just) (?:from|after|before|until|till|at|on|in|during|for)\b|\bfrom the \w+ (?:step|second|frame)\b", text)):
+        raise TranslationError(
+            f"{request.instruction!r} changes the last edit and says a new time for it; I can redo the last edit "
+            "(less, more, the other side) or make a new edit at a time, not both at once: say the edit whole, "
+            "e.g. 'lean forward slightly from the second step to the end'")
     last = _last_program(request)
     if last is None:
         if less is not None and other is None and re.search(r"\b(?:dial (?:it |that |this )?(?:back|down)|tone (?:it |this )?down|way too much)\b", text):
@@ -735,6 +745,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
              (re.findall(r"\b(left|right) (?:foot|leg|ankle|knee)\b", text) or [c.side])[0])),
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
+        (r"\bthe kick itself\b|\bjust the kick\b",  # from the foot's lift to its landing after the kick
+         lambda m: (ast.FromTo(p.moment(f"lifts_{c.kick_side}"), p.moment("kick_done")), "kick", None)),
         (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(action_event)), None, None)),
         (r"\b(?:until|till|up to|before) (?:the |your |he |she |they )?(?:take ?off|takes off|leaves? the (?:ground|floor)|jumps?)\b",
@@ -747,13 +759,13 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.At(p.moment(action_event)), action_event, None)),
         (r"\b(?:right |just )?before (?:the |you |your )?take ?off\b",
          lambda m: (ast.At(ast.Shifted(p.moment("takeoff"), 0, -0.2)), "takeoff", None)),
-        (r"\b(?:on|at|during|for) (?:the |your )?take ?off\b|\b(?:as|when) you (?:take off|leave the (?:ground|floor)|push off)\b",
+        (r"\b(?:on|at|during|for) (?:the |your )?take ?off\b|\b(?:right |just )?(?:as|when|once) (?:you|he|she|they) (?:takes? off|leaves? the (?:ground|floor)|push(?:es)? off)\b",
          lambda m: (ast.At(p.moment("takeoff")), "takeoff", None)),
         (r"\b(?:on|during) the way up\b|\bas you (?:rise|go up)\b",
          lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("top")), None, None)),
         (r"\b(?:on|during) the way down\b|\bas you (?:come|go) down\b|\bcoming down\b",
          lambda m: (ast.FromTo(p.moment("top"), p.moment("land")), None, None)),
-        (rf"\b(?:in|for|during|over) the (?:last|final) {secs} seconds?\b|\b(?:in|for|during|over) the (?:last|final) second\b",
+        (rf"\b(?:(?:in|for|during|over) )?the (?:last|final) {secs} seconds?\b|\b(?:(?:in|for|during|over) )?the (?:last|final) second\b",
          lambda m: (ast.FromTo(ast.Shifted(ast.End(), 0, -seconds(m.group(1) or "one")), ast.End()), None, None)),
         (rf"\b(?:in|for|during|over) the first {secs} seconds?\b|\b(?:in|for|during|over) the first second\b",
          lambda m: (ast.FromTo(ast.Start(), ast.Shifted(ast.Start(), 0, seconds(m.group(1) or "one"))), None, None)),
@@ -780,7 +792,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:before|until|till|up to) frame (\d+)\b", lambda m: (ast.FromTo(ast.Start(), frame(m.group(1))), None)),
         (r"\b(?:at|on|by|around|in|for) frame (\d+)\b|\bframe (\d+)\b",
          lambda m: (ast.At(frame(m.group(1) or m.group(2))), None)),
-        (r"\b(?:the whole time|the entire time|all the time|all along|always|the whole way through|the whole way|"
+        (r"\b(?:the whole time|the entire time|all the time|all along|always|the whole way through|the whole way|(?:on |for |with |during )?(?:every|each) (?:step|stride)|"
          r"throughout(?: the (?:whole |entire )?(?:motion|clip|thing|move|movement|animation))?|"
          r"(?:for|during|over|in) the (?:whole|entire) (?:motion|clip|thing|move|movement|animation)|"
          r"(?:for|during) all of it|the whole thing|constantly|at all times|all through)\b",
@@ -1131,7 +1143,8 @@ _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
                     r"^(?:the |his |her |that |this )?\w+ (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
-                    r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$")
+                    r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
+                    r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$")
 """A clause that rules an alternative out ("not the gut") or keeps what is there ("leave the second half
 alone", "keep that")."""
 
@@ -1352,6 +1365,14 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
                       r"^(?:mirror|flip|reflect)(?:ed)?$", text)  # "mirror the whole walk", its time cut off
     copy = re.search(r"\b(left|right) (arm|leg|hand|foot)s? (?:should |to |must )?(?:be )?(?:do|does|doing|copy|copies|copying|follow|follows|following|match|matches|"
                      r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
+    onto = re.search(r"\b(?:copy|put|give|transfer)\w* (?:the |his |her |your )?(left|right) (arm|leg|hand|foot)s?(?: movement| motion| moves)? (?:onto|to|on|over to|for) "
+                     r"(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot)\b", text)
+    if onto is not None and onto.group(1) != onto.group(3):  # "copy the right arm's movement onto the left arm": the left follows
+        kind = "leg" if onto.group(2) in ("leg", "foot") else "arm"
+        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+        p.add(f"'{onto.group(0)}': the {onto.group(3)} {kind} does the {onto.group(1)} {kind}'s movement, mirrored",
+              ast.Mirror(f"{onto.group(3)}_{kind}", timing))
+        return True
     if copy is not None and copy.group(1) != copy.group(3):
         kind = "leg" if copy.group(2) in ("leg", "foot") else "arm"
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
@@ -1504,19 +1525,33 @@ _RELATIONS = [
     (r"\b(?:below|under|underneath|beneath|lower than)\b", "below"),
     (r"\b(?:in front of|ahead of|before)\b", "in_front_of"),
     (r"\b(?:behind|in back of)\b", "behind"),
-    (r"\b(?:beside|next to|by the side of|alongside|at the side of)\b", "beside"),
+    (r"\b(?:beside|next to|by the side of|alongside|at the side of|up by|by)\b", "beside"),
     (r"\b(?:towards|toward)\b", "towards"),
     (r"\b(?:away from)\b", "away_from"),
     (r"\b(?:onto|on|touching|touches|touch|against|to)\b", "on"),
 ]
 _TARGETS = {
     "you": "spine3", "yourself": "spine3", "body": "spine3",
-    "head": "head", "face": "head", "chin": "head", "forehead": "head", "neck": "neck", "chest": "spine3",
+    "head": "head", "face": "head", "chin": "head", "ear": "head", "ears": "head", "cheek": "head", "forehead": "head", "neck": "neck", "chest": "spine3",
     "belly": "spine1", "back": "spine2", "stomach": "spine1", "waist": "pelvis", "pelvis": "pelvis", "hip": "hip",
     "hips": "hip", "knee": "knee", "knees": "knee", "shoulder": "shoulder", "shoulders": "shoulder",
     "elbow": "elbow", "foot": "foot", "feet": "foot", "toes": "foot", "toe": "foot", "ankle": "ankle",
     "ankles": "ankle", "hand": "wrist", "hands": "wrist", "wrist": "wrist", "ground": "ground", "floor": "ground",
 }
+
+
+def _overhead(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
+    """"throw both arms straight up", "fling the right arm up over his head": the shoulders flexed
+    all the way (an arm goes over the head by its shoulder, not by its hand reaching a point)."""
+    m = re.search(r"\b(?:(both|left|right) )?(arm|arms)\b(?: (?:straight|right|all the way) up| up (?:over|above) (?:your |his |her |the )?head| overhead| straight up overhead)\b", text)
+    if m is None or not re.search(r"\b(?:throw|throws|fling|flings|shoot|shoots|raise|raises|put|puts|get|stick|sticks|thrust)\b", text):
+        return False
+    sides = SIDES if m.group(1) in (None, "both") and m.group(2) == "arms" else (m.group(1),) if m.group(1) in SIDES else (p.ctx.side,)
+    timing, where = _default_moment(p, when)
+    for side in sides:
+        p.add(f"'{m.group(0)}': the {side} arm up over the head, the shoulder flexed toward its limit, {where}",
+              ast.Rotate(ast.Joint(f"{side}_shoulder"), ast.Direction("flex"), ast.NamedAmount("a_lot"), timing))
+    return True
 
 
 def _place(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
@@ -1563,6 +1598,8 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     amount, _, amount_said = _extract_amount(text)
     if amount is None and relation == "behind" and target_name in ("head", "neck"):
         amount, amount_said = ast.NamedAmount("slightly"), "behind the head: just behind it"
+    if amount is None and relation == "beside" and re.match(r"(?:up )?by\b", said_relation):
+        amount, amount_said = ast.NamedAmount("slightly"), f"{said_relation}: close beside it"
     if relation == "on":
         amount = None
     if amount is None and said_relation.startswith("on top of"):
@@ -2128,6 +2165,6 @@ def _action_size(text: str, p: _Program, when: _When | None, understood: list[st
     return True
 
 
-_HANDLERS = (_pause, _speed, _mirror, _fix, _guard, _look, _lean, _stance, _travel, _size, _action_size, _place, _knee_to_chest)
+_HANDLERS = (_pause, _speed, _mirror, _fix, _guard, _look, _lean, _stance, _travel, _size, _action_size, _overhead, _place, _knee_to_chest)
 """The clause handlers, in order: the first that reads a clause writes its statements; a clause none
 reads goes to `_directional` (`_clause`)."""
