@@ -324,6 +324,17 @@ CASES = [
     ("kick", "Kick higher, and slow the kick itself down a little.",
      KICK + "let lift = when right_ankle lifts; let done = when right_ankle lands after kick; "
             "translate right_ankle up at kick; speed slower slightly from lift to done"),
+    ("jump", "Hold him at the top of the jump for half a second.", TOP + "pause at top for 30 frames"),
+    ("jump", "Hold at the top of the jump for a quarter of a second, and have him look up while he's up there.",
+     TOP + "pause at top for 15 frames; turn head up at top"),
+    ("jump", "Make the jump go twice as far.", "scale path by 2x throughout"),
+    ("walk", "Have him cover less distance in the walk, maybe 70 percent.", "scale path by 0.7x throughout"),
+    ("punch", "Get him lower, more crouched, through the whole thing.", "translate pelvis down throughout"),
+    ("kick", "the kick reads tiny on camera - exaggerate the kicking leg a lot, but the other foot stays where it is",
+     "scale right_leg a_lot throughout"),
+    ("punch", "Lock his right foot to the floor from when it lands after the punch until the end.",
+     PUNCH + "let plant = when right_ankle lands after punch; fix right_ankle from plant to end"),
+    ("walk", "while he's up on the left foot, chin up", "turn head up slightly while left_ankle planted"),
 ]
 
 

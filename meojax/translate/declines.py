@@ -68,7 +68,7 @@ DECLINES: tuple[Decline, ...] = (
             r"\bturn around\b|\bface the other way\b|\bturn (?:your |the )?(?:whole )?body around\b|\b(?:do )?a (?:full )?(?:360|180)\b",
             "meojax cannot turn the whole body around: the pelvis keeps its heading",
             "turn the upper body or the head, e.g. 'turn the torso to the left' or 'look over your left shoulder'"),
-    Decline(r"\b(?:toward|towards|at|to) the (?:camera|viewer|audience|screen)\b|\bcamera\b",
+    Decline(r"\b(?:toward|towards|at|to) the (?:camera|viewer|audience|screen)\b|(?<!on )(?<!for )(?<!on the )\bcamera\b",
             "meojax does not know where the camera is",
             "turn to the character's own left or right, e.g. 'turn your head to the left'"),
     Decline(r"\b(?:sound|music|beat of the|rhythm of the|sync (?:it |this )?(?:to|with) the (?:music|song)|audio)\b",

@@ -83,6 +83,13 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(\d+)(?:st|nd|rd|th)\b", lambda m: _ORDINALS.get(m.group(1), m.group(0)), t)
     t = re.sub(r"\bstage (left|right)\b", r"\1", t)  # stage directions are the performer's own sides
     t = re.sub(r"\blft\b", "left", t)
+    t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
+    t = re.sub(r"\b(?:just )?that one\b(?= down| back| up)", "it", t)  # "tone just that one down"
+    t = re.sub(r"\bstraighten (?:him|her|them) up\b", "lean back", t)  # "straighten him up, he's hunched": out of the hunch
+    t = re.sub(r"\bcrouched\b", "crouch", t)
+    t = re.sub(r"\bthe (?:one|leg|foot) (?:he|she|they|you)(?:'s|'re| is| are)? standing on\b", "the standing leg", t)
+    t = re.sub(r"\b(?:while|when) (?:he|she|they|you)(?:'s|'re| is| are)? up there\b", "", t)  # the moment just said
+    t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller))", lambda m: f"{float(m.group(1)) / 100:g}x", t)
     t = re.sub(r"\bsink (?:him |her |them |it )?(?:down )?into (?:his |her |their |the |your )?(?:legs|knees|hips)\b", "sink lower", t)
     t = re.sub(r"\b(?:more|extra|better) (?:ground )?clearance\b", "higher", t)  # a foot's clearance is its height over the floor
     t = re.sub(r"\b(punch|jab|strike|hook|cross|kick)(?:es|s)? (?:should |needs to |has to |must |to )?land\b", r"\1", t)  # "the punch should land higher": the punch higher
@@ -252,6 +259,11 @@ class _Program:
                 kick = self.moment("kick")
                 why = f"the kick is done when the {c.kick_side} foot lands after it"
                 m = ast.Contact(ast.Joint(f"{c.kick_side}_ankle"), "lands", ast.After(kick))
+            elif event.startswith("lands_") and "_after_" in event:  # "when it lands after the punch"
+                side, action = event.removeprefix("lands_").split("_after_")
+                before = self.moment({"jump": "top"}.get(action, action))
+                why = f"the moment the {side} foot lands after the {action}"
+                m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(before))
             elif event.startswith("lands_") and event.count("_") == 2:
                 _, side, k = event.split("_")
                 if k == "last":  # the earliest landing after the frame before the last one the facts know
@@ -738,7 +750,14 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
          r"(?: (?:up|highest|at its highest|to its highest|the highest|at the top))+\b",
          lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
-        (rf"\b(?:as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes up|takes off)\b",
+        (r"\bwhile (?:he|she|they|you)(?: is| are)? (?:up |standing |balanced |balancing )?on (?:the |his |her |your )?(left|right) (?:foot|leg)\b",
+         lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
+        (r"\bfrom (?:when|the moment|the time) (?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
+         r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b",
+         lambda m: (lambda side, after: (ast.FromTo(p.moment(f"lands_{side}" + (f"_after_{after}" if after else "")), ast.End()), None, side))(
+             (re.findall(r"\b(left|right) (?:foot|ankle|leg)\b", text) or [c.side])[0],
+             (re.findall(r"\bafter (?:the )?(punch|kick|jump)\b", m.group(0)) or [None])[0])),
+        (rf"\b(?:as soon as|as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes (?:up|off the (?:ground|floor))|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
         (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b",  # "left foot needs more clearance on the swing"
          lambda m: (lambda side: (ast.At(p.moment(f"swing_{side}")), f"swing_{side}", side))(
@@ -795,7 +814,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:the whole time|the entire time|all the time|all along|always|the whole way through|the whole way|(?:on |for |with |during )?(?:every|each) (?:step|stride)|"
          r"throughout(?: the (?:whole |entire )?(?:motion|clip|thing|move|movement|animation))?|"
          r"(?:for|during|over|in) the (?:whole|entire) (?:motion|clip|thing|move|movement|animation)|"
-         r"(?:for|during) all of it|the whole thing|constantly|at all times|all through)\b",
+         r"(?:for|during) all of it|(?:through |for |during |over )?the whole thing|constantly|at all times|all through)\b",
          lambda m: (ast.Throughout(), None)),
         (r"\b(?:(?:for|during|in|over) )?the first half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^first half\b",
          lambda m: (ast.FromTo(ast.Start(), ast.Middle()), None)),
@@ -1135,7 +1154,8 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"catching|wandering|wanders)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
-                        r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b)")
+                        r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
+                        r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
@@ -1144,7 +1164,8 @@ _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
                     r"^(?:the |his |her |that |this )?\w+ (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
                     r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
-                    r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$")
+                    r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$|"
+                    r"^(?:the |his |her )?(?:other |standing |support |planted )?(?:foot|leg) (?:stays?|remains?|should stay) (?:where it is|put|planted|down|glued)$")
 """A clause that rules an alternative out ("not the gut") or keeps what is there ("leave the second half
 alone", "keep that")."""
 
@@ -1236,7 +1257,8 @@ _HOW = ("Say a body part (hand, arm, elbow, shoulder, foot, leg, knee, hip, head
 
 
 def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    if not re.search(r"\b(?:stop|stops|pause|pauses|freeze|freezes|wait|halt|hang|hold (?:it|still|that|the pose|the position|there|for)|hold$|hold ,|linger|stay still|stand still)\b", text):
+    if not re.search(r"\b(?:stop|stops|pause|pauses|freeze|freezes|wait|halt|hang|hold (?:it|still|that|the pose|the position|there|for)|hold (?:him|her|them)(?: there| still)? for|"
+                     r"hold$|hold ,|linger|stay still|stand still)\b", text):
         held = re.search(rf"\bhold (?:the |that |your )?{_EVENT_PATTERN}\b", text)
         if held is None:
             return False
@@ -1247,7 +1269,8 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         return False  # "hold your foot still": a fix
     c = p.ctx
     m = re.search(rf"\bfor {_NUMBER} (second|seconds|sec|secs|frame|frames|moment|moments|beat|beats)\b|"
-                  r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b|\bfor (second|moment|beat|while|bit)\b|\bfor (half a second)\b", text)
+                  r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b|\bfor (second|moment|beat|while|bit)\b|\bfor (half a second|a quarter of a second|"
+                  r"a third of a second|a quarter second|a third second)\b", text)
     if m and m.group(1):
         n, unit = _number(m.group(1)), m.group(2)
         frames = round(n) if unit.startswith("frame") else c.seconds(n * (0.5 if unit.startswith(("moment", "beat")) else 1))
@@ -1255,7 +1278,8 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     elif m:
         unit = m.group(3) or m.group(4) or m.group(5)
         frames = c.seconds({"second": 1, "moment": 0.5, "beat": 0.5, "while": 2, "bit": 0.5,
-                            "split second": 0.2, "half second": 0.5, "half a second": 0.5}[unit])
+                            "split second": 0.2, "half second": 0.5, "half a second": 0.5, "a quarter of a second": 0.25,
+                            "a third of a second": 1 / 3, "a quarter second": 0.25, "a third second": 1 / 3}[unit])
         said = m.group(0)
     else:
         brief = re.search(r"\b(?:briefly|a little|a bit|shortly|quickly|for a moment)\b", text)
@@ -1442,7 +1466,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 
 
 _FIX_WORDS = re.compile(
-    r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|stuck|glued|glue|nailed|nail|cemented|rooted|"
+    r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|lock|locked|stuck|glued|glue|nailed|nail|cemented|rooted|"
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
     r"keep (?:it|them|that foot|the foot) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
     r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping))\b")
@@ -2100,9 +2124,10 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                      r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|eat up|eats up|gain) (?:more|a lot more) ground\b|"
                      r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
+                     r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*) (?:twice|two times|three times|\d+ times) as far\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
-                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less ground\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
+                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
                        r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel)\b", text)
