@@ -21,12 +21,13 @@ from meojax.evaluation import phrasings as ph
 from meojax.io.trace import EditTrace
 
 CASES = ph.load_cases()
-"""All the files: phrasings.toml (dev, held_out), phrasings_fresh.toml (fresh), phrasings_blind.toml (blind) and
-phrasings_unseen.toml (unseen)."""
+"""All the files: phrasings.toml (dev, held_out), phrasings_fresh.toml (fresh), phrasings_blind.toml (blind),
+phrasings_unseen.toml (unseen) and phrasings_sealed.toml (sealed)."""
 EDITS = [c for c in CASES if c.expect == "edit"]
 FRESH = ph.load_cases(ph.FRESH_FILE)
 BLIND = ph.load_cases(ph.BLIND_FILE)
 UNSEEN = ph.load_cases(ph.UNSEEN_FILE)
+SEALED = ph.load_cases(ph.SEALED_FILE)
 
 
 def _swap_sides(text: str) -> str:
@@ -70,11 +71,11 @@ def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
     assert {c.half for c in ph.select(CASES, "all")} == {"dev", "held_out"}
 
 
-@pytest.mark.parametrize("half, prefix", [("blind", "b-"), ("unseen", "u-")])
+@pytest.mark.parametrize("half, prefix", [("blind", "b-"), ("unseen", "u-"), ("sealed", "s-")])
 def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
-    """phrasings_blind.toml and phrasings_unseen.toml: a third and a fourth writer's halves, loaded
-    with the others and run on their own (`--half blind`, `--half unseen`)."""
-    own = {"blind": BLIND, "unseen": UNSEEN}[half]
+    """phrasings_blind.toml, phrasings_unseen.toml and phrasings_sealed.toml: a third, a fourth and a
+    fifth writer's halves, loaded with the others and run on their own (`--half blind` ...)."""
+    own = {"blind": BLIND, "unseen": UNSEEN, "sealed": SEALED}[half]
     assert len(own) == 84 and {c.half for c in own} == {half}
     assert all(c.id.startswith(prefix) for c in own)
     per = collections.Counter((c.kind, c.level) for c in own)
@@ -84,7 +85,7 @@ def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
     cases = ph.load_cases()
     assert len({c.id for c in cases}) == len(cases)
     assert ph.select(cases, half) == own
-    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen"}
+    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen", "sealed"}
 
 
 def test_eval_takes_each_half():
@@ -236,9 +237,9 @@ def test_a_program_that_does_what_is_asked_passes_and_one_on_the_wrong_side_fail
         assert wrong.outcome == "silent_wrong", [c.measured for c in wrong.checks]
 
 
-@pytest.mark.parametrize("case_id", ["b-part-4", "b-fix-2", "b-contact-4", "b-correction-4", "u-part-6", "u-placement-5", "u-mirror-3"])
+@pytest.mark.parametrize("case_id", ["b-part-4", "b-fix-2", "b-contact-4", "b-correction-4", "u-mirror-3", "s-contact-2"])
 def test_a_sample_of_the_blind_oracles_passes_and_fails_on_the_wrong_side(case_id):
-    case = next(c for c in BLIND + UNSEEN if c.id == case_id)
+    case = next(c for c in BLIND + UNSEEN + SEALED if c.id == case_id)
     right = ph.run_case(case, programs=case.oracle, infill="spline")
     assert right.outcome == "right", [(c.check, c.measured) for c in right.failed]
     swapped = [_swap_sides(p) for p in case.oracle]
