@@ -335,6 +335,13 @@ CASES = [
     ("punch", "Lock his right foot to the floor from when it lands after the punch until the end.",
      PUNCH + "let plant = when right_ankle lands after punch; fix right_ankle from plant to end"),
     ("walk", "while he's up on the left foot, chin up", "turn head up slightly while left_ankle planted"),
+    ("walk", "knees are locked, soften em up - both of em, the whole walk",
+     "rotate left_knee flex slightly throughout; rotate right_knee flex slightly throughout"),
+    ("walk", "Have the right foot touch the floor at the middle.", "place right_ankle on ground at middle"),
+    ("walk", "while he's standing on the left leg, sink into that knee a touch more", "rotate left_knee flex slightly while left_ankle planted"),
+    ("kick", "kick's fine but the left arm is flapping around way too much, calm just that arm down", "scale left_arm by 0.4x throughout"),
+    ("walk", "once the left foot's down, have him rest his left hand on top of his head til the end",
+     "let plant = when left_ankle lands; place left_wrist above head by 5cm from plant to end"),
 ]
 
 

@@ -84,6 +84,12 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bstage (left|right)\b", r"\1", t)  # stage directions are the performer's own sides
     t = re.sub(r"\blft\b", "left", t)
     t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
+    t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
+    t = re.sub(r"\btil\b", "till", t)
+    t = re.sub(r"\bem\b", "them", t)
+    t = re.sub(r"\bsink (?:in|down )?(?:into|onto) (that|the|his|her|your) knee\b", r"bend \1 knee", t)
+    t = re.sub(r"\b(?:just )?that (?:arm|leg|hand|foot)\b(?= down| back| up)", "it", t)
+    t = re.sub(r"\bsoften (them|it|the knees|the elbows)(?: up)?\b", r"bend \1 slightly", t)  # "knees are locked, soften them up"
     t = re.sub(r"\b(?:just )?that one\b(?= down| back| up)", "it", t)  # "tone just that one down"
     t = re.sub(r"\bstraighten (?:him|her|them) up\b", "lean back", t)  # "straighten him up, he's hunched": out of the hunch
     t = re.sub(r"\bcrouched\b", "crouch", t)
@@ -744,7 +750,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:on|for|at|during) {foot} (?:foot )?(?:next|second|first) step\b|\b(?:on|for|at|during) the next step of {foot}(?: foot)?\b",
          lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
         (rf"\b(?:(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
-         rf"comes (?:back )?down|plants|returns to the (?:ground|floor)|is (?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
+         rf"comes (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
@@ -1116,10 +1122,13 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     previous_event = None
     named = None  # the last sided part a clause named: what a later clause's "it" means
     for sep, when, rest in parsed:
-        said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b", f"{when.said if when else ''} {rest}")
+        said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows)\b",
+                               f"{when.said if when else ''} {rest}")
         if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", rest) and not _COMPLAINT.search(rest)
                 and not any(w in _PARTS for w in _words(rest))):
-            rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1)  # "when the right arm goes up, straighten it"
+            rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1).replace("the the ", "the ")  # "when the right arm goes up, straighten it"
+        if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
+            rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
         named = said_part[-1] if said_part else named
         if when is None and sep == "then" and previous_event is not None:
             when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
@@ -1155,7 +1164,8 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
-                        r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b)")
+                        r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b|"
+                        r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
@@ -1426,7 +1436,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     sync = re.search(r"\b(?:swing|move|pump)\w* (?:both |your |the )?(?:arms|hands|legs) together\b|"
                      r"\b(?:synchroni[sz]e|sync|in sync|in unison|mirror|mirrored|symmetric|symmetrical|symmetrically|match|matching|"
                      r"double up|with both (?:arms|hands|fists|legs|feet))\b", text)
-    also = re.search(r"\b(?:too|as well|also|the same|same thing|likewise|copy)\b", text)
+    also = re.search(r"\b(?:too(?! much| far| high| low| fast| slow| big| small| stiff| early| late)|as well|also|the same|same thing|likewise|copy)\b", text)
     if also and (not re.search(r"\b(?:arm|arms|hand|hands|fist|fists|leg|legs|foot|feet|side)\b", text)
                  or _DIRECTION_PATTERN.search(re.sub(r"\b(?:do|same|too|as well|also|copy)\b", "", text))):
         also = None
@@ -1588,6 +1598,8 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         target_side, target_word = touch.group(1), touch.group(2)
         if touch.group(3) is not None:
             mover_text = touch.group(3)
+        elif set(_words(text[: touch.start()])) & set(_PARTS):  # "have the right foot touch the floor"
+            mover_text = text[: touch.start()]
         else:  # "touch your toes": with the hands, both where the target is a pair or the ground
             pair = target_side is None and target_word in ("toes", "feet", "knees", "ground", "floor", "head", "shoulders", "hips")
             mover_text = "both hands" if pair else "hand"
