@@ -540,7 +540,8 @@ def test_describe_motion_names_frames_rate_and_peaks(clips):
 def test_a_whole_session_on_the_kick(clips, tmp_path):
     from meojax.session import Session
 
-    s = Session(clips["kick"], context=CONTEXTS["kick"], directory=tmp_path / "s")
+    # the spline: what is tested is the translator in a session (follow-ups, undo, going back, reopening)
+    s = Session(clips["kick"], context=CONTEXTS["kick"], directory=tmp_path / "s", infill="spline")
     # the engine compiles once per edited joint: two joints keep this test short
     steps = [
         ("Kick higher", "motion_0", KICK + "translate right_ankle up at kick"),
