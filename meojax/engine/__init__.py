@@ -15,7 +15,7 @@ The path of an edit, each stage a module of this package and a function of its i
    a session);
 4. `batch`: infill the windows (`infill`: the diffusion models by default, or the spline, behind
    one interface), clips padded to a length bucket, as one vmapped call; every frame outside them
-   is copied exactly;
+   is copied exactly (a program that only retimes or pauses has no window, and runs no infill);
 5. `feet`: clean up foot contact inside the windows: a foot planted in the source stays planted
    (unless the program moves that leg in that plant), and no foot goes below the floor;
 6. `retime`: `speed` and `pause` warp the timeline (`edits.timewarp`); the motion changes length.
