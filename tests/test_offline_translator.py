@@ -452,6 +452,16 @@ def test_the_other_leg_keeps_the_moment(clips):
     assert meaning(got, names(2)) == meaning(expected(KICK + "translate left_ankle up at kick", "motion_0", "motion_2"), names(2))
 
 
+def test_a_bare_direction_against_the_last_edit_turns_it_round(clips):
+    """"wait no, backwards, sorry" after a forward lean: that lean the other way, in its place; a
+    direction that is not the last edit's turned round is a request of its own."""
+    history = (turn("lean forward", "lean forward throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "wait no, backwards, sorry", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("lean backward throughout", "motion_0", "motion_2"), names(2))
+    with pytest.raises(TranslationError):
+        translate(clips, "walk", "no, up", history, names(2))
+
+
 def test_follow_ups_skip_navigation_turns(clips):
     history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),
                Turn("undo", "", "motion_0", "motion_2"),

@@ -536,7 +536,9 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
                         r"(?:too|as well|also)", text)
     other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?: ,? please)?", text)
     instead = re.fullmatch(r"(?:no ,? )?(?:do it |make it |put it )?(.+?) instead", text)
-    if same is None and other_way is None and instead is None:
+    said_way = re.fullmatch(r"(?:(?:no|sorry|oops|actually|i meant|not that way)\b ,? )*(backwards?|forwards?|up|down|left|right)"
+                            r"(?: ,? (?:sorry|please|instead|then))*", text)  # "no, backwards, sorry"
+    if same is None and other_way is None and instead is None and said_way is None:
         return None
     last = _last_program(request)
     if last is None:
@@ -544,6 +546,12 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
     turn, tree = last
     edits = tree.edits
     lets = [e for e in tree.statements if isinstance(e, ast.Let)]
+    if same is None and other_way is None and instead is None:
+        way = {"backwards": "backward", "forwards": "forward"}.get(said_way.group(1), said_way.group(1))
+        directions = {e.direction.name if isinstance(e, (ast.Lean, ast.Turn)) else _direction_of(e) for e in edits}
+        if directions != {_OPPOSITE.get(way)}:
+            return None  # not the last edit's way turned round: a request of its own
+        other_way = said_way
     if same is not None:
         side = same.group(1) or same.group(2)
         to = None if side == "other" else side
