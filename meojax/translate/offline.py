@@ -422,8 +422,8 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     def names_part(clause: str) -> bool:  # "bring it back down": a way back, not the back
         return bool(set(_words(re.sub(r"\b(?:bring|put|get|take|come|go|set|move)\w* (?:it |that |this |them )?back\b", " ", clause))) & set(_PARTS))
 
-    if less is not None and any(names_part(c) and not _LESS.search(c) for _, c in _clauses(text)[1:] + _clauses(text)[:1]
-                                if len(_clauses(text)) > 1):
+    clauses = [c for _, c in _clauses(text)]
+    if less is not None and len(clauses) > 1 and any(names_part(c) and not _LESS.search(c) for c in clauses):
         less = None  # "the head pops up too much, tuck the chin": the "too much" says what is wrong, the other clause what to do
     if other is None and less is None and not set(words) <= set(_COMPARATIVES):
         return None
@@ -750,6 +750,19 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
     def seconds(word: str) -> float:
         return 1.0 if word in ("a", "one") else 0.5 if word == "half a" else float(_NUMBER_WORDS.get(word, word))
 
+    def named_foot() -> str:
+        """The side of the leg the clause names ("the left foot ... on the swing"), else the motion's."""
+        return (re.findall(r"\b(left|right) (?:foot|leg|ankle|knee)\b", text) or [c.side])[0]
+
+    def lands_until_end(m: re.Match):
+        side, after = named_foot(), re.search(r"\bafter (?:the )?(punch|kick|jump)\b", m.group(0))
+        event = f"lands_{side}" + (f"_after_{after.group(1)}" if after else "")
+        return ast.FromTo(p.moment(event), ast.End()), None, side
+
+    def swing(m: re.Match):
+        side = named_foot()
+        return ast.At(p.moment(f"swing_{side}")), f"swing_{side}", side
+
     contact_rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None, str | None]]]] = [
         (r"\b(?:when|as|once|where) (?:the |your |his |her |that )?(punch|jab|strike|kick|hit|blow) (?:lands|hits|connects|makes contact)\b",
          lambda m: (ast.At(p.moment("kick" if m.group(1) == "kick" else "punch")), "kick" if m.group(1) == "kick" else "punch", None)),
@@ -767,15 +780,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\bwhile (?:he|she|they|you)(?: is| are)? (?:up |standing |balanced |balancing )?on (?:the |his |her |your )?(left|right) (?:foot|leg)\b",
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
         (r"\bfrom (?:when|the moment|the time) (?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
-         r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b",
-         lambda m: (lambda side, after: (ast.FromTo(p.moment(f"lands_{side}" + (f"_after_{after}" if after else "")), ast.End()), None, side))(
-             (re.findall(r"\b(left|right) (?:foot|ankle|leg)\b", text) or [c.side])[0],
-             (re.findall(r"\bafter (?:the )?(punch|kick|jump)\b", m.group(0)) or [None])[0])),
+         r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b", lands_until_end),
         (rf"\b(?:as soon as|as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes (?:up|off the (?:ground|floor))|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
-        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b",  # "left foot needs more clearance on the swing"
-         lambda m: (lambda side: (ast.At(p.moment(f"swing_{side}")), f"swing_{side}", side))(
-             (re.findall(r"\b(left|right) (?:foot|leg|ankle|knee)\b", text) or [c.side])[0])),
+        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b", swing),  # "more clearance on the swing"
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
         (r"\bthe kick itself\b|\bjust the kick\b",  # from the foot's lift to its landing after the kick
@@ -1409,18 +1417,14 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
                      r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
     onto = re.search(r"\b(?:copy|put|give|transfer)\w* (?:the |his |her |your )?(left|right) (arm|leg|hand|foot)s?(?: movement| motion| moves)? (?:onto|to|on|over to|for) "
                      r"(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot)\b", text)
-    if onto is not None and onto.group(1) != onto.group(3):  # "copy the right arm's movement onto the left arm": the left follows
-        kind = "leg" if onto.group(2) in ("leg", "foot") else "arm"
-        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
-        p.add(f"'{onto.group(0)}': the {onto.group(3)} {kind} does the {onto.group(1)} {kind}'s movement, mirrored",
-              ast.Mirror(f"{onto.group(3)}_{kind}", timing))
-        return True
-    if copy is not None and copy.group(1) != copy.group(3):
-        kind = "leg" if copy.group(2) in ("leg", "foot") else "arm"
-        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
-        p.add(f"'{copy.group(0)}': the {copy.group(1)} {kind} does the {copy.group(3)} {kind}'s movement, mirrored",
-              ast.Mirror(f"{copy.group(1)}_{kind}", timing))
-        return True
+    # (follower, leader): "copy the right arm's movement onto the left arm", "the left arm copies the right arm"
+    for m, follower, leader in ((onto, 3, 1), (copy, 1, 3)):
+        if m is not None and m.group(follower) != m.group(leader):
+            kind = "leg" if m.group(2) in ("leg", "foot") else "arm"
+            timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+            p.add(f"'{m.group(0)}': the {m.group(follower)} {kind} does the {m.group(leader)} {kind}'s movement, mirrored",
+                  ast.Mirror(f"{m.group(follower)}_{kind}", timing))
+            return True
     other_side = re.search(r"\b(?:same|that|the) (?:kick|punch|jab|move|motion|thing)\b.*\b(?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"^(?:can we |could we |let us |lets )?(?:have|do|try) (?:it|this|that) (?:off|on|from|with) the (?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b", text)
