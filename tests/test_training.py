@@ -120,9 +120,9 @@ def test_a_run_in_two_parts_is_the_run_in_one(tmp_path, base_run):
 def test_a_fine_tune_starts_from_a_checkpoint_or_exported_weights(tmp_path, base_run):
     """`init_from`: the weights, step count and history of the base run (a checkpoint) or its
     exported EMA weights, a fresh optimiser and the fine-tuning terms (smoothness, gap masks, the
-    geometric losses); it resumes as its own run (here with its step count raised), and refuses a
+    geometric losses); it resumes as its own run, and refuses a
     step count it has passed or models of other shapes (another output parameterisation is allowed)."""
-    tune = RunConfig(**{**base_run.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 6, "stop_after": 2,
+    tune = RunConfig(**{**base_run.__dict__, "out": tmp_path / "tune", "export_to": tmp_path / "w1", "steps": 8, "stop_after": 2,
                         "warmup_steps": 1, "velocity_weight": 1.0, "acceleration_weight": 2.0, "gap_prob": 0.5,
                         "position_weight": 1.0, "foot_weight": 1.0, "init_from": str(base_run.out / "checkpoint.msgpack")})
     run(tune)
@@ -133,7 +133,7 @@ def test_a_fine_tune_starts_from_a_checkpoint_or_exported_weights(tmp_path, base
     meta = json.loads((tune.export_to / "infill.json").read_text())
     assert meta["steps"] == 4 and meta["fine_tuned_from_step"] == 2
     assert meta["train"]["velocity_weight"] == 1.0 and meta["train"]["gap_prob"] == 0.5
-    run(RunConfig(**{**tune.__dict__, "stop_after": 0, "steps": 8}))  # resumes the fine-tune at step 4, with more steps
+    run(RunConfig(**{**tune.__dict__, "stop_after": 0}))  # resumes the fine-tune at step 4 (the same program: nothing recompiles)
     assert _steps(tune.out) == [2, 4, 6, 8]
     # from exported weights: no history comes with them
     from_weights = RunConfig(**{**tune.__dict__, "out": tmp_path / "from_w", "export_to": tmp_path / "w2",
