@@ -342,6 +342,15 @@ CASES = [
     ("kick", "kick's fine but the left arm is flapping around way too much, calm just that arm down", "scale left_arm by 0.4x throughout"),
     ("walk", "once the left foot's down, have him rest his left hand on top of his head til the end",
      "let plant = when left_ankle lands; place left_wrist above head by 5cm from plant to end"),
+    ("punch", "Don't let the right foot move for the first second.", "fix right_ankle from start to start + 1s"),
+    # the k-th step: the walk opens on the right foot's stance (step 1); the left foot's landing starts step 2
+    ("walk", "slow down just the second step", "let plant = when left_ankle lands; speed slower from plant to end"),
+    ("walk", "on the second step he should only go half as far", "let plant = when left_ankle lands; scale path by 0.5x from plant to end"),
+    ("walk", "only the second step should be longer, the first one's fine as is", "let plant = when left_ankle lands; scale path from plant to end"),
+    ("walk", "on the first step the swing foot barely clears the floor, lift it higher as it comes through",
+     "let swing = when left_ankle highest; translate left_ankle up at swing"),
+    ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
+     "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]
 
 
@@ -444,6 +453,22 @@ def test_the_other_hand_redoes_the_last_edit_from_its_source_with_the_other_side
         got = translate(clips, "kick", words, history, names(3))
         assert meaning(got, names(3)) == meaning(
             expected(KICK + "place left_wrist in_front_of head from kick - 20 to kick", "motion_1", "motion_3"), names(3)), words
+
+
+def test_a_correction_that_names_only_a_side_takes_the_rest_from_the_last_edit(clips):
+    """"No, the right hand, not the left", "actually, make it the right", "not the kicking leg, the one
+    he's standing on": the last edit from its source, on the side said."""
+    history = (turn("raise the left hand above his head at the end", "place left_wrist above head at end", "motion_0", "motion_1"),)
+    for words in ("No, the right hand, not the left.", "not the left one, the right", "Actually, make it the right."):
+        got = translate(clips, "walk", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected("place right_wrist above head at end", "motion_0", "motion_2"), names(2)), words
+    history = (turn("bend the knee more at the top of the kick", KICK + "rotate right_knee flex at kick", "motion_0", "motion_1"),)
+    got = translate(clips, "kick", "no no, not the kicking leg - the one he's standing on", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(KICK + "rotate left_knee flex at kick", "motion_0", "motion_2"), names(2))
+    with pytest.raises(TranslationError, match="earlier edit"):  # with nothing before, a refusal
+        translate(clips, "walk", "Actually, make it the right.")
+    with pytest.raises(TranslationError, match="what to change"):  # not an empty program
+        translate(clips, "walk", "hmm, do it at the end instead")
 
 
 def test_the_other_leg_keeps_the_moment(clips):

@@ -86,6 +86,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
+    t = re.sub(r"\bslo(?:w)?[ -]?mo\b", "slow motion", t)
     t = re.sub(r"\bem\b", "them", t)
     t = re.sub(r"\bsink (?:in|down )?(?:into|onto) (that|the|his|her|your) knee\b", r"bend \1 knee", t)
     t = re.sub(r"\b(?:just )?that (?:arm|leg|hand|foot)\b(?= down| back| up)", "it", t)
@@ -230,6 +231,9 @@ class _Program:
         self.edits: list[tuple[str, ast.Statement]] = []
         self.instead = False
         """Whether the instruction says "instead": a change that replaces, rather than adds to."""
+        self.stretches: dict[ast.Moment, ast.Timing] = {}
+        """The range a moment begins, where the words named one ("on the second step": from that step's
+        landing to the next step's), for the statements that need a range (`_as_range`)."""
 
     def moment(self, event: str) -> ast.NamedMoment:
         """The named moment of an event, defining it (and what it depends on) on first use."""
@@ -385,6 +389,22 @@ _LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a b
                    r"shorter (?:pause|hold|freeze|stop|wait)|(?:pause|hold|freeze|stop) (?:for )?(?:less|shorter))\b")
 
 
+def _side_correction(text: str, ctx: _Context) -> str | None:
+    """A correction that only names a side ("no, the right hand, not the left", "actually, make it the
+    right", "not the kicking leg, the standing leg"), as "the right hand instead"; None for any other."""
+    acting = {"kicking": ctx.kick_side, "punching": ctx.punch_side, "standing": "left" if ctx.kick_side == "right" else "right"}
+    t = re.sub(r"\b(kicking|standing|punching) (leg|foot|arm|hand|side)\b", lambda m: f"{acting[m.group(1)]} {m.group(2)}", text)
+    lead = r"(?:(?:no|nope|actually|sorry|oops|wait|hmm|ugh|i meant) ,? ?)*"
+    side = r"(?:the |his |her |your )?(?:left|right)(?: (?:one|hand|arm|leg|foot|side|knee|elbow|shoulder))?"
+    other = r"not (?:the |his |her |your )?(?:left|right|other)(?: (?:one|hand|arm|leg|foot|side|knee|elbow|shoulder))?"
+    if not (re.fullmatch(lead + rf"(?:make it|use|do it (?:with|on)|switch (?:it )?to|it should be|should be|i meant) {side}(?: instead)?(?: ,? please)?", t)
+            or re.fullmatch(lead + rf"{side} ,? {other}", t) or re.fullmatch(lead + rf"{other} ,? {side}(?: instead)?", t)):
+        return None
+    said = re.search(r"(?<!not the )(?<!not his )(?<!not her )(?<!not )\b(left|right)\b", t)
+    part = re.search(r"\b(hand|arm|leg|foot|side)\b", t)
+    return f"the {said.group(1)} {part.group(1) if part else 'one'} instead" if said else None
+
+
 def _last_program(request: TranslationRequest):
     """The newest turn that ran a program (navigation turns run none), and its syntax tree."""
     for turn in reversed(request.history):
@@ -401,6 +421,7 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     again = _again(text, request, ctx)
     if again is not None:
         return again
+    text = _side_correction(text, ctx) or text
     words = [w for w in _words(text) if w not in _FILLER]
     other = _OTHER_SIDE.search(text)
     if other is not None and re.search(r"\b(?:too|as well|also|same|copy|both)\b", text):
@@ -783,7 +804,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b", lands_until_end),
         (rf"\b(?:as soon as|as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes (?:up|off the (?:ground|floor))|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
-        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b", swing),  # "more clearance on the swing"
+        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\bas (?:it|the (?:left |right )?(?:foot|leg)) (?:comes|swings|passes) (?:through|forward)\b",
+         swing),  # "more clearance on the swing", "lift it higher as it comes through"
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
         (r"\bthe kick itself\b|\bjust the kick\b",  # from the foot's lift to its landing after the kick
@@ -823,6 +845,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         if m:
             timing, event, side = build(m)
             return _When(timing, m.group(0), event, side), _cut(text, m.span())
+    m = re.search(r"\b(?:(?:on|at|during|in|for|with|from|by|over|just|only) )*(?:the |his |her |that |your |this )?"
+                  r"(first|second|third|fourth|fifth|last|final) (?:step|stride|footfall|foot plant)(?: (?:on(?:wards?)?|to the end))?\b", text)
+    if m and c.feet:
+        return _step(p, m, text)
 
     rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None]]]] = [
         (r"\b(?:from|between) frames? (\d+) (?:to|and|until|till) (?:frame )?(\d+)\b",
@@ -883,6 +909,42 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
     return None, text
 
 
+def _step(p: _Program, m: re.Match, text: str) -> tuple[_When, str]:
+    """"on the second step", "only the first step", "from the last step on": the k-th step of the motion's
+    feet (`MotionFacts.feet`). The steps are the stances in order: the one a clip opens on (one foot planted
+    on frame 0, the other not: a walk caught mid-stride) and then each landing of either foot. The moment is
+    the step's start; the range, for the statements that need one, runs to the next step's start (or, said
+    with "on", to the end). In the clause, the swing foot or leg is the other one, the stance foot this one."""
+    feet = p.ctx.feet
+    landings = sorted((a, f.side, i + 1) for f in feet for i, a in enumerate(f.landings))
+    opening = [f.side for f in feet if f.planted and f.planted[0][0] == 0]
+    steps = ([(0, opening[0], 0)] if len(opening) == 1 else []) + landings
+    nth = m.group(1)
+    k = len(steps) if nth in ("last", "final") else ("first", "second", "third", "fourth", "fifth").index(nth) + 1
+    if not steps or k > len(steps):
+        raise TranslationError(
+            f"'{m.group(0).strip()}': this motion has {len(steps)} step{'s' if len(steps) != 1 else ''} (a stance it opens on and each "
+            "landing of either foot); say another step, or the foot: 'as the left foot lands'")
+
+    def start(i: int) -> ast.Moment:
+        _, side, j = steps[i]
+        return ast.Start() if j == 0 else p.moment(f"lands_{side}" if j == 1 else f"lands_{side}_{j}")
+
+    moment = start(k - 1)
+    onward = re.search(r"\b(?:on(?:wards?)?|to the end)$|\bfrom\b", m.group(0))
+    p.stretches[moment] = ast.FromTo(moment, start(k) if k < len(steps) and not onward else ast.End())
+    stance = steps[k - 1][1]
+    swing = "left" if stance == "right" else "right"
+    rest = _cut(text, m.span())
+    rest = re.sub(r"\b(?:swing|swinging|trailing|free|moving|lifting) (foot|leg|knee|ankle|heel)\b", rf"{swing} \1", rest)
+    rest = re.sub(r"\b(?:stance|support|supporting|planted|standing) (foot|leg|knee|ankle|heel)\b", rf"{stance} \1", rest)
+    size = re.fullmatch(r"(?:should |needs to |has to |must |to )?(?:be |get )?(?:a bit |a little |much |way |a lot )?(longer|shorter|bigger|smaller)", rest.strip(" ,"))
+    if size:  # "only the second step should be longer": the step is what grows
+        rest = f"{size.group(1)} steps"
+    said = f"{m.group(0).strip()} (the {stance} foot's stance, from frame {steps[k - 1][0]})"
+    return _When(ast.At(moment), said), rest
+
+
 def _landing(p: _Program, side: str, nth: str | None):
     """The moment the `side` foot lands ("as the left foot lands"), or its `nth` landing ("the second time
     the right foot comes down"; "next" is the first, "last" the last)."""
@@ -922,6 +984,8 @@ def _as_range(timing: ast.Timing, p: _Program) -> ast.Timing:
     if isinstance(timing, (ast.FromTo, ast.Throughout)):
         return timing
     m = timing.moment
+    if isinstance(timing, ast.At) and m in p.stretches:  # "only the second step": the step's own range
+        return p.stretches[m]
     h = p.ctx.seconds(AROUND_SECONDS)
     if isinstance(m, ast.Start):
         return ast.FromTo(ast.Start(), ast.Shifted(ast.Start(), h))
@@ -1099,7 +1163,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
     front = "left" if ctx.back == "right" else "right"
     standing = "left" if ctx.kick_side == "right" else "right"
-    text = re.sub(r"\b(?:back|rear|trailing|hind) (foot|leg|heel|knee)\b", lambda m: f"{ctx.back} {m.group(1)}", text)
+    steps = re.search(r"\b(?:first|second|third|fourth|fifth|last|final) (?:step|stride)\b", text)  # the step's own swing leg (`_step`)
+    text = re.sub(r"\b(?:back|rear|hind) (foot|leg|heel|knee)\b" if steps else r"\b(?:back|rear|trailing|hind) (foot|leg|heel|knee)\b",
+                  lambda m: f"{ctx.back} {m.group(1)}", text)
     text = re.sub(r"\b(?:front|lead|leading) (foot|leg|heel|knee)\b", lambda m: f"{front} {m.group(1)}", text)
     if ctx.action == "kick":
         text = re.sub(r"\b(?:support|supporting|plant|standing) (foot|leg|heel|knee)\b", lambda m: f"{standing} {m.group(1)}", text)
@@ -1124,9 +1190,13 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         for sep, clause in [c for c in clauses if _ASIDE.search(c[1])]:
             understood.append(f"'{clause}' rules out or keeps: the other clauses say what to do")
         clauses = [c for c in clauses if not _ASIDE.search(c[1])] or clauses
+    foot_named = None  # the last foot a clause named: what a later clause's "as it comes through" means
     for sep, clause in clauses:
+        if foot_named is not None and not re.search(r"\b(?:left|right) (?:foot|leg|ankle|knee)\b", clause):
+            clause = re.sub(r"\bas it (comes|swings|passes)\b", rf"as the {foot_named} foot \1", clause)
         when, rest = _extract_timing(clause, p)
         parsed.append((sep, when, rest))
+        foot_named = (re.findall(r"\b(left|right) (?:foot|leg|ankle)\b", rest) or [foot_named])[-1]
     for k in range(1, len(parsed)):  # "once the left foot is down, keep it there till the end": from that moment on
         sep, when, rest = parsed[k]
         before = parsed[k - 1][1]
@@ -1168,6 +1238,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         _clause(rest, p, when, understood, carry)
         previous_event = ((when.event if when is not None and when.event else _action_event(rest)) or previous_event
                           or {"kick": "kick", "punch": "punch", "jump": "top"}.get(ctx.action or ""))
+    if not p.edits:  # every clause was an aside or a time ("actually, make it the right" with no edit before)
+        raise _fail(request.instruction, understood, "what to change", _HOW)
     return p
 
 
@@ -1181,14 +1253,17 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
                         r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b|"
-                        r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$)")
+                        r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
+                        r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
-                    r"^(?:the |his |her |that |this )?\w+ (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
+                    r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
+                    r"^keep (?:the |his |her )?(?:walk|run|kick|punch|jump|dance|motion|clip|rest|timing|pace)(?: as (?:it )?is)?$|"
+                    r"^(?:then )?(?:face|look|looking|facing) (?:front|forward|ahead)(?: again)?$|^(?:then )?back to (?:normal|neutral|the front)$|"
                     r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
                     r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$|"
                     r"^(?:the |his |her )?(?:other |standing |support |planted )?(?:foot|leg) (?:stays?|remains?|should stay) (?:where it is|put|planted|down|glued)$")
@@ -1491,7 +1566,8 @@ _FIX_WORDS = re.compile(
     r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|lock|locked|stuck|glued|glue|nailed|nail|cemented|rooted|"
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
     r"keep (?:it|them|that foot|the foot) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
-    r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping))\b")
+    r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
+    r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep))\b")
 _FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
                         r"wanders?|wobbles?|moves? around|shuffles?|hops?|hopping)\b")
 
@@ -1933,7 +2009,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
                     "MEO turns the head left or right (about the vertical) and up or down: say 'turn your head to the left' "
                     "or 'look up'.")
     head = re.search(r"\b(?:look|looks|looking|glance|glancing|gaze|eyes|head|chin|face)\b", text)
-    others = re.sub(r"\bover (?:your |the )?(?:left |right )?shoulder\b|\bat (?:your |the )?feet\b", "", text)
+    others = re.sub(r"\bover (?:your |the |his |her |their )?(?:left |right )?shoulder\b|\bat (?:your |the )?feet\b", "", text)
     if head is not None and head.group(0) in ("head", "chin", "face") and re.search(
             r"\b(?:hand|hands|arm|arms|fist|fists|wrist|wrists|elbow|elbows|foot|feet|leg|legs|knee|knees|hip|hips|"
             r"shoulder|shoulders|ankle|ankles|toe|toes)\b", others):
@@ -1945,7 +2021,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         return False
     side = re.findall(r"\b(left|right)\b", text)
     vertical = re.search(r"\b(up|upward|upwards|down|downward|downwards|at (?:your |the )?feet|at the (?:floor|ground)|at the sky)\b", text)
-    over = re.search(r"\bover (?:your |the )?(left|right) shoulder\b|\bbehind (?:you|him|her)\b", text)
+    over = re.search(r"\bover (?:your |the |his |her |their )?(left|right) shoulder\b|\bbehind (?:you|him|her)\b", text)
     amount, _, amount_said = _extract_amount(text)
     if torso is not None:
         if not side:
@@ -1967,7 +2043,8 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             p.add(f"'{over.group(0)}': the head turns far toward the character's {s} ... {where}",
                   ast.Turn(ast.Joint("neck"), ast.Direction(s), amount, timing))
             p.add("... the head itself turns the rest of the way", ast.Turn(ast.Joint("head"), ast.Direction(s), amount, timing))
-            p.add("... and the chest turns a little with it", ast.Turn(ast.Joint("spine3"), ast.Direction(s), ast.NamedAmount("slightly"), timing))
+            if not re.search(r"\bglanc\w*\b", text):  # a glance is the head's alone
+                p.add("... and the chest turns a little with it", ast.Turn(ast.Joint("spine3"), ast.Direction(s), ast.NamedAmount("slightly"), timing))
         else:
             p.add(f"'{head.group(0)} {s}': turn the head toward the character's own {s} (about the vertical), {where}; "
                   f"{_amount_words(amount, amount_said)}", ast.Turn(ast.Joint("head"), ast.Direction(s), amount, timing))
@@ -2154,7 +2231,8 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                        r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
-                       r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel)\b", text)
+                       r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel|strides?)\b|"
+                       r"\b(?:gets?|go|goes|travel\w*|cover\w*|mov\w+|steps?) (?:only )?(?:about |roughly |around |maybe )?half as far\b", text)
     factor = _factor(text)
     if not grow and not shrink and factor is not None and re.search(r"\b(?:travel|travels|distance|ground)\b", text):
         grow, shrink = (_FACTOR.search(text), None) if factor[0] > 1 else (None, _FACTOR.search(text))
@@ -2168,7 +2246,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     if re.search(r"\bbaby\b|\btiny\b", said) and amount is None:
         amount, amount_said = ast.NamedAmount("a_lot"), said
     amount, amount_said = _scale_amount(amount, bool(grow), amount_said, factor)
-    if when is not None and not isinstance(when.timing, ast.At):
+    if when is not None and (not isinstance(when.timing, ast.At) or when.timing.moment in p.stretches):
         timing, where = _as_range(when.timing, p), f"'{when.said}'"
     else:  # "step in deeper with the punch": the steps that carry it, not a moment
         timing, where = ast.Throughout(), "the whole motion" + (f" ('{when.said}' names the action, not a stretch)" if when else "")
