@@ -349,6 +349,10 @@ CASES = [
     ("walk", "only the second step should be longer, the first one's fine as is", "let plant = when left_ankle lands; scale path from plant to end"),
     ("walk", "on the first step the swing foot barely clears the floor, lift it higher as it comes through",
      "let swing = when left_ankle highest; translate left_ankle up at swing"),
+    ("jump", "Make the whole jump faster.", "speed faster throughout"),
+    ("punch", "let the punch land and hang there a beat", PUNCH + "pause at punch for 15 frames"),  # the time another clause names
+    ("punch", "every time the right foot comes down he should dip a little",  # one edit per landing the facts know
+     "let a = when right_ankle lands; let b = when right_ankle lands after a; translate pelvis down slightly at a; translate pelvis down slightly at b"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]

@@ -87,6 +87,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
     t = re.sub(r"\bslo(?:w)?[ -]?mo\b", "slow motion", t)
+    t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
     t = re.sub(r"\bem\b", "them", t)
     t = re.sub(r"\bsink (?:in|down )?(?:into|onto) (that|the|his|her|your) knee\b", r"bend \1 knee", t)
     t = re.sub(r"\b(?:just )?that (?:arm|leg|hand|foot)\b(?= down| back| up)", "it", t)
@@ -898,7 +899,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.Throughout(), None)),
         (r"\b(?:while|as|when) (?:you |he |she |they )?(?:are |is )?(?:dance|dances|dancing|move|moves|moving|walk|walks|walking|run|runs|running|"
          r"jog|jogs|jogging|go|goes|going|throw it|do it|do this|do that|perform|performs|spin|spins|spinning|turn|turns|turning)\b|"
-         r"\b(?:the )?(?:whole|entire) (?:dance|walk|run|routine|sequence|take|shot|performance|cycle)\b",
+         r"\b(?:the )?(?:whole|entire) (?:dance|walk|run|routine|sequence|take|shot|performance|cycle|jump|kick|punch|spin|cartwheel|leap|hop)\b",
          lambda m: (ast.Throughout(), None)),
     ]
     for pattern, build in rules:
@@ -907,6 +908,22 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
             timing, event = build(m)
             return _When(timing, m.group(0), event), _cut(text, m.span())
     return None, text
+
+
+def _every_landing(clause: str, ctx: _Context) -> list[str]:
+    """"every time the right foot comes down he should dip": one clause per landing of that foot
+    (`MotionFacts.feet`), "the first time the right foot comes down ...", "the second time ...";
+    the clause itself for any other, or where the facts know no landing of that foot."""
+    m = re.search(r"\b(?:every|each) time (?:that |the |his |her |your )?(left|right)(?: foot)? (lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants)\b|"
+                  r"\bwhenever (?:the |his |her |your )?(left|right)(?: foot)? (lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants)\b", clause)
+    if m is None:
+        return [clause]
+    side, verb = m.group(1) or m.group(3), m.group(2) or m.group(4)
+    landings = next((f.landings for f in ctx.feet if f.side == side), ())
+    if not landings or len(landings) > 4:
+        return [clause]
+    return [clause[: m.start()] + f"the {nth} time the {side} foot {verb}" + clause[m.end():]
+            for nth in ("first", "second", "third", "fourth")[: len(landings)]]
 
 
 def _step(p: _Program, m: re.Match, text: str) -> tuple[_When, str]:
@@ -1185,7 +1202,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         text = _cut(text, simile.span())
 
     parsed = []
-    clauses = _clauses(text)
+    clauses = [(sep if k == 0 else "and", each) for sep, clause in _clauses(text) for k, each in enumerate(_every_landing(clause, ctx))]
     if len(clauses) > 1:
         for sep, clause in [c for c in clauses if _ASIDE.search(c[1])]:
             understood.append(f"'{clause}' rules out or keeps: the other clauses say what to do")
@@ -1233,8 +1250,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             if when.foot is not None:  # "on the right foot's push-off, drive the other knee up": the left
                 other = "left" if when.foot == "right" else "right"
                 rest = re.sub(r"\b(?:the )?other (knee|leg|foot|hip|ankle|heel|thigh)\b", lambda m: f"the {other} {m.group(1)}", rest)
-            if when.foot is not None and not any(w in _PARTS for w in _words(rest)):
-                carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it"
+            if when.foot is not None and not any(w in _PARTS for w in _words(rest)) and not re.search(r"\b(?:he|she|they|you)\b", rest):
+                carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it" (but "... he should sink": the body)
         _clause(rest, p, when, understood, carry)
         previous_event = ((when.event if when is not None and when.event else _action_event(rest)) or previous_event
                           or {"kick": "kick", "punch": "punch", "jump": "top"}.get(ctx.action or ""))
@@ -1385,8 +1402,8 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     else:
         brief = re.search(r"\b(?:briefly|a little|a bit|shortly|quickly|for a moment)\b", text)
         frames, said = (c.seconds(0.5), brief.group(0)) if brief else (c.seconds(1), "")
-    if when is None:
-        event = {"kick": "kick", "punch": "punch", "jump": "top"}.get(c.action or "")
+    if when is None:  # the action another clause names ("let the punch land and hang there a beat"), else the motion's
+        event = _action_event(_normalise(p.request.instruction)) or {"kick": "kick", "punch": "punch", "jump": "top"}.get(c.action or "")
         if event is not None:
             timing, where = ast.At(p.moment(event)), f"no time was said: at the {event if event != 'top' else 'top of the jump'}, the height of the motion"
         else:
