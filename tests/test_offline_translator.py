@@ -300,7 +300,7 @@ CASES = [
      "let lands_left = when left_ankle lands; fix left_ankle from lands_left to end"),
     ("walk", "on the right foot's push-off drive the other knee up", "let push = when right_ankle lifts; rotate left_hip flex at push"),
     ("walk", "quick glance back over the right shoulder mid-walk, like someone's chasing him",
-     "turn head right at middle; turn neck right at middle; turn spine3 right slightly at middle"),
+     "turn head right at middle; turn neck right at middle"),  # a glance: the head alone
     ("walk", "when the right arm goes up, really straighten it out, it looks limp",
      "let raised = when right_wrist highest; rotate right_elbow extend a_lot at raised"),
     ("walk", "finish w/ the left foot tucked in behind the right", "place left_ankle behind right_ankle at end"),
