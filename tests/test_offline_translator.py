@@ -353,6 +353,12 @@ CASES = [
     ("punch", "let the punch land and hang there a beat", PUNCH + "pause at punch for 15 frames"),  # the time another clause names
     ("punch", "every time the right foot comes down he should dip a little",  # one edit per landing the facts know
      "let a = when right_ankle lands; let b = when right_ankle lands after a; translate pelvis down slightly at a; translate pelvis down slightly at b"),
+    ("kick", "Make the kick bigger.", "scale right_leg throughout"),
+    ("walk", "speed the walk up a bit and make the arms go bigger, legs can stay like they are",
+     "speed faster slightly throughout; scale arms throughout"),
+    ("walk", "keep the right foot down the whole clip", "fix right_ankle throughout"),
+    ("jump", "both feet should stay locked where they start until he actually leaves the ground",
+     "let top = when pelvis highest; let off = when left_ankle lifts before top; fix left_ankle from start to off; fix right_ankle from start to off"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]
@@ -473,6 +479,20 @@ def test_a_correction_that_names_only_a_side_takes_the_rest_from_the_last_edit(c
         translate(clips, "walk", "Actually, make it the right.")
     with pytest.raises(TranslationError, match="what to change"):  # not an empty program
         translate(clips, "walk", "hmm, do it at the end instead")
+
+
+def test_a_correction_of_a_turn_or_a_hold_redoes_it(clips):
+    """"a bit more than that" after a turn turns again, slightly, on the newest motion; "that's too
+    long, make the hold half a second" redoes the pause from its source, held that long."""
+    history = (turn("Turn his head to the left at the end.", "turn head left at end", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "A bit more than that.", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("turn head left slightly at end", "motion_1", "motion_2"), names(2))
+    fps = round(clips["jump"].fps)
+    history = (turn("Hold him at the top of the jump for a second.", f"let top = when pelvis highest; pause at top for {fps} frames",
+                    "motion_0", "motion_1"),)
+    got = translate(clips, "jump", "That's too long, make the hold half a second.", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(f"let top = when pelvis highest; pause at top for {fps // 2} frames", "motion_0", "motion_2"),
+                                             names(2))
 
 
 def test_the_other_leg_keeps_the_moment(clips):

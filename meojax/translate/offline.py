@@ -87,6 +87,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
     t = re.sub(r"\bslo(?:w)?[ -]?mo\b", "slow motion", t)
+    t = re.sub(r"\b(he|she|they|you|it) (?:actually|finally) (?=\w)", r"\1 ", t)
+    t = re.sub(r"\bspeed ((?:the |his |her |your |this |that )?(?:dance|walk|run|kick|punch|jump|motion|clip|thing|whole thing|move)) up\b", r"speed up \1", t)
     t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
     t = re.sub(r"\bem\b", "them", t)
     t = re.sub(r"\bsink (?:in|down )?(?:into|onto) (that|the|his|her|your) knee\b", r"bend \1 knee", t)
@@ -430,6 +432,9 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     only = re.fullmatch(r"(?:no ,? |just |but )?(?:only|just) (?:the |your |with (?:the |your )?)?(left|right)(?: one| side| hand| arm| leg| foot| knee| elbow| shoulder)?(?: ,? please)?", text)
     if only is not None:
         return _only_side(only.group(1), request, ctx)
+    hold = _new_hold(text, request, ctx)
+    if hold is not None:
+        return hold
     factor = _factor(text)
     if factor is not None and set(words) - set(_COMPARATIVES) <= {"twice", "double", "half", "times", "x", "original", "as", "the", "first",
                                                                     "that", "it", "size", "amount", "big", "much", "to", "of", "about",
@@ -513,7 +518,7 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
                 p.add(f"was `{e.to_text()}`: one level less", _scale(e, _DOWN_A_LEVEL, 1 / 1.5))
             return p
         return None  # "faster" after "kick higher": a new edit, not a repeat
-    if not any(isinstance(e, (ast.Rotate, ast.Translate, ast.Place, ast.Speed, ast.Pause)) for e in edits):
+    if not any(isinstance(e, (ast.Rotate, ast.Translate, ast.Place, ast.Speed, ast.Pause, ast.Turn, ast.Lean, ast.Scale)) for e in edits):
         raise TranslationError(
             f"the last edit ({'; '.join(e.to_text() for e in edits)}) has no amount to increase: "
             "say what to change, e.g. 'raise your left hand more at the end'")
@@ -528,6 +533,32 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
                   _scale(e, {k: level for k in _UP_A_LEVEL}, 1.0))
         else:
             p.add(f"was `{e.to_text()}`: again, one level more", _scale(e, _UP_A_LEVEL, 1.5))
+    return p
+
+
+def _new_hold(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
+    """"that's too long, make the hold half a second" after a pause: the last edit again, in its
+    place, with the hold that long; None if the last edit held nothing or the words say no length, or
+    say a time of their own (a new pause)."""
+    m = re.search(rf"\b(?:hold|pause|freeze|stop|wait|it|that)(?: (?:for|to|down to|up to|at|just|only))* {_NUMBER} (second|seconds|sec|secs|frame|frames)\b|"
+                  r"\b(?:hold|pause|freeze|stop|wait|it|that)(?: (?:for|to|down to|up to|at|just|only))* (half a second|a quarter of a second|a quarter second|a third of a second)\b", text)
+    last = _last_program(request)
+    if m is None or last is None or not any(isinstance(e, ast.Pause) for e in last[1].edits):
+        return None
+    if _extract_timing(text, _Program(request, ctx))[0] is not None:
+        return None
+    if m.group(1):
+        n, unit = _number(m.group(1)), m.group(2)
+        frames = round(n) if unit.startswith("frame") else ctx.seconds(n)
+    else:
+        frames = ctx.seconds({"half a second": 0.5, "a third of a second": 1 / 3}.get(m.group(3), 0.25))
+    turn, tree = last
+    p = _Program(request, ctx, loaded=turn.loaded)
+    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, held {frames} frames"
+    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    for e in tree.edits:
+        new = dataclasses.replace(e, frames=frames) if isinstance(e, ast.Pause) else e
+        p.add(f"was `{e.to_text()}`" + (f": held {frames} frames ('{m.group(0)}')" if new is not e else ": kept"), new)
     return p
 
 
@@ -1280,6 +1311,7 @@ _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
                     r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
                     r"^keep (?:the |his |her )?(?:walk|run|kick|punch|jump|dance|motion|clip|rest|timing|pace)(?: as (?:it )?is)?$|"
+                    r"^(?:the |his |her )?\w+ (?:can|should|will|may) (?:stay|remain|be) (?:like|as|the way|how) (?:they|it|he|she) (?:are|is|were|was)$|"
                     r"^(?:then )?(?:face|look|looking|facing) (?:front|forward|ahead)(?: again)?$|^(?:then )?back to (?:normal|neutral|the front)$|"
                     r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
                     r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$|"
@@ -1582,7 +1614,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 _FIX_WORDS = re.compile(
     r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|lock|locked|stuck|glued|glue|nailed|nail|cemented|rooted|"
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
-    r"keep (?:it|them|that foot|the foot) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
+    r"keep (?:it|them|that foot|(?:the |his |her |your )?(?:left |right )?(?:foot|feet|heel|heels)) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
     r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
     r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep))\b")
 _FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
@@ -2187,11 +2219,15 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
                       r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms)\b", text)
     if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
+    if swing is None:  # "make the arms go bigger"
+        swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b", text)
+    moves = re.search(r"\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|"
+                      r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b", text)  # "make the kick bigger"
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
     energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|oomph|juice|pizzazz|"
                        r"sell (?:it|the \w+)|busy|"
                        r"relaxed|gentler|subdued|lazier|lazy|tired|punchier|wind ?up|windup|anticipation|exaggerat\w*)\b", text)
-    if not (swing or bounce or energy or overall) or not (less or more or (energy and re.search(r"\b(?:calm|calmer|relaxed|gentler|subdued|lazier|lazy|tired|energetic|lively|livelier|dynamic|vigorous|punchier)\b", text))):
+    if not (swing or bounce or energy or overall or moves) or not (less or more or (energy and re.search(r"\b(?:calm|calmer|relaxed|gentler|subdued|lazier|lazy|tired|energetic|lively|livelier|dynamic|vigorous|punchier)\b", text))):
         return False
     bigger = not less
     amount, _, amount_said = _extract_amount(re.sub(r"\b(?:too much|so much|it is too much)\b", "", text))
