@@ -93,6 +93,9 @@ KICK = "let kick = when right_ankle highest; "
 PUNCH = "let punch = when right_wrist furthest_from_body; "
 TOP = "let top = when pelvis highest; "
 LAND = "let top = when pelvis highest; let land = when pelvis lowest after top; "
+"""A jump's landing as the body settles into it (sinking, bending the knees)."""
+TOUCHDOWN = "let top = when pelvis highest; let land = when left_ankle lands after top; "
+"""A jump's landing as the moment a foot is back on the floor (anything else done on landing)."""
 
 CASES = [
     # --- kick (30 fps, right leg)
@@ -197,7 +200,7 @@ CASES = [
     ("jump", "bend your knees more when you land", LAND + "rotate left_knee flex at land; rotate right_knee flex at land"),
     ("jump", "land lower", LAND + "translate pelvis down at land"),
     ("jump", "after you land, raise your hands above your head",
-     LAND + "place left_wrist above head from land + 10 to end; place right_wrist above head from land + 10 to end"),
+     TOUCHDOWN + "place left_wrist above head from land + 10 to end; place right_wrist above head from land + 10 to end"),
     ("jump", "before you jump, bend your knees",
      TOP + "rotate left_knee flex from top - 40 to top; rotate right_knee flex from top - 40 to top"),
     ("jump", "put your hands on your hips the whole time",
@@ -256,7 +259,7 @@ CASES = [
     ("punch", "pause briefly after the punch", PUNCH + "pause at punch + 5 for 15 frames"),
     ("jump", "raise your knees higher at the top of the jump", TOP + "rotate left_hip flex at top; rotate right_hip flex at top"),
     ("jump", "keep your arms straight the whole time", "rotate left_elbow extend throughout; rotate right_elbow extend throughout"),
-    ("jump", "look down when you land", LAND + "turn head down at land"),
+    ("jump", "look down when you land", TOUCHDOWN + "turn head down at land"),
     ("walk", "put your arms out in front of you", "place left_wrist in_front_of spine3 throughout; place right_wrist in_front_of spine3 throughout"),
     ("walk", "walk with your hands above your head", "place left_wrist above head throughout; place right_wrist above head throughout"),
     ("walk", "stand up straighter", "rotate knees extend slightly throughout; lean backward slightly throughout"),
@@ -359,6 +362,12 @@ CASES = [
     ("walk", "keep the right foot down the whole clip", "fix right_ankle throughout"),
     ("jump", "both feet should stay locked where they start until he actually leaves the ground",
      "let top = when pelvis highest; let off = when left_ankle lifts before top; fix left_ankle from start to off; fix right_ankle from start to off"),
+    ("jump", "sit deeper into the crouch before take-off",  # the crouch: the body's lowest before the top
+     "let top = when pelvis highest; let c = when pelvis lowest before top; translate pelvis down at c"),
+    ("jump", "on the landing he should slap his hands down onto his knees",  # the landing: the touchdown
+     "let top = when pelvis highest; let l = when left_ankle lands after top; place left_wrist on left_knee at l; place right_wrist on right_knee at l"),
+    ("jump", "sink lower when he lands",  # sinking into a landing: its low point, after the touchdown
+     "let top = when pelvis highest; let l = when pelvis lowest after top; translate pelvis down at l"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]

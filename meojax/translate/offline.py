@@ -88,6 +88,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\btil\b", "till", t)
     t = re.sub(r"\bslo(?:w)?[ -]?mo\b", "slow motion", t)
     t = re.sub(r"\b(he|she|they|you|it) (?:actually|finally) (?=\w)", r"\1 ", t)
+    t = re.sub(r"\b(?:sit|sink|get|go|drop|settle) (?:a (?:bit|little|lot) )?(?:deeper|further down|lower)(?= (?:into|in) (?:the |his |her )?(?:crouch|squat)\b)", "sink lower", t)
     t = re.sub(r"\bspeed ((?:the |his |her |your |this |that )?(?:dance|walk|run|kick|punch|jump|motion|clip|thing|whole thing|move)) up\b", r"speed up \1", t)
     t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
     t = re.sub(r"\bem\b", "them", t)
@@ -167,6 +168,8 @@ class _Context:
     """The back foot (`Sides.back`): further behind the pelvis on average."""
     feet: tuple = ()
     """Where each foot is planted (`MotionFacts.feet`)."""
+    top_frame: int | None = None
+    """The pelvis's highest frame (`MotionFacts.pelvis`)."""
 
     @staticmethod
     def of(request: TranslationRequest) -> "_Context":
@@ -199,7 +202,7 @@ class _Context:
         return _Context(action, side, kick_side, punch_side, facts.fps if facts else 30.0,
                         facts.frames if facts else None, bool(said), min(landings)[1] if landings else side,
                         max(lifts)[1] if lifts else "left", facts.sides.back if facts else "left",
-                        facts.feet if facts else ())
+                        facts.feet if facts else (), top if facts else None)
 
     def seconds(self, s: float) -> int:
         return max(1, round(s * self.fps))
@@ -253,10 +256,16 @@ class _Program:
                 m = _extremum("pelvis", "highest")
             elif event == "land" and c.action not in (None, "jump"):
                 return self.moment(f"lands_{c.first_landing}")
-            elif event == "land":
+            elif event == "land_low":  # "sink lower when you land": the bottom of the landing, not its touchdown
                 top = self.moment("top")
-                why = "the landing is the lowest the pelvis gets after the top of the jump"
+                why = "the landing's low point is the lowest the pelvis gets after the top of the jump"
                 m = _extremum("pelvis", "lowest", ast.After(top))
+            elif event == "land":  # the touchdown: the first foot back on the floor after the top
+                top = self.moment("top")
+                after = [(a, f.side) for f in c.feet for a in f.landings if a > (c.top_frame or 0)]
+                side = min(after)[1] if after else c.first_landing
+                why = f"the landing is the moment the {side} foot, the first down, lands after the top of the jump"
+                m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(top))
             elif event == "step":
                 why = f"the step is the moment the {c.side} ankle is highest"
                 m = _extremum(f"{c.side}_ankle", "highest")
@@ -268,6 +277,14 @@ class _Program:
                 else:
                     why = f"the take-off is the moment the {c.side} foot first leaves the floor"
                     m = ast.Contact(ast.Joint(f"{c.side}_ankle"), "lifts")
+            elif event == "crouch":  # "into the crouch", "the bottom of the squat": the body at its lowest (before a jump's top)
+                if c.action == "jump":
+                    top = self.moment("top")
+                    why = "the crouch is the lowest the pelvis gets before the top of the jump"
+                    m = _extremum("pelvis", "lowest", ast.Before(top))
+                else:
+                    why = "the crouch is the lowest the pelvis gets"
+                    m = _extremum("pelvis", "lowest")
             elif event == "kick_done":
                 kick = self.moment("kick")
                 why = f"the kick is done when the {c.kick_side} foot lands after it"
@@ -817,6 +834,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         return ast.At(p.moment(f"swing_{side}")), f"swing_{side}", side
 
     contact_rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None, str | None]]]] = [
+        (r"\b(?:(?:in|into|at|during|on) )?(?:the )?(?:(?:deepest|lowest) (?:part|point) of|bottom of) (?:the |his |her )?(?:crouch|squat|dip)\b|"
+         r"\b(?:in|into|at|during) (?:the |his |her )?(?:crouch|squat)(?: (?:right |just )?before (?:the |you |he |she |they )?take ?off)?\b",
+         lambda m: (ast.At(p.moment("crouch")), "crouch", None)),
         (r"\b(?:when|as|once|where) (?:the |your |his |her |that )?(punch|jab|strike|kick|hit|blow) (?:lands|hits|connects|makes contact)\b",
          lambda m: (ast.At(p.moment("kick" if m.group(1) == "kick" else "punch")), "kick" if m.group(1) == "kick" else "punch", None)),
         (rf"\b(?:while|when|whenever|as long as) {foot} (?:foot )?(?:is |stays |are )?(?:planted|on the (?:ground|floor)|down|in contact)\b",
@@ -1276,6 +1296,11 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             understood.append(f"'{rest}' says what is wrong, or what to leave: the other clauses say what to do")
             continue  # the clause only says when ("on landing, ..."): the others take its time
         _refuse_unread_time(rest, p, understood)
+        if (when is not None and when.event == "land" and ctx.action == "jump" and isinstance(when.timing, ast.At)
+                and re.search(r"\b(?:sink|sinks|lower|bend|bends|crouch|squat|absorb|soft|softer|softly|deeper|dip)\b", rest)):
+            if not any("land" in s.to_text().split() for _, s in p.edits):  # the touchdown's name, unless an edit already uses it
+                p.lets.pop("land", None)
+            when = _When(ast.At(p.moment("land_low")), when.said, "land", when.foot)  # the body settles after the touchdown
         if when is not None:
             understood.append(f"the time {_describe_timing(when)}")
             if when.foot is not None:  # "on the right foot's push-off, drive the other knee up": the left
