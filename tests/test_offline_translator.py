@@ -368,6 +368,9 @@ CASES = [
      "let top = when pelvis highest; let l = when left_ankle lands after top; place left_wrist on left_knee at l; place right_wrist on right_knee at l"),
     ("jump", "sink lower when he lands",  # sinking into a landing: its low point, after the touchdown
      "let top = when pelvis highest; let l = when pelvis lowest after top; translate pelvis down at l"),
+    ("walk", "Raise his left arm out to the side, about shoulder height, around the middle of the walk.", "rotate left_shoulder abduct at middle"),
+    ("punch", "the other hand, the one that isn't punching, is just kinda hanging there. bring it up by his chin for the punch",
+     PUNCH + "place left_wrist in_front_of head slightly at punch"),  # "by his chin" says where the hand goes, not what moves
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]

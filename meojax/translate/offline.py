@@ -940,7 +940,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:at|in|from) the (?:very )?(?:start|beginning)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|"
          r"\b(?:at|on|in) the (?:very )?first frame\b|\bto begin with\b|\b(?:the )?(?:first|starting|opening) (?:pose|frame|position)\b",
          lambda m: (ast.At(ast.Start()), None)),
-        (r"\b(?:in|at) the middle(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|\bhalfway(?: through)?\b|\bmidway\b|"
+        (r"\b(?:in|at|around|near|about) the middle(?: of (?:the |it |his |her )?(?:motion|clip|move|movement|animation|walk|run|dance|routine|thing))?\b|"
+         r"\bhalfway(?: through)?\b|\bmidway\b|"
          r"\bmid (?:run|walk|dance|stride|step|motion|clip|routine|move|sequence|spin|turn)\b",
          lambda m: (ast.At(ast.Middle()), None)),
         (r"\b(?:land|landing|the landing)\b", lambda m: (ast.At(p.moment("land")), "land")),
@@ -1228,6 +1229,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         acting = ctx.punch_side if m.group(1) == "punching" else ctx.kick_side
         return f"{'left' if acting == 'right' else 'right'} {m.group(2)}"
 
+    text = re.sub(r"\b(?:the )?(?:other )?(hand|arm|fist|leg|foot) (?:, )?the one (?:that |which )?(?:is not|does not|doesn't) (?:doing the )?(punch|kick)(?:ing)?\b(?: ,(?= is\b| are\b))?",
+                  r"the non \2ing \1", text)  # "the other hand, the one that isn't punching"
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
     front = "left" if ctx.back == "right" else "right"
     standing = "left" if ctx.kick_side == "right" else "right"
@@ -1247,6 +1250,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     text = re.sub(r"\s*\binstead\b\s*", " ", text).strip(" ,")
     text = re.sub(r"\b(?:like|as if|as though) (?:an? |the )?(?:robot|zombie|boxer|soldier|dancer|ninja|pro|athlete|model)\w*"
                   r"(?: (?:walking|would|does|style))?\b|\b(?:boxer|robot|zombie|soldier) style\b", " ", text).strip(" ,")
+    text = re.sub(r" , (?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) "
+                  r"(?:height|level)(?= ,|$)", "", text)  # "raise the left arm out to the side, about shoulder height": how far, said again
     simile = re.search(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b[^,]*", text)
     if simile is not None:  # "..., like someone's chasing him": why, not what
         understood.append(f"'{simile.group(0).strip(' ,')}' says why: the rest says what to do")
@@ -1278,8 +1283,10 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     for sep, when, rest in parsed:
         said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows)\b",
                                f"{when.said if when else ''} {rest}")
+        subject = re.sub(r"\b(?:by|to|at|near|beside|next to|toward|towards|on|onto|under|over|above|below|in front of|behind|up to) "
+                         r"(?:the |his |her |your |their )?\w+\b", " ", rest)  # "bring it up by his chin": the chin is where, not what
         if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", rest) and not _COMPLAINT.search(rest)
-                and not any(w in _PARTS for w in _words(rest))):
+                and not any(w in _PARTS for w in _words(subject))):
             rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1).replace("the the ", "the ")  # "when the right arm goes up, straighten it"
         if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
             rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
@@ -1327,7 +1334,9 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
                         r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b|"
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
-                        r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$)")
+                        r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
+                        r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
+                        r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
