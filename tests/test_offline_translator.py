@@ -371,6 +371,12 @@ CASES = [
     ("walk", "Raise his left arm out to the side, about shoulder height, around the middle of the walk.", "rotate left_shoulder abduct at middle"),
     ("punch", "the other hand, the one that isn't punching, is just kinda hanging there. bring it up by his chin for the punch",
      PUNCH + "place left_wrist in_front_of head slightly at punch"),  # "by his chin" says where the hand goes, not what moves
+    ("kick", "while the foot's off the floor in the kick, the off arm should copy the arm on the kicking side",
+     "let up = when right_ankle lifts; let down = when right_ankle lands after up; mirror left_arm from up to down"),
+    ("jump", "from takeoff on, the left arm should just match what the right one's doing",
+     "let top = when pelvis highest; let off = when left_ankle lifts before top; mirror left_arm from off to end"),
+    ("walk", "swap the arms around: left arm does the right's swing and the right does the left's. legs stay",
+     "mirror left_arm throughout; mirror right_arm throughout"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]

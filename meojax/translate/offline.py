@@ -289,6 +289,11 @@ class _Program:
                 kick = self.moment("kick")
                 why = f"the kick is done when the {c.kick_side} foot lands after it"
                 m = ast.Contact(ast.Joint(f"{c.kick_side}_ankle"), "lands", ast.After(kick))
+            elif event.startswith("lands_") and event.endswith("_after_lift"):  # "while the foot is off the floor": back down
+                side = event.split("_")[1]
+                lift = self.moment(f"lifts_{side}")
+                why = f"the moment the {side} foot lands again after it leaves the floor"
+                m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(lift))
             elif event.startswith("lands_") and "_after_" in event:  # "when it lands after the punch"
                 side, action = event.removeprefix("lands_").split("_after_")
                 before = self.moment({"jump": "top"}.get(action, action))
@@ -860,10 +865,13 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          swing),  # "more clearance on the swing", "lift it higher as it comes through"
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
-        (r"\bthe kick itself\b|\bjust the kick\b",  # from the foot's lift to its landing after the kick
+        (r"\bthe kick itself\b|\bjust the kick\b|\b(?:for |during |over |through )?the (?:whole|entire) kick\b",  # from the foot's lift to its landing after the kick
          lambda m: (ast.FromTo(p.moment(f"lifts_{c.kick_side}"), p.moment("kick_done")), "kick", None)),
         (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(action_event)), None, None)),
+        (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
+        (r"\bwhile (?:the |his |her |that )?(?:(left|right) )?(?:foot|leg) (?:is )?(?:off the (?:floor|ground)|in the air|up)(?: (?:in|during|for) the kick)?\b",
+         lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1) or c.kick_side}"), p.moment(f"lands_{m.group(1) or c.kick_side}_after_lift")), None, None)),
         (r"\b(?:until|till|up to|before) (?:the |your |he |she |they )?(?:take ?off|takes off|leaves? the (?:ground|floor)|jumps?)\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment("takeoff")), "takeoff", None)),
         (rf"\b(?:until|till|up to) (?:the |your |his |her )?{ev} (?:is )?(?:done|over|finished|ends|complete|completed|lands)\b",
@@ -951,7 +959,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.Throughout(), None)),
         (r"\b(?:while|as|when) (?:you |he |she |they )?(?:are |is )?(?:dance|dances|dancing|move|moves|moving|walk|walks|walking|run|runs|running|"
          r"jog|jogs|jogging|go|goes|going|throw it|do it|do this|do that|perform|performs|spin|spins|spinning|turn|turns|turning)\b|"
-         r"\b(?:the )?(?:whole|entire) (?:dance|walk|run|routine|sequence|take|shot|performance|cycle|jump|kick|punch|spin|cartwheel|leap|hop)\b",
+         r"\b(?:the )?(?:whole|entire) (?:dance|walk|run|routine|sequence|take|shot|performance|cycle|jump|punch|spin|cartwheel|leap|hop)\b",
          lambda m: (ast.Throughout(), None)),
     ]
     for pattern, build in rules:
@@ -1232,6 +1240,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     text = re.sub(r"\b(?:the )?(?:other )?(hand|arm|fist|leg|foot) (?:, )?the one (?:that |which )?(?:is not|does not|doesn't) (?:doing the )?(punch|kick)(?:ing)?\b(?: ,(?= is\b| are\b))?",
                   r"the non \2ing \1", text)  # "the other hand, the one that isn't punching"
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
+    action_side = ctx.kick_side if re.search(r"\bkick", text) or ctx.action == "kick" else ctx.punch_side
+    text = re.sub(r"\b(?:the )?(arm|hand|leg|foot) on the (?:kicking|punching|acting) side\b", rf"the {action_side} \1", text)
+    text = re.sub(r"\b(?:the )?off (arm|hand|leg|foot)\b", lambda m: f"the {'left' if action_side == 'right' else 'right'} {m.group(1)}", text)
     front = "left" if ctx.back == "right" else "right"
     standing = "left" if ctx.kick_side == "right" else "right"
     steps = re.search(r"\b(?:first|second|third|fourth|fifth|last|final) (?:step|stride)\b", text)  # the step's own swing leg (`_step`)
@@ -1335,6 +1346,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b|"
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
+                        r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
                         r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
@@ -1346,6 +1358,8 @@ _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at
                     r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
                     r"^keep (?:the |his |her )?(?:walk|run|kick|punch|jump|dance|motion|clip|rest|timing|pace)(?: as (?:it )?is)?$|"
                     r"^(?:the |his |her )?\w+ (?:can|should|will|may) (?:stay|remain|be) (?:like|as|the way|how) (?:they|it|he|she) (?:are|is|were|was)$|"
+                    r"^(?:the |his |her )?(?:legs|arms|feet|hands|head|rest|body|hips|torso) (?:stay|stays|remain|remains|untouched|unchanged|stay the same|"
+                    r"stay as (?:they|it) (?:are|is))$|"
                     r"^(?:then )?(?:face|look|looking|facing) (?:front|forward|ahead)(?: again)?$|^(?:then )?back to (?:normal|neutral|the front)$|"
                     r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
                     r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$|"
@@ -1566,6 +1580,17 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
         p.add(f"'{swap.group(0)}': the whole motion mirrored, left for right, so the {new} {kind} does what the "
               f"{acting} one did (and the rest of the body follows, as it would)", ast.Mirror("body", timing))
+        return True
+    swapped = {s.limb for _, s in p.edits if isinstance(s, ast.Mirror)}
+    if re.search(r"\b(?:left|right)(?: (?:arm|leg|hand|foot|one))? (?:does|do|doing|gets|takes|copies|mirrors) (?:the |his |her )?(?:left|right)\b", text) \
+            and ({"left_arm", "right_arm"} <= swapped or {"left_leg", "right_leg"} <= swapped):
+        return True  # "swap the arms around: left arm does the right's swing ...": what the swap already says
+    swap = re.search(r"\bswap (?:the |his |her |your )?(arms|legs)(?: around| over| round)?\b", text)
+    if swap is not None:  # "swap the arms around": each does the other's movement, mirrored
+        kind = swap.group(1)[:-1]
+        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+        p.add(f"'{swap.group(0)}': the left {kind} does the right {kind}'s movement, mirrored ...", ast.Mirror(f"left_{kind}", timing))
+        p.add(f"... and the right {kind} the left {kind}'s", ast.Mirror(f"right_{kind}", timing))
         return True
     whole = re.search(r"\b(?:mirror|flip|reflect)\w* (?:the |this |it |everything)?(?:whole |entire )?(?:motion|thing|animation|clip|"
                       r"it|everything|move)?(?: left (?:to|for) right| to the other side| horizontally)?\b|"
