@@ -372,7 +372,7 @@ CASES = [
     ("punch", "the other hand, the one that isn't punching, is just kinda hanging there. bring it up by his chin for the punch",
      PUNCH + "place left_wrist in_front_of head slightly at punch"),  # "by his chin" says where the hand goes, not what moves
     ("kick", "while the foot's off the floor in the kick, the off arm should copy the arm on the kicking side",
-     "let up = when right_ankle lifts; let down = when right_ankle lands after up; mirror left_arm from up to down"),
+     "let a = when right_ankle lifts; let b = when right_ankle lands after a; mirror left_arm from a to b"),
     ("jump", "from takeoff on, the left arm should just match what the right one's doing",
      "let top = when pelvis highest; let off = when left_ankle lifts before top; mirror left_arm from off to end"),
     ("walk", "swap the arms around: left arm does the right's swing and the right does the left's. legs stay",
