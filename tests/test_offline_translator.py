@@ -377,6 +377,11 @@ CASES = [
      "let top = when pelvis highest; let off = when left_ankle lifts before top; mirror left_arm from off to end"),
     ("walk", "swap the arms around: left arm does the right's swing and the right does the left's. legs stay",
      "mirror left_arm throughout; mirror right_arm throughout"),
+    ("punch", "slow down the punches",  # from just before the first to just after the last, whichever wrist leads
+     "let a = when left_wrist furthest_from_body; let b = when right_wrist furthest_from_body; speed slower from a - 0.15s to b + 0.15s"),
+    ("kick", "the windup is sluggish - snap into the kick quicker but leave the recovery alone", KICK + "speed faster from start to kick"),
+    ("walk", "while the right foot's on the ground lean him forward a bit, then straighten back up", "lean forward slightly while right_ankle planted"),
+    ("punch", "right as his left foot touches back down, snap his head to the left", "let a = when left_ankle lands; turn head left at a"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]
@@ -513,6 +518,12 @@ def test_a_correction_of_a_turn_or_a_hold_redoes_it(clips):
                                              names(2))
 
 
+def test_the_other_tempo_instead_redoes_the_retime(clips):
+    history = (turn("slow down the punch", PUNCH + "speed slower from start to punch", "motion_0", "motion_1"),)
+    got = translate(clips, "punch", "hmm no - actually speed them up instead", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(PUNCH + "speed faster from start to punch", "motion_0", "motion_2"), names(2))
+
+
 def test_the_other_leg_keeps_the_moment(clips):
     history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),)
     got = translate(clips, "kick", "no, the other leg", history, names(2))
@@ -571,6 +582,8 @@ def test_go_back_with_an_edit_is_an_edit_on_that_motion(clips):
     ("cross your arms", ["which way", "arms", "higher, lower"]),
     ("play it backwards", ["cannot do that", "backwards", "nearest", "speed"]),
     ("kick higher and smile", ["cannot do that", "smile", "no face"]),
+    ("let his ponytail bounce more, like 2x", ["cannot do that", "ponytail", "no hair"]),
+    ("once he's done kicking let him rest his right fist on his right hip till the end", ["when", "once he"]),  # a time unread: no edit at another
     ("turn your head", ["which way", "head"]),
     ("do a backflip", ["cannot do that", "another kind of motion"]),
     ("raise your hands whenever you feel like it", ["when", "whenever"]),

@@ -46,7 +46,10 @@ DECLINES: tuple[Decline, ...] = (
             r"\breversed? (?:the )?(?:clip|motion|animation|it|order|whole thing)\b|\bplay (?:it|the (?:clip|motion|animation)) back\b",
             "a motion cannot be played backwards",
             "its speed can change ('slower', 'twice as fast'), or a pose can be held ('pause at the end')"),
-    Decline(r"\b(?:shirt|pants|trousers|clothes|clothing|costume|colou?r|red|blue|green|texture|hair|hat|shoes?|"
+    Decline(r"\b(?:hair|ponytail|pony tail|braids?|pigtails?|cape|scarf|skirt|dress|sleeves?|coat|jacket|cloth)\b",
+            "the skeleton has no hair, tail or clothes to move: it is 22 joints, pelvis to head, hands and feet",
+            "move the head or body under it instead, e.g. 'more bounce' or 'bob the head more'"),
+    Decline(r"\b(?:shirt|pants|trousers|clothes|clothing|costume|colou?r|red|blue|green|texture|hat|shoes?|"
             r"lighting|camera angle|background)\b",
             "meojax edits the motion of a skeleton, not its look",
             "change how it moves: where a part goes, when, and how fast"),

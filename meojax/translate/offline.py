@@ -88,6 +88,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\btil\b", "till", t)
     t = re.sub(r"\bslo(?:w)?[ -]?mo\b", "slow motion", t)
     t = re.sub(r"\b(he|she|they|you|it) (?:actually|finally) (?=\w)", r"\1 ", t)
+    t = re.sub(r"(^|, )right (as|when|after|before|at|on) (?=the |his |her |he |she |they |you )", r"\1just \2 ", t)  # "right as his left foot lands": just as
     t = re.sub(r"\b(?:sit|sink|get|go|drop|settle) (?:a (?:bit|little|lot) )?(?:deeper|further down|lower)(?= (?:into|in) (?:the |his |her )?(?:crouch|squat)\b)", "sink lower", t)
     t = re.sub(r"\bspeed ((?:the |his |her |your |this |that )?(?:dance|walk|run|kick|punch|jump|motion|clip|thing|whole thing|move)) up\b", r"speed up \1", t)
     t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
@@ -315,6 +316,10 @@ class _Program:
                 verb, side = event.split("_")
                 why = f"the moment the {side} foot {verb} on the floor" if verb == "lands" else f"the moment the {side} foot leaves the floor"
                 m = ast.Contact(ast.Joint(f"{side}_ankle"), verb)
+            elif event.startswith("furthest_"):  # one of "the punches": that wrist at its furthest from the body
+                joint = event.removeprefix("furthest_")
+                why = f"the moment the {joint.replace('_', ' ')} is furthest from the body"
+                m = _extremum(joint, "furthest_from_body")
             elif event.startswith("highest_"):  # "when the right arm goes up": its end at its highest
                 joint = event.removeprefix("highest_")
                 why = f"the moment the {joint.replace('_', ' ')} is highest"
@@ -457,6 +462,9 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     hold = _new_hold(text, request, ctx)
     if hold is not None:
         return hold
+    tempo = _flip_tempo(text, request, ctx)
+    if tempo is not None:
+        return tempo
     factor = _factor(text)
     if factor is not None and set(words) - set(_COMPARATIVES) <= {"twice", "double", "half", "times", "x", "original", "as", "the", "first",
                                                                     "that", "it", "size", "amount", "big", "much", "to", "of", "about",
@@ -555,6 +563,27 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
                   _scale(e, {k: level for k in _UP_A_LEVEL}, 1.0))
         else:
             p.add(f"was `{e.to_text()}`: again, one level more", _scale(e, _UP_A_LEVEL, 1.5))
+    return p
+
+
+def _flip_tempo(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
+    """"no, actually speed them up instead" after "slow down the punches": the last retime the other
+    way, in its place; None unless the words are only a tempo against a last edit that retimed."""
+    m = re.fullmatch(r"(?:(?:hmm|no|nope|actually|wait|sorry|oops|ok|okay|nah)(?: ,)? )*(?:(?:make (?:it|them|that) |do (?:it|them) )?(faster|quicker|slower)|"
+                     r"speed (?:it |them |that |this )?up|slow (?:it |them |that |this )?down)(?: (?:it|them|that|this))?(?: instead)?(?: ,? please)?", text)
+    last = _last_program(request)
+    if m is None or last is None:
+        return None
+    turn, tree = last
+    speeds = [e for e in tree.edits if isinstance(e, ast.Speed)]
+    wanted = "slower" if (m.group(1) or "").startswith("slow") or "slow" in m.group(0).split() else "faster"
+    if not speeds or len(speeds) != len(tree.edits) or all(e.tempo == wanted for e in speeds):
+        return None
+    p = _Program(request, ctx, loaded=turn.loaded)
+    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, {wanted} instead"
+    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    for e in speeds:
+        p.add(f"was `{e.to_text()}`: {wanted}, over the same stretch", dataclasses.replace(e, tempo=wanted))
     return p
 
 
@@ -849,7 +878,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:on|for|at|during) {foot} (?:foot )?(?:next|second|first) step\b|\b(?:on|for|at|during) the next step of {foot}(?: foot)?\b",
          lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
         (rf"\b(?:(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
-         rf"comes (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
+         rf"comes (?:back )?down|touches (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
@@ -1347,6 +1376,8 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
+                        r"(?:the |his |her |that |this )?\w+(?: \w+)? (?:is|are|was|looks|feels|seems|drags) (?:too |so |way too |a bit |kinda |really |kind of )?"
+                        r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
                         r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
@@ -1361,6 +1392,7 @@ _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at
                     r"^(?:the |his |her )?(?:legs|arms|feet|hands|head|rest|body|hips|torso) (?:stay|stays|remain|remains|untouched|unchanged|stay the same|"
                     r"stay as (?:they|it) (?:are|is))$|"
                     r"^(?:then )?(?:face|look|looking|facing) (?:front|forward|ahead)(?: again)?$|^(?:then )?back to (?:normal|neutral|the front)$|"
+                    r"^(?:then )?(?:straighten|stand|come|sit|get) (?:him |her )?(?:back )?up(?: again| straight)?$|"
                     r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
                     r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$|"
                     r"^(?:the |his |her )?(?:other |standing |support |planted )?(?:foot|leg) (?:stays?|remains?|should stay) (?:where it is|put|planted|down|glued)$")
@@ -1423,7 +1455,7 @@ def _action_event(text: str) -> str | None:
     return None
 
 
-_UNREAD_TIME = re.compile(r"\b(?:before|after|during|while|until|till|whenever|as soon as|take ?off|next step|"
+_UNREAD_TIME = re.compile(r"\b(?:before|after|during|while|until|till|whenever|as soon as|once (?:he|she|they|you|it|the|his|her)|take ?off|next step|"
                           r"first step|second step|the way up|the way down)\b")
 
 
@@ -1550,6 +1582,8 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         else:
             timing = _as_range(when.timing, p)
             where = f"'{when.said}'"
+    elif (both := _both_actions(text, p)) is not None:
+        timing, where = both
     else:
         action = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in ("kick", "punch", "jump")), None)
         if action is not None:
@@ -1561,6 +1595,22 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     p.add(f"'{said}': retime {where}, {_amount_words(amount, amount_said)}",
           ast.Speed(tempo, amount, timing))
     return True
+
+
+def _both_actions(text: str, p: _Program) -> tuple[ast.Timing, str] | None:
+    """"slow down the punches", "the kicks": from a little before the first to a little after the last,
+    one for each side (the punches: each wrist furthest from the body; the kicks: each ankle highest), in
+    the order the motion's facts have them; None for words of one action or a motion without facts."""
+    m = re.search(r"\b(punches|jabs|kicks)\b", text)
+    facts = p.request.motion_facts
+    if m is None or facts is None:
+        return None
+    joint, query = ("ankle", "highest") if m.group(1) == "kicks" else ("wrist", "furthest_from_body")
+    order = sorted((getattr(facts.joint(f"{s}_{joint}"), query).frame, s) for s in SIDES)
+    first, last = (p.moment(f"{'highest' if query == 'highest' else 'furthest'}_{s}_{joint}") for _, s in order)
+    h = 0.15  # seconds either side: the wind-up into the first and the follow-through of the last
+    return (ast.FromTo(ast.Shifted(first, 0, -h), ast.Shifted(last, 0, h)),
+            f"'the {m.group(1)}': from just before the {order[0][1]} {joint}'s to just after the {order[1][1]} {joint}'s")
 
 
 # ----- mirror
