@@ -382,6 +382,13 @@ CASES = [
     ("kick", "the windup is sluggish - snap into the kick quicker but leave the recovery alone", KICK + "speed faster from start to kick"),
     ("walk", "while the right foot's on the ground lean him forward a bit, then straighten back up", "lean forward slightly while right_ankle planted"),
     ("punch", "right as his left foot touches back down, snap his head to the left", "let a = when left_ankle lands; turn head left at a"),
+    ("kick", "make it a left-leg kick", "mirror body throughout"),
+    ("walk", "swap it so he steps off on the other foot", "mirror body throughout"),
+    ("jump", "jump 2x as far", "scale path by 2x throughout"),
+    ("jump", "don't let his feet leave the ground, keep em stuck", "fix left_ankle throughout; fix right_ankle throughout"),
+    ("walk", "last second should be in slo-mo, roughly half speed", "speed slower by 2x from end - 1s to end"),  # one retime, the exact amount
+    ("walk", "his left arm should just do whatever the right one's doing, mirror image", "mirror left_arm throughout"),
+    ("walk", "raise his rigth hand at the end", "translate right_wrist up at end"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]
@@ -516,6 +523,22 @@ def test_a_correction_of_a_turn_or_a_hold_redoes_it(clips):
     got = translate(clips, "jump", "That's too long, make the hold half a second.", history, names(2))
     assert meaning(got, names(2)) == meaning(expected(f"let top = when pelvis highest; pause at top for {fps // 2} frames", "motion_0", "motion_2"),
                                              names(2))
+
+
+def test_both_sides_and_a_named_way_redo_the_last_edit(clips):
+    """"both hands actually" after one hand: the edit on both sides, in its place; "wrong way, to the
+    right" after a turn to the left: the turn the other way, in its place; "that's overdone, just a touch":
+    the edit again, slightly."""
+    history = (turn("raise the left hand at the top of the jump", "let top = when pelvis highest; translate left_wrist up at top", "motion_0", "motion_1"),)
+    got = translate(clips, "jump", "both hands actually", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("let top = when pelvis highest; translate left_wrist up at top; translate right_wrist up at top",
+                                                      "motion_0", "motion_2"), names(2))
+    history = (turn("turn his head to the left", "turn head left throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "wrong way, to the right", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("turn head right throughout", "motion_0", "motion_2"), names(2))
+    history = (turn("lean forward a lot", "lean forward a_lot throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "eh thats overdone, just a touch", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("lean forward slightly throughout", "motion_0", "motion_2"), names(2))
 
 
 def test_the_other_tempo_instead_redoes_the_retime(clips):

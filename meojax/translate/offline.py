@@ -82,7 +82,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(do|does|did|is|are|was|ca|wo|should|could|would|has|have)nt\b", r"\1n't", t)  # "dont", typed without the apostrophe
     t = re.sub(r"\b(\d+)(?:st|nd|rd|th)\b", lambda m: _ORDINALS.get(m.group(1), m.group(0)), t)
     t = re.sub(r"\bstage (left|right)\b", r"\1", t)  # stage directions are the performer's own sides
-    t = re.sub(r"\blft\b", "left", t)
+    t = re.sub(r"\blft\b|\blfet\b|\bletf\b", "left", t)
+    t = re.sub(r"\brigth\b|\brgiht\b|\brihgt\b", "right", t)
     t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
@@ -415,7 +416,7 @@ _OPPOSITE = {"up": "down", "down": "up", "forward": "backward", "backward": "for
              "flex": "extend", "extend": "flex", "abduct": "adduct", "adduct": "abduct",
              "left": "right", "right": "left"}
 _OTHER_SIDE = re.compile(r"\b(?:other|wrong|opposite)\b (?:hand|arm|leg|foot|side|one|knee|elbow|shoulder|hip|ankle|wrist)|\b(?:other|opposite) side\b|\bi meant (?:to |on )?(?:the |your |his |her )?(?:left|right|other)\b|^(?:no ,? )?(?:the |your |with (?:the |your )?)?(left|right) (?:one|hand|arm|leg|foot|side)(?: instead)?$|\b(?:left|right) (?:one|hand|arm|leg|foot|side) instead\b")
-_LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a bit much|overdid it|too far|too high|too big|"
+_LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a bit much|overdid it|overdone|overkill|too far|too high|too big|"
                    r"shorter (?:pause|hold|freeze|stop|wait)|(?:pause|hold|freeze|stop) (?:for )?(?:less|shorter))\b")
 
 
@@ -462,6 +463,9 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     hold = _new_hold(text, request, ctx)
     if hold is not None:
         return hold
+    both = _both_sides(text, request, ctx)
+    if both is not None:
+        return both
     tempo = _flip_tempo(text, request, ctx)
     if tempo is not None:
         return tempo
@@ -566,6 +570,29 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     return p
 
 
+def _both_sides(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
+    """"both hands actually", "do both": the last edit on both sides, in its place; None unless the
+    words say only that, after an edit of one side."""
+    if not re.fullmatch(r"(?:(?:no|nope|actually|wait|hmm|oh|ah|sorry|make it|do it with|use|with|do)(?: ,)? )*both(?: (?:hands|arms|legs|feet|knees|elbows|sides|of them))?"
+                        r"(?: (?:actually|instead|too|then))*(?: ,? please)?", text):
+        return None
+    last = _last_program(request)
+    if last is None:
+        return None
+    turn, tree = last
+    others = [_swap_sides(e, to=None) for e in tree.edits]
+    if all(a == b for a, b in zip(others, tree.edits)):
+        return None
+    p = _Program(request, ctx, loaded=turn.loaded)
+    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, on both sides"
+    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    for e, other in zip(tree.edits, others):
+        p.add(f"was `{e.to_text()}`: kept", e)
+        if other != e:
+            p.add("... and the same on the other side", other)
+    return p
+
+
 def _flip_tempo(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
     """"no, actually speed them up instead" after "slow down the punches": the last retime the other
     way, in its place; None unless the words are only a tempo against a last edit that retimed."""
@@ -640,7 +667,7 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
                         r"(?:too|as well|also)", text)
     other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?: ,? please)?", text)
     instead = re.fullmatch(r"(?:no ,? )?(?:do it |make it |put it )?(.+?) instead", text)
-    said_way = re.fullmatch(r"(?:(?:no|sorry|oops|actually|i meant|not that way)\b ,? )*(backwards?|forwards?|up|down|left|right)"
+    said_way = re.fullmatch(r"(?:(?:no|sorry|oops|actually|i meant|not that way|wrong way|the wrong way|other way)\b ,? )*(?:to the |go |more )?(backwards?|forwards?|up|down|left|right)"
                             r"(?: ,? (?:sorry|please|instead|then))*", text)  # "no, backwards, sorry"
     if same is None and other_way is None and instead is None and said_way is None:
         return None
@@ -917,7 +944,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("top")), None, None)),
         (r"\b(?:on|during) the way down\b|\bas you (?:come|go) down\b|\bcoming down\b",
          lambda m: (ast.FromTo(p.moment("top"), p.moment("land")), None, None)),
-        (rf"\b(?:(?:in|for|during|over) )?the (?:last|final) {secs} seconds?\b|\b(?:(?:in|for|during|over) )?the (?:last|final) second\b",
+        (rf"\b(?:(?:in|for|during|over) )?the (?:last|final) {secs} seconds?\b|\b(?:(?:in|for|during|over) )?the (?:last|final) second\b|^(?:last|final) second\b",
          lambda m: (ast.FromTo(ast.Shifted(ast.End(), 0, -seconds(m.group(1) or "one")), ast.End()), None, None)),
         (rf"\b(?:in|for|during|over) the first {secs} seconds?\b|\b(?:in|for|during|over) the first second\b",
          lambda m: (ast.FromTo(ast.Start(), ast.Shifted(ast.Start(), 0, seconds(m.group(1) or "one"))), None, None)),
@@ -1592,8 +1619,13 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
             where = f"'{action} {tempo}': the {action} itself, from the start to its height"
         else:
             timing, where = ast.Throughout(), "no part of the motion was named: all of it"
-    p.add(f"'{said}': retime {where}, {_amount_words(amount, amount_said)}",
-          ast.Speed(tempo, amount, timing))
+    new = ast.Speed(tempo, amount, timing)
+    for k, (_, old) in enumerate(p.edits):  # "in slo-mo, roughly half speed": one retime, the exact amount if one is said
+        if isinstance(old, ast.Speed) and old.timing == timing and old.tempo == tempo:
+            if isinstance(amount, ast.ExactAmount):
+                p.edits[k] = (f"'{said}': retime {where}, {_amount_words(amount, amount_said)}", new)
+            return True
+    p.add(f"'{said}': retime {where}, {_amount_words(amount, amount_said)}", new)
     return True
 
 
@@ -1646,8 +1678,8 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
                       r"it|everything|move)?(?: left (?:to|for) right| to the other side| horizontally)?\b|"
                       r"\b(?:do|perform) (?:it|this|that|the whole thing) (?:on|with|to) the (?:other|opposite) side\b|"
                       r"^(?:mirror|flip|reflect)(?:ed)?$", text)  # "mirror the whole walk", its time cut off
-    copy = re.search(r"\b(left|right) (arm|leg|hand|foot)s? (?:should |to |must )?(?:be )?(?:do|does|doing|copy|copies|copying|follow|follows|following|match|matches|"
-                     r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
+    copy = re.search(r"\b(left|right) (arm|leg|hand|foot)s? (?:should |to |must )?(?:just )?(?:be )?(?:do|does|doing|copy|copies|copying|follow|follows|following|match|matches|"
+                     r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what(?:ever)? )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
     onto = re.search(r"\b(?:copy|put|give|transfer)\w* (?:the |his |her |your )?(left|right) (arm|leg|hand|foot)s?(?: movement| motion| moves)? (?:onto|to|on|over to|for) "
                      r"(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot)\b", text)
     # (follower, leader): "copy the right arm's movement onto the left arm", "the left arm copies the right arm"
@@ -1660,7 +1692,9 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
             return True
     other_side = re.search(r"\b(?:same|that|the) (?:kick|punch|jab|move|motion|thing)\b.*\b(?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"^(?:can we |could we |let us |lets )?(?:have|do|try) (?:it|this|that) (?:off|on|from|with) the (?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
-                           r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b", text)
+                           r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b|"
+                           r"\b(?:left|right)[- ]?(?:leg|legged|foot|footed|arm|armed|hand|handed) (?:kick|punch|jab)\b|"
+                           r"\bswap (?:it|this|that|sides|it around)\b(?! (?:arms|legs))", text)
     if other_side is not None:
         said = other_side.group(0)
         acting = p.ctx.kick_side if re.search(r"kick|foot|leg", said) else p.ctx.punch_side
@@ -1674,6 +1708,9 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
         p.add(f"'{reverse.group(0)}': the whole motion mirrored, left for right, so it goes the other way", ast.Mirror("body", timing))
         return True
+    if whole is not None and re.fullmatch(r"(?:(?:a|the|in|as a|like a) )?mirror(?:ed)?(?: image)?(?: of it)?", text.strip(" ,")) \
+            and any(isinstance(s, ast.Mirror) for _, s in p.edits):
+        return True  # "the left arm does what the right one does, mirror image": what the clause before says
     if whole is not None and not re.search(r"\b(?:arm|arms|hand|hands|leg|legs|foot|feet|fist|fists)\b", text):
         timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
         p.add(f"'{whole.group(0)}': the whole motion mirrored, left for right, its path too", ast.Mirror("body", timing))
@@ -1725,7 +1762,7 @@ _FIX_WORDS = re.compile(
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
     r"keep (?:it|them|that foot|(?:the |his |her |your )?(?:left |right )?(?:foot|feet|heel|heels)) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
     r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
-    r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep))\b")
+    r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep|leave the (?:ground|floor))|(?:keep|kept) (?:\w+ ){1,3}stuck)\b")
 _FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
                         r"wanders?|wobbles?|moves? around|shuffles?|hops?|hopping)\b")
 
@@ -2330,7 +2367,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
     if swing is None:  # "make the arms go bigger"
         swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b", text)
-    moves = re.search(r"\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|"
+    moves = re.search(r"\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
                       r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b", text)  # "make the kick bigger"
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
     energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|oomph|juice|pizzazz|"
@@ -2387,7 +2424,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                      r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|eat up|eats up|gain) (?:more|a lot more) ground\b|"
                      r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
-                     r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*) (?:twice|two times|three times|\d+ times) as far\b|"
+                     r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                        r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
