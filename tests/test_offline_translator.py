@@ -389,6 +389,11 @@ CASES = [
     ("walk", "last second should be in slo-mo, roughly half speed", "speed slower by 2x from end - 1s to end"),  # one retime, the exact amount
     ("walk", "his left arm should just do whatever the right one's doing, mirror image", "mirror left_arm throughout"),
     ("walk", "raise his rigth hand at the end", "translate right_wrist up at end"),
+    ("punch", "punch needs more snap - the arm going out is floaty. dont touch the walk after it though", PUNCH + "speed faster from start to punch"),
+    ("punch", "Bend the right elbow more on the punch, I want it to read more like a hook.", PUNCH + "rotate right_elbow flex at punch"),
+    ("punch", "At the end, bring his left hand over to touch his right shoulder.", "place left_wrist on right_shoulder at end"),
+    ("kick", "he drifts too far forward, keep him closer to where he started", "scale path by 0.6x throughout"),
+    ("kick", "sink deeper into the stance before he goes for the kick", KICK + "translate pelvis down from kick - 20 to kick"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]
