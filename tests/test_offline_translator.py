@@ -394,6 +394,9 @@ CASES = [
     ("punch", "At the end, bring his left hand over to touch his right shoulder.", "place left_wrist on right_shoulder at end"),
     ("kick", "he drifts too far forward, keep him closer to where he started", "scale path by 0.6x throughout"),
     ("kick", "sink deeper into the stance before he goes for the kick", KICK + "translate pelvis down from kick - 20 to kick"),
+    ("kick", "same kick, but have him do it off the other leg", "mirror body throughout"),
+    ("jump", "the wind-up drags. speed up everything before he leaves the ground but don't touch the air time",
+     "let top = when pelvis highest; let off = when left_ankle lifts before top; speed faster from start to off"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]
@@ -544,6 +547,13 @@ def test_both_sides_and_a_named_way_redo_the_last_edit(clips):
     history = (turn("lean forward a lot", "lean forward a_lot throughout", "motion_0", "motion_1"),)
     got = translate(clips, "walk", "eh thats overdone, just a touch", history, names(2))
     assert meaning(got, names(2)) == meaning(expected("lean forward slightly throughout", "motion_0", "motion_2"), names(2))
+
+
+def test_only_one_side_keeps_that_side_of_the_last_edit(clips):
+    history = (turn("put his hands on his hips at the top", "let top = when pelvis highest; place left_wrist on left_hip at top; "
+                    "place right_wrist on right_hip at top", "motion_0", "motion_1"),)
+    got = translate(clips, "jump", "hmm only the left one actually, right arm goes back to how it was", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("let top = when pelvis highest; place left_wrist on left_hip at top", "motion_0", "motion_2"), names(2))
 
 
 def test_the_other_tempo_instead_redoes_the_retime(clips):

@@ -459,7 +459,10 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     other = _OTHER_SIDE.search(text)
     if other is not None and re.search(r"\b(?:too|as well|also|same|copy|both)\b", text):
         other = None  # "do the same with your other arm": a mirror, a new edit
-    only = re.fullmatch(r"(?:no ,? |just |but )?(?:only|just) (?:the |your |with (?:the |your )?)?(left|right)(?: one| side| hand| arm| leg| foot| knee| elbow| shoulder)?(?: ,? please)?", text)
+    bare = re.sub(r"^(?:(?:hmm|um|uh|ok|okay|actually|wait|oh)(?: ,)? )+", "", text)  # "hmm only the left one actually, right arm goes back to how it was"
+    bare = re.sub(r"(?: ,)? (?:the )?(?:left|right|other) (?:arm|hand|leg|foot|one) (?:goes|go|can go|should go) back(?: to (?:how|what|where) it was| to normal)?$", "", bare)
+    bare = re.sub(r" actually$", "", bare)
+    only = re.fullmatch(r"(?:no ,? |just |but )?(?:only|just) (?:the |your |with (?:the |your )?)?(left|right)(?: one| side| hand| arm| leg| foot| knee| elbow| shoulder)?(?: ,? please)?", bare)
     if only is not None:
         return _only_side(only.group(1), request, ctx)
     hold = _new_hold(text, request, ctx)
@@ -1412,7 +1415,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
-                    r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
+                    r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
                     r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
@@ -1422,6 +1425,7 @@ _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at
                     r"stay as (?:they|it) (?:are|is))$|"
                     r"^(?:then )?(?:face|look|looking|facing) (?:front|forward|ahead)(?: again)?$|^(?:then )?back to (?:normal|neutral|the front)$|"
                     r"^(?:then )?(?:straighten|stand|come|sit|get) (?:him |her )?(?:back )?up(?: again| straight)?$|"
+                    r"^(?:the )?same (?:\w+ ){0,2}(?:kick|punch|jump|move|motion|thing|dance|walk|spin)$|"
                     r"^(?:i want |so )?(?:it|this|that|he|she|him|her) (?:to )?(?:reads?|looks?|feels?) (?:more )?like (?:an? |the )?\w+$|"
                     r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
                     r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$|"
@@ -1694,8 +1698,8 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
             p.add(f"'{m.group(0)}': the {m.group(follower)} {kind} does the {m.group(leader)} {kind}'s movement, mirrored",
                   ast.Mirror(f"{m.group(follower)}_{kind}", timing))
             return True
-    other_side = re.search(r"\b(?:same|that|the) (?:kick|punch|jab|move|motion|thing)\b.*\b(?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
-                           r"^(?:can we |could we |let us |lets )?(?:have|do|try) (?:it|this|that) (?:off|on|from|with) the (?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
+    other_side = re.search(r"\b(?:same|that|the) (?:\w+ )?(?:kick|punch|jab|move|motion|thing)\b.*\b(?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
+                           r"^(?:can we |could we |let us |lets )?(?:have (?:him |her |them )?)?(?:have|do|try) (?:it|this|that) (?:off|on|from|with) the (?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b|"
                            r"\b(?:left|right)[- ]?(?:leg|legged|foot|footed|arm|armed|hand|handed) (?:kick|punch|jab)\b|"
                            r"\bswap (?:it|this|that|sides|it around)\b(?! (?:arms|legs))", text)
