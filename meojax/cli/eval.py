@@ -15,7 +15,7 @@ half, and every silent wrong edit with the check it failed. `all` is dev and hel
 blind half written after the translator was tuned on those two (phrasings_fresh.toml), and `blind` a
 second one written without sight of the translator or the other cases (phrasings_blind.toml), and
 `unseen` a third one written the same way (phrasings_unseen.toml), and `sealed` a fourth
-(phrasings_sealed.toml), and `veiled` a fifth (phrasings_veiled.toml), and `hidden` a seventh
+(phrasings_sealed.toml), and `veiled` a fifth (phrasings_veiled.toml), and `hidden` a sixth
 (phrasings_hidden.toml), each run on its own.
 
     meojax eval --task transitions [--infill spline diffusion] [--clips N] [--limit N] [--json out.json]

@@ -10,7 +10,7 @@ fourth blind half, 84 cases, 3 plain and 3 hard per kind, written the same way; 
 means dev and held_out, and fresh, blind, unseen and sealed are each run on their own) and
 `phrasings_veiled.toml` (half ``veiled``: a fifth blind half, 84 cases, 3 plain and 3 hard per kind, written
 the same way and, like the other blind halves, run on its own) and `phrasings_hidden.toml` (half ``hidden``: a
-seventh blind half, 84 cases, 3 plain and 3 hard per kind, written without sight of the translators, the other
+sixth blind half, 84 cases, 3 plain and 3 hard per kind, written without sight of the translators, the other
 halves, their tests or their results, and run on its own), read together by `load_cases`. Each names a
 DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
 instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A translator (the offline
@@ -128,7 +128,7 @@ VEILED_FILE = Path(__file__).with_name("phrasings_veiled.toml")
 """The veiled half: a fifth blind half, written without sight of the translators, the other halves, their
 tests or their scores (6 cases per kind, 3 plain and 3 hard)."""
 HIDDEN_FILE = Path(__file__).with_name("phrasings_hidden.toml")
-"""The hidden half: a seventh blind half, written without sight of the translators, the other halves, their
+"""The hidden half: a sixth blind half, written without sight of the translators, the other halves, their
 tests or their results (6 cases per kind, 3 plain and 3 hard)."""
 KINDS = ("part", "placement", "fix", "timing", "mirror", "size", "travel", "look", "posture", "contact",
          "group", "correction", "compound", "decline")
