@@ -22,13 +22,15 @@ from meojax.io.trace import EditTrace
 
 CASES = ph.load_cases()
 """All the files: phrasings.toml (dev, held_out), phrasings_fresh.toml (fresh), phrasings_blind.toml (blind),
-phrasings_unseen.toml (unseen), phrasings_sealed.toml (sealed) and phrasings_veiled.toml (veiled)."""
+phrasings_unseen.toml (unseen), phrasings_sealed.toml (sealed), phrasings_veiled.toml (veiled) and
+phrasings_hidden.toml (hidden)."""
 EDITS = [c for c in CASES if c.expect == "edit"]
 FRESH = ph.load_cases(ph.FRESH_FILE)
 BLIND = ph.load_cases(ph.BLIND_FILE)
 UNSEEN = ph.load_cases(ph.UNSEEN_FILE)
 SEALED = ph.load_cases(ph.SEALED_FILE)
 VEILED = ph.load_cases(ph.VEILED_FILE)
+HIDDEN = ph.load_cases(ph.HIDDEN_FILE)
 
 
 def _swap_sides(text: str) -> str:
@@ -72,12 +74,11 @@ def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
     assert {c.half for c in ph.select(CASES, "all")} == {"dev", "held_out"}
 
 
-@pytest.mark.parametrize("half, prefix", [("blind", "b-"), ("unseen", "u-"), ("sealed", "s-"), ("veiled", "v-")])
+@pytest.mark.parametrize("half, prefix", [("blind", "b-"), ("unseen", "u-"), ("sealed", "s-"), ("veiled", "v-"), ("hidden", "h-")])
 def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
-    """phrasings_blind.toml, phrasings_unseen.toml, phrasings_sealed.toml and phrasings_veiled.toml: a
-    third, a fourth, a fifth and a sixth writer's halves, loaded with the others and run on their own
-    (`--half blind` ...)."""
-    own = {"blind": BLIND, "unseen": UNSEEN, "sealed": SEALED, "veiled": VEILED}[half]
+    """phrasings_blind.toml ... phrasings_hidden.toml: the third to the seventh writers' halves, loaded
+    with the others and run on their own (`--half blind` ...)."""
+    own = {"blind": BLIND, "unseen": UNSEEN, "sealed": SEALED, "veiled": VEILED, "hidden": HIDDEN}[half]
     assert len(own) == 84 and {c.half for c in own} == {half}
     assert all(c.id.startswith(prefix) for c in own)
     per = collections.Counter((c.kind, c.level) for c in own)
@@ -87,7 +88,7 @@ def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
     cases = ph.load_cases()
     assert len({c.id for c in cases}) == len(cases)
     assert ph.select(cases, half) == own
-    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen", "sealed", "veiled"}
+    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen", "sealed", "veiled", "hidden"}
 
 
 def test_eval_takes_each_half():
