@@ -397,6 +397,13 @@ CASES = [
     ("kick", "same kick, but have him do it off the other leg", "mirror body throughout"),
     ("jump", "the wind-up drags. speed up everything before he leaves the ground but don't touch the air time",
      "let top = when pelvis highest; let off = when left_ankle lifts before top; speed faster from start to off"),
+    ("kick", "pull the L hand in tighter to the chest when he kicks", KICK + "place left_wrist on spine3 at kick"),  # L for left
+    ("walk", "her right arm ends all bent, straigthen that elbow out at the end", "rotate right_elbow extend a_lot at end"),
+    ("walk", "lean him left a bit n raise the right hand at the end", "lean left slightly at end; translate right_wrist up at end"),
+    ("jump", "arms shoot straight up on take-off",
+     "let top = when pelvis highest; let off = when left_ankle lifts before top; place left_wrist above head at off; place right_wrist above head at off"),
+    ("punch", "on his second step with the right, drop the hips a bit",  # that foot's own second landing
+     "let a = when right_ankle lands; let b = when right_ankle lands after a; translate pelvis down slightly at b"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
 ]
@@ -554,6 +561,12 @@ def test_only_one_side_keeps_that_side_of_the_last_edit(clips):
                     "place right_wrist on right_hip at top", "motion_0", "motion_1"),)
     got = translate(clips, "jump", "hmm only the left one actually, right arm goes back to how it was", history, names(2))
     assert meaning(got, names(2)) == meaning(expected("let top = when pelvis highest; place left_wrist on left_hip at top", "motion_0", "motion_2"), names(2))
+
+
+def test_half_as_much_of_the_last_edit_redoes_it_in_its_place(clips):
+    history = (turn("lean him forward for the whole punch", "lean forward throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "punch", "eh thats too much, like half as much lean", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("lean forward slightly throughout", "motion_0", "motion_2"), names(2)), got
 
 
 def test_the_other_tempo_instead_redoes_the_retime(clips):

@@ -84,6 +84,13 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bstage (left|right)\b", r"\1", t)  # stage directions are the performer's own sides
     t = re.sub(r"\blft\b|\blfet\b|\bletf\b", "left", t)
     t = re.sub(r"\brigth\b|\brgiht\b|\brihgt\b", "right", t)
+    t = re.sub(r"\bstraig?th?en", "straighten", t)  # "straigthen", "straiten"
+    t = re.sub(r"\b(that|what)s\b", r"\1", t)  # "thats too much", typed without the apostrophe
+    t = re.sub(r"(^|, |\band |\bthen )(?:(both|the|his|her|your) )?(?:arms|hands) (?:shoot|go|fly|thrust|reach|punch) straight up\b",
+               lambda m: f"{m.group(1)}put {m.group(2) or 'both'} hands above the head", t)  # "arms shoot straight up": over the head
+    t = re.sub(r"\b([lr])\.?(?= (?:hand|arm|wrist|elbow|shoulder|foot|leg|knee|ankle|hip)s?\b)",
+               lambda m: "left" if m.group(1) == "l" else "right", t)  # "the L hand", "his r. knee"
+    t = re.sub(r"(?<=\w) n (?=\w)", " and ", t)  # "lean him left a bit n make the arms bigger"
     t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
@@ -477,7 +484,8 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     factor = _factor(text)
     if factor is not None and set(words) - set(_COMPARATIVES) <= {"twice", "double", "half", "times", "x", "original", "as", "the", "first",
                                                                     "that", "it", "size", "amount", "big", "much", "to", "of", "about",
-                                                                    "around", "third", "quarter", *re.findall(r"[\d.]+", text)}:
+                                                                    "around", "third", "quarter", "eh", "too", "lean", "turn", "hold", "pause",
+                                                                    "bend", "tilt", "twist", "swing", *re.findall(r"[\d.]+", text)}:
         last = _last_program(request)
         if last is not None:
             return _times(factor, request, ctx, *last)
@@ -966,6 +974,11 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         if m:
             timing, event, side = build(m)
             return _When(timing, m.group(0), event, side), _cut(text, m.span())
+    m = re.search(r"\b(?:on|at|with|for) (?:the |his |her |your )?(first|second|third|fourth|last) (?:step|stride|footfall) (?:with|of|on|off) "
+                  r"(?:the |his |her |your )?(left|right)(?: foot| leg| one)?\b", text)
+    if m:  # "on his second step with the right": that foot's own k-th landing
+        timing, event, side = _landing(p, m.group(2), m.group(1) if m.group(1) != "first" else None)
+        return _When(timing, m.group(0), event, side), _cut(text, m.span())
     m = re.search(r"\b(?:(?:on|at|during|in|for|with|from|by|over|just|only) )*(?:the |his |her |that |your |this )?"
                   r"(first|second|third|fourth|fifth|last|final) (?:step|stride|footfall|foot plant)(?: (?:on(?:wards?)?|to the end))?\b", text)
     if m and c.feet:
@@ -1408,6 +1421,8 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
+                        r"(?:the |his |her )?(?:(?:left|right) )?(?:arm|leg|elbow|knee)s? (?:ends?|is|are|looks?|stays?|still looks?) (?:up )?(?:all |too |so |kinda |kind of |a bit |still )*"
+                        r"(?:bent|straight|stiff|locked|floppy|limp)$|"
                         r"(?:the |his |her |that |this )?\w+(?: \w+){0,2} (?:is|are|was|looks|feels|seems|drags) (?:too |so |way too |a bit |kinda |really |kind of )?"
                         r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
