@@ -596,9 +596,7 @@ def _both_sides(text: str, request: TranslationRequest, ctx: _Context) -> _Progr
     others = [_swap_sides(e, to=None) for e in tree.edits]
     if all(a == b for a, b in zip(others, tree.edits)):
         return None
-    p = _Program(request, ctx, loaded=turn.loaded)
-    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, on both sides"
-    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    p = _redo(request, ctx, turn, tree, "on both sides")
     for e, other in zip(tree.edits, others):
         p.add(f"was `{e.to_text()}`: kept", e)
         if other != e:
@@ -619,9 +617,7 @@ def _flip_tempo(text: str, request: TranslationRequest, ctx: _Context) -> _Progr
     wanted = "slower" if (m.group(1) or "").startswith("slow") or "slow" in m.group(0).split() else "faster"
     if not speeds or len(speeds) != len(tree.edits) or all(e.tempo == wanted for e in speeds):
         return None
-    p = _Program(request, ctx, loaded=turn.loaded)
-    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, {wanted} instead"
-    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    p = _redo(request, ctx, turn, tree, f"{wanted} instead")
     for e in speeds:
         p.add(f"was `{e.to_text()}`: {wanted}, over the same stretch", dataclasses.replace(e, tempo=wanted))
     return p
@@ -644,9 +640,7 @@ def _new_hold(text: str, request: TranslationRequest, ctx: _Context) -> _Program
     else:
         frames = ctx.seconds({"half a second": 0.5, "a third of a second": 1 / 3}.get(m.group(3), 0.25))
     turn, tree = last
-    p = _Program(request, ctx, loaded=turn.loaded)
-    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, held {frames} frames"
-    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    p = _redo(request, ctx, turn, tree, f"held {frames} frames")
     for e in tree.edits:
         new = dataclasses.replace(e, frames=frames) if isinstance(e, ast.Pause) else e
         p.add(f"was `{e.to_text()}`" + (f": held {frames} frames ('{m.group(0)}')" if new is not e else ": kept"), new)
@@ -656,9 +650,7 @@ def _new_hold(text: str, request: TranslationRequest, ctx: _Context) -> _Program
 def _times(factor: tuple[float, str], request: TranslationRequest, ctx: _Context, turn, tree) -> _Program:
     """"like twice the original", "half that": the last edit again, in its place, by that factor."""
     value, said = factor
-    p = _Program(request, ctx, loaded=turn.loaded)
-    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, '{said}' ({value:g}x)"
-    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    p = _redo(request, ctx, turn, tree, f"'{said}' ({value:g}x)")
     for e in tree.edits:
         if isinstance(e, ast.Scale):
             new = dataclasses.replace(e, amount=ast.ExactAmount(value, "x"))
@@ -794,6 +786,15 @@ def _said_amount(text: str) -> str | None:
     if re.search(r"\b(?:a lot|much|way|lots|far)\b", text):
         return "a_lot"
     return None
+
+
+def _redo(request: TranslationRequest, ctx: _Context, turn, tree, how: str) -> _Program:
+    """A program that redoes the last edit (`turn`, its syntax `tree`) from the motion it started from, in
+    its place, keeping its named moments; `how` says what changes, for the comment on the load."""
+    p = _Program(request, ctx, loaded=turn.loaded)
+    p.load_why = f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from {turn.loaded}, {how}"
+    _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+    return p
 
 
 def _keep_lets(p: _Program, lets: Sequence[ast.Let]) -> None:
