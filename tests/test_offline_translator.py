@@ -406,6 +406,27 @@ CASES = [
      "let a = when right_ankle lands; let b = when right_ankle lands after a; translate pelvis down slightly at b"),
     ("punch", "on the first step bend the trailing knee",  # the punch opens on both feet: its first step is the right foot's landing
      "let plant = when right_ankle lands; rotate left_knee flex at plant"),
+    # a complaint says the other way
+    ("kick", "the recoil is too fast", KICK + "speed slower from kick to end"),
+    ("walk", "the walk is too fast", "speed slower throughout"),
+    ("punch", "the wind-up is sluggish", PUNCH + "speed faster from start to punch"),
+    ("walk", "he leans too far forward", "lean backward throughout"),
+    ("walk", "the left hand is too high at the end", "translate left_wrist down at end"),
+    ("walk", "the knees are too bent", "rotate left_knee extend throughout; rotate right_knee extend throughout"),
+    ("walk", "the stride is too long", "scale path by 0.6x throughout"),
+    ("walk", "his head bobs too much", "scale pelvis by 0.4x throughout"),
+    ("punch", "the jab's too low, raise the right hand", PUNCH + "translate right_wrist up at punch"),
+    # one request said twice is one edit; the acting limb is posed at its action
+    ("kick", "the kick needs more snap, make it quicker", KICK + "speed faster from start to kick"),
+    ("kick", "get the kicking foot up to head height", KICK + "translate right_ankle up a_lot at kick"),
+    ("kick", "kick higher, up to head height", KICK + "translate right_ankle up a_lot at kick"),
+    ("kick", "the kicking leg should be straighter", KICK + "rotate right_knee extend at kick"),
+    ("punch", "lock out the punching arm", PUNCH + "rotate right_elbow extend a_lot at punch"),
+    ("kick", "kick with the left instead", "mirror body throughout"),
+    ("jump", "he doesn't get enough air", TOP + "translate pelvis up at top"),
+    ("jump", "reach for the sky at the top", TOP + "place left_wrist above head at top; place right_wrist above head at top"),
+    ("jump", "he lands too hard", LAND + "rotate left_knee flex at land; rotate right_knee flex at land"),
+    ("walk", "his arms are further out to the side", "rotate left_shoulder abduct throughout; rotate right_shoulder abduct throughout"),
 ]
 
 
@@ -498,6 +519,26 @@ def test_less_redoes_the_last_edit_from_its_source_one_level_less(clips):
     for words in ("too much", "a bit less", "lower"):
         got = translate(clips, "kick", words, history, names(2))
         assert meaning(got, names(2)) == meaning(expected(KICK + "translate right_ankle up at kick", "motion_0", "motion_2"), names(2)), words
+
+
+def test_the_other_way_than_the_original_redoes_the_last_edit_reversed_from_its_source(clips):
+    history = (turn("Kick higher", KICK + "translate right_ankle up at kick", "motion_0", "motion_1"),)
+    for words in ("no, lower than the original", "lower than it was at first"):
+        got = translate(clips, "kick", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected(KICK + "translate right_ankle down at kick", "motion_0", "motion_2"), names(2)), words
+
+
+def test_higher_after_an_arm_raised_out_to_the_side_raises_it_more(clips):
+    history = (turn("lift the left arm out to the side", "rotate left_shoulder abduct throughout", "motion_0", "motion_1"),)
+    for words in ("higher still", "even higher"):
+        got = translate(clips, "walk", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected("rotate left_shoulder abduct a_lot throughout", "motion_1", "motion_2"), names(2)), words
+
+
+def test_it_in_a_new_edit_is_the_part_the_last_edit_moved(clips):
+    history = (turn("raise the right hand", "translate right_wrist up throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "go back to the original and lower it instead", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("translate right_wrist down throughout", "motion_0", "motion_2"), names(2))
 
 
 def test_the_other_hand_redoes_the_last_edit_from_its_source_with_the_other_side(clips):

@@ -126,6 +126,22 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"[^a-z0-9_.,% ]", " ", t)
     t = re.sub(r"\s*,\s*", " , ", t)
     t = re.sub(r"\s+", " ", t).strip(" ,")
+    t = re.sub(r"\b(?:even |still )?(higher|lower|further|wider|faster|slower|more|less) (?:still|yet)\b", r"\1", t)  # "higher still": more, not held still
+    t = re.sub(r"\block(?:s|ed)? out (the |his |her |that |your )?((?:left |right |punching |kicking )?(?:arm|elbow|leg|knee))\b", r"straighten \1\2 fully", t)  # lock out the arm
+    t = re.sub(r"\b(?:further|farther) (out|apart|up|down|in|away)\b", r"more \1", t)  # "further out to the side": out, not forward
+    t = re.sub(r"\b(?:up )?to (?:the |his |her |their |your )?(?:head|face|eye|chin|shoulder|chest) (?:height|level)\b", "up a lot", t)  # a height, not a contact
+    t = re.sub(r"\b(higher|raise|raises|lift|lifts|up)\b([^,]*) , up a lot$", r"\1\2 a lot", t)  # "kick higher, up to head height"
+    t = re.sub(r" , (?:like|about|around|roughly|say) (?:at |to )?(?:the |his |her |their |your )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee)s?"
+               r"(?: (?:height|level))?$", "", t)  # "kick lower, like at his waist": how far, said again
+    t = re.sub(r"\breach(?:es|ing)? (?:up )?(?:for|to|toward|towards) the (?:sky|ceiling|heavens|stars)\b", "put both hands above the head", t)
+    t = re.sub(r"\b(?:(?:does not|not) get|get|gets|needs?|give (?:him|her|them|it)?) (?:enough|more|much more|a lot more|some more|a bit more) (?:air|height|hang)\b"
+               r"(?! time)", "jump higher", t)  # "he doesn't get enough air"
+    t = re.sub(r"\b(?:(?:the |his |her )?landing (?:is |looks |feels )?(?:too |so |a bit )?(?:stiff|hard|harsh|rigid|heavy)|(?:lands?|landed) (?:too |so |a bit )?(?:hard|stiff|heavy|heavily)|"
+               r"(?:make )?(?:the |his |her )?landing (?:less (?:stiff|hard|harsh|rigid)|softer|smoother))\b", "soft landing", t)
+    t = re.sub(r"\badd (?:a little |a bit of |a touch of |some |more |a lot of |a lot more |extra )?(bounce|swing|arm swing|energy|bob)\b",
+               lambda m: f"{'a little ' if re.search(r'little|bit|touch', m.group(0)) else ''}more {m.group(1)}", t)
+    t = re.sub(r"\b(kick|punch|jab|strike)(?:es|s)? with (?:the |his |her |their |your )?(left|right)(?: one)?(?! (?:hand|arm|fist|leg|foot))\b",
+               lambda m: f"{m.group(1)} with the {m.group(2)} {'leg' if m.group(1) == 'kick' else 'hand'}", t)
     return t
 
 
@@ -445,6 +461,18 @@ def _side_correction(text: str, ctx: _Context) -> str | None:
     return f"the {said.group(1)} {part.group(1) if part else 'one'} instead" if said else None
 
 
+def _last_part(request: TranslationRequest) -> str | None:
+    """The sided part the last edit moved ("the right hand" for `right_wrist`), which "lower it instead"
+    means; None when it moved none, or more than one."""
+    last = _last_program(request)
+    joints = {e.joint.name for e in last[1].edits if isinstance(getattr(e, "joint", None), ast.Joint)} if last else set()
+    if len(joints) != 1:
+        return None
+    side, _, part = next(iter(joints)).partition("_")
+    words = {"wrist": "hand", "ankle": "foot", "elbow": "elbow", "knee": "knee", "shoulder": "shoulder", "hip": "hip"}
+    return f"{side} {words[part]}" if side in SIDES and part in words else None
+
+
 def _last_program(request: TranslationRequest):
     """The newest turn that ran a program (navigation turns run none), and its syntax tree."""
     for turn in reversed(request.history):
@@ -499,6 +527,20 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     clauses = [c for _, c in _clauses(text)]
     if less is not None and len(clauses) > 1 and any(names_part(c) and not _LESS.search(c) for c in clauses):
         less = None  # "the head pops up too much, tuck the chin": the "too much" says what is wrong, the other clause what to do
+    comparative = next((_COMPARATIVES[w] for w in words if w in _COMPARATIVES), None)
+    than = re.search(r"\bthan (?:the |in the |it was (?:in the |at )?)?(?:original|source|at first|before|to begin with|start)\b", text)
+    if (than is not None and other is None and less is None and set(words) - set(_COMPARATIVES) <= {"than", "original", "source", "first",
+                                                                                                      "begin", "with", "start", "was", "in", "at"}
+            and (last := _last_program(request)) is not None):
+        turn, tree = last
+        if comparative in {_OPPOSITE.get(_direction_of(e)) for e in tree.edits} and all(_opposite(e) for e in tree.edits):
+            p = _Program(request, ctx, loaded=turn.loaded)  # "no, lower than the original" after "kick higher": the other way, from where it started
+            p.load_why = (f"'{_oneline(request.instruction)}': the edit that made {turn.saved} the other way, on the motion it "
+                          f"started from, {turn.loaded}")
+            _keep_lets(p, [s for s in tree.statements if isinstance(s, ast.Let)])
+            for e in tree.edits:
+                p.add(f"was `{e.to_text()}`: the other way", _opposite(e))
+            return p
     if other is None and less is None and not set(words) <= set(_COMPARATIVES):
         return None
     if other is not None and set(words) - set(_COMPARATIVES) - {"other", "wrong", "opposite", "meant", "i", "instead", "side", "left", "right", "hand", "arm", "leg", "foot", "knee", "elbow", "shoulder", "hip", "ankle", "wrist", "with", "your", "use", "one", "to", "on", "his", "her"}:
@@ -513,7 +555,7 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     if last is None:
         if less is not None and other is None and re.search(r"\b(?:dial (?:it |that |this )?(?:back|down)|tone (?:it |this )?down|way too much)\b", text):
             return None  # "way too much, dial it back": the motion's own size (`_size`)
-        if other is not None or less is not None or not words:
+        if other is not None or not words or less is not None and not names_part(text) and _against_complaint(text) == text:  # "his head bobs too much": a request of its own
             raise TranslationError(
                 f"{request.instruction!r} refers to an earlier edit, but this session has none yet: "
                 "say the whole edit, e.g. 'kick higher' or 'raise your left hand at the end'")
@@ -555,6 +597,8 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
                 p.add(f"was `{e.to_text()}`: one level less", _scale(e, _DOWN_A_LEVEL, 1 / 1.5))
         return p
     directions = {_direction_of(e) for e in edits}
+    if any(isinstance(e, ast.Rotate) and e.joint.name.endswith(("shoulder", "hip")) and e.direction.name in ("flex", "abduct") for e in edits):
+        directions.add("up")  # "higher still" after the arm raised out to the side: more of it
     if comparative is not None and comparative not in directions:
         if _OPPOSITE.get(comparative) in directions:
             p = _Program(request, ctx, loaded=turn.loaded)
@@ -1343,6 +1387,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         understood.append(f"'{simile.group(0).strip(' ,')}' says why: the rest says what to do")
         text = _cut(text, simile.span())
 
+    if not re.search(r" , |\b(?:and|but|then)\b", text) and (turned := _against_complaint(text)) != text:  # the complaint is the whole request
+        understood.append(f"'{request.instruction}' says what is wrong: I do the other way")
+        text = turned
     parsed = []
     clauses = [(sep if k == 0 else "and", each) for sep, clause in _clauses(text) for k, each in enumerate(_every_landing(clause, ctx))]
     if len(clauses) > 1:
@@ -1354,6 +1401,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         if foot_named is not None and not re.search(r"\b(?:left|right) (?:foot|leg|ankle|knee)\b", clause):
             clause = re.sub(r"\bas it (comes|swings|passes)\b", rf"as the {foot_named} foot \1", clause)
         when, rest = _extract_timing(clause, p)
+        if (when is None and (acting := re.search(r"\b(kick|punch)ing (?:foot|leg|knee|ankle|heel|shin|hand|arm|fist|wrist|elbow)\b", clause))
+                and not re.search(r"\b(?:exaggerat\w*|bigger|smaller|calmer|energy|swing|amplif\w*)\b", clause)):  # a pose of the acting limb: at its action
+            when = _When(ast.At(p.moment(acting.group(1))), f"'{acting.group(0)}': at the {acting.group(1)}", acting.group(1))
         parsed.append((sep, when, rest))
         foot_named = (re.findall(r"\b(left|right) (?:foot|leg|ankle)\b", rest) or [foot_named])[-1]
     for k in range(1, len(parsed)):  # "once the left foot is down, keep it there till the end": from that moment on
@@ -1365,7 +1415,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     timed = [w for _, w, _ in parsed if w is not None]
     carry: dict = {}
     previous_event = None
-    named = None  # the last sided part a clause named: what a later clause's "it" means
+    named = _last_part(request)  # the last sided part named, or edited: what a later clause's "it" means
     for sep, when, rest in parsed:
         said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows)\b",
                                f"{when.said if when else ''} {rest}")
@@ -1409,6 +1459,36 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     return p
 
 
+_TOO = {
+    "high": "lower", "low": "higher", "far forward": "backward", "forward": "backward", "far back": "forward", "back": "forward",
+    "backward": "forward", "backwards": "forward", "far down": "up", "down": "up", "far up": "down", "up": "down",
+    "bent": "straighter", "straight": "bent more", "locked": "bent more", "close together": "further apart",
+    "close to the body": "out to the side", "close to his body": "out to the side", "close to her body": "out to the side",
+    "far apart": "closer together", "apart": "closer together", "wide": "narrower", "narrow": "wider", "long": "shorter", "short": "longer",
+    "far left": "to the right", "far to the left": "to the right", "far right": "to the left", "far to the right": "to the left",
+    "far out": "in", "out": "in", "far in": "out",
+}
+_TOO_PATTERN = re.compile(r"\b(?:way |a bit |a little |a tad |much |slightly |kind of |kinda |just )?too (" + "|".join(sorted(_TOO, key=len, reverse=True)) + r")\b|"
+                          r"\b(forward|back|backward|backwards|up|down|out|apart) (?:way |a bit |a little )?too (?:much|far)\b")
+
+
+def _against_complaint(text: str) -> str:
+    """A complaint of too much in one direction ("he leans too far forward", "the left hand is too high at
+    the end", "the knees are too bent") as the request the other way ("... backward", "... lower", "...
+    straighter"); the text as it is where it says no such thing."""
+    if re.search(r"\b(?:not|never|no)\b", text):
+        return text
+    text = re.sub(r"\b(?:the |his |her |their )?(stride|strides|steps?) (?:is |are |look |looks |seem |seems )?(?:way |a bit |a little |kind of |kinda )?too (long|short|big|small)\b",
+                  lambda m: f"{'shorter' if m.group(2) in ('long', 'big') else 'longer'} {m.group(1)}", text)
+    text = re.sub(r"\b(?:(?:he|she|they|his back|her back|the back|his posture|her posture) )?(?:is |are |looks |seems |gets )?(?:way |a bit |a little |kind of |kinda )?too "
+                  r"(?:hunched|slouched|slouchy|bent over|stooped|folded)(?: over| forward)?\b", "stand tall", text)
+    m = _TOO_PATTERN.search(text)
+    if m is None:
+        return text
+    word = m.group(1) or m.group(2)
+    return f"{text[:m.start()]}{_TOO[word]}{text[m.end():]}"
+
+
 _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|your|their) )?(?:left |right |other )?(?:arms?|legs?|hands?|feet|foot|sides?|knees?|elbows?|ones?)(?: too)?")
 """A clause that only says which parts ("both arms", "the left one"): it belongs to the clause before."""
 _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
@@ -1418,6 +1498,8 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
+                        r"(?:the |his |her |its |that |this )?(?!not\b|but\b|make\b|get\b|bring\b|keep\b)\w+(?: \w+)? (?:is |are |was |looks? |seems? |feels? |sits? |gets? |goes )?"
+                        r"(?:way |a bit |a little |kinda |kind of |just |much )?too (?:high|low|close|wide|narrow|short|long|bent|straight|small|big|early|late)$|"
                         r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b|"
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
@@ -1487,7 +1569,9 @@ def _clauses(text: str) -> list[tuple[str, str]]:
         if out and _QUALIFIER.fullmatch(piece):  # "tuck the elbows in, both arms": which ones, of the clause before
             out[-1] = (out[-1][0], f"{out[-1][1]} {piece}", out[-1][2])
             continue
-        if out and (headless or out[-1][2]):
+        if out and headless and not out[-1][2] and _COMPLAINT.search(out[-1][1]) and _has_edit_words(piece):
+            out.append((joiner, piece, False))  # "the jab is too low, bring it up": what is wrong, then what to do about it
+        elif out and (headless or out[-1][2]):
             out[-1] = (out[-1][0], f"{out[-1][1]} {'and ' if joiner == 'and' else ', '}{piece}", headless and out[-1][2])
         else:
             out.append((joiner if out else "", piece, headless))
@@ -1590,10 +1674,15 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 
 _FASTER = (r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|"
            r"quick(?! (?:glance|look|peek|check|turn|nod|shrug|flick|tap))|rapidly|double speed|"
-           r"double time|snappier|snappy|more snap|crisper|more pop|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow|"
+           r"double time|snappier|snappy|more snap|crisper|more pop|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow|sluggish|plodding|"
            r"floaty|too floaty)\b")
-_SLOWER = (r"\b(?:slower|slow (?:it |this |that |things )?down|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|sluggish|"
+_SLOWER = (r"\b(?:slower|slow (?:it |this |that |things )?down|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|rushed|hurried|rushing|"
            r"(?:give|let) (?:it|this|that|them|him|her) (?:more )?(?:time|room|breathe)|take (?:more|its) time)\b")
+
+
+_TOO_FAST = re.compile(r"\b(?:(?:too|so|way too|a bit too|kinda too|much too) (?:fast|quick|rushed|hurried|snappy)|rushed|hurried|rushing)\b")
+_TOO_SLOW = re.compile(r"\b(?:(?:too|so|way too|a bit too|kinda too|much too) (?:slow|sluggish)|sluggish|drags|dragging|draggy|plodding)\b")
+"""A complaint about the tempo says the other way: "the recoil is too fast" asks for it slower."""
 
 
 def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
@@ -1601,6 +1690,10 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     if not fast and not slow:
         return False
     tempo = "faster" if fast and not (slow and slow.start() < fast.start()) else "slower"
+    complaint = _TOO_FAST.search(text) or _TOO_SLOW.search(text)
+    if complaint is not None:
+        tempo = "slower" if _TOO_FAST.search(text) else "faster"
+        fast, slow = (None, complaint) if tempo == "slower" else (complaint, None)
     said = (fast if tempo == "faster" else slow).group(0)
     amount, amount_said = None, ""
     m = re.search(rf"\b(twice|two times|2 times|three times|3 times|{_NUMBER} ?(?:x|times)) (?:as )?(?:fast|faster|quick|quicker|slow|slower|the speed|speed)\b|"
@@ -1626,7 +1719,17 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         amount, amount_said = ast.NamedAmount("a_lot"), "slow motion"
     else:
         amount, _, amount_said = _extract_amount(text)
-    if when is not None:
+    phase = re.search(r"\b(wind ?up|windup|anticipation|prep|preparation|chamber|recoil|follow ?through|retraction|recovery)\b", text)
+    action = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in ("kick", "punch", "jump")), p.ctx.action)
+    if phase is not None and (when is None and action in ("kick", "punch", "jump")
+                              or when is not None and isinstance(when.timing, ast.At) and when.event is not None):
+        event = when.event if when is not None else {"kick": "kick", "punch": "punch", "jump": "top"}[action]
+        moment = when.timing.moment if when is not None else p.moment(event)  # the movement before that moment, or after it
+        if phase.group(1).startswith(("wind", "anti", "prep", "cham")):
+            timing, where = ast.FromTo(ast.Start(), moment), f"'{phase.group(1)}': from the start to the {event}"
+        else:
+            timing, where = ast.FromTo(moment, ast.End()), f"'{phase.group(1)}': from the {event} to the end"
+    elif when is not None:
         if isinstance(when.timing, ast.At) and when.event is not None:
             timing = ast.FromTo(ast.Start(), when.timing.moment)
             where = f"'{when.said}': the lead-up, from the start to the {when.event}"
@@ -1643,6 +1746,8 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
             where = f"'{action} {tempo}': the {action} itself, from the start to its height"
         else:
             timing, where = ast.Throughout(), "no part of the motion was named: all of it"
+    if isinstance(timing, ast.Throughout) and any(isinstance(old, ast.Speed) and old.tempo == tempo for _, old in p.edits):
+        return True  # "the kick needs more snap, make it quicker": the retime a clause before wrote, said again
     new = ast.Speed(tempo, amount, timing)
     for k, (_, old) in enumerate(p.edits):  # "in slo-mo, roughly half speed": one retime, the exact amount if one is said
         if isinstance(old, ast.Speed) and old.timing == timing and old.tempo == tempo:
@@ -2365,7 +2470,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     """"bigger arm swing", "more bounce", "more energy", "calmer", "exaggerate the wind-up": `scale`
     of a movement about its own smooth path."""
     steady = re.search(r"\b(?:no|not|don't|do not|without|stop|less|level|steady|steadier|still)\b[^,]*\b(?:bob|bobs|bobbing|bounce|bouncing)\b|"
-                       r"\b(?:bob|bobs|bobbing|bounce|bouncing)\b[^,]*\b(?:less|so much)\b|\b(?:head|body) level\b", text)
+                       r"\b(?:bob|bobs|bobbing|bounce|bouncing|bounces)\b[^,]*\b(?:less|so much|too much|a lot)\b|\b(?:head|body) level\b", text)
     if steady is not None:
         amount, _, amount_said = _extract_amount(text)
         amount, amount_said = _scale_amount(amount if amount is not None else ast.NamedAmount("a_lot"), False,
