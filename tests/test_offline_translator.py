@@ -427,6 +427,19 @@ CASES = [
     ("jump", "reach for the sky at the top", TOP + "place left_wrist above head at top; place right_wrist above head at top"),
     ("jump", "he lands too hard", LAND + "rotate left_knee flex at land; rotate right_knee flex at land"),
     ("walk", "his arms are further out to the side", "rotate left_shoulder abduct throughout; rotate right_shoulder abduct throughout"),
+    # the nearest pose the skeleton has, and the times of a foot
+    ("walk", "put his hands in his pockets", "place left_wrist on left_hip throughout; place right_wrist on right_hip throughout"),
+    ("walk", "walk with his arms crossed", "place left_wrist in_front_of spine3 throughout; place right_wrist in_front_of spine3 throughout"),
+    ("walk", "shade his eyes with his right hand", "place right_wrist in_front_of head throughout"),
+    ("walk", "scratch his head with the left hand at the end", "place left_wrist on head at end"),
+    ("walk", "put the right hand on his heart at the end", "place right_wrist on spine3 at end"),
+    ("walk", "keep his eyes on the ground", "turn head down throughout"),
+    ("walk", "turn his whole upper body to the left", "turn spine2 left throughout; turn spine3 left throughout"),
+    ("walk", "when the left heel strikes, turn the head right", "let l = when left_ankle lands; turn head right at l"),
+    ("walk", "just before the left foot lands, raise the left knee", "let l = when left_ankle lands; rotate left_hip flex at l - 0.2s"),
+    ("walk", "at the halfway point, raise the right hand", "translate right_wrist up at middle"),
+    ("walk", "dip the hips at the end", "translate pelvis down at end"),
+    ("walk", "while the left foot is on the ground, keep the left arm still", "fix left_wrist while left_ankle planted"),
 ]
 
 
@@ -519,6 +532,15 @@ def test_less_redoes_the_last_edit_from_its_source_one_level_less(clips):
     for words in ("too much", "a bit less", "lower"):
         got = translate(clips, "kick", words, history, names(2))
         assert meaning(got, names(2)) == meaning(expected(KICK + "translate right_ankle up at kick", "motion_0", "motion_2"), names(2)), words
+
+
+@pytest.mark.parametrize("words, says", [
+    ("look back over his shoulder", "which shoulder"),
+    ("at the moment both feet are down, stop for half a second", "not of both at once"),
+])
+def test_a_reading_the_words_leave_open_is_asked_not_guessed(clips, words, says):
+    with pytest.raises(TranslationError, match=says):
+        translate(clips, "walk", words)
 
 
 def test_the_other_way_than_the_original_redoes_the_last_edit_reversed_from_its_source(clips):

@@ -134,6 +134,22 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r" , (?:like|about|around|roughly|say) (?:at |to )?(?:the |his |her |their |your )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee)s?"
                r"(?: (?:height|level))?$", "", t)  # "kick lower, like at his waist": how far, said again
     t = re.sub(r"\breach(?:es|ing)? (?:up )?(?:for|to|toward|towards) the (?:sky|ceiling|heavens|stars)\b", "put both hands above the head", t)
+    t = re.sub(r"\b(?:(?:put|stick|shove|tuck|keep) )?(?:(his|her|their|the|both) )?hands (?:in|into) (?:his |her |their |the )?pockets\b",
+               lambda m: f"put {m.group(1) or 'both'} hands on the hips", t)  # the nearest the skeleton has: hands at the hips
+    t = re.sub(r"\b(?:cross|fold)(?:es|ed|s)? (?:his |her |their |the |both )?arms(?: (?:over|across|in front of) (?:his |her |their |the )?chest)?\b|"
+               r"\b(?:with )?(?:his |her |their |the )?arms (?:are |stay |kept )?(?:crossed|folded)(?: (?:over|across|in front of) (?:his |her |their |the )?chest)?\b",
+               "put both hands in front of the chest", t)
+    t = re.sub(r"\b(?:shade|shades|shading|shield|shields) (?:his |her |their |the )?eyes with (?:his |her |their |the )?(left|right) hand\b",
+               r"put the \1 hand in front of the head", t)
+    t = re.sub(r"\b(?:scratch|scratches|pat|pats|rub|rubs|tap|taps|touch|touches|grab|grabs|hold|holds) (?:his |her |their |the )?(head|chest|belly|stomach|knee|left knee|right knee|"
+               r"hip|left hip|right hip|shoulder|left shoulder|right shoulder|heart) with (?:his |her |their |the )?(left|right) hand\b",
+               lambda m: f"put the {m.group(2)} hand on the {m.group(1)}", t)
+    t = re.sub(r"\b(?:on|over) (?:his |her |their |the )?(?:heart|breastbone|sternum)\b", "on the chest", t)
+    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?eyes (?:on|to|at|down at) (?:the )?(?:ground|floor|feet)\b", "look down", t)
+    t = re.sub(r"\b(left|right) heel (?:strikes|hits|touches down|lands|comes down|plants)\b", r"\1 foot lands", t)
+    t = re.sub(r"\b(?:the )?(?:halfway|half way|midway|mid way) (?:point|mark)\b|\bthe mid ?point\b", "halfway", t)
+    t = re.sub(r"\b(dip|dips|drop|drops)(?= (?:the |his |her |their |your )?(?:hips|pelvis|waist)\b)", "lower", t)
+    t = re.sub(r"\b(?:turn|rotate|twist)(s|ed)? (?:his |her |their |the )?(?:whole )?upper body\b", r"turn\1 the torso", t)
     t = re.sub(r"\b(?:(?:does not|not) get|get|gets|needs?|give (?:him|her|them|it)?) (?:enough|more|much more|a lot more|some more|a bit more) (?:air|height|hang)\b"
                r"(?! time)", "jump higher", t)  # "he doesn't get enough air"
     t = re.sub(r"\b(?:(?:the |his |her )?landing (?:is |looks |feels )?(?:too |so |a bit )?(?:stiff|hard|harsh|rigid|heavy)|(?:lands?|landed) (?:too |so |a bit )?(?:hard|stiff|heavy|heavily)|"
@@ -973,6 +989,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
         (r"\bfrom (?:when|the moment|the time) (?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
          r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b", lands_until_end),
+        (rf"\b(?:right |just |a moment |a beat )?before {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants)\b",
+         lambda m: (lambda t, e, sd: (ast.At(ast.Shifted(t.moment, 0, -0.2)), None, sd))(*_landing(p, m.group(1), None))),
         (rf"\b(?:as soon as|as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes (?:up|off the (?:ground|floor))|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
         (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\bas (?:it|the (?:left |right )?(?:foot|leg)) (?:comes|swings|passes) (?:through|forward)\b",
@@ -1014,6 +1032,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:finish|end|finishing|ending)(?: up)? (?:with|on|in)\b|\bby the end\b",
          lambda m: (ast.At(ast.End()), None, None)),
     ]
+    if re.search(r"\b(?:when|while|as|once|at the moment|the moment) both feet (?:are )?(?:down|planted|on the (?:ground|floor))\b", text):
+        raise TranslationError(f"{p.request.instruction!r}: meojax finds the moments of one foot (a landing, a lift-off, a planted stretch), "
+                               "not of both at once; say 'as the left foot lands' or 'while the right foot is planted'")
     for pattern, build in contact_rules:
         m = re.search(pattern, text)
         if m:
@@ -1177,7 +1198,7 @@ def _describe_timing(w: _When | None) -> str:
 
 def _as_range(timing: ast.Timing, p: _Program) -> ast.Timing:
     """A range for a statement that needs one (fix, speed, mirror), from a moment if need be."""
-    if isinstance(timing, (ast.FromTo, ast.Throughout)):
+    if isinstance(timing, (ast.FromTo, ast.Throughout, ast.WhilePlanted)):
         return timing
     m = timing.moment
     if isinstance(timing, ast.At) and m in p.stretches:  # "only the second step": the step's own range
@@ -2332,6 +2353,9 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         raise _fail(p.request.instruction, understood, "a sideways tilt of the head",
                     "MEO turns the head left or right (about the vertical) and up or down: say 'turn your head to the left' "
                     "or 'look up'.")
+    if re.search(r"\b(?:look|looks|looking|glance|glances|glancing|peek|peeks|check|checks)\b(?: \w+){0,3} over (?:your |the |his |her |their )?shoulder\b", text):
+        raise _fail(p.request.instruction, understood, "which shoulder to look over",
+                    "Say the side: 'look over your left shoulder' or 'look over your right shoulder'.")
     head = re.search(r"\b(?:look|looks|looking|glance|glancing|gaze|eyes|head|chin|face)\b", text)
     others = re.sub(r"\bover (?:your |the |his |her |their )?(?:left |right )?shoulder\b|\bat (?:your |the )?feet\b", "", text)
     if head is not None and head.group(0) in ("head", "chin", "face") and re.search(
