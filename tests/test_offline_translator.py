@@ -287,8 +287,8 @@ CASES = [
     ("kick", "he is too stiff, lean forward a bit", "lean forward slightly throughout"),
     ("punch", "aim the punch higher - chest height, not the belly", PUNCH + "translate right_wrist up at punch"),
     ("walk", "leave the second half alone, first half faster", "speed faster from start to middle"),
-    ("kick", "that kick needs to be higher, and faster",  # a request about "that kick", not a complaint to skip
-     KICK + "translate right_ankle up at kick; speed faster throughout"),
+    ("kick", "that kick needs to be higher, and faster",  # a request about "that kick", not a complaint to skip; the kick faster
+     KICK + "translate right_ankle up at kick; speed faster from start to kick"),
     # ordinals and shorthand as typed, pronouns that mean the part an earlier clause named, spans to
     # the end, similes and "but don't ..." clauses that say why or what to leave
     ("walk", "Mirror the whole walk.", "mirror body throughout"),
@@ -440,6 +440,9 @@ CASES = [
     ("walk", "at the halfway point, raise the right hand", "translate right_wrist up at middle"),
     ("walk", "dip the hips at the end", "translate pelvis down at end"),
     ("walk", "while the left foot is on the ground, keep the left arm still", "fix left_wrist while left_ankle planted"),
+    ("walk", "speed up the end", "speed faster from end - 1s to end"),
+    ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
+    ("kick", "kick higher but keep the hands where they are", KICK + "translate right_ankle up at kick"),
 ]
 
 
@@ -541,6 +544,36 @@ def test_less_redoes_the_last_edit_from_its_source_one_level_less(clips):
 def test_a_reading_the_words_leave_open_is_asked_not_guessed(clips, words, says):
     with pytest.raises(TranslationError, match=says):
         translate(clips, "walk", words)
+
+
+def test_a_correction_that_names_only_a_time_redoes_the_last_edit_then(clips):
+    history = (turn("raise the right hand at the end", "translate right_wrist up at end", "motion_0", "motion_1"),)
+    for words in ("move that to the start", "nah not at the end, at the very start", "not at the end but at the start", "only at the start"):
+        got = translate(clips, "walk", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected("translate right_wrist up at start", "motion_0", "motion_2"), names(2)), words
+    history = (turn("lower the hips", "translate pelvis down throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "only during the first half", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("translate pelvis down from start to middle", "motion_0", "motion_2"), names(2))
+
+
+def test_not_that_high_and_half_as_strong_redo_the_last_edit_smaller(clips):
+    history = (turn("punch higher", PUNCH + "translate right_wrist up at punch", "motion_0", "motion_1"),)
+    for words in ("not that high", "make it half as strong"):
+        got = translate(clips, "punch", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected(PUNCH + "translate right_wrist up slightly at punch", "motion_0", "motion_2"), names(2)), words
+
+
+def test_keep_it_there_longer_holds_the_last_pose_over_a_stretch(clips):
+    history = (turn("raise the left hand at the end", "translate left_wrist up at end", "motion_0", "motion_1"),)
+    for words in ("keep it there longer", "hold it up there a bit longer"):
+        got = translate(clips, "walk", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected("translate left_wrist up from end - 1s to end", "motion_0", "motion_2"), names(2)), words
+
+
+def test_go_back_one_after_a_hesitation_is_an_undo(clips):
+    history = (turn("lean forward", "lean forward throughout", "motion_0", "motion_1"),)
+    with pytest.raises(NavigationRequest):
+        translate(clips, "walk", "no wait, go back one", history, names(2))
 
 
 def test_the_other_way_than_the_original_redoes_the_last_edit_reversed_from_its_source(clips):

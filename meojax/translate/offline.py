@@ -147,7 +147,11 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:on|over) (?:his |her |their |the )?(?:heart|breastbone|sternum)\b", "on the chest", t)
     t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?eyes (?:on|to|at|down at) (?:the )?(?:ground|floor|feet)\b", "look down", t)
     t = re.sub(r"\b(left|right) heel (?:strikes|hits|touches down|lands|comes down|plants)\b", r"\1 foot lands", t)
+    t = re.sub(r"\b(?:the )?(?:dance|routine|performance|whole thing|motion|movement|movements|moves) (?:look |looks |feel |feels |go |goes )?(bigger|larger|smaller)\b",
+               r"\1 movements", t)  # "make the dance bigger": the whole body's movement
     t = re.sub(r"\b(?:the )?(?:halfway|half way|midway|mid way) (?:point|mark)\b|\bthe mid ?point\b", "halfway", t)
+    t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?(end|ending|finish|last part|start|beginning|opening|first part)\b",
+               lambda m: f"{m.group(1)} {'in the last second' if m.group(2) in ('end', 'ending', 'finish', 'last part') else 'in the first second'}", t)
     t = re.sub(r"\b(dip|dips|drop|drops)(?= (?:the |his |her |their |your )?(?:hips|pelvis|waist)\b)", "lower", t)
     t = re.sub(r"\b(?:turn|rotate|twist)(s|ed)? (?:his |her |their |the )?(?:whole )?upper body\b", r"turn\1 the torso", t)
     t = re.sub(r"\b(?:(?:does not|not) get|get|gets|needs?|give (?:him|her|them|it)?) (?:enough|more|much more|a lot more|some more|a bit more) (?:air|height|hang)\b"
@@ -406,7 +410,7 @@ def _extremum(joint: str, query: str, restriction=None) -> ast.Extremum:
 # --------------------------------------------------------------------------- undo, go back
 
 
-_UNDO = re.compile(r"^(?:(?:no|oops|hmm|ok|okay|actually|please|can you|could you)\b[ ,]*)*(?:undo|revert|scratch|cancel|take back|go back|step back|back up)(?: (?:that|it|this|the last (?:one|edit|change|step)|last|one step|one|a step|the edit|the change|please))*$")
+_UNDO = re.compile(r"^(?:(?:no|nope|nah|wait|sorry|ugh|uh|um|oops|hmm|ok|okay|actually|please|can you|could you)\b[ ,]*)*(?:undo|revert|scratch|cancel|take back|go back|step back|back up)(?: (?:that|it|this|the last (?:one|edit|change|step)|last|one step|one|a step|the edit|the change|please))*$")
 _ORIGINAL = re.compile(r"\b(?:go|get|take me|return|revert|start) (?:back )?(?:to |from )?(?:the )?(?:original|beginning|first (?:one|motion|version)|start|scratch)\b|^(?:start over|reset|restart|from scratch)\b")
 _GOTO = re.compile(r"\b(?:go|get|take me|return|revert|jump|switch) (?:back )?(?:to )?(?:motion[ _])(\d+)\b|^(?:back to|load|use) (?:motion[ _])(\d+)(?: again| instead)?$")
 _PREVIOUS = re.compile(r"\b(?:go|get|take me|return|revert|switch)(?: back)?(?: to)?(?: the)? (?:previous|last|earlier|prior) (?:one|motion|version|step|edit)\b|^(?:go )?back(?: one step)?$|^(?:undo|revert) that (?:last )?(?:edit|change)$")
@@ -457,7 +461,7 @@ _OPPOSITE = {"up": "down", "down": "up", "forward": "backward", "backward": "for
              "flex": "extend", "extend": "flex", "abduct": "adduct", "adduct": "abduct",
              "left": "right", "right": "left"}
 _OTHER_SIDE = re.compile(r"\b(?:other|wrong|opposite)\b (?:hand|arm|leg|foot|side|one|knee|elbow|shoulder|hip|ankle|wrist)|\b(?:other|opposite) side\b|\bi meant (?:to |on )?(?:the |your |his |her )?(?:left|right|other)\b|^(?:no ,? )?(?:the |your |with (?:the |your )?)?(left|right) (?:one|hand|arm|leg|foot|side)(?: instead)?$|\b(?:left|right) (?:one|hand|arm|leg|foot|side) instead\b")
-_LESS = re.compile(r"\b(?:too much|not (?:so|as|that) much|less|tone it down|a bit much|overdid it|overdone|overkill|too far|too high|too big|"
+_LESS = re.compile(r"\b(?:too much|not (?:so|as|that) (?:much|high|far|low|big|hard|wide|deep|fast|strong)|less|tone it down|a bit much|overdid it|overdone|overkill|too far|too high|too big|"
                    r"shorter (?:pause|hold|freeze|stop|wait)|(?:pause|hold|freeze|stop) (?:for )?(?:less|shorter))\b")
 
 
@@ -519,6 +523,9 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     hold = _new_hold(text, request, ctx)
     if hold is not None:
         return hold
+    longer = _held_longer(text, request, ctx)
+    if longer is not None:
+        return longer
     both = _both_sides(text, request, ctx)
     if both is not None:
         return both
@@ -529,7 +536,8 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     if factor is not None and set(words) - set(_COMPARATIVES) <= {"twice", "double", "half", "times", "x", "original", "as", "the", "first",
                                                                     "that", "it", "size", "amount", "big", "much", "to", "of", "about",
                                                                     "around", "third", "quarter", "eh", "too", "lean", "turn", "hold", "pause",
-                                                                    "bend", "tilt", "twist", "swing", *re.findall(r"[\d.]+", text)}:
+                                                                    "bend", "tilt", "twist", "swing", "strong", "high", "far", "hard", "long",
+                                                                    "wide", "low", "deep", "fast", "slow", *re.findall(r"[\d.]+", text)}:
         last = _last_program(request)
         if last is not None:
             return _times(factor, request, ctx, *last)
@@ -707,6 +715,33 @@ def _new_hold(text: str, request: TranslationRequest, ctx: _Context) -> _Program
     return p
 
 
+def _held_longer(text: str, request: TranslationRequest, ctx: _Context) -> _Program | None:
+    """"keep it there longer", "hold it up there longer" after a pose at a moment: the last edit again, in
+    its place, held over a stretch from that moment (the last second, at the end; the first, at the start;
+    half a second on from any other); None for other words, or a last edit that holds no pose at a moment."""
+    if not re.fullmatch(r"(?:(?:and|now|ok|okay|but|just)(?: ,)? )*(?:keep|hold|leave|have) (?:it|that|them|the pose|the hand|the hands|the arm|the arms) "
+                        r"(?:up |out |down |there |up there |in place |like that )*(?:for )?(?:a (?:bit|little) )?longer(?: ,? please)?", text):
+        return None
+    last = _last_program(request)
+    if last is None:
+        return None
+    turn, tree = last
+    posed = [e for e in tree.edits if isinstance(e, (ast.Rotate, ast.Translate, ast.Place, ast.Turn, ast.Lean)) and isinstance(e.timing, ast.At)]
+    if not posed:
+        return None
+    p = _redo(request, ctx, turn, tree, "the pose held longer")
+    for e in tree.edits:
+        if e in posed:
+            m = e.timing.moment
+            stretch = (ast.FromTo(ast.Shifted(ast.End(), 0, -1.0), ast.End()) if isinstance(m, ast.End) else
+                       ast.FromTo(ast.Start(), ast.Shifted(ast.Start(), 0, 1.0)) if isinstance(m, ast.Start) else
+                       ast.FromTo(m, ast.Shifted(m, 0, 0.5)))
+            p.add(f"was `{e.to_text()}`: held longer ({stretch.to_text()})", dataclasses.replace(e, timing=stretch))
+        else:
+            p.add(f"was `{e.to_text()}`: kept", e)
+    return p
+
+
 def _times(factor: tuple[float, str], request: TranslationRequest, ctx: _Context, turn, tree) -> _Program:
     """"like twice the original", "half that": the last edit again, in its place, by that factor."""
     value, said = factor
@@ -731,15 +766,21 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
                         r"(?:now |and )?(?:do )?(?:the |your )?(left|right|other) (?:one|side|hand|arm|leg|foot|knee|elbow|shoulder) "
                         r"(?:too|as well|also)", text)
     other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?: ,? please)?", text)
-    instead = re.fullmatch(r"(?:no ,? )?(?:do it |make it |put it )?(.+?) instead", text)
+    moved = re.sub(r"^((?:(?:no|nah|actually|ok|okay|now)(?: ,)? )*)(?:move|shift|put|push) (?:it|that|this|the edit) (?:to|until|till) (?:the )?", r"\1at the ", text)
+    instead = re.fullmatch(r"(?:(?:no|nah|nope|actually|sorry|oops|wait|hmm)(?: ,)? )*(?:not (?:at |in |during |on |for )?(?:the )?\w+(?: \w+)?(?: ,)? (?:but )?)?"
+                           r"(?:(?:do|make|put|have|keep|apply) (?:it|that|this|the edit) )?(?:(?:only|just) )?(.+?)(?: instead)?(?: ,? please)?", moved)
     said_way = re.fullmatch(r"(?:(?:no|sorry|oops|actually|i meant|not that way|wrong way|the wrong way|other way)\b ,? )*(?:to the |go |more )?(backwards?|forwards?|up|down|left|right)"
                             r"(?: ,? (?:sorry|please|instead|then))*", text)  # "no, backwards, sorry"
-    if same is None and other_way is None and instead is None and said_way is None:
-        return None
     last = _last_program(request)
     if last is None:
         return None
     turn, tree = last
+    probe = _Program(request, ctx, loaded=turn.loaded)
+    when, rest = _extract_timing(instead.group(1), probe) if instead is not None else (None, "")
+    if when is None or [w for w in _words(rest) if w not in _FILLER_WORDS]:
+        instead = None  # more than a time: an edit of its own, in place of the last one (`_fresh`)
+    if same is None and other_way is None and instead is None and said_way is None:
+        return None
     edits = tree.edits
     lets = [e for e in tree.statements if isinstance(e, ast.Let)]
     if same is None and other_way is None and instead is None:
@@ -772,10 +813,6 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
         for before, after in zip(edits, flipped):
             p.add(f"was `{before.to_text()}`: the other way", after)
         return p
-    probe = _Program(request, ctx, loaded=turn.loaded)
-    when, rest = _extract_timing(instead.group(1), probe)
-    if when is None or [w for w in _words(rest) if w not in _FILLER_WORDS]:
-        return None  # more than a time: an edit of its own, in place of the last one (`_fresh`)
     p = probe
     p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved}, {when.said} instead, in its place, from {turn.loaded}"
     _keep_lets(p, lets)
@@ -1448,6 +1485,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
             rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
         named = said_part[-1] if said_part else named
+        tempo_only = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and) )*(?:faster|quicker|slower|snappier)(?: too| as well)?", rest)
+        if when is None and tempo_only and previous_event in ("kick", "punch", "top"):  # "kick higher and faster": the kick faster
+            rest = f"{ {'top': 'jump'}.get(previous_event, previous_event)} {rest}"
         if when is None and sep == "then" and previous_event is not None:
             when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
         elif when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then":
@@ -1548,6 +1588,8 @@ _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at
                     r"^(?:i want |so )?(?:it|this|that|he|she|him|her) (?:to )?(?:reads?|looks?|feels?) (?:more )?like (?:an? |the )?\w+$|"
                     r"^(?:that|this|the) (?:\w+ ){0,3}(?:move|movement|motion|bit|part|gesture|thing)$|"
                     r"^(?:(?:the|his|her|both|and) )?feet (?:stay|stays|remain|kept|keep|should stay) (?:glued|planted|put|down|where they are|on the (?:ground|floor))(?: where they are)?$|"
+                    r"^(?:but )?(?:keep|leave) (?:the |his |her |their |both )?(?:hands|arms|head|upper body|torso|chest|legs|rest|body|hips|shoulders)(?: \w+)? "
+                    r"(?:where (?:they|it) (?:are|is|were|was)|as (?:they|it) (?:are|is|were|was)|as is|the same|unchanged|untouched|alone)$|"
                     r"^(?:the |his |her )?(?:other |standing |support |planted )?(?:foot|leg) (?:stays?|remains?|should stay) (?:where it is|put|planted|down|glued)$")
 """A clause that rules an alternative out ("not the gut") or keeps what is there ("leave the second half
 alone", "keep that")."""
@@ -1831,7 +1873,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     copy = re.search(r"\b(left|right) (arm|leg|hand|foot)s? (?:should |to |must )?(?:just )?(?:be )?(?:do|does|doing|copy|copies|copying|follow|follows|following|match|matches|"
                      r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what(?:ever)? )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
     onto = re.search(r"\b(?:copy|put|give|transfer)\w* (?:the |his |her |your )?(left|right) (arm|leg|hand|foot)s?(?: movement| motion| moves)? (?:onto|to|on|over to|for) "
-                     r"(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot)\b", text)
+                     r"(?:the |his |her |your )?(left|right)(?: (?:arm|leg|hand|foot|one|side)\b|(?! \w+\b(?<!\band)(?<!\btoo)(?<!\bat)(?<!\bin)(?<!\bfrom)(?<!\bduring)(?<!\bthroughout)))", text)
     # (follower, leader): "copy the right arm's movement onto the left arm", "the left arm copies the right arm"
     for m, follower, leader in ((onto, 3, 1), (copy, 1, 3)):
         if m is not None and m.group(follower) != m.group(leader):
@@ -2591,6 +2633,11 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     if not grow and not shrink:
         return False
     said = (grow or shrink).group(0)
+    if re.search(r"\b(?:travel|go|goes|move|moves|drift|drifts|walk|walks|run|runs|step|steps|jump|jumps|ground)\w* (?:further |farther |more |less )?"
+                 r"(?:to the |toward (?:the |his |her )?|towards (?:the |his |her )?)?(?:left|right|sideways|backward|backwards)\b", text):
+        raise _fail(p.request.instruction, understood, f"a direction for '{said}'",
+                    "meojax scales the distance travelled along the motion's own path (longer or shorter), not its direction: "
+                    "say 'cover more ground' or 'shorter steps'.")
     amount, _, amount_said = _extract_amount(text)
     spot = re.search(r"\b(?:on the spot|in one place|in place)\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?(?:anywhere|forward)\b", text)
     if spot and factor is None:  # "marching on the spot", "barely gets anywhere": almost no travel
