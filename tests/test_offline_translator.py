@@ -429,7 +429,8 @@ CASES = [
     ("walk", "his arms are further out to the side", "rotate left_shoulder abduct throughout; rotate right_shoulder abduct throughout"),
     # the nearest pose the skeleton has, and the times of a foot
     ("walk", "put his hands in his pockets", "place left_wrist on left_hip throughout; place right_wrist on right_hip throughout"),
-    ("walk", "walk with his arms crossed", "place left_wrist in_front_of spine3 throughout; place right_wrist in_front_of spine3 throughout"),
+    ("walk", "walk with his arms crossed", "place left_wrist in_front_of right_shoulder slightly throughout; place right_wrist in_front_of left_shoulder slightly throughout"),
+    ("walk", "cross your arms at the end", "place left_wrist in_front_of right_shoulder slightly at end; place right_wrist in_front_of left_shoulder slightly at end"),
     ("walk", "shade his eyes with his right hand", "place right_wrist in_front_of head throughout"),
     ("walk", "scratch his head with the left hand at the end", "place left_wrist on head at end"),
     ("walk", "put the right hand on his heart at the end", "place right_wrist on spine3 at end"),
@@ -441,6 +442,13 @@ CASES = [
     ("walk", "dip the hips at the end", "translate pelvis down at end"),
     ("walk", "while the left foot is on the ground, keep the left arm still", "fix left_wrist while left_ankle planted"),
     ("walk", "speed up the end", "speed faster from end - 1s to end"),
+    ("walk", "lean forward a bit for the whole walk, like he's walking into the wind", "lean forward slightly throughout"),  # a simile's wind is why
+    ("walk", "slow down the middle of the walk", "speed slower from middle - 15 to middle + 15"),  # half a second each side at 30 fps
+    ("walk", "keep the legs straighter during the walk", "rotate left_knee extend throughout; rotate right_knee extend throughout"),
+    ("jump", "more height on the jump", TOP + "translate pelvis up at top"),
+    ("kick", "more height on the kick", KICK + "translate right_ankle up at kick"),
+    ("kick", "do the kick to the other side", "mirror body throughout"),
+    ("walk", "keep the head tucked", "turn head down throughout"),
     ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
     ("kick", "kick higher but keep the hands where they are", KICK + "translate right_ankle up at kick"),
 ]
@@ -726,10 +734,14 @@ def test_go_back_with_an_edit_is_an_edit_on_that_motion(clips):
 
 @pytest.mark.parametrize("words, says", [
     ("wiggle your fingers", ["cannot do that", "no fingers", "nearest", "wrist"]),
-    ("cross your arms", ["which way", "arms", "higher, lower"]),
+    ("nod your arms", ["which way", "arms", "higher, lower"]),
     ("play it backwards", ["cannot do that", "backwards", "nearest", "speed"]),
     ("kick higher and smile", ["cannot do that", "smile", "no face"]),
     ("let his ponytail bounce more, like 2x", ["cannot do that", "ponytail", "no hair"]),
+    ("his tail should swing more", ["cannot do that", "tail", "no hair"]),
+    ("add wind blowing him back", ["cannot do that", "wind", "not the world"]),
+    ("zoom in on his face", ["cannot do that", "zoom", "no camera"]),
+    ("make him twice as tall", ["cannot do that", "proportions"]),
     ("once he's done kicking let him rest his right fist on his right hip till the end", ["when", "once he"]),  # a time unread: no edit at another
     ("turn your head", ["which way", "head"]),
     ("do a backflip", ["cannot do that", "another kind of motion"]),

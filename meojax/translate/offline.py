@@ -59,7 +59,7 @@ class OfflineTranslator:
         if not text:
             raise TranslationError("the instruction is empty: say what to change, e.g. 'kick higher'")
         _navigation(text, request)
-        refused = declined(text, _normalise(request.context))
+        refused = declined(_SIMILE.sub("", text), _normalise(request.context))  # "lean forward, like he's walking into the wind": why, not what
         if refused is not None:
             raise refused[0].refusal(refused[1])
         ctx = _Context.of(request)
@@ -74,6 +74,10 @@ class OfflineTranslator:
 
 
 # --------------------------------------------------------------------------- words
+
+
+_SIMILE = re.compile(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b[^,]*")
+"""A clause that says why or how it should look ("..., like someone's chasing him"), not what to do."""
 
 
 def _normalise(instruction: str) -> str:
@@ -136,9 +140,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\breach(?:es|ing)? (?:up )?(?:for|to|toward|towards) the (?:sky|ceiling|heavens|stars)\b", "put both hands above the head", t)
     t = re.sub(r"\b(?:(?:put|stick|shove|tuck|keep) )?(?:(his|her|their|the|both) )?hands (?:in|into) (?:his |her |their |the )?pockets\b",
                lambda m: f"put {m.group(1) or 'both'} hands on the hips", t)  # the nearest the skeleton has: hands at the hips
-    t = re.sub(r"\b(?:cross|fold)(?:es|ed|s)? (?:his |her |their |the |both )?arms(?: (?:over|across|in front of) (?:his |her |their |the )?chest)?\b|"
-               r"\b(?:with )?(?:his |her |their |the )?arms (?:are |stay |kept )?(?:crossed|folded)(?: (?:over|across|in front of) (?:his |her |their |the )?chest)?\b",
-               "put both hands in front of the chest", t)
+    t = re.sub(r"\b(?:cross|fold)(?:es|ed|s)? (?:his |her |their |your |the |both )?arms(?: (?:over|across|in front of) (?:his |her |their |your |the )?chest)?\b|"
+               r"\b(?:with )?(?:his |her |their |your |the )?arms (?:are |stay |kept )?(?:crossed|folded)(?: (?:over|across|in front of) (?:his |her |their |your |the )?chest)?\b",
+               "put the left hand in front of the right shoulder slightly and the right hand in front of the left shoulder slightly", t)  # crossed
     t = re.sub(r"\b(?:shade|shades|shading|shield|shields) (?:his |her |their |the )?eyes with (?:his |her |their |the )?(left|right) hand\b",
                r"put the \1 hand in front of the head", t)
     t = re.sub(r"\b(?:scratch|scratches|pat|pats|rub|rubs|tap|taps|touch|touches|grab|grabs|hold|holds) (?:his |her |their |the )?(head|chest|belly|stomach|knee|left knee|right knee|"
@@ -152,6 +156,14 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:the )?(?:halfway|half way|midway|mid way) (?:point|mark)\b|\bthe mid ?point\b", "halfway", t)
     t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?(end|ending|finish|last part|start|beginning|opening|first part)\b",
                lambda m: f"{m.group(1)} {'in the last second' if m.group(2) in ('end', 'ending', 'finish', 'last part') else 'in the first second'}", t)
+    t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?middle(?: part)?(?: of (?:the |his |her )?\w+)?\b", r"\1 around the middle", t)
+    t = re.sub(r"\b(?:during|through|throughout|in|for) (?:the |his |her )?(?:whole |entire )?(cartwheel|flip|backflip|roll|crawl|getup|get up|spin|routine|dance|walk|run)\b",
+               "throughout", t)  # the clip's own movement: all of it
+    t = re.sub(r"\b(?:keep |have )?(?:the |his |her )?head (?:tucked|tucked in|down and tucked)\b|\btuck (?:the |his |her )?head(?: in)?\b", "tuck the chin", t)
+    t = re.sub(r"\bmore (?:height|air|elevation|lift) (?:on|in|for|with) (?:the |his |her |that )?(kick|punch)\b", r"\1 higher", t)
+    t = re.sub(r"\bmore (?:height|air|elevation|lift)(?: (?:on|in|for|with) (?:the |his |her |that )?(?:jump|flip|backflip|leap|hop|cartwheel))?\b(?! time)", "jump higher", t)
+    t = re.sub(r"\b(?:do|perform|throw) (?:the |his |her |that )?(cartwheel|flip|backflip|roll|spin|kick|punch|jump|dance|walk|routine|move) "
+               r"(?:to|on|toward|towards|with) the (?:other|opposite) (?:side|direction|way)\b", "mirror the whole thing", t)
     t = re.sub(r"\b(dip|dips|drop|drops)(?= (?:the |his |her |their |your )?(?:hips|pelvis|waist)\b)", "lower", t)
     t = re.sub(r"\b(?:turn|rotate|twist)(s|ed)? (?:his |her |their |the )?(?:whole )?upper body\b", r"turn\1 the torso", t)
     t = re.sub(r"\b(?:(?:does not|not) get|get|gets|needs?|give (?:him|her|them|it)?) (?:enough|more|much more|a lot more|some more|a bit more) (?:air|height|hang)\b"
@@ -1440,7 +1452,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                   r"(?: (?:walking|would|does|style))?\b|\b(?:boxer|robot|zombie|soldier) style\b", " ", text).strip(" ,")
     text = re.sub(r" , (?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) "
                   r"(?:height|level)(?= ,|$)", "", text)  # "raise the left arm out to the side, about shoulder height": how far, said again
-    simile = re.search(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b[^,]*", text)
+    simile = _SIMILE.search(text)
     if simile is not None:  # "..., like someone's chasing him": why, not what
         understood.append(f"'{simile.group(0).strip(' ,')}' says why: the rest says what to do")
         text = _cut(text, simile.span())
