@@ -449,9 +449,19 @@ CASES = [
     ("kick", "more height on the kick", KICK + "translate right_ankle up at kick"),
     ("kick", "do the kick to the other side", "mirror body throughout"),
     ("walk", "keep the head tucked", "turn head down throughout"),
+    ("walk", "raise the left shoudler a bit", "rotate left_collar abduct slightly throughout"),  # two letters swapped
+    ("walk", "left hand gaurds the face the whole time", "place left_wrist in_front_of head throughout"),
+    ("walk", "keep the head up while walking", "turn head up throughout"),
     ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
     ("kick", "kick higher but keep the hands where they are", KICK + "translate right_ankle up at kick"),
 ]
+
+
+def test_a_slip_of_the_keys_is_read_as_the_word_only_where_one_word_is_near():
+    from meojax.translate.offline import _spelled
+
+    assert [_spelled(w) for w in ("shoudler", "slihgtly", "strraight", "gaurds", "knnee")] == ["shoulder", "slightly", "straight", "guards", "knee"]
+    assert [_spelled(w) for w in ("swaying", "popping", "neither", "wobbly", "shoulder")] == ["swaying", "popping", "neither", "wobbly", "shoulder"]
 
 
 def test_there_are_enough_cases():

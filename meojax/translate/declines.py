@@ -68,7 +68,8 @@ DECLINES: tuple[Decline, ...] = (
             "meojax edits the motion it has, it does not make another kind of motion (a backflip from a walk)",
             "change a part of this motion: its height, reach, speed or timing", motions=True),
     Decline(r"\b(?:spin|turn|rotate) (?:around )?(?:\d+|two|three|four|several|many) times\b|\b(?:spin|twirl) (?:around|in the air)\b|"
-            r"\bturn around\b|\bface the other way\b|\bturn (?:your |the )?(?:whole )?body around\b|\b(?:do )?a (?:full )?(?:360|180)\b",
+            r"\bturn around\b|\bface the other way\b|\b(?:land|lands|landing|end|ends|ending|finish|finishes|finishing|stop|stops|come out|comes out)(?: up)? "
+            r"facing (?:forward|front|the front|ahead|left|right|backwards?|the other way|away|the camera)\b|\bturn (?:your |the )?(?:whole )?body around\b|\b(?:do )?a (?:full )?(?:360|180)\b",
             "meojax cannot turn the whole body around: the pelvis keeps its heading",
             "turn the upper body or the head, e.g. 'turn the torso to the left' or 'look over your left shoulder'"),
     Decline(r"\b(?:wind(?! up\b)|windy|gravity|ice|icy|slippery|underwater|under water|in water|mud|muddy|snow|on the moon|zero g|low gravity|"

@@ -20,15 +20,19 @@ and how to say it. Every statement it writes is preceded by a comment that says 
 
 from __future__ import annotations
 
+import ast as pyast
 import dataclasses
+import functools
 import re
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from ..errors import MeojaxError, TranslationError
 from ..language import ast
 from ..language.parser import parse_syntax
 from ..language.vocabulary import ROTATABLE
 from .base import Feedback, NavigationRequest, TranslationRequest
+from . import declines as _declines
 from .declines import declined
 
 __all__ = ["OfflineTranslator"]
@@ -130,6 +134,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"[^a-z0-9_.,% ]", " ", t)
     t = re.sub(r"\s*,\s*", " , ", t)
     t = re.sub(r"\s+", " ", t).strip(" ,")
+    t = re.sub(r"[a-z]{4,}", lambda m: _spelled(m.group(0)), t)
     t = re.sub(r"\b(?:even |still )?(higher|lower|further|wider|faster|slower|more|less) (?:still|yet)\b", r"\1", t)  # "higher still": more, not held still
     t = re.sub(r"\block(?:s|ed)? out (the |his |her |that |your )?((?:left |right |punching |kicking )?(?:arm|elbow|leg|knee))\b", r"straighten \1\2 fully", t)  # lock out the arm
     t = re.sub(r"\b(?:further|farther) (out|apart|up|down|in|away)\b", r"more \1", t)  # "further out to the side": out, not forward
@@ -175,6 +180,33 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(kick|punch|jab|strike)(?:es|s)? with (?:the |his |her |their |your )?(left|right)(?: one)?(?! (?:hand|arm|fist|leg|foot))\b",
                lambda m: f"{m.group(1)} with the {m.group(2)} {'leg' if m.group(1) == 'kick' else 'hand'}", t)
     return t
+
+
+@functools.cache
+def _vocabulary() -> frozenset[str]:
+    """Every word the rules of this module and the declines know: the words of their string constants
+    (their patterns, tables and messages; not their docstrings, whose examples may be misspelt)."""
+    words: set[str] = set()
+    for module in (__file__, _declines.__file__):
+        tree = pyast.parse(Path(module).read_text(encoding="utf-8"))
+        docs = {id(n.value) for n in pyast.walk(tree) if isinstance(n, pyast.Expr) and isinstance(n.value, pyast.Constant)}
+        for node in pyast.walk(tree):
+            if isinstance(node, pyast.Constant) and isinstance(node.value, str) and id(node) not in docs:
+                words.update(re.findall(r"[a-z]{3,}", re.sub(r"\\[a-zA-Z]", " ", node.value)))
+    return frozenset(words)
+
+
+def _spelled(word: str) -> str:
+    """`word` as the rules spell it, where it is one slip from a single word they know and is not one
+    itself: two letters swapped ("shoudler", "slihgtly") or one doubled ("strraight"). Letters dropped,
+    added or changed are left alone: they make other words ("swaying", "saying")."""
+    known = _vocabulary()
+    if word in known:
+        return word
+    near = {word[:i] + word[i + 1] + word[i] + word[i + 2:] for i in range(len(word) - 1)}
+    near |= {word[:i] + word[i + 1:] for i in range(1, len(word)) if word[i] == word[i - 1]}
+    found = {w for w in near - {word} if w in known or w.endswith("s") and w[:-1] in known}  # "gaurds": guard, guards
+    return next(iter(found)) if len(found) == 1 else word
 
 
 _ORDINALS = {"1": "first", "2": "second", "3": "third", "4": "fourth", "5": "fifth"}
@@ -1147,7 +1179,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          r"\bfrom (?:then|there|that point|that moment|here) on(?:wards?)?\b",
          lambda m: (ast.Throughout(), None)),
         (r"\b(?:while|as|when) (?:you |he |she |they )?(?:are |is )?(?:dance|dances|dancing|move|moves|moving|walk|walks|walking|run|runs|running|"
-         r"jog|jogs|jogging|go|goes|going|throw it|do it|do this|do that|perform|performs|spin|spins|spinning|turn|turns|turning)\b|"
+         r"jog|jogs|jogging|go|goes|going|throw it|do it|do this|do that|perform|performs|spin|spins|spinning|turn|turns|turning|"
+         r"crawl|crawls|crawling|roll|rolls|rolling|flip|flips|flipping|cartwheel|cartwheels|cartwheeling|march|marches|marching)\b|"
          r"\b(?:the )?(?:whole|entire) (?:dance|walk|run|routine|sequence|take|shot|performance|cycle|jump|punch|spin|cartwheel|leap|hop)\b",
          lambda m: (ast.Throughout(), None)),
     ]
