@@ -31,8 +31,8 @@ from ..errors import MeojaxError, TranslationError
 from ..language import ast
 from ..language.parser import parse_syntax
 from ..language.vocabulary import ROTATABLE
-from .base import Feedback, NavigationRequest, TranslationRequest
 from . import declines as _declines
+from .base import Feedback, NavigationRequest, TranslationRequest
 from .declines import declined
 
 __all__ = ["OfflineTranslator"]
