@@ -452,6 +452,10 @@ CASES = [
     ("walk", "raise the left shoudler a bit", "rotate left_collar abduct slightly throughout"),  # two letters swapped
     ("walk", "left hand gaurds the face the whole time", "place left_wrist in_front_of head throughout"),
     ("walk", "keep the head up while walking", "turn head up throughout"),
+    ("walk", "shorter, quicker steps", "scale path by 0.6x throughout; speed faster throughout"),
+    ("walk", "walk in place", "scale path by 0.25x throughout"),
+    ("walk", "tone everything down by half", "scale body by 0.5x throughout"),
+    ("walk", "he's too bouncy", "scale pelvis by 0.6x throughout"),
     ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
     ("kick", "kick higher but keep the hands where they are", KICK + "translate right_ankle up at kick"),
 ]

@@ -164,6 +164,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?middle(?: part)?(?: of (?:the |his |her )?\w+)?\b", r"\1 around the middle", t)
     t = re.sub(r"\b(?:during|through|throughout|in|for) (?:the |his |her )?(?:whole |entire )?(cartwheel|flip|backflip|roll|crawl|getup|get up|spin|routine|dance|walk|run)\b",
                "throughout", t)  # the clip's own movement: all of it
+    t = re.sub(r"\b(shorter|longer|bigger|smaller|wider) (?:, |and )(quicker|faster|slower|lighter) (steps|strides)\b", r"\1 \3 and \2 \3", t)
+    t = re.sub(r"\b(run|walk|jog|march|step|dance|jump|hop)(?:s|ing)? (?:in place|on the spot)\b", r"\1 on the spot", t)
+    t = re.sub(r"\btone (everything|it all|the whole thing|the whole motion|all of it)(?: down)?\b", "tone it down", t)
     t = re.sub(r"\b(?:keep |have )?(?:the |his |her )?head (?:tucked|tucked in|down and tucked)\b|\btuck (?:the |his |her )?head(?: in)?\b", "tuck the chin", t)
     t = re.sub(r"\bmore (?:height|air|elevation|lift) (?:on|in|for|with) (?:the |his |her |that )?(kick|punch)\b", r"\1 higher", t)
     t = re.sub(r"\bmore (?:height|air|elevation|lift)(?: (?:on|in|for|with) (?:the |his |her |that )?(?:jump|flip|backflip|leap|hop|cartwheel))?\b(?! time)", "jump higher", t)
@@ -1572,7 +1575,7 @@ _TOO = {
     "close to the body": "out to the side", "close to his body": "out to the side", "close to her body": "out to the side",
     "far apart": "closer together", "apart": "closer together", "wide": "narrower", "narrow": "wider", "long": "shorter", "short": "longer",
     "far left": "to the right", "far to the left": "to the right", "far right": "to the left", "far to the right": "to the left",
-    "far out": "in", "out": "in", "far in": "out",
+    "far out": "in", "out": "in", "far in": "out", "bouncy": "less bouncy", "springy": "less bouncy",
 }
 _TOO_PATTERN = re.compile(r"\b(?:way |a bit |a little |a tad |much |slightly |kind of |kinda |just )?too (" + "|".join(sorted(_TOO, key=len, reverse=True)) + r")\b|"
                           r"\b(forward|back|backward|backwards|up|down|out|apart) (?:way |a bit |a little )?too (?:much|far)\b")
@@ -2679,7 +2682,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
         return False
     said = (grow or shrink).group(0)
     if re.search(r"\b(?:travel|go|goes|move|moves|drift|drifts|walk|walks|run|runs|step|steps|jump|jumps|ground)\w* (?:further |farther |more |less )?"
-                 r"(?:to the |toward (?:the |his |her )?|towards (?:the |his |her )?)?(?:left|right|sideways|backward|backwards)\b", text):
+                 r"(?:to the |toward (?:the |his |her )?|towards (?:the |his |her )?)?(?:left|right|sideways|side|backward|backwards)\b", text):
         raise _fail(p.request.instruction, understood, f"a direction for '{said}'",
                     "meojax scales the distance travelled along the motion's own path (longer or shorter), not its direction: "
                     "say 'cover more ground' or 'shorter steps'.")
