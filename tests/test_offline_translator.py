@@ -456,6 +456,17 @@ CASES = [
     ("walk", "walk in place", "scale path by 0.25x throughout"),
     ("walk", "tone everything down by half", "scale body by 0.5x throughout"),
     ("walk", "he's too bouncy", "scale pelvis by 0.6x throughout"),
+    # after the masked half's one blind run
+    ("walk", "the right knee should come up higher on the swing", "let l = when right_ankle lifts; let d = when right_knee highest after l; rotate right_hip flex at d"),
+    ("walk", "the left arm goes up too high on the big reach, bring it down some", "let r = when left_wrist highest; translate left_wrist down at r"),
+    ("walk", "keep his right hand glued to his chest the whole walk", "place right_wrist on spine3 throughout"),
+    ("jump", "stretch the airtime out, ~1.5x",
+     "let top = when pelvis highest; let off = when left_ankle lifts before top; let land = when left_ankle lands after top; speed slower by 1.5x from off to land"),
+    ("walk", "make him hunch over", "lean forward a_lot throughout"),
+    ("jump", "jump higher and hang at the top for a moment", TOP + "translate pelvis up at top; pause at top for 30 frames"),
+    ("kick", "make the kick faster and higher", KICK + "speed faster from start to kick; translate right_ankle up at kick"),
+    ("punch", "keep the left hand up by his face the whole time & extend the cross a bit more",
+     PUNCH + "place left_wrist in_front_of head slightly throughout; translate right_wrist forward slightly at punch"),
     ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
     ("kick", "kick higher but keep the hands where they are", KICK + "translate right_ankle up at kick"),
 ]
@@ -590,6 +601,14 @@ def test_keep_it_there_longer_holds_the_last_pose_over_a_stretch(clips):
     for words in ("keep it there longer", "hold it up there a bit longer"):
         got = translate(clips, "walk", words, history, names(2))
         assert meaning(got, names(2)) == meaning(expected("translate left_wrist up from end - 1s to end", "motion_0", "motion_2"), names(2)), words
+
+
+def test_undo_and_an_edit_reads_the_edit_as_if_the_last_had_not_been_made(clips):
+    history = (turn("lean forward", "lean forward throughout", "motion_0", "motion_1"),
+               turn("turn his head to the left at the end", "turn head left at end", "motion_1", "motion_2"))
+    got = translate(clips, "walk", "undo that last one. and raise the right hand at the end", history, names(3))
+    assert meaning(got, names(3)) == meaning(expected("translate right_wrist up at end", "motion_1", "motion_3"), names(3))
+    assert "motion_2 is left out" in got
 
 
 def test_go_back_one_after_a_hesitation_is_an_undo(clips):

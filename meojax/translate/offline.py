@@ -67,7 +67,7 @@ class OfflineTranslator:
         if refused is not None:
             raise refused[0].refusal(refused[1])
         ctx = _Context.of(request)
-        program = (_follow_up(text, request, ctx) or _fresh(text, request, ctx)).text()
+        program = _undo_then(text, request, ctx) or (_follow_up(text, request, ctx) or _fresh(text, request, ctx)).text()
         problem = feedback(program) if feedback is not None else None
         if problem is not None:
             raise TranslationError(
@@ -87,6 +87,11 @@ _SIMILE = re.compile(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|some
 def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
+    t = re.sub(r"\s[&+]\s", " and ", t)  # "keep the hand up & extend the cross"
+    t = re.sub(r"\b(the|that|his|her|each|every) (cross|hook|uppercut|haymaker)(e?s)?\b", lambda m: f"{m.group(1)} punch{'es' if m.group(3) else ''}", t)
+    t = re.sub(r"\b(?:extend|lengthen)(?:s|ed)? (?:the |that |his |her )?(punch|jab|kick)(?: further| out| more)?\b|"
+               r"\breach(?:es)? (?:further|farther|more|out more) (?:with|on) (?:the |that |his |her )?(punch|jab|kick)\b",
+               lambda m: f"{m.group(1) or m.group(2)} further", t)  # the fist's reach, not the elbow's bend
     t = re.sub(r"\b(do|does|did|is|are|was|ca|wo|should|could|would|has|have)nt\b", r"\1n't", t)  # "dont", typed without the apostrophe
     t = re.sub(r"\b(\d+)(?:st|nd|rd|th)\b", lambda m: _ORDINALS.get(m.group(1), m.group(0)), t)
     t = re.sub(r"\bstage (left|right)\b", r"\1", t)  # stage directions are the performer's own sides
@@ -122,6 +127,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller))", lambda m: f"{float(m.group(1)) / 100:g}x", t)
     t = re.sub(r"\bsink (?:him |her |them |it )?(?:down )?into (?:his |her |their |the |your )?(?:legs|knees|hips)\b", "sink lower", t)
     t = re.sub(r"\b(?:more|extra|better) (?:ground )?clearance\b", "higher", t)  # a foot's clearance is its height over the floor
+    t = re.sub(r"\blet (?:the |his |her |that )(punch|jab|kick|strike)(?:es|s)? (?:land|connect|hit|finish|extend|reach)\w*(?: fully| all the way)?\b",
+               r"at the \1", t)  # "let the punch land and hang there a beat": a time, then what to do at it
     t = re.sub(r"\b(punch|jab|strike|hook|cross|kick)(?:es|s)? (?:should |needs to |has to |must |to )?land\b", r"\1", t)  # "the punch should land higher": the punch higher
     t = re.sub(r"\b(straighten\w*)((?: \w+){0,3}?) out\b", r"\1\2", t)  # "straighten it out": straighten it
     t = re.sub(r"\b(\w+)n't\b", lambda m: {"ca": "can", "wo": "will"}.get(m.group(1), m.group(1)) + " not", t)
@@ -164,6 +171,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?middle(?: part)?(?: of (?:the |his |her )?\w+)?\b", r"\1 around the middle", t)
     t = re.sub(r"\b(?:during|through|throughout|in|for) (?:the |his |her )?(?:whole |entire )?(cartwheel|flip|backflip|roll|crawl|getup|get up|spin|routine|dance|walk|run)\b",
                "throughout", t)  # the clip's own movement: all of it
+    t = re.sub(r"\b(?:glued|stuck|pinned|locked|fixed|nailed|clamped|held|tight|tucked) (?:to|on|onto|against) (the |his |her |their |your )?"
+               r"(chest|head|hips?|belly|stomach|face|shoulders?|knees?|waist|thighs?|left \w+|right \w+)\b", r"on \1\2", t)  # a place on the body, not a fixed point
     t = re.sub(r"\b(shorter|longer|bigger|smaller|wider) (?:, |and )(quicker|faster|slower|lighter) (steps|strides)\b", r"\1 \3 and \2 \3", t)
     t = re.sub(r"\b(run|walk|jog|march|step|dance|jump|hop)(?:s|ing)? (?:in place|on the spot)\b", r"\1 on the spot", t)
     t = re.sub(r"\btone (everything|it all|the whole thing|the whole motion|all of it)(?: down)?\b", "tone it down", t)
@@ -292,10 +301,13 @@ class _Context:
             punch_side = side
         landings = [(f.landings[0], f.side) for f in (facts.feet if facts else ()) if f.landings]
         top = facts.pelvis.highest.frame if facts else 0
-        lifts = [(max(t for t in f.lifts if t < top), f.side) for f in (facts.feet if facts else ()) if any(t < top for t in f.lifts)]
+        # the last foot to leave the floor before the top; of two that leave together, the one that lifts only then (the
+        # take-off's search, `lifts before top`, finds a foot's first lift, and a foot that hopped earlier would give that)
+        lifts = [(max(t for t in f.lifts if t < top), -sum(t < top for t in f.lifts), f.side)
+                 for f in (facts.feet if facts else ()) if any(t < top for t in f.lifts)]
         return _Context(action, side, kick_side, punch_side, facts.fps if facts else 30.0,
                         facts.frames if facts else None, bool(said), min(landings)[1] if landings else side,
-                        max(lifts)[1] if lifts else "left", facts.sides.back if facts else "left",
+                        max(lifts)[2] if lifts else "left", facts.sides.back if facts else "left",
                         facts.feet if facts else (), top if facts else None)
 
     def seconds(self, s: float) -> int:
@@ -426,6 +438,11 @@ class _Program:
                 lift = self.moment(f"lifts_{side}")
                 why = f"the {side} foot's step: the highest its ankle gets after it leaves the floor"
                 m = _extremum(f"{side}_ankle", "highest", ast.After(lift))
+            elif event.startswith("drive_"):  # "the knee higher on the swing": the knee's own top, not the foot's
+                side = event.split("_")[1]
+                lifts = next((f.lifts for f in c.feet if f.side == side), ())
+                why = f"the {side} knee's drive: the highest it gets" + (" after the foot leaves the floor" if lifts else "")
+                m = _extremum(f"{side}_knee", "highest", ast.After(self.moment(f"lifts_{side}")) if lifts else None)
             else:
                 raise AssertionError(event)
             self.lets[event] = (why, ast.Let(event, m))
@@ -478,6 +495,31 @@ def _navigation(text: str, request: TranslationRequest) -> None:
                 f"there is no {name} in this session (it has {', '.join(request.names)}); "
                 f"say 'go back to motion_0' ... 'go back to {request.latest}'")
         raise NavigationRequest(name, request.instruction)
+
+
+_UNDO_THEN = re.compile(r"^(?:(?:no|nope|nah|ok|okay|actually|hmm|wait|ugh)(?: ,)? )*(?:undo|revert|scratch|cancel|take back|lose|drop)"
+                        r"(?: (?:that|it|this|the|last|one|edit|change|step|please))* (?:, )?(?:and |then |and then |, and |, then )*(.+)$")
+
+
+def _undo_then(text: str, request: TranslationRequest, ctx: _Context) -> str | None:
+    """"undo that last one, and make the lean bigger": the rest of the words, read as if the last edit had
+    never been made (its turn out of the history), on the motion it started from; saved as the session's
+    next motion. None for other words, or with no edit to undo."""
+    m = _UNDO_THEN.match(text)
+    if m is None or not _has_edit_words(m.group(1)):
+        return None
+    last = _last_program(request)
+    if last is None:
+        return None
+    turn = last[0]
+    k = max(i for i, t in enumerate(request.history) if t is turn)
+    earlier = dataclasses.replace(request, instruction=m.group(1), history=request.history[:k],
+                                  names=request.names[:request.names.index(turn.loaded) + 1])
+    rest = _follow_up(m.group(1), earlier, ctx) or _fresh(m.group(1), earlier, ctx)
+    rest.request = dataclasses.replace(earlier, instruction=request.instruction, names=request.names)
+    rest.load_why = (f"'{m.group(0)[: m.start(1)].strip(' ,')}': the edit that made {turn.saved} is left out; "
+                     + (rest.load_why or f"the rest edits {rest.loaded}, the motion it started from"))
+    return rest.text()
 
 
 def _has_edit_words(text: str) -> bool:
@@ -1043,6 +1085,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         """The side of the leg the clause names ("the left foot ... on the swing"), else the motion's."""
         return (re.findall(r"\b(left|right) (?:foot|leg|ankle|knee)\b", text) or [c.side])[0]
 
+    def named_arm() -> str:
+        """The side of the arm the clause names, else the motion's."""
+        return (re.findall(r"\b(left|right) (?:arm|hand|wrist|elbow)\b", text) or [c.side])[0]
+
     def lands_until_end(m: re.Match):
         side, after = named_foot(), re.search(r"\bafter (?:the )?(punch|kick|jump)\b", m.group(0))
         event = f"lands_{side}" + (f"_after_{after.group(1)}" if after else "")
@@ -1050,7 +1096,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
 
     def swing(m: re.Match):
         side = named_foot()
-        return ast.At(p.moment(f"swing_{side}")), f"swing_{side}", side
+        event = ("drive_" if re.search(r"\bknees?\b", text) else "swing_") + side  # the knee's top, or the foot's
+        return ast.At(p.moment(event)), event, side
 
     contact_rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None, str | None]]]] = [
         (r"\b(?:(?:in|into|at|during|on) )?(?:the )?(?:(?:deepest|lowest) (?:part|point) of|bottom of) (?:the |his |her )?(?:crouch|squat|dip)\b|"
@@ -1066,6 +1113,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          rf"comes (?:back )?down|touches (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
+        (r"\b(?:on|at|during|in|for) (?:the |his |her |that )?(?:big |full |long |high )?reach\b",  # "on the big reach": that arm's top
+         lambda m: (ast.At(p.moment("highest_" + named_arm() + "_wrist")), None, None)),
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
          r"(?: (?:up|highest|at its highest|to its highest|the highest|at the top))+\b",
          lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
@@ -1086,6 +1135,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(action_event)), None, None)),
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
+        (r"\b(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?)\b", lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
         (r"\bwhile (?:the |his |her |that )?(?:(left|right) )?(?:foot|leg) (?:is )?(?:off the (?:floor|ground)|in the air|up)(?: (?:in|during|for) the kick)?\b",
          lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1) or c.kick_side}"), p.moment(f"lands_{m.group(1) or c.kick_side}_after_lift")), None, None)),
         (r"\b(?:until|till|up to|before) (?:the |your |he |she |they )?(?:take ?off|takes off|leaves? the (?:ground|floor)|jumps?)\b",
@@ -1533,6 +1583,11 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
             rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
         named = said_part[-1] if said_part else named
+        bare = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and|also|even) )*(?:higher|lower|further|farther|wider)(?: too| as well)?", rest)
+        if when is None and bare and named is not None:  # "move the right hand forward and higher": that hand
+            rest = f"the {named} {rest}"
+        elif when is None and bare and previous_event in ("kick", "punch", "top"):  # "make the kick faster and higher": the kick
+            rest = f"{ {'top': 'jump'}.get(previous_event, previous_event)} {rest}"
         tempo_only = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and) )*(?:faster|quicker|slower|snappier)(?: too| as well)?", rest)
         if when is None and tempo_only and previous_event in ("kick", "punch", "top"):  # "kick higher and faster": the kick faster
             rest = f"{ {'top': 'jump'}.get(previous_event, previous_event)} {rest}"
@@ -1607,8 +1662,9 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
-                        r"(?:the |his |her |its |that |this )?(?!not\b|but\b|make\b|get\b|bring\b|keep\b)\w+(?: \w+)? (?:is |are |was |looks? |seems? |feels? |sits? |gets? |goes )?"
-                        r"(?:way |a bit |a little |kinda |kind of |just |much )?too (?:high|low|close|wide|narrow|short|long|bent|straight|small|big|early|late)$|"
+                        r"(?:the |his |her |its |that |this )?(?!not\b|but\b|make\b|get\b|bring\b|keep\b)\w+(?: \w+)? (?:is |are |was |looks? |seems? |feels? |sits? |gets? |goes |comes )?"
+                        r"(?:up |down |out |in )?(?:way |a bit |a little |kinda |kind of |just |much )?too (?:high|low|close|wide|narrow|short|long|bent|straight|small|big|early|late)"
+                        r"(?: (?:on|at|in|during|when|as) [\w ]+)?$|"
                         r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b|"
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
@@ -1657,7 +1713,7 @@ _HEAD_WORDS = frozenset({
     "stride", "strides", "step", "steps", "bounce", "energy", "exaggerate", "tuck", "put", "place", "touch",
     "slap", "tap", "reach", "throw", "stand", "sit", "shrug", "stretch", "extend", "kick", "punch", "jump", "eyes", "chin",
     "slow", "fast", "quick", "hurry", "linger", "copy", "flip", "stoop", "arch", "nod", "tilt", "tip", "bob",
-    "widen", "spread", "cross", "point", "open", "close",
+    "widen", "spread", "cross", "point", "open", "close", "hang", "higher", "further", "farther", "wider",
 })
 """Words that begin a request of their own: a clause split off without one belongs to the clause
 before ("arms up and out to the side")."""
@@ -1787,7 +1843,7 @@ _FASTER = (r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hu
            r"quick(?! (?:glance|look|peek|check|turn|nod|shrug|flick|tap))|rapidly|double speed|"
            r"double time|snappier|snappy|more snap|crisper|more pop|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow|sluggish|plodding|"
            r"floaty|too floaty)\b")
-_SLOWER = (r"\b(?:slower|slow (?:it |this |that |things )?down|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|rushed|hurried|rushing|"
+_SLOWER = (r"\b(?:slower|slow (?:it |this |that |things )?down|stretch (?:(?:it|this|that|things|the (?:air ?time|hang ?time|moment|hold|pause|beat|timing|whole thing|ending|end|start|flight)) )?out(?! (?:the |his |her |your |their )?(?:strides?|steps?|arms?|legs?|hands?|body|torso|spine))|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|rushed|hurried|rushing|"
            r"(?:give|let) (?:it|this|that|them|him|her) (?:more )?(?:time|room|breathe)|take (?:more|its) time)\b")
 
 
@@ -1809,7 +1865,7 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     amount, amount_said = None, ""
     m = re.search(rf"\b(twice|two times|2 times|three times|3 times|{_NUMBER} ?(?:x|times)) (?:as )?(?:fast|faster|quick|quicker|slow|slower|the speed|speed)\b|"
                   r"\b(\d+(?:\.\d+)?) ?% (?:faster|slower|quicker)\b|\b(half (?:as fast|as quick|speed|the speed))\b|\b(double (?:speed|time|the speed))\b|"
-                  r"\b(?:by|at) (\d+(?:\.\d+)?) ?x\b", text)
+                  r"\b(?:by |at |about |around |roughly |like )?(\d+(?:\.\d+)?) ?x\b", text)
     if m:
         if m.group(1):
             word = m.group(1)
@@ -2531,6 +2587,8 @@ def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         direction = side[0]
     else:
         direction = "forward"  # lean in, into the run, hunch, slouch, attack it
+        if amount is None and re.search(r"\b(?:hunch\w*|slouch\w*|stoop\w*|bend) (?:right |way |all the way )?over\b|\bdoubled? over\b", text):
+            amount, amount_said = ast.NamedAmount("a_lot"), f"'{said} over': folded well forward"
     timing, where = _default_moment(p, when, posture=True)
     p.add(f"'{said}': tilt the upper body {direction} in the character's frame (spine1-3 sharing it), {where}; "
           f"{_amount_words(amount, amount_said)}", ast.Lean(ast.Direction(direction), amount, timing))
@@ -2665,7 +2723,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                      r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your |his |her )?strides?\b|"
                      r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|eat up|eats up|gain) (?:more|a lot more) ground\b|"
-                     r"\b(?:travel|go|jump|leap|hop|move|step) (?:further|farther)(?: forward)?\b|"
+                     r"\b(?:travel|go|jump|leap|hop|move|step|carried|carry|carries|taken|thrown) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
                      r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
