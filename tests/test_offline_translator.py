@@ -465,6 +465,9 @@ CASES = [
     ("walk", "make him hunch over", "lean forward a_lot throughout"),
     ("jump", "jump higher and hang at the top for a moment", TOP + "translate pelvis up at top; pause at top for 30 frames"),
     ("kick", "make the kick faster and higher", KICK + "speed faster from start to kick; translate right_ankle up at kick"),
+    ("kick", "kick looks weak, his chamber's too low. knee needs to come up higher before he fires it", KICK + "rotate right_hip flex from kick - 20 to kick"),
+    ("walk", "arms are flailing all over the place, rein them in", "scale arms by 0.6x throughout"),
+    ("punch", "he steps in way too far, cut the step roughly in half", "scale path by 0.5x throughout"),
     ("punch", "keep the left hand up by his face the whole time & extend the cross a bit more",
      PUNCH + "place left_wrist in_front_of head slightly throughout; translate right_wrist forward slightly at punch"),
     ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
@@ -609,6 +612,17 @@ def test_undo_and_an_edit_reads_the_edit_as_if_the_last_had_not_been_made(clips)
     got = translate(clips, "walk", "undo that last one. and raise the right hand at the end", history, names(3))
     assert meaning(got, names(3)) == meaning(expected("translate right_wrist up at end", "motion_1", "motion_3"), names(3))
     assert "motion_2 is left out" in got
+
+
+def test_once_up_on_the_feet_is_from_each_foots_last_landing(clips):
+    """"once he's on his feet they shuffle around, keep em still till the end", on a get-up: each foot
+    from its last landing (the motion's foot facts), not from the body's highest frame."""
+    motion = mj.load("deepmimic:getup_facedown")
+    request = TranslationRequest("once he's on his feet they shuffle around, keep em still till the end", "", (), ("motion_0",),
+                                 describe_motion(motion))
+    got = OfflineTranslator().translate(request)
+    feet = {f.side: f.landings[-1] for f in describe_motion(motion).facts.feet}
+    assert meaning(got) == meaning(expected(f"fix left_ankle from frame {feet['left']} to end; fix right_ankle from frame {feet['right']} to end"))
 
 
 def test_go_back_one_after_a_hesitation_is_an_undo(clips):

@@ -115,8 +115,9 @@ def declined(text: str, context: str = "") -> tuple[Decline, str] | None:
             named = re.sub(r"^(?:do|into) an? ", "", m.group(0))
             if context and re.search(rf"\b{re.escape(named)}", context):
                 continue
-            if decline.motions and named == m.group(0) and re.search(_THIS_MOTION, text[: m.start()]):
-                continue  # "the cartwheel should travel less", "a tighter cartwheel": this motion, not another
+            if decline.motions and named == m.group(0) and (re.search(_THIS_MOTION, text[: m.start()]) or m.start() == 0 and re.match(
+                    r" (?:barely|is|looks|feels|goes|needs|should|travels|has|seems|could|must)\b", text[m.end():])):
+                continue  # "the cartwheel should travel less", "a tighter cartwheel", "cartwheel barely goes anywhere": this motion
             return decline, m.group(0)
     return None
 

@@ -88,6 +88,12 @@ def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
     t = re.sub(r"\s[&+]\s", " and ", t)  # "keep the hand up & extend the cross"
+    t = re.sub(r"\brein (them|it|that|those|the \w+) in\b", r"tone \1 down", t)
+    t = re.sub(r"\bcut (?:the |his |her )?(step|steps|stride|strides|travel|distance) (?:roughly |about |around )?in half\b", r"half the \1", t)
+    t = re.sub(r"\b(before|after|as|when|once) (he|she|they|you) (?:fires?|throws?|releases?|lets?) (?:it|that|them)(?: go| off| loose)?\b", r"\1 \2 kicks", t)
+    t = re.sub(r"\b(?:on|to|behind) (?:the |his |her |their |your )?back of (?:the |his |her |their |your )?(?:neck|head)\b", "behind the head", t)
+    if re.search(r"\bfeet\b", t):  # "once he's on his feet they shuffle around": the feet
+        t = re.sub(r"\b(?:they|them|em) (shuffle|slide|slip|skate|drift|wander|move)(s?)(?= around| about|\b)", r"the feet \1\2", t)
     t = re.sub(r"\b(the|that|his|her|each|every) (cross|hook|uppercut|haymaker)(e?s)?\b", lambda m: f"{m.group(1)} punch{'es' if m.group(3) else ''}", t)
     t = re.sub(r"\b(?:extend|lengthen)(?:s|ed)? (?:the |that |his |her )?(punch|jab|kick)(?: further| out| more)?\b|"
                r"\breach(?:es)? (?:further|farther|more|out more) (?:with|on) (?:the |that |his |her )?(punch|jab|kick)\b",
@@ -383,6 +389,12 @@ class _Program:
                 else:
                     why = f"the take-off is the moment the {c.side} foot first leaves the floor"
                     m = ast.Contact(ast.Joint(f"{c.side}_ankle"), "lifts")
+            elif event == "body_lowest":
+                why = "the lowest the pelvis gets"
+                m = _extremum("pelvis", "lowest")
+            elif event == "risen":  # "once she's standing", "after he comes up out of the roll": up from the body's lowest
+                why = "the moment the body is up: the pelvis at its highest after its lowest"
+                m = _extremum("pelvis", "highest", ast.After(self.moment("body_lowest")))
             elif event == "crouch":  # "into the crouch", "the bottom of the squat": the body at its lowest (before a jump's top)
                 if c.action == "jump":
                     top = self.moment("top")
@@ -1134,6 +1146,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.FromTo(p.moment(f"lifts_{c.kick_side}"), p.moment("kick_done")), "kick", None)),
         (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(action_event)), None, None)),
+        (r"\b(?:once|after|when|as soon as|from when) (?:he|she|they|you) (?:is |are |comes? |gets? |stands? |has got |has gotten )?(?:back )?"
+         r"(?:up|standing|upright|on (?:his|her|their|your) feet)(?: (?:out of|from) (?:the |his |her |their )?\w+)?(?: at the end)?\b",
+         lambda m: (ast.FromTo(p.moment("risen"), ast.End()), None, None)),
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
         (r"\b(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?)\b", lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
         (r"\bwhile (?:the |his |her |that )?(?:(left|right) )?(?:foot|leg) (?:is )?(?:off the (?:floor|ground)|in the air|up)(?: (?:in|during|for) the kick)?\b",
@@ -1568,10 +1583,14 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         if (when is not None and isinstance(when.timing, ast.Throughout) and re.search(r"\b(?:until|till|up to|to|through to|right to) the (?:very )?end\b|\brest of\b|\bon(?:wards?)?$", when.said)
                 and before is not None and isinstance(before.timing, ast.At)):
             parsed[k] = (sep, _When(ast.FromTo(before.timing.moment, ast.End()), f"{before.said} ... {when.said}", None, before.foot), rest)
+        elif (when is not None and isinstance(when.timing, ast.Throughout) and re.search(r"\b(?:until|till|up to|to|through to|right to) the (?:very )?end\b", when.said)
+                and before is not None and isinstance(before.timing, ast.FromTo) and before.timing.end == ast.End()):
+            parsed[k] = (sep, before, rest)  # "once he's on his feet ..., keep em still till the end": from then on
     timed = [w for _, w, _ in parsed if w is not None]
     carry: dict = {}
     previous_event = None
     named = _last_part(request)  # the last sided part named, or edited: what a later clause's "it" means
+    named_group = None  # the last group of parts named ("the arms"): what a later clause's "them" means
     for sep, when, rest in parsed:
         said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows)\b",
                                f"{when.said if when else ''} {rest}")
@@ -1580,6 +1599,10 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", rest) and not _COMPLAINT.search(rest)
                 and not any(w in _PARTS for w in _words(subject))):
             rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1).replace("the the ", "the ")  # "when the right arm goes up, straighten it"
+        group = re.findall(r"\b(arms|legs|hands|feet|knees|elbows|shoulders)\b", f"{when.said if when else ''} {rest}")
+        if not said_part and not group and named_group is not None and re.search(r"\b(?:them|em)\b", rest):
+            rest = re.sub(r"\b(?:them|em)\b", f"the {named_group}", rest, count=1)  # "arms are flailing, rein them in": the arms
+        named_group = group[-1] if group else named_group
         if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
             rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
         named = said_part[-1] if said_part else named
@@ -1669,10 +1692,13 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
+                        r"(?:the |his |her )?(?:arms|legs|hands|feet|head|arm|leg) (?:are |is |keep |keeps )?(?:flailing|flapping|flopping|flying|waving|jerking)"
+                        r"(?: around| about| all over(?: the place)?| everywhere| wildly| too much)?$|"
                         r"(?:the |his |her )?(?:(?:left|right) )?(?:arm|leg|elbow|knee)s? (?:ends?|is|are|looks?|stays?|still looks?) (?:up )?(?:all |too |so |kinda |kind of |a bit |still )*"
                         r"(?:bent|straight|stiff|locked|floppy|limp)$|"
                         r"(?:the |his |her |that |this )?\w+(?: \w+){0,2} (?:is|are|was|looks|feels|seems|drags) (?:too |so |way too |a bit |kinda |really |kind of )?"
-                        r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early)$|"
+                        r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early|weak|flat|lifeless|"
+                        r"boring|awkward|unnatural|wooden|off|wrong|bad|weird|fake|tiny|small|lame|meh)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
                         r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
@@ -2080,7 +2106,15 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
     else:
         timing, where = _as_range(when.timing, p), f"'{when.said}'"
     for j in joints:
+        landings = next((f.landings for f in p.ctx.feet if j == f"{f.side}_ankle"), ())
+        if timing == ast.FromTo(ast.NamedMoment("risen"), ast.End()) and landings:  # "once he's on his feet, keep them still":
+            p.add(f"'{m.group(0)}': keep {j} where it is in the world from its last landing (frame {landings[-1]}) to the end; {why_side}",
+                  ast.Fix(ast.Joint(j), ast.FromTo(ast.FrameAt(landings[-1]), ast.End())))  # from where each foot comes to rest
+            continue
         p.add(f"'{m.group(0)}': keep {j} where it is in the world over {where}; {why_side}", ast.Fix(ast.Joint(j), timing))
+    if all("risen" not in statement.to_text().split() for _, statement in p.edits):  # the feet's own landings took its place
+        p.lets.pop("risen", None)
+        p.lets.pop("body_lowest", None)
     return True
 
 
@@ -2666,8 +2700,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
                       r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms)\b", text)
     if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
-    if swing is None:  # "make the arms go bigger"
-        swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b", text)
+    if swing is None:  # "make the arms go bigger", "tone the arms down"
+        swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b|\btone (?:down )?(?:the |his |her |your )?arms\b", text)
     moves = re.search(r"\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
                       r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b", text)  # "make the kick bigger"
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
@@ -2722,16 +2756,16 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                      r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your |his |her )?strides?\b|"
-                     r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|eat up|eats up|gain) (?:more|a lot more) ground\b|"
+                     r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|covers|eat up|eats up|gain|gains) (?:more|a lot more) (?:ground|floor|distance|space)\b|"
                      r"\b(?:travel|go|jump|leap|hop|move|step|carried|carry|carries|taken|thrown) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
                      r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
-                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?)\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
+                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?|roll|cartwheel|crawl|lunge|leap|hop|slide|travel)\b|\bsteps? (?:in )?(?:way |much |far )?too far\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)(?: forward| ahead)?\b|\b(?:closer|nearer) to where (?:he|she|they|you) (?:started|starts|began|start)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
-                       r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel|strides?)\b|"
+                       r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel|strides?|steps?)\b|"
                        r"\b(?:gets?|go|goes|travel\w*|cover\w*|mov\w+|steps?) (?:only )?(?:about |roughly |around |maybe )?half as far\b", text)
     factor = _factor(text)
     if not grow and not shrink and factor is not None and re.search(r"\b(?:travel|travels|distance|ground)\b", text):
@@ -2746,7 +2780,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                     "say 'cover more ground' or 'shorter steps'.")
     amount, _, amount_said = _extract_amount(text)
     spot = re.search(r"\b(?:on the spot|in one place|in place)\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?(?:anywhere|forward)\b", text)
-    if spot and factor is None:  # "marching on the spot", "barely gets anywhere": almost no travel
+    if spot and factor is None and not grow:  # "marching on the spot", "barely gets anywhere": almost no travel
         amount, factor = None, (0.25, f"{spot.group(0)}: almost no travel")
     if re.search(r"\bbaby\b|\btiny\b", said) and amount is None:
         amount, amount_said = ast.NamedAmount("a_lot"), said
