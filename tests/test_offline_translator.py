@@ -468,6 +468,11 @@ CASES = [
     ("kick", "kick looks weak, his chamber's too low. knee needs to come up higher before he fires it", KICK + "rotate right_hip flex from kick - 20 to kick"),
     ("walk", "arms are flailing all over the place, rein them in", "scale arms by 0.6x throughout"),
     ("punch", "he steps in way too far, cut the step roughly in half", "scale path by 0.5x throughout"),
+    # after the unread half's one blind run
+    ("walk", "make the arm movement bigger in the second half", "scale arms from middle to end"),
+    ("walk", "arms r way too busy, calm both of em down a lot", "scale arms by 0.4x throughout"),
+    ("kick", "his left foot slides around after the kick. keep it planted from when it lands to the end",
+     KICK + "let l = when left_ankle lands; fix left_ankle from l to end"),
     ("punch", "keep the left hand up by his face the whole time & extend the cross a bit more",
      PUNCH + "place left_wrist in_front_of head slightly throughout; translate right_wrist forward slightly at punch"),
     ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
@@ -623,6 +628,13 @@ def test_once_up_on_the_feet_is_from_each_foots_last_landing(clips):
     got = OfflineTranslator().translate(request)
     feet = {f.side: f.landings[-1] for f in describe_motion(motion).facts.feet}
     assert meaning(got) == meaning(expected(f"fix left_ankle from frame {feet['left']} to end; fix right_ankle from frame {feet['right']} to end"))
+
+
+def test_a_new_edit_instead_of_the_last_takes_its_time(clips):
+    history = (turn("lean him back a bit at the end", "lean backward slightly at end", "motion_0", "motion_1"),)
+    for words in ("nah scrap that, lean forward instead", "lean forward instead"):
+        got = translate(clips, "walk", words, history, names(2))
+        assert meaning(got, names(2)) == meaning(expected("lean forward at end", "motion_0", "motion_2"), names(2)), words
 
 
 def test_go_back_one_after_a_hesitation_is_an_undo(clips):

@@ -109,7 +109,8 @@ def _normalise(instruction: str) -> str:
                lambda m: f"{m.group(1)}put {m.group(2) or 'both'} hands above the head", t)  # "arms shoot straight up": over the head
     t = re.sub(r"\b([lr])\.?(?= (?:hand|arm|wrist|elbow|shoulder|foot|leg|knee|ankle|hip)s?\b)",
                lambda m: "left" if m.group(1) == "l" else "right", t)  # "the L hand", "his r. knee"
-    t = re.sub(r"(?<=\w) n (?=\w)", " and ", t)  # "lean him left a bit n make the arms bigger"
+    t = re.sub(r"(?<=\w) n (?=\w)", " and ", t)
+    t = re.sub(r"\b(arms|legs|hands|feet|knees|elbows|they|shoulders|hips|steps) r (?=\w)", r"\1 are ", t)  # "arms r way too busy"  # "lean him left a bit n make the arms bigger"
     t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
@@ -169,7 +170,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:on|over) (?:his |her |their |the )?(?:heart|breastbone|sternum)\b", "on the chest", t)
     t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?eyes (?:on|to|at|down at) (?:the )?(?:ground|floor|feet)\b", "look down", t)
     t = re.sub(r"\b(left|right) heel (?:strikes|hits|touches down|lands|comes down|plants)\b", r"\1 foot lands", t)
-    t = re.sub(r"\b(?:the )?(?:dance|routine|performance|whole thing|motion|movement|movements|moves) (?:look |looks |feel |feels |go |goes )?(bigger|larger|smaller)\b",
+    t = re.sub(r"\b(?:the |his |her )(?:whole )?(?:dance|routine|performance|whole thing|motion|movement|movements|moves) (?:look |looks |feel |feels |go |goes )?(bigger|larger|smaller)\b",
                r"\1 movements", t)  # "make the dance bigger": the whole body's movement
     t = re.sub(r"\b(?:the )?(?:halfway|half way|midway|mid way) (?:point|mark)\b|\bthe mid ?point\b", "halfway", t)
     t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?(end|ending|finish|last part|start|beginning|opening|first part)\b",
@@ -509,7 +510,7 @@ def _navigation(text: str, request: TranslationRequest) -> None:
         raise NavigationRequest(name, request.instruction)
 
 
-_UNDO_THEN = re.compile(r"^(?:(?:no|nope|nah|ok|okay|actually|hmm|wait|ugh)(?: ,)? )*(?:undo|revert|scratch|cancel|take back|lose|drop)"
+_UNDO_THEN = re.compile(r"^(?:(?:no|nope|nah|ok|okay|actually|hmm|wait|ugh)(?: ,)? )*(?:undo|revert|scratch|scrap|cancel|take back|lose|drop)"
                         r"(?: (?:that|it|this|the|last|one|edit|change|step|please))* (?:, )?(?:and |then |and then |, and |, then )*(.+)$")
 
 
@@ -523,6 +524,8 @@ def _undo_then(text: str, request: TranslationRequest, ctx: _Context) -> str | N
     last = _last_program(request)
     if last is None:
         return None
+    if re.search(r"\binstead\b", m.group(1)):  # "nah scrap that, lean forward instead": in its place, which "instead" says already
+        return (_follow_up(m.group(1), request, ctx) or _fresh(m.group(1), request, ctx)).text()
     turn = last[0]
     k = max(i for i, t in enumerate(request.history) if t is turn)
     earlier = dataclasses.replace(request, instruction=m.group(1), history=request.history[:k],
@@ -1121,6 +1124,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
         (rf"\b(?:on|for|at|during) {foot} (?:foot )?(?:next|second|first) step\b|\b(?:on|for|at|during) the next step of {foot}(?: foot)?\b",
          lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
+        (r"\bfrom (?:when|the moment|the time) (?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
+         r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b", lands_until_end),
         (rf"\b(?:(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
          rf"comes (?:back )?down|touches (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
@@ -1132,8 +1137,6 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
         (r"\bwhile (?:he|she|they|you)(?: is| are)? (?:up |standing |balanced |balancing )?on (?:the |his |her |your )?(left|right) (?:foot|leg)\b",
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
-        (r"\bfrom (?:when|the moment|the time) (?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
-         r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b", lands_until_end),
         (rf"\b(?:right |just |a moment |a beat )?before {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants)\b",
          lambda m: (lambda t, e, sd: (ast.At(ast.Shifted(t.moment, 0, -0.2)), None, sd))(*_landing(p, m.group(1), None))),
         (rf"\b(?:as soon as|as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes (?:up|off the (?:ground|floor))|takes off)\b",
@@ -1571,6 +1574,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     for sep, clause in clauses:
         if foot_named is not None and not re.search(r"\b(?:left|right) (?:foot|leg|ankle|knee)\b", clause):
             clause = re.sub(r"\bas it (comes|swings|passes)\b", rf"as the {foot_named} foot \1", clause)
+            clause = re.sub(r"\b(when|as|once|after|before) it (lands|comes (?:back )?down|touches (?:back )?down|plants|lifts)\b",
+                            rf"\1 the {foot_named} foot \2", clause)  # "his left foot slides; keep it planted from when it lands"
         when, rest = _extract_timing(clause, p)
         if (when is None and (acting := re.search(r"\b(kick|punch)ing (?:foot|leg|knee|ankle|heel|shin|hand|arm|fist|wrist|elbow)\b", clause))
                 and not re.search(r"\b(?:exaggerat\w*|bigger|smaller|calmer|energy|swing|amplif\w*)\b", clause)):  # a pose of the acting limb: at its action
@@ -1618,6 +1623,11 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
         elif when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then":
             when = timed[0]  # one time said for the whole instruction
+        if when is None and p.instead and len(parsed) == 1 and (replaced := _last_program(request)) is not None:
+            timings = {e.timing for e in replaced[1].edits if isinstance(getattr(e, "timing", None), (ast.At, ast.FromTo, ast.Starting, ast.WhilePlanted))}
+            if len(timings) == 1:  # "nah scrap that, lean forward instead": at the time of the edit it replaces
+                _keep_lets(p, [st for st in replaced[1].statements if isinstance(st, ast.Let)])
+                when = _When(timings.pop(), "the time of the edit it replaces")
         if when is None and re.search(r"^(?:keep|stay|remain|always|continue)\b", rest):
             when = _When(ast.Throughout(), "keep ... (no time said: the whole motion)")
         if not [w for w in _words(rest) if w not in _FILLER_WORDS] and not _FIX_WORDS.search(rest):
@@ -1692,13 +1702,13 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
-                        r"(?:the |his |her )?(?:arms|legs|hands|feet|head|arm|leg) (?:are |is |keep |keeps )?(?:flailing|flapping|flopping|flying|waving|jerking)"
+                        r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |keep )?(?:flailing|flapping|flopping|flying|waving|jerking)"
                         r"(?: around| about| all over(?: the place)?| everywhere| wildly| too much)?$|"
                         r"(?:the |his |her )?(?:(?:left|right) )?(?:arm|leg|elbow|knee)s? (?:ends?|is|are|looks?|stays?|still looks?) (?:up )?(?:all |too |so |kinda |kind of |a bit |still )*"
                         r"(?:bent|straight|stiff|locked|floppy|limp)$|"
                         r"(?:the |his |her |that |this )?\w+(?: \w+){0,2} (?:is|are|was|looks|feels|seems|drags) (?:too |so |way too |a bit |kinda |really |kind of )?"
                         r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early|weak|flat|lifeless|"
-                        r"boring|awkward|unnatural|wooden|off|wrong|bad|weird|fake|tiny|small|lame|meh)$|"
+                        r"boring|awkward|unnatural|wooden|off|wrong|bad|weird|fake|tiny|small|lame|meh|busy|much)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
                         r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
@@ -2111,6 +2121,7 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
             p.add(f"'{m.group(0)}': keep {j} where it is in the world from its last landing (frame {landings[-1]}) to the end; {why_side}",
                   ast.Fix(ast.Joint(j), ast.FromTo(ast.FrameAt(landings[-1]), ast.End())))  # from where each foot comes to rest
             continue
+        p.edits = [(w, e) for w, e in p.edits if not (isinstance(e, ast.Fix) and e.joint == ast.Joint(j))]  # the later clause says when
         p.add(f"'{m.group(0)}': keep {j} where it is in the world over {where}; {why_side}", ast.Fix(ast.Joint(j), timing))
     if all("risen" not in statement.to_text().split() for _, statement in p.edits):  # the feet's own landings took its place
         p.lets.pop("risen", None)
@@ -2701,7 +2712,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
     if swing is None:  # "make the arms go bigger", "tone the arms down"
-        swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b|\btone (?:down )?(?:the |his |her |your )?arms\b", text)
+        swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b|\b(?:tone|calm|quiet|settle|tame)\w* (?:down )?(?:both of )?(?:the |his |her |your )?arms\b|"
+                          r"\barms (?:are |is )?(?:way |so |a bit |much )?too (?:busy|much|big|wild|active)\b", text)
     moves = re.search(r"\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
                       r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b", text)  # "make the kick bigger"
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
