@@ -128,9 +128,6 @@ their scores (6 cases per kind, 3 plain and 3 hard)."""
 VEILED_FILE = Path(__file__).with_name("phrasings_veiled.toml")
 """The veiled half: a fifth blind half, written without sight of the translators, the other halves, their
 tests or their scores (6 cases per kind, 3 plain and 3 hard)."""
-VEILED_FILE = Path(__file__).with_name("phrasings_veiled.toml")
-"""The veiled half: a fifth blind half, written without sight of the translators, the other halves, their
-tests or their scores (6 cases per kind, 3 plain and 3 hard)."""
 HIDDEN_FILE = Path(__file__).with_name("phrasings_hidden.toml")
 """The hidden half: a sixth blind half, written without sight of the translators, the other halves, their
 tests or their results (6 cases per kind, 3 plain and 3 hard)."""
