@@ -90,7 +90,6 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\s[&+]\s", " and ", t)  # "keep the hand up & extend the cross"
     t = re.sub(r"\brein (them|it|that|those|the \w+) in\b", r"tone \1 down", t)
     t = re.sub(r"\bcut (?:the |his |her )?(step|steps|stride|strides|travel|distance) (?:roughly |about |around )?in half\b", r"half the \1", t)
-    t = re.sub(r"\b(before|after|as|when|once) (he|she|they|you) (?:fires?|throws?|releases?|lets?) (?:it|that|them)(?: go| off| loose)?\b", r"\1 \2 kicks", t)
     t = re.sub(r"\b(?:on|to|behind) (?:the |his |her |their |your )?back of (?:the |his |her |their |your )?(?:neck|head)\b", "behind the head", t)
     if re.search(r"\bfeet\b", t):  # "once he's on his feet they shuffle around": the feet
         t = re.sub(r"\b(?:they|them|em) (shuffle|slide|slip|skate|drift|wander|move)(s?)(?= around| about|\b)", r"the feet \1\2", t)
@@ -109,8 +108,8 @@ def _normalise(instruction: str) -> str:
                lambda m: f"{m.group(1)}put {m.group(2) or 'both'} hands above the head", t)  # "arms shoot straight up": over the head
     t = re.sub(r"\b([lr])\.?(?= (?:hand|arm|wrist|elbow|shoulder|foot|leg|knee|ankle|hip)s?\b)",
                lambda m: "left" if m.group(1) == "l" else "right", t)  # "the L hand", "his r. knee"
-    t = re.sub(r"(?<=\w) n (?=\w)", " and ", t)
-    t = re.sub(r"\b(arms|legs|hands|feet|knees|elbows|they|shoulders|hips|steps) r (?=\w)", r"\1 are ", t)  # "arms r way too busy"  # "lean him left a bit n make the arms bigger"
+    t = re.sub(r"(?<=\w) n (?=\w)", " and ", t)  # "lean him left a bit n make the arms bigger"
+    t = re.sub(r"\b(arms|legs|hands|feet|knees|elbows|they|shoulders|hips|steps) r (?=\w)", r"\1 are ", t)  # "arms r way too busy"
     t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
@@ -532,8 +531,7 @@ def _undo_then(text: str, request: TranslationRequest, ctx: _Context) -> str | N
                                   names=request.names[:request.names.index(turn.loaded) + 1])
     rest = _follow_up(m.group(1), earlier, ctx) or _fresh(m.group(1), earlier, ctx)
     rest.request = dataclasses.replace(earlier, instruction=request.instruction, names=request.names)
-    rest.load_why = (f"'{m.group(0)[: m.start(1)].strip(' ,')}': the edit that made {turn.saved} is left out; "
-                     + (rest.load_why or f"the rest edits {rest.loaded}, the motion it started from"))
+    rest.load_why = f"'{m.group(0)[: m.start(1)].strip(' ,')}': the edit that made {turn.saved} is left out; {rest.load_why}"
     return rest.text()
 
 
@@ -1526,6 +1524,10 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         p.load_why = (f"'instead': in place of the edit that made {last[0].saved}, on the motion it started from, "
                       f"{last[0].loaded}")
         understood.append(f"instead of the edit that made {last[0].saved}")
+    action = ctx.action if ctx.action in ("kick", "punch", "jump") else next((a for a in ("kick", "punch") if re.search(rf"\b{a}", text)), None)
+    if action is not None:  # "before he fires it": the motion's own action, or the one the words name
+        text = re.sub(r"\b(before|after|as|when|once) (he|she|they|you) (?:fires?|releases?|lets?|unleash(?:es)?) (?:it|that|them)(?: go| off| loose)?\b",
+                      rf"\1 \2 {action}s", text)
     def not_acting(m: re.Match) -> str:
         acting = ctx.punch_side if m.group(1) == "punching" else ctx.kick_side
         return f"{'left' if acting == 'right' else 'right'} {m.group(2)}"
