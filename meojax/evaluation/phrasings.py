@@ -15,7 +15,9 @@ halves, their tests or their results, and run on its own) and `phrasings_masked.
 seventh blind half, 84 cases, 3 plain and 3 hard per kind, written without sight of the translators, the other
 halves, their tests or their results, and run on its own) and `phrasings_unread.toml` (half ``unread``: an
 eighth blind half, 84 cases, 3 plain and 3 hard per kind, written without sight of the translators, the other
-halves, their tests or their results, and run on its own), read together by `load_cases`. Each names a
+halves, their tests or their results, and run on its own) and `phrasings_untold.toml` (half ``untold``: a ninth
+blind half, 84 cases, 3 plain and 3 hard per kind, written without sight of the translators, the other halves,
+their tests or their results, and run on its own), read together by `load_cases`. Each names a
 DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
 instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A translator (the offline
 one, the Anthropic one, any `Translator`) runs each case in a fresh `Session` (`run_case`); every
@@ -137,13 +139,17 @@ tests or their results (6 cases per kind, 3 plain and 3 hard)."""
 UNREAD_FILE = Path(__file__).with_name("phrasings_unread.toml")
 """The unread half: an eighth blind half, written without sight of the translators, the other halves, their
 tests or their results (6 cases per kind, 3 plain and 3 hard)."""
+UNTOLD_FILE = Path(__file__).with_name("phrasings_untold.toml")
+"""The untold half: a ninth blind half, written without sight of the translators, the other halves, their
+tests or their results (6 cases per kind, 3 plain and 3 hard)."""
 KINDS = ("part", "placement", "fix", "timing", "mirror", "size", "travel", "look", "posture", "contact",
          "group", "correction", "compound", "decline")
 LEVELS = ("plain", "hard")
-HALVES = ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread")
+HALVES = ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread",
+          "untold")
 ALL_HALVES = ("dev", "held_out")
-"""What ``half = "all"`` selects (the fresh, blind, unseen, sealed, veiled, hidden, masked and unread halves are each
-run on their own)."""
+"""What ``half = "all"`` selects (the fresh, blind, unseen, sealed, veiled, hidden, masked, unread and untold halves
+are each run on their own)."""
 OUTCOMES = ("right", "refused", "silent_wrong", "error", "setup")
 ALIASES = {"waist": "pelvis", "chest": "spine3", "left_hand": "left_wrist", "right_hand": "right_wrist"}
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -193,8 +199,8 @@ class Case:
     """``plain`` (one clear request in common words) or ``hard`` (unusual wording, two clauses,
     implicit sides, slang, conversations)."""
     half: str
-    """``dev``, ``held_out``, ``fresh``, ``blind``, ``unseen``, ``sealed``, ``veiled``, ``hidden``, ``masked`` or
-    ``unread``."""
+    """``dev``, ``held_out``, ``fresh``, ``blind``, ``unseen``, ``sealed``, ``veiled``, ``hidden``, ``masked``,
+    ``unread`` or ``untold``."""
     clip: str
     """The source, as `meojax.load` names it ("deepmimic:kick")."""
     instruction: str
@@ -215,11 +221,11 @@ class Case:
 def load_cases(path: str | Path | None = None) -> tuple[Case, ...]:
     """The cases of `path` (default: the package's `phrasings.toml`, `phrasings_fresh.toml`,
     `phrasings_blind.toml`, `phrasings_unseen.toml`, `phrasings_sealed.toml`, `phrasings_veiled.toml`,
-    `phrasings_hidden.toml`, `phrasings_masked.toml` and `phrasings_unread.toml`, joined),
+    `phrasings_hidden.toml`, `phrasings_masked.toml`, `phrasings_unread.toml` and `phrasings_untold.toml`, joined),
     each checked for its format: known kinds, levels, halves, checks, joints, moments, ids used once
     (CaseFormatError otherwise)."""
     extra = [f for f in (FRESH_FILE, BLIND_FILE, UNSEEN_FILE, SEALED_FILE, VEILED_FILE, HIDDEN_FILE, MASKED_FILE,
-                           UNREAD_FILE) if f.exists()]
+                           UNREAD_FILE, UNTOLD_FILE) if f.exists()]
     paths = [Path(path)] if path else [CASES_FILE] + extra
     cases, seen = [], set()
     for raw in (raw for p in paths for raw in tomllib.loads(p.read_text("utf-8")).get("case", [])):
@@ -1066,9 +1072,9 @@ class PhrasingsReport:
 
 def select(cases: Sequence[Case], half: str = "all") -> tuple[Case, ...]:
     """The cases of one half ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden",
-    "masked", "unread"), or "all": dev and held_out."""
+    "masked", "unread", "untold"), or "all": dev and held_out."""
     if half not in ("all",) + HALVES:
-        raise ValueError(f"half is dev, held_out, fresh, blind, unseen, sealed, veiled, hidden, masked, unread or all, "
+        raise ValueError(f"half is dev, held_out, fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold or all, "
                          f"not {half!r}")
     return tuple(c for c in cases if c.half == half or (half == "all" and c.half in ALL_HALVES))
 
@@ -1077,7 +1083,7 @@ def run_phrasings(translator=None, half: str = "all", infill: Any = "diffusion",
                   cases: Sequence[Case] | None = None, pattern: str | None = None, seed: int = 0,
                   progress: Callable[[CaseResult], None] | None = None) -> PhrasingsReport:
     """Run the benchmark's cases of `half` (all: dev and held_out; or fresh, blind, unseen, sealed, veiled,
-    hidden, masked or unread) through `translator` (None: the offline one) with the `infill` engine; `pattern`: only the ids that
+    hidden, masked, unread or untold) through `translator` (None: the offline one) with the `infill` engine; `pattern`: only the ids that
     match this glob ("look-*"). Logs a line per case (logger ``meojax.evaluation.phrasings``) and calls `progress` with
     each result."""
     if translator is None:
