@@ -471,6 +471,14 @@ CASES = [
     # after the unread half's one blind run
     ("walk", "make the arm movement bigger in the second half", "scale arms from middle to end"),
     ("walk", "arms r way too busy, calm both of em down a lot", "scale arms by 0.4x throughout"),
+    ("jump", "hold the top of the jump for half a second", TOP + "pause at top for 30 frames"),  # 60 fps
+    ("walk", "make the walk take twice as long", "speed slower by 2x throughout"),
+    ("jump", "put his hands on his hips while he's in the air",
+     "let top = when pelvis highest; let off = when left_ankle lifts before top; let land = when left_ankle lands after top; "
+     "place left_wrist on left_hip from off to land; place right_wrist on right_hip from off to land"),
+    ("punch", "keep the left hand up in front of his face the whole time, like a guard", "place left_wrist in_front_of head throughout"),
+    ("walk", "end pose is stiff n too upright, let him settle into a slouch, just a hair", "lean forward slightly at end"),
+    ("walk", "slow the first half second down", "speed slower from start to start + 0.5s"),
     ("kick", "his left foot slides around after the kick. keep it planted from when it lands to the end",
      KICK + "let l = when left_ankle lands; fix left_ankle from l to end"),
     ("punch", "keep the left hand up by his face the whole time & extend the cross a bit more",

@@ -148,6 +148,14 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\s*,\s*", " , ", t)
     t = re.sub(r"\s+", " ", t).strip(" ,")
     t = re.sub(r"[a-z]{4,}", lambda m: _spelled(m.group(0)), t)
+    t = re.sub(r"\b(?:just |by |only )?a hair\b", "a tiny bit", t)  # an amount, not hair
+    t = re.sub(r"\b(?:loads|tons|heaps|a ton|a bunch) (more|less)\b", r"a lot \1", t)
+    t = re.sub(r"\bhold (?:the |his |her )?(?:very )?(?:top|peak|apex|height) of (?:the |his |her |that )?(jump|kick|punch|leap|hop)\b", r"pause at the top of the \1", t)
+    t = re.sub(r"\btakes? (twice|two times|three times|\d+(?:\.\d+)? ?(?:x|times)) as long\b", r"\1 as slow", t)  # "make the roll take twice as long"
+    t = re.sub(r"\btakes? half as long\b", "twice as fast", t)
+    t = re.sub(r"\btighten (?:up )?(?:everything|it all|the timing)\b", "speed it up", t)
+    t = re.sub(r"\b(?:in |for |during |over )?the (first|last) half (?:a )?second\b", r"in the \1 0.5 seconds", t)
+    t = re.sub(r"\b(?:while|as long as) (?:he|she|they|you) (?:is |are )?(?:up )?in the air\b", "during the airtime", t)  # the whole flight
     t = re.sub(r"\b(?:even |still )?(higher|lower|further|wider|faster|slower|more|less) (?:still|yet)\b", r"\1", t)  # "higher still": more, not held still
     t = re.sub(r"\block(?:s|ed)? out (the |his |her |that |your )?((?:left |right |punching |kicking )?(?:arm|elbow|leg|knee))\b", r"straighten \1\2 fully", t)  # lock out the arm
     t = re.sub(r"\b(?:further|farther) (out|apart|up|down|in|away)\b", r"more \1", t)  # "further out to the side": out, not forward
@@ -1151,7 +1159,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          r"(?:up|standing|upright|on (?:his|her|their|your) feet)(?: (?:out of|from) (?:the |his |her |their )?\w+)?(?: at the end)?\b",
          lambda m: (ast.FromTo(p.moment("risen"), ast.End()), None, None)),
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
-        (r"\b(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?)\b", lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
+        (r"\b(?:(?:during|in|over|through|for|across) )?(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?)\b",
+         lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
         (r"\bwhile (?:the |his |her |that )?(?:(left|right) )?(?:foot|leg) (?:is )?(?:off the (?:floor|ground)|in the air|up)(?: (?:in|during|for) the kick)?\b",
          lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1) or c.kick_side}"), p.moment(f"lands_{m.group(1) or c.kick_side}_after_lift")), None, None)),
         (r"\b(?:until|till|up to|before) (?:the |your |he |she |they )?(?:take ?off|takes off|leaves? the (?:ground|floor)|jumps?)\b",
@@ -1558,6 +1567,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                   r"(?: (?:walking|would|does|style))?\b|\b(?:boxer|robot|zombie|soldier) style\b", " ", text).strip(" ,")
     text = re.sub(r" , (?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) "
                   r"(?:height|level)(?= ,|$)", "", text)  # "raise the left arm out to the side, about shoulder height": how far, said again
+    text = re.sub(r" , (?:like|kind of like|sort of like|kinda like) (?:an? |the )\w+(?: \w+)?$", "", text)  # "..., like a guard": what it is, said again
     simile = _SIMILE.search(text)
     if simile is not None:  # "..., like someone's chasing him": why, not what
         understood.append(f"'{simile.group(0).strip(' ,')}' says why: the rest says what to do")
@@ -1704,6 +1714,8 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
+                        r"(?:the |his |her )?(?:end |final |last |start |starting |first |opening )?pose (?:is|looks|feels|seems) .+$|"
+                        r"(?:is|are|looks|feels|seems) .+$|"  # "end pose is stiff": the subject taken as the time, what is wrong left
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |keep )?(?:flailing|flapping|flopping|flying|waving|jerking)"
                         r"(?: around| about| all over(?: the place)?| everywhere| wildly| too much)?$|"
                         r"(?:the |his |her )?(?:(?:left|right) )?(?:arm|leg|elbow|knee)s? (?:ends?|is|are|looks?|stays?|still looks?) (?:up )?(?:all |too |so |kinda |kind of |a bit |still )*"
@@ -2771,7 +2783,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                      r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your |his |her )?strides?\b|"
                      r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|covers|eat up|eats up|gain|gains) (?:more|a lot more) (?:ground|floor|distance|space)\b|"
-                     r"\b(?:travel|go|jump|leap|hop|move|step|carried|carry|carries|taken|thrown) (?:further|farther)(?: forward)?\b|"
+                     r"\b(?:travel|go|jump|leap|hop|move|step|carried|carry|carries|taken|thrown|roll|rolls|crawl|crawls|cartwheel|cartwheels) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
                      r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
