@@ -333,6 +333,9 @@ _ACTIONS = (
     ("walk", r"\b(walk|stroll|step|run|jog|march)"),
 )
 
+_ACTION_EVENT = {"kick": "kick", "punch": "punch", "jump": "top"}
+"""Each action and the moment its height is (a jump's is its top)."""
+
 # Events: a word of the instruction -> the moment it names.
 _EVENT_WORDS = {
     "kick": "kick", "kicks": "kick", "kicking": "kick", "kicked": "kick",
@@ -1624,13 +1627,12 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
         named = said_part[-1] if said_part else named
         bare = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and|also|even) )*(?:higher|lower|further|farther|wider)(?: too| as well)?", rest)
+        tempo_only = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and) )*(?:faster|quicker|slower|snappier)(?: too| as well)?", rest)
+        acted = next((a for a, e in _ACTION_EVENT.items() if e == previous_event), None)
         if when is None and bare and named is not None:  # "move the right hand forward and higher": that hand
             rest = f"the {named} {rest}"
-        elif when is None and bare and previous_event in ("kick", "punch", "top"):  # "make the kick faster and higher": the kick
-            rest = f"{ {'top': 'jump'}.get(previous_event, previous_event)} {rest}"
-        tempo_only = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and) )*(?:faster|quicker|slower|snappier)(?: too| as well)?", rest)
-        if when is None and tempo_only and previous_event in ("kick", "punch", "top"):  # "kick higher and faster": the kick faster
-            rest = f"{ {'top': 'jump'}.get(previous_event, previous_event)} {rest}"
+        elif when is None and (bare or tempo_only) and acted is not None:  # "the kick faster and higher", "kick higher and faster": the kick
+            rest = f"{acted} {rest}"
         if when is None and sep == "then" and previous_event is not None:
             when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
         elif when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then":
@@ -1662,7 +1664,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                 carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it" (but "... he should sink": the body)
         _clause(rest, p, when, understood, carry)
         previous_event = ((when.event if when is not None and when.event else _action_event(rest)) or previous_event
-                          or {"kick": "kick", "punch": "punch", "jump": "top"}.get(ctx.action or ""))
+                          or _ACTION_EVENT.get(ctx.action or ""))
     if not p.edits:  # every clause was an aside or a time ("actually, make it the right" with no edit before)
         raise _fail(request.instruction, understood, "what to change", _HOW)
     return p
@@ -1866,7 +1868,7 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         brief = re.search(r"\b(?:briefly|a little|a bit|shortly|quickly|for a moment)\b", text)
         frames, said = (c.seconds(0.5), brief.group(0)) if brief else (c.seconds(1), "")
     if when is None:  # the action another clause names ("let the punch land and hang there a beat"), else the motion's
-        event = _action_event(_normalise(p.request.instruction)) or {"kick": "kick", "punch": "punch", "jump": "top"}.get(c.action or "")
+        event = _action_event(_normalise(p.request.instruction)) or _ACTION_EVENT.get(c.action or "")
         if event is not None:
             timing, where = ast.At(p.moment(event)), f"no time was said: at the {event if event != 'top' else 'top of the jump'}, the height of the motion"
         else:
@@ -1907,10 +1909,10 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     if not fast and not slow:
         return False
     tempo = "faster" if fast and not (slow and slow.start() < fast.start()) else "slower"
-    complaint = _TOO_FAST.search(text) or _TOO_SLOW.search(text)
-    if complaint is not None:
-        tempo = "slower" if _TOO_FAST.search(text) else "faster"
-        fast, slow = (None, complaint) if tempo == "slower" else (complaint, None)
+    too_fast, too_slow = _TOO_FAST.search(text), _TOO_SLOW.search(text)
+    if too_fast or too_slow:
+        tempo = "slower" if too_fast else "faster"
+        fast, slow = (None, too_fast) if too_fast else (too_slow, None)
     said = (fast if tempo == "faster" else slow).group(0)
     amount, amount_said = None, ""
     m = re.search(rf"\b(twice|two times|2 times|three times|3 times|{_NUMBER} ?(?:x|times)) (?:as )?(?:fast|faster|quick|quicker|slow|slower|the speed|speed)\b|"
@@ -1937,10 +1939,11 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     else:
         amount, _, amount_said = _extract_amount(text)
     phase = re.search(r"\b(wind ?up|windup|anticipation|prep|preparation|chamber|recoil|follow ?through|retraction|recovery)\b", text)
-    action = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in ("kick", "punch", "jump")), p.ctx.action)
-    if phase is not None and (when is None and action in ("kick", "punch", "jump")
+    named = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in _ACTION_EVENT), None)
+    action = named or p.ctx.action
+    if phase is not None and (when is None and action in _ACTION_EVENT
                               or when is not None and isinstance(when.timing, ast.At) and when.event is not None):
-        event = when.event if when is not None else {"kick": "kick", "punch": "punch", "jump": "top"}[action]
+        event = when.event if when is not None else _ACTION_EVENT[action]
         moment = when.timing.moment if when is not None else p.moment(event)  # the movement before that moment, or after it
         if phase.group(1).startswith(("wind", "anti", "prep", "cham")):
             timing, where = ast.FromTo(ast.Start(), moment), f"'{phase.group(1)}': from the start to the {event}"
@@ -1955,14 +1958,11 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
             where = f"'{when.said}'"
     elif (both := _both_actions(text, p)) is not None:
         timing, where = both
+    elif named is not None:
+        timing = ast.FromTo(ast.Start(), p.moment(_ACTION_EVENT[named]))
+        where = f"'{named} {tempo}': the {named} itself, from the start to its height"
     else:
-        action = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in ("kick", "punch", "jump")), None)
-        if action is not None:
-            event = {"kick": "kick", "punch": "punch", "jump": "top"}[action]
-            timing = ast.FromTo(ast.Start(), p.moment(event))
-            where = f"'{action} {tempo}': the {action} itself, from the start to its height"
-        else:
-            timing, where = ast.Throughout(), "no part of the motion was named: all of it"
+        timing, where = ast.Throughout(), "no part of the motion was named: all of it"
     if isinstance(timing, ast.Throughout) and any(isinstance(old, ast.Speed) and old.tempo == tempo for _, old in p.edits):
         return True  # "the kick needs more snap, make it quicker": the retime a clause before wrote, said again
     new = ast.Speed(tempo, amount, timing)
@@ -2279,7 +2279,7 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     if amount is None and said_relation.startswith("on top of"):
         amount, amount_said = ast.ExactAmount(5, "cm"), "on top of: just above"
     c = p.ctx
-    default_event = {"kick": "kick", "punch": "punch", "jump": "top"}.get(c.action or "")
+    default_event = _ACTION_EVENT.get(c.action or "")
     for mover in movers:
         side = mover.split("_")[0] if "_" in mover else c.side
         if target_name == "ground":
@@ -2335,7 +2335,7 @@ def _knee_to_chest(text: str, p: _Program, when: _When | None, understood: list[
 def _default_moment(p: _Program, when: _When | None, *, posture: bool = False) -> tuple[ast.Timing, str]:
     if when is not None:
         return when.timing, f"'{when.said}'"
-    event = {"kick": "kick", "punch": "punch", "jump": "top"}.get(p.ctx.action or "")
+    event = _ACTION_EVENT.get(p.ctx.action or "")
     if event is None or posture:
         return ast.Throughout(), "no time was said: the whole motion"
     return ast.At(p.moment(event)), f"no time was said: at the {'top of the jump' if event == 'top' else event}, the height of the motion"
@@ -2468,7 +2468,7 @@ def _part_edit(p: _Program, part: str, plural: bool, directions: list[str], clau
         said = re.findall(r"\b(left|right)\b", re.sub(r"\bto the (?:left|right)\b", "", clause))
         side = said[0] if said else c.kick_side if part == "kick" else c.punch_side
         joint = {"kick": f"{side}_ankle", "punch": f"{side}_wrist", "jump": "pelvis"}[part]
-        event = {"kick": "kick", "punch": "punch", "jump": "top"}[part]
+        event = _ACTION_EVENT[part]
         if direction in ("extend", "flex") and part != "jump":  # "lock out the punching arm": its elbow
             hinge = f"{side}_{'knee' if part == 'kick' else 'elbow'}"
             timing = when.timing if when is not None else ast.At(p.moment(event))
@@ -2769,7 +2769,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if when is not None:
         timing, where = _as_range(when.timing, p), f"'{when.said}'"
     elif re.search(r"\b(?:wind ?up|windup|anticipation|preparation|chamber)\b", text) and p.ctx.action in ("kick", "punch", "jump"):
-        event = {"kick": "kick", "punch": "punch", "jump": "top"}[p.ctx.action]
+        event = _ACTION_EVENT[p.ctx.action]
         timing, where = ast.FromTo(ast.Start(), p.moment(event)), f"the wind-up: from the start to the {event}"
     else:
         timing, where = ast.Throughout(), "the whole motion"
@@ -2849,7 +2849,7 @@ def _action_size(text: str, p: _Program, when: _When | None, understood: list[st
     direction = {"kick": "up", "punch": "forward", "jump": "up"}[action]
     if not grow:
         direction = {"up": "down", "forward": "backward"}[direction]
-    event = {"kick": "kick", "punch": "punch", "jump": "top"}[action]
+    event = _ACTION_EVENT[action]
     amount, _, amount_said = _extract_amount(text)
     timing = when.timing if when is not None else ast.At(p.moment(event))
     p.add(f"'{m.group(0)}': the {joint.replace('_', ' ')} {direction} at the {action}'s height; {_amount_words(amount, amount_said)}",
