@@ -100,6 +100,26 @@ def test_a_translation_reaches_its_goal_and_a_fix_holds_its_joint():
     assert np.linalg.norm(P[20:31, J["left_ankle"]] - fix.target.position, axis=-1).max() < 5e-3
 
 
+@pytest.mark.parametrize("side", ["left", "right"])
+@pytest.mark.parametrize("joint", ["ankle", "foot"])
+def test_a_fixed_foot_is_held_whole_heel_and_toe(side, joint):
+    """`fix` of an ankle or a foot over a stretch of a walk, where the source swings that foot a
+    metre and rolls it heel to toe: the ankle and the toe both stay within a millimetre of where
+    they are at the first frame (a planted foot does not pivot about its ankle), and the other
+    foot still walks."""
+    motion = clip("deepmimic:walk")
+    plan = _plan(f"fix {side}_{joint} from frame 5 to frame 35", motion)
+    _, _, edited = _solve([plan], [motion])
+    P = motion_positions(Motion(edited.root[0, : motion.num_frames], edited.rotations[0, : motion.num_frames], motion.fps))
+    src = motion_positions(motion)
+    other = "right" if side == "left" else "left"
+    for name in (f"{side}_ankle", f"{side}_foot"):
+        assert np.linalg.norm(src[5:36, J[name]] - src[5, J[name]], axis=-1).max() > 0.3
+        assert np.linalg.norm(P[5:36, J[name]] - src[5, J[name]], axis=-1).max() < 1e-3
+    np.testing.assert_allclose(P[5:36, J[f"{other}_foot"]] - P[5:36, J["pelvis"]],
+                               src[5:36, J[f"{other}_foot"]] - src[5:36, J["pelvis"]], atol=0.05)
+
+
 def test_goal_statements_are_swept_again_only_when_there_are_several():
     motion = clip("deepmimic:kick")
     one = _plan("translate right_wrist up at frame 10\nrotate left_knee flex at frame 10", motion)

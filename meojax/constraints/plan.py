@@ -537,7 +537,8 @@ def _fix(node: FixNode, context: _Context) -> ResolvedConstraint:
     track = context.positions[first:last + 1, JOINT_INDEX[node.joint]]
     drift = float(np.linalg.norm(track - track[0], axis=-1).max())
     target = FixTarget(position=_frozen(track[0]), drift_m=drift)
-    text = (f"{node.joint} stays where it is at frame {first}, {_xyz(track[0])}, on every frame "
+    whole = " (the whole foot, heel and toe, at its angle there)" if node.joint.endswith(("ankle", "foot")) else ""
+    text = (f"{node.joint} stays where it is at frame {first}, {_xyz(track[0])}{whole}, on every frame "
             f"{first}-{last}; the input moves it up to {drift:.2f} m from there")
     return ResolvedConstraint(node=node, timing="range", frames=(first, last), joints=(node.joint,),
                               target=target, description=text)

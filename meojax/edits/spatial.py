@@ -10,7 +10,8 @@ covers. They are what the engine calls to turn a resolved plan into keyframes:
   damped least squares up the spine for the head), or the pelvis translated (moved down, the
   feet stay where they are: a crouch);
 - `hold_effector`: a joint held exactly where `fix` wants it, the body pulled after a limb that
-  cannot reach;
+  cannot reach; `hold_foot`: a foot held whole, its ankle there and the foot turned as it was, so
+  that the toe stays too;
 - `mirror_limb`: a limb takes the mirrored local rotations of the opposite limb.
 """
 
@@ -220,6 +221,19 @@ def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     root = root + to_target / jnp.maximum(distance, 1e-9) * jnp.maximum(distance - reach, 0.0)
     return two_bone_ik(SK, quats, root, chain, target), root
 
+
+
+def hold_foot(quats: jax.Array, root: jax.Array, ankle: int, target: jax.Array, rotation: jax.Array
+              ) -> tuple[jax.Array, jax.Array]:
+    """A foot held whole, as `fix` of an ankle or a foot asks: the ankle exactly at the world
+    `target` (as `hold_effector` puts it), and the foot turned to the world `rotation` (3, 3) it had
+    where the hold began, so that the toe stays where it was too (a planted foot does not pivot
+    about its ankle). Returns (quats, root)."""
+    quats, root = hold_effector(quats, root, ankle, target)
+    R, _ = forward_kinematics(SK, quats, root)
+    local = rot.matrix_to_quat(R[SK.parents[ankle]].T @ rotation)
+    local = jnp.where(jnp.dot(local, quats[ankle]) < 0, -local, local)  # the sign the pose had
+    return quats.at[ankle].set(local.astype(quats.dtype)), root
 
 # --------------------------------------------------------------------------- mirroring
 

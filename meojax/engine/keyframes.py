@@ -4,7 +4,7 @@ covers, on a batch of motions at once.
 Statements apply in program order: rotations toward a joint limit in the joint's local frame
 (`edits.spatial.rotate_toward_limit`), IK for `translate` and `place` (the pelvis and spine
 joining in when a limb cannot reach), `fix` holding its joint as the hard constraint
-(`hold_effector`), mirroring. The statements with a goal in the world (translate, place, fix) then
+(`hold_effector`; a foot held whole, heel and toe, `hold_foot`), mirroring. The statements with a goal in the world (translate, place, fix) then
 run again (`GOAL_SWEEPS`), so that one whose IK moved the body does not undo another's goal at the
 same frame; relative ones (rotate, mirror) run once.
 
@@ -28,7 +28,7 @@ from ..constraints.plan import (
     RotateTarget, ScaleTarget, TranslateTarget, TurnTarget,
 )
 from ..edits.scale import plant_feet_frames, scale_movement, scale_path
-from ..edits.spatial import hold_effector, limit_of, mirror_limb, move_effector, rotate_toward_limit, swing_of
+from ..edits.spatial import hold_effector, hold_foot, limit_of, mirror_limb, move_effector, rotate_toward_limit, swing_of
 from ..edits.turn import turn_chain
 from ..errors import EditError
 from ..kernels import kernel
@@ -44,6 +44,8 @@ GOAL_SWEEPS = 3
 """Passes over the statements with world goals when a program has several."""
 PLACE_MARGIN_M = 0.02
 """Placements aim this far past the clearance, so that "at least the clearance" holds."""
+FOOT_HOLDS = {J[f"{side}_{joint}"]: J[f"{side}_ankle"] for side in ("left", "right") for joint in ("ankle", "foot")}
+"""`fix` of either joint of a foot holds the whole foot: the joint -> its ankle."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -142,6 +144,8 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now, mirrore
         return batch_frames, _scatter(q, bi, fi, new_q), root
     if isinstance(c.target, ScaleTarget):
         return batch_frames, *_scale(cs, batch_frames, q, root, P_src)
+    if isinstance(c.target, FixTarget) and joint in FOOT_HOLDS:
+        return batch_frames, *_hold_feet(cs, batch_frames, bi, fi, q, root, P_src, FOOT_HOLDS[joint])
     goals = np.zeros(q.shape[:2] + (3,), np.float32)
     for b, (ci, P) in enumerate(zip(cs, P_src)):
         goals[b, : len(P)] = P[:, joint]
@@ -156,6 +160,18 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now, mirrore
             raise AssertionError(f"unhandled constraint {ci.kind}")
     new_q, new_root = move_kernel(q[bi, fi], root[bi, fi], goals[bi, fi], joint=joint, hold=isinstance(c.target, FixTarget))
     return batch_frames, _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
+
+
+def _hold_feet(cs, batch_frames, bi, fi, q, root, P_src, ankle: int):
+    """`fix` of an ankle or a foot on each motion's range: the whole foot stays as it is at the
+    range's first frame, its ankle where the input has it and the foot turned as it is in the pose
+    so far there (`edits.spatial.hold_foot`), so that neither the heel nor the toe moves."""
+    first = np.array([fr[0] for fr in batch_frames])
+    R_world = np.asarray(fk_world_kernel(q[np.arange(len(cs)), first], root[np.arange(len(cs)), first]))
+    goals = np.stack([P[f, ankle] for P, f in zip(P_src, first)]).astype(np.float32)
+    new_q, new_root = hold_foot_kernel(q[bi, fi], root[bi, fi], goals[bi], R_world[bi, ankle].astype(np.float32),
+                                       ankle=ankle)
+    return _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
 
 
 def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
@@ -275,6 +291,16 @@ def _positions_now(q, root, lengths) -> list[np.ndarray]:
 @kernel("engine.fk", label=lambda q, root: "the forward-kinematics kernel")
 def fk_kernel(q, root):
     return forward_kinematics(SMPL22, q, root)[1]
+
+
+@kernel("engine.fk_world", label=lambda q, root: "the forward-kinematics kernel (rotations)")
+def fk_world_kernel(q, root):
+    return forward_kinematics(SMPL22, q, root)[0]
+
+
+@kernel("engine.hold_foot", static_argnames=("ankle",), label=lambda *args, **kw: "the foot-holding kernel")
+def hold_foot_kernel(q, root, goals, rotations, *, ankle):
+    return jax.vmap(lambda a, b, g, r: hold_foot(a, b, ankle, g, r))(q, root, goals, rotations)
 
 
 @kernel("engine.rotate", label=lambda *args: "the rotation kernel")
