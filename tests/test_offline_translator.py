@@ -485,6 +485,36 @@ CASES = [
      PUNCH + "place left_wrist in_front_of head slightly throughout; translate right_wrist forward slightly at punch"),
     ("walk", "copy the right leg onto the left", "mirror left_leg throughout"),
     ("kick", "kick higher but keep the hands where they are", KICK + "translate right_ankle up at kick"),
+    # after the untold half's one blind run
+    ("walk", "on the L heel strike drop the hips a couple cm", "let l = when left_ankle lands; translate pelvis down by 2cm at l"),
+    ("punch", "2nd time the right foot plants, fire the left hand out forward",
+     "let a = when right_ankle lands; let b = when right_ankle lands after a; translate left_wrist forward at b"),
+    ("punch", "on the right foot's 2nd push-off, swing the left arm up high",
+     "let a = when right_ankle lifts; let b = when right_ankle lifts after a; translate left_wrist up at b"),
+    ("walk", "left arm's swing looks off, just copy the right arm over to it", "mirror left_arm throughout"),
+    ("walk", "R arm swing needs to be WAY bigger, left's fine", "scale right_arm a_lot throughout"),
+    ("walk", "he's staring at the floor the whole time, chin up a touch", "turn head up slightly throughout"),
+    ("walk", "2nd half he should be slumping to his left, like he's exhausted", "lean left from middle to end"),
+    ("walk", "everything after the L foot's first plant drags, tighten it up ~30%, leave whats before it alone",
+     "let l = when left_ankle lands; speed faster by 1.3x from l to end"),
+    ("walk", "head's bobbing around in the last second, hold it steady", "fix head from end - 1s to end"),
+    ("walk", "hips wander too much in the first second, keep the pelvis put", "fix pelvis from start to start + 1s"),
+    ("kick", "arms flailing on the kick, tuck em in tight", KICK + "place left_wrist towards left_hip at kick; place right_wrist towards right_hip at kick"),
+    ("kick", "As the right foot comes back down after the kick, bend both knees.",
+     KICK + "let l = when right_ankle lands after kick; rotate left_knee flex at l; rotate right_knee flex at l"),
+    ("kick", "make it a double kick, left leg does exactly what the right does", "mirror left_leg throughout"),
+    ("kick", "Make the kick itself twice as slow, from when the right foot leaves the floor to full height.",
+     KICK + "let off = when right_ankle lifts; let done = when right_ankle lands after kick; speed slower by 2x from off to done"),
+    ("kick", "once the left foot hits the ground it should stay down till the end, no push off",
+     "let l = when left_ankle lands; fix left_ankle from l to end"),
+    ("jump", "too much hip bounce on the landing, dial it back by about half", TOUCHDOWN + "scale pelvis by 0.5x from land to land + 60"),
+    ("jump", "slo-mo the airborne bit, half speed, takeoff n landing stay normal",
+     "let top = when pelvis highest; let off = when left_ankle lifts before top; let land = when left_ankle lands after top; "
+     "speed slower by 2x from off to land"),
+    ("jump", "deeper crouch before takeoff, and hold the landing for like half a sec",
+     TOUCHDOWN + "let off = when left_ankle lifts before top; translate pelvis down from start to off; pause at land for 30 frames"),
+    ("punch", "guard!! left glove stays up by his face the whole combo, he keeps dropping it", "place left_wrist beside head slightly throughout"),
+    ("punch", "fire the L fist 2 inches higher", PUNCH + "translate left_wrist up by 5.08cm at punch"),
 ]
 
 
@@ -656,6 +686,39 @@ def test_the_other_way_than_the_original_redoes_the_last_edit_reversed_from_its_
     for words in ("no, lower than the original", "lower than it was at first"):
         got = translate(clips, "kick", words, history, names(2))
         assert meaning(got, names(2)) == meaning(expected(KICK + "translate right_ankle down at kick", "motion_0", "motion_2"), names(2)), words
+
+
+def test_corrections_after_the_untold_half(clips):
+    """"That's too much, make it just a little lean" after a lean (from its source, slightly); "other
+    left lol" after a turn (the other way); "shorter than the original" after longer strides (from its
+    source, the inverse)."""
+    history = (turn("Lean forward a lot the whole time.", "lean forward a_lot throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "That's too much, make it just a little lean.", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("lean forward slightly throughout", "motion_0", "motion_2"), names(2))
+    history = (turn("turn the head left at the end", "turn head left at end", "motion_0", "motion_1"),)
+    got = translate(clips, "punch", "other left lol", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("turn head right at end", "motion_0", "motion_2"), names(2))
+    history = (turn("longer strides", "scale path throughout", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "nah, shorter than the original actually", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("scale path by 0.667x throughout", "motion_0", "motion_2"), names(2))
+
+
+def test_undo_the_edit_named_goes_back_before_it_or_says_why_not(clips):
+    """"undo the lean, keep the arms" after arms then a lean: the motion before the lean; naming an
+    edit that later ones build on is refused, with the motion to go back to."""
+    history = (turn("make the arm swings bigger", "scale arms throughout", "motion_0", "motion_1"),
+               turn("and lean back at the end", "lean backward at end", "motion_1", "motion_2"))
+    with pytest.raises(NavigationRequest) as went:
+        translate(clips, "walk", "hmm undo the lean, keep the arms tho", history, names(3))
+    assert went.value.target == "motion_1"
+    with pytest.raises(TranslationError, match="go back to motion_0"):
+        translate(clips, "walk", "undo the arm swing", history, names(3))
+
+
+def test_another_distance_is_added_to_what_the_motion_travels(clips):
+    travel = describe_motion(clips["walk"]).facts.pelvis.travel
+    got = translate(clips, "walk", "needs another half meter of distance on it")
+    assert meaning(got) == meaning(expected(f"scale path by {round((travel + 0.5) / travel, 2):g}x throughout"))
 
 
 def test_higher_after_an_arm_raised_out_to_the_side_raises_it_more(clips):

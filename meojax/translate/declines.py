@@ -88,7 +88,7 @@ DECLINES: tuple[Decline, ...] = (
             r"\b(?:longer|shorter) (?:legs|arms|bones)\b|\bresize\b|\bproportions?\b|\b(?:twice|two times|three times|half) as (?:tall|short)\b",
             "the skeleton's proportions are the user's rig: meojax does not change them",
             "change where the parts go, e.g. 'reach further' or 'longer strides'"),
-    Decline(r"\b(?:fly|flying|(?<!hand )(?<!hands )(?<!foot )(?<!feet )(?<!heel )(?<!arm )(?<!leg )(?<!toe )float(?!y)\w*|levitate\w*|hover\w*|teleport\w*|walk on the (?:wall|ceiling)|through the (?:floor|wall))\b",
+    Decline(r"\b(?:fly(?! around| about| all over| everywhere| out| off)|flying(?! around| about| all over| everywhere)|(?<!hand )(?<!hands )(?<!foot )(?<!feet )(?<!heel )(?<!arm )(?<!leg )(?<!toe )float(?!y)\w*|levitate\w*|hover\w*|teleport\w*|walk on the (?:wall|ceiling)|through the (?:floor|wall))\b",
             "meojax keeps the character on the floor it has and under gravity's timing",
             "lift the body for a moment, e.g. 'jump higher', or hold a pose ('pause at the top')"),
     Decline(r"\b(?:loops? (?:seamlessly|cleanly|smoothly|perfectly)|(?:seamless|clean|perfect|smooth) loop|cycles? (?:seamlessly|cleanly)|"

@@ -106,13 +106,28 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(that|what)s\b", r"\1", t)  # "thats too much", typed without the apostrophe
     t = re.sub(r"(^|, |\band |\bthen )(?:(both|the|his|her|your) )?(?:arms|hands) (?:shoot|go|fly|thrust|reach|punch) straight up\b",
                lambda m: f"{m.group(1)}put {m.group(2) or 'both'} hands above the head", t)  # "arms shoot straight up": over the head
-    t = re.sub(r"\b([lr])\.?(?= (?:hand|arm|wrist|elbow|shoulder|foot|leg|knee|ankle|hip)s?\b)",
+    t = re.sub(r"\b([lr])\.?(?= (?:hand|arm|wrist|elbow|shoulder|foot|leg|knee|ankle|hip|heel|toe|glove|fist|shin|thigh)s?\b)",
                lambda m: "left" if m.group(1) == "l" else "right", t)  # "the L hand", "his r. knee"
+    t = re.sub(r"\b(?:the )?(?:take ?off|landing|start|end|beginning|ending)(?: (?:and|n|&) (?:the )?(?:take ?off|landing|start|end|beginning|ending))? "
+               r"(?:stay|stays|remain|remains|should stay|can stay) (?:at )?(?:normal(?: speed)?|the same|as (?:they|it) (?:are|is)|untouched|unchanged)\b",
+               "keep the rest as it is", t)  # "slo-mo the airborne bit, takeoff n landing stay normal": what to leave
     t = re.sub(r"(?<=\w) n (?=\w)", " and ", t)  # "lean him left a bit n make the arms bigger"
     t = re.sub(r"\b(arms|legs|hands|feet|knees|elbows|they|shoulders|hips|steps) r (?=\w)", r"\1 are ", t)  # "arms r way too busy"
     t = re.sub(r"\ba full (second|beat|moment)\b", r"a \1", t)
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
+    t = re.sub(r"\bb4\b", "before", t)
+    t = re.sub(r"\bglove(s?)\b", r"hand\1", t)  # a boxer's gloves are his hands
+    t = re.sub(r"\b(?:no ,? )?(?:the |your |his |her |my )?other (left|right)\b(?! (?:arm|hand|leg|foot|knee|elbow|shoulder|hip|wrist|ankle|side))", "the other way", t)  # "other left lol"
+    t = re.sub(r"\blike (?=(?:half a|a couple|a few|about|\d|one|two|three|four|five|ten)\b)", "", t)  # "for like half a sec"
+    t = re.sub(r"\b(a couple(?: of)?|couple of|a few|few|an|one|two|three|four|five|six|seven|eight|nine|ten|half(?: an?)?)"
+               r" (cm|centimet(?:er|re)s?|inch(?:es)?|deg(?:rees?)?|met(?:er|re)s?)\b",
+               lambda m: f"{_NUMBER_WORDS[m.group(1)]:g} {m.group(2)}", t)
+    t = re.sub(r"\b(\d+(?:\.\d+)?) ?inch(?:es)?\b", lambda m: f"{float(m.group(1)) * 2.54:g} cm", t)  # the language's units are cm
+    t = re.sub(r"\b(looks?|looking|feels?|feeling) (off|wrong|weird|odd|funny|strange|janky|wonky)\b(?! (?:to|into|toward|towards|at|over)\b)", r"is \2", t)  # a complaint, not a look
+    t = re.sub(r"\bout front\b", "forward", t)
+    t = re.sub(r"\bout (?=forward\b|in front\b|ahead\b)", "", t)  # "fire the hand out forward": forward, not out to the side
+    t = re.sub(r"\bbefore (?:(?:he|she|they|it) )?(?:coming|comes|come|dropping|drops|falling|falls) (?:back )?down\b", "", t)  # "hang at the peak b4 coming down": at the peak
     t = re.sub(r"\bslo(?:w)?[ -]?mo\b", "slow motion", t)
     t = re.sub(r"\b(he|she|they|you|it) (?:actually|finally) (?=\w)", r"\1 ", t)
     t = re.sub(r"(^|, )right (as|when|after|before|at|on) (?=the |his |her |he |she |they |you )", r"\1just \2 ", t)  # "right as his left foot lands": just as
@@ -121,6 +136,10 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bspeed ((?:the |his |her |your |this |that )?(?:dance|walk|run|kick|punch|jump|motion|clip|thing|whole thing|move)) up\b", r"speed up \1", t)
     t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
     t = re.sub(r"\bem\b", "them", t)
+    if re.search(r"\b(?:arms|hands|elbows)\b", t):  # "arms flailing on the kick, tuck em in tight": the hands in to the body
+        t = re.sub(r"\b(?:tuck|pull|keep|bring|draw)(?:s|ed|ing)? (?:them|the arms|his arms|her arms|both arms|the hands|his hands|her hands)"
+                   r" (?:in|close|closer|tight)(?: (?:tight|close|closer|to (?:the |his |her )?(?:body|sides|chest)))*\b", "put both hands towards the hips", t)
+    t = re.sub(r"\bslump(?:s|ed|ing)?(?: over)?(?: to| toward| towards| onto| over to) (?:the |his |her |their )?(left|right)(?: side)?\b", r"leaning to the \1", t)
     t = re.sub(r"\bbring ((?:his |her |the |your )?(?:left |right )?(?:hand|wrist|fist|hands|fists)) (?:over |up |across |down )?to touch\b", r"put \1 on", t)
     t = re.sub(r"\bsink (?:in|down )?(?:into|onto) (that|the|his|her|your) knee\b", r"bend \1 knee", t)
     t = re.sub(r"\b(?:just )?that (?:arm|leg|hand|foot)\b(?= down| back| up)", "it", t)
@@ -130,7 +149,11 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bcrouched\b", "crouch", t)
     t = re.sub(r"\bthe (?:one|leg|foot) (?:he|she|they|you)(?:'s|'re| is| are)? standing on\b", "the standing leg", t)
     t = re.sub(r"\b(?:while|when) (?:he|she|they|you)(?:'s|'re| is| are)? up there\b", "", t)  # the moment just said
-    t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller))", lambda m: f"{float(m.group(1)) / 100:g}x", t)
+    t = re.sub(r"\b(?:tighten|speed|quicken|hurry)( (?:it|this|that|things|everything|the \w+))? up (?:by )?(?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)",
+               r"speed\1 up \2% faster", t)  # "tighten it up ~30%": 30% faster, not 0.3x
+    t = re.sub(r"\bslow( (?:it|this|that|things|everything|the \w+))? down (?:by )?(?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)",
+               r"slow\1 down \2% slower", t)
+    t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller|further|farther|longer|shorter))", lambda m: f"{float(m.group(1)) / 100:g}x", t)
     t = re.sub(r"\bsink (?:him |her |them |it )?(?:down )?into (?:his |her |their |the |your )?(?:legs|knees|hips)\b", "sink lower", t)
     t = re.sub(r"\b(?:more|extra|better) (?:ground )?clearance\b", "higher", t)  # a foot's clearance is its height over the floor
     t = re.sub(r"\blet (?:the |his |her |that )(punch|jab|kick|strike)(?:es|s)? (?:land|connect|hit|finish|extend|reach)\w*(?: fully| all the way)?\b",
@@ -177,13 +200,16 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:on|over) (?:his |her |their |the )?(?:heart|breastbone|sternum)\b", "on the chest", t)
     t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?eyes (?:on|to|at|down at) (?:the )?(?:ground|floor|feet)\b", "look down", t)
     t = re.sub(r"\b(left|right) heel (?:strikes|hits|touches down|lands|comes down|plants)\b", r"\1 foot lands", t)
+    t = re.sub(r"\b(?:the )?(left|right) (?:foot |heel )?(first|second|third|fourth|last|final) (?:plant|landing|touchdown|touch down|foot ?fall|heel strike)\b",
+               r"the \2 time the \1 foot lands", t)  # "after the R foot's last plant"
     t = re.sub(r"\b(?:the |his |her )(?:whole )?(?:dance|routine|performance|whole thing|motion|movement|movements|moves) (?:look |looks |feel |feels |go |goes )?(bigger|larger|smaller)\b",
                r"\1 movements", t)  # "make the dance bigger": the whole body's movement
     t = re.sub(r"\b(?:the )?(?:halfway|half way|midway|mid way) (?:point|mark)\b|\bthe mid ?point\b", "halfway", t)
     t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?(end|ending|finish|last part|start|beginning|opening|first part)\b",
                lambda m: f"{m.group(1)} {'in the last second' if m.group(2) in ('end', 'ending', 'finish', 'last part') else 'in the first second'}", t)
     t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?middle(?: part)?(?: of (?:the |his |her )?\w+)?\b", r"\1 around the middle", t)
-    t = re.sub(r"\b(?:during|through|throughout|in|for) (?:the |his |her )?(?:whole |entire )?(cartwheel|flip|backflip|roll|crawl|getup|get up|spin|routine|dance|walk|run)\b",
+    t = re.sub(r"\b(?:during|through|throughout|in|for) (?:the |his |her )?(?:whole |entire )?(cartwheel|flip|backflip|roll|crawl|getup|get up|spin|routine|dance|walk|run|combo|combination|sequence)\b|"
+               r"\bthe (?:whole|entire) (?:combo|combination|sequence)\b",
                "throughout", t)  # the clip's own movement: all of it
     t = re.sub(r"\b(?:glued|stuck|pinned|locked|fixed|nailed|clamped|held|tight|tucked) (?:to|on|onto|against) (the |his |her |their |your )?"
                r"(chest|head|hips?|belly|stomach|face|shoulders?|knees?|waist|thighs?|left \w+|right \w+)\b", r"on \1\2", t)  # a place on the body, not a fixed point
@@ -243,7 +269,7 @@ _LIMB_END = {"arm": "wrist", "hand": "wrist", "wrist": "wrist", "foot": "ankle",
 
 _NUMBER_WORDS = {"a": 1, "an": 1, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6,
                  "seven": 7, "eight": 8, "nine": 9, "ten": 10, "half a": 0.5, "a half": 0.5,
-                 "couple of": 2, "a couple of": 2, "a few": 3, "few": 3}
+                 "couple of": 2, "a couple of": 2, "a couple": 2, "couple": 2, "a few": 3, "few": 3, "half": 0.5, "half an": 0.5}
 _NUMBER = r"(\d+(?:\.\d+)?|a couple of|couple of|half a|a few|one|two|three|four|five|six|seven|eight|nine|ten|an|a)"
 
 
@@ -287,6 +313,8 @@ class _Context:
     """Where each foot is planted (`MotionFacts.feet`)."""
     top_frame: int | None = None
     """The pelvis's highest frame (`MotionFacts.pelvis`)."""
+    travel: float | None = None
+    """How far the pelvis travels, first frame to last, horizontally (`MotionFacts.pelvis`, metres)."""
 
     @staticmethod
     def of(request: TranslationRequest) -> "_Context":
@@ -322,7 +350,7 @@ class _Context:
         return _Context(action, side, kick_side, punch_side, facts.fps if facts else 30.0,
                         facts.frames if facts else None, bool(said), min(landings)[1] if landings else side,
                         max(lifts)[2] if lifts else "left", facts.sides.back if facts else "left",
-                        facts.feet if facts else (), top if facts else None)
+                        facts.feet if facts else (), top if facts else None, facts.pelvis.travel if facts else None)
 
     def seconds(self, s: float) -> int:
         return max(1, round(s * self.fps))
@@ -428,18 +456,19 @@ class _Program:
                 before = self.moment({"jump": "top"}.get(action, action))
                 why = f"the moment the {side} foot lands after the {action}"
                 m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(before))
-            elif event.startswith("lands_") and event.count("_") == 2:
-                _, side, k = event.split("_")
-                if k == "last":  # the earliest landing after the frame before the last one the facts know
-                    landings = next((f.landings for f in c.feet if f.side == side), ())
-                    if not landings:
-                        return self.moment(f"lands_{side}")
-                    why = f"the {side} foot's last landing, at frame {landings[-1]} of the motion"
-                    m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(ast.FrameAt(landings[-1] - 1)))
+            elif event.startswith(("lands_", "lifts_")) and event.count("_") == 2:
+                verb, side, k = event.split("_")
+                what = "landing" if verb == "lands" else "lift-off"
+                if k == "last":  # the earliest landing (lift-off) after the frame before the last one the facts know
+                    times = next((f.landings if verb == "lands" else f.lifts for f in c.feet if f.side == side), ())
+                    if not times:
+                        return self.moment(f"{verb}_{side}")
+                    why = f"the {side} foot's last {what}, at frame {times[-1]} of the motion"
+                    m = ast.Contact(ast.Joint(f"{side}_ankle"), verb, ast.After(ast.FrameAt(times[-1] - 1)))
                 else:
-                    earlier = self.moment(f"lands_{side}" if int(k) == 2 else f"lands_{side}_{int(k) - 1}")
-                    why = f"the {side} foot's landing number {k}: the first after landing number {int(k) - 1}"
-                    m = ast.Contact(ast.Joint(f"{side}_ankle"), "lands", ast.After(earlier))
+                    earlier = self.moment(f"{verb}_{side}" if int(k) == 2 else f"{verb}_{side}_{int(k) - 1}")
+                    why = f"the {side} foot's {what} number {k}: the first after {what} number {int(k) - 1}"
+                    m = ast.Contact(ast.Joint(f"{side}_ankle"), verb, ast.After(earlier))
             elif event.startswith(("lands_", "lifts_")):
                 verb, side = event.split("_")
                 why = f"the moment the {side} foot {verb} on the floor" if verb == "lands" else f"the moment the {side} foot leaves the floor"
@@ -503,10 +532,50 @@ _GOTO = re.compile(r"\b(?:go|get|take me|return|revert|jump|switch) (?:back )?(?
 _PREVIOUS = re.compile(r"\b(?:go|get|take me|return|revert|switch)(?: back)?(?: to)?(?: the)? (?:previous|last|earlier|prior) (?:one|motion|version|step|edit)\b|^(?:go )?back(?: one step)?$|^(?:undo|revert) that (?:last )?(?:edit|change)$")
 
 
+_UNDO_NAMED = re.compile(r"^(?:(?:no|nope|nah|ok|okay|actually|hmm|wait|ugh|um|uh)(?: ,)? )*(?:undo|revert|scrap|drop|lose|cancel|remove|take out|get rid of) "
+                         r"(?:the|that|his|her) (\w+(?: \w+)?)(?: edit| change| bit)?"
+                         r"(?:(?: ,)? (?:but |and )?(?:keep|leave) (?:the |his |her )?\w+(?: \w+)?(?: as (?:it is|they are))?)?(?: tho| though| please)?$")
+"""'undo the lean, keep the arms tho': the edit named, left out; what it names is matched to the session's edits
+(`_edit_words`)."""
+
+
+def _edit_words(edit) -> set[str]:
+    """The words that name an edit ("the lean", "the arm swing", "the slow-down")."""
+    kinds = {ast.Lean: {"lean", "leaning", "tilt"}, ast.Turn: {"turn", "look", "head turn"},
+             ast.Speed: {"speed", "speed up", "speedup", "slow down", "slowdown", "slow motion", "tempo", "timing", "retime"},
+             ast.Pause: {"pause", "hold", "freeze"}, ast.Mirror: {"mirror", "flip", "swap"}, ast.Fix: {"fix", "lock", "plant"},
+             ast.Scale: {"scale", "size"}}
+    words = set(next((w for k, w in kinds.items() if isinstance(edit, k)), set()))
+    if isinstance(edit, ast.Speed):
+        words.add(edit.tempo)
+    part = getattr(edit, "joint", None) or getattr(edit, "part", None)
+    name = part.name if part is not None else getattr(edit, "limb", "")
+    for joint, said in (("wrist", "hand arm punch"), ("elbow", "elbow arm"), ("shoulder", "shoulder arm"), ("arm", "arm arms arm swing swing"),
+                        ("ankle", "foot leg kick"), ("knee", "knee leg"), ("hip", "hip leg"), ("leg", "leg legs kick"),
+                        ("head", "head"), ("neck", "neck head"), ("pelvis", "hips pelvis bounce bob crouch"), ("spine", "back spine chest"),
+                        ("path", "stride strides steps travel distance"), ("body", "energy movement")):
+        if joint in name:
+            words |= set(said.split()) | {" ".join(said.split()[-2:])}
+    return words
+
+
 def _navigation(text: str, request: TranslationRequest) -> None:
     """Raise NavigationRequest where the words ask for an earlier motion rather than an edit."""
     if _UNDO.search(text) or _PREVIOUS.search(text):
         raise NavigationRequest(None, request.instruction)
+    named = _UNDO_NAMED.match(text)
+    if named is not None and (last := _last_program(request)) is not None:
+        said = named.group(1)
+        said = {said, said.removesuffix("s"), said.split()[-1], said.split()[-1].removesuffix("s")}
+        turn, tree = last
+        if said & set().union(*map(_edit_words, tree.edits)):
+            raise NavigationRequest(turn.loaded, request.instruction)  # the motion before that edit
+        earlier = next((t for t in reversed(request.history[:-1]) if not t.navigation and said & set().union(
+            *map(_edit_words, parse_syntax(t.program).edits))), None)
+        if earlier is not None:
+            raise TranslationError(
+                f"'{named.group(1)}' was made in {earlier.saved}, and the edits after it build on it; say 'go back to "
+                f"{earlier.loaded}' to return to the motion before it (the later edits go too), or ask for the opposite edit")
     m = _ORIGINAL.search(text)
     if m and not _has_edit_words(_cut(text, m.span())):
         raise NavigationRequest("motion_0", request.instruction)
@@ -560,19 +629,19 @@ _FILLER = {
     "yes", "good", "great", "nice", "but", "just", "much", "lot", "way", "the", "more", "and",
     "could", "this", "time", "one", "no", "not", "enough", "yet", "bring", "keep", "going",
     "slightly", "tiny", "really", "so", "too", "maybe", "is", "its", "thing", "same", "edit",
-    "sorry", "lol", "haha", "pls", "plz", "like", "kinda", "hey", "ah", "oh", "yeah", "nah",
+    "sorry", "lol", "haha", "pls", "plz", "like", "kinda", "hey", "ah", "oh", "yeah", "nah", "actually",
 }
 _UP_A_LEVEL = {None: "a_lot", "slightly": "moderate", "moderate": "a_lot", "a_lot": "a_lot"}
 _DOWN_A_LEVEL = {None: "slightly", "moderate": "slightly", "a_lot": "moderate", "slightly": "slightly"}
 _COMPARATIVES = {
     "higher": "up", "lower": "down", "further": "forward", "farther": "forward", "wider": "outward",
     "faster": "faster", "slower": "slower", "quicker": "faster", "more": None, "bigger": None,
-    "stronger": None, "harder": None, "less": "less", "smaller": "less", "softer": "less",
+    "stronger": None, "harder": None, "less": "less", "smaller": "less", "softer": "less", "shorter": "less",
 }
 _OPPOSITE = {"up": "down", "down": "up", "forward": "backward", "backward": "forward",
              "outward": "inward", "inward": "outward", "faster": "slower", "slower": "faster",
              "flex": "extend", "extend": "flex", "abduct": "adduct", "adduct": "abduct",
-             "left": "right", "right": "left"}
+             "left": "right", "right": "left", "more": "less", "less": "more"}
 _OTHER_SIDE = re.compile(r"\b(?:other|wrong|opposite)\b (?:hand|arm|leg|foot|side|one|knee|elbow|shoulder|hip|ankle|wrist)|\b(?:other|opposite) side\b|\bi meant (?:to |on )?(?:the |your |his |her )?(?:left|right|other)\b|^(?:no ,? )?(?:the |your |with (?:the |your )?)?(left|right) (?:one|hand|arm|leg|foot|side)(?: instead)?$|\b(?:left|right) (?:one|hand|arm|leg|foot|side) instead\b")
 _LESS = re.compile(r"\b(?:too much|not (?:so|as|that) (?:much|high|far|low|big|hard|wide|deep|fast|strong)|less|tone it down|a bit much|overdid it|overdone|overkill|too far|too high|too big|"
                    r"shorter (?:pause|hold|freeze|stop|wait)|(?:pause|hold|freeze|stop) (?:for )?(?:less|shorter))\b")
@@ -656,8 +725,10 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
             return _times(factor, request, ctx, *last)
     less = _LESS.search(text)
     if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean|kick|punch|"
-                                      r"jump|tap|movement|movements|motion|gesture|travel\w*|drift\w*|distance|ground|spot)\b", text):
-        less = None  # "tone down the arm swing, it's too much": a request of its own
+                                      r"jump|tap|movement|movements|motion|gesture|travel\w*|drift\w*|distance|ground|spot)\b", text) \
+            and not (re.search(r"\blean\b", text) and (last := _last_program(request)) is not None
+                     and any(isinstance(e, ast.Lean) for e in last[1].edits)):
+        less = None  # "tone down the arm swing, it's too much": a request of its own (but "too much, just a little lean" after a lean: less of it)
     def names_part(clause: str) -> bool:  # "bring it back down": a way back, not the back
         return bool(set(_words(re.sub(r"\b(?:bring|put|get|take|come|go|set|move)\w* (?:it |that |this |them )?back\b", " ", clause))) & set(_PARTS))
 
@@ -670,7 +741,12 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
                                                                                                       "begin", "with", "start", "was", "in", "at"}
             and (last := _last_program(request)) is not None):
         turn, tree = last
-        if comparative in {_OPPOSITE.get(_direction_of(e)) for e in tree.edits} and all(_opposite(e) for e in tree.edits):
+        def way(e) -> str | None:  # a scale's way is its size: more, or less
+            if isinstance(e, ast.Scale):
+                return "less" if isinstance(e.amount, ast.ExactAmount) and e.amount.value < 1 else "more"
+            return _direction_of(e)
+
+        if comparative in {_OPPOSITE.get(way(e)) for e in tree.edits} and all(_opposite(e) for e in tree.edits):
             p = _Program(request, ctx, loaded=turn.loaded)  # "no, lower than the original" after "kick higher": the other way, from where it started
             p.load_why = (f"'{_oneline(request.instruction)}': the edit that made {turn.saved} the other way, on the motion it "
                           f"started from, {turn.loaded}")
@@ -878,7 +954,7 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
     same = re.fullmatch(r"(?:now |and )?(?:do )?(?:the )?same(?: thing)? (?:for|with|on) (?:the |your )?(left|right|other) ?(?:\w+)?|"
                         r"(?:now |and )?(?:do )?(?:the |your )?(left|right|other) (?:one|side|hand|arm|leg|foot|knee|elbow|shoulder) "
                         r"(?:too|as well|also)", text)
-    other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?: ,? please)?", text)
+    other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?:(?: ,)? (?:please|pls|lol|haha|sorry|thanks))*", text)
     moved = re.sub(r"^((?:(?:no|nah|actually|ok|okay|now)(?: ,)? )*)(?:move|shift|put|push) (?:it|that|this|the edit) (?:to|until|till) (?:the )?", r"\1at the ", text)
     instead = re.fullmatch(r"(?:(?:no|nah|nope|actually|sorry|oops|wait|hmm)(?: ,)? )*(?:not (?:at |in |during |on |for )?(?:the )?\w+(?: \w+)?(?: ,)? (?:but )?)?"
                            r"(?:(?:do|make|put|have|keep|apply) (?:it|that|this|the edit) )?(?:(?:only|just) )?(.+?)(?: instead)?(?: ,? please)?", moved)
@@ -1127,6 +1203,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:(?:in|into|at|during|on) )?(?:the )?(?:(?:deepest|lowest) (?:part|point) of|bottom of) (?:the |his |her )?(?:crouch|squat|dip)\b|"
          r"\b(?:in|into|at|during) (?:the |his |her )?(?:crouch|squat)(?: (?:right |just )?before (?:the |you |he |she |they )?take ?off)?\b",
          lambda m: (ast.At(p.moment("crouch")), "crouch", None)),
+        (rf"\bfrom (?:when |the moment |the time )?{foot} (?:foot )?(?:leaves the (?:ground|floor)|lifts(?: off)?|pushes off|comes off the (?:ground|floor)) "
+         r"(?:to|until|till|up to) (?:the |its |his |her )?(?:full height|top|peak|highest(?: point)?|height|full extension|kick)\b",
+         lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1)}"), p.moment(f"highest_{m.group(1)}_ankle" if m.group(1) != c.kick_side else "kick")), None, m.group(1))),
         (r"\b(?:when|as|once|where) (?:the |your |his |her |that )?(punch|jab|strike|kick|hit|blow) (?:lands|hits|connects|makes contact)\b",
          lambda m: (ast.At(p.moment("kick" if m.group(1) == "kick" else "punch")), "kick" if m.group(1) == "kick" else "punch", None)),
         (rf"\b(?:while|when|whenever|as long as) {foot} (?:foot )?(?:is |stays |are )?(?:planted|on the (?:ground|floor)|down|in contact)\b",
@@ -1135,7 +1214,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
         (r"\bfrom (?:when|the moment|the time) (?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
          r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b", lands_until_end),
-        (rf"\b(?:(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
+        (rf"\b(?:(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|touches (?:back )?down|plants)"
+         r"(?: again)? after (?:the |his |her |that )?(kick|punch|jump)\b",  # "as the right foot comes back down after the kick"
+         lambda m: (ast.At(p.moment(f"lands_{m.group(1)}_after_{m.group(2)}")), f"lands_{m.group(1)}_after_{m.group(2)}", m.group(1))),
+        (rf"\b(?:(?:(?:after|from|since) )?(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
          rf"comes (?:back )?down|touches (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
@@ -1150,6 +1232,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (lambda t, e, sd: (ast.At(ast.Shifted(t.moment, 0, -0.2)), None, sd))(*_landing(p, m.group(1), None))),
         (rf"\b(?:as soon as|as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes (?:up|off the (?:ground|floor))|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
+        (rf"\b(?:on|at|with|during) {foot} (?:foot )?(first|second|third|fourth|last|final) (?:push off|toe off|lift off|take off)\b|"
+         rf"\b(?:the )?(first|second|third|fourth|last|final) time {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|takes off)\b",
+         lambda m: _lift(p, m.group(1) or m.group(4), m.group(2) or m.group(3))),
         (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\bas (?:it|the (?:left |right )?(?:foot|leg)) (?:comes|swings|passes) (?:through|forward)\b",
          swing),  # "more clearance on the swing", "lift it higher as it comes through"
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
@@ -1162,7 +1247,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          r"(?:up|standing|upright|on (?:his|her|their|your) feet)(?: (?:out of|from) (?:the |his |her |their )?\w+)?(?: at the end)?\b",
          lambda m: (ast.FromTo(p.moment("risen"), ast.End()), None, None)),
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
-        (r"\b(?:(?:during|in|over|through|for|across) )?(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?)\b",
+        (r"\b(?:(?:during|in|over|through|for|across) )?(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?|airborne(?: bit| part| phase| section| stretch| portion)?)\b",
          lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
         (r"\bwhile (?:the |his |her |that )?(?:(left|right) )?(?:foot|leg) (?:is )?(?:off the (?:floor|ground)|in the air|up)(?: (?:in|during|for) the kick)?\b",
          lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1) or c.kick_side}"), p.moment(f"lands_{m.group(1) or c.kick_side}_after_lift")), None, None)),
@@ -1328,8 +1413,16 @@ def _step(p: _Program, m: re.Match, text: str) -> tuple[_When, str]:
 def _landing(p: _Program, side: str, nth: str | None):
     """The moment the `side` foot lands ("as the left foot lands"), or its `nth` landing ("the second time
     the right foot comes down"; "next" is the first, "last" the last)."""
+    nth = "last" if nth == "final" else nth
     k = {"second": 2, "third": 3, "fourth": 4}.get(nth or "", 1)
     event = f"lands_{side}" if k == 1 and nth != "last" else f"lands_{side}_{nth if nth == 'last' else k}"
+    return ast.At(p.moment(event)), event, side
+
+
+def _lift(p: _Program, side: str, nth: str):
+    """The `nth` time the `side` foot leaves the floor ("on the right foot's second push-off")."""
+    k = {"second": 2, "third": 3, "fourth": 4}.get(nth, 1)
+    event = f"lifts_{side}" if k == 1 and nth not in ("last", "final") else f"lifts_{side}_{'last' if nth in ('last', 'final') else k}"
     return ast.At(p.moment(event)), event, side
 
 
@@ -1375,6 +1468,8 @@ def _as_range(timing: ast.Timing, p: _Program) -> ast.Timing:
         return ast.FromTo(m, ast.End())
     if isinstance(m, ast.FrameAt) and p.ctx.num_frames is not None:
         return ast.FromTo(ast.FrameAt(max(m.frame - h, 0)), ast.FrameAt(min(m.frame + h, p.ctx.num_frames - 1)))
+    if isinstance(m, ast.NamedMoment) and (m.name == "land" or m.name.startswith("lands_")):
+        return ast.FromTo(m, ast.Shifted(m, 2 * h))  # "on the landing": the touchdown and what it absorbs, not the flight before
     return ast.FromTo(ast.Shifted(m, -h), ast.Shifted(m, h))
 
 
@@ -1592,6 +1687,10 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             clause = re.sub(r"\b(when|as|once|after|before) it (lands|comes (?:back )?down|touches (?:back )?down|plants|lifts)\b",
                             rf"\1 the {foot_named} foot \2", clause)  # "his left foot slides; keep it planted from when it lands"
         when, rest = _extract_timing(clause, p)
+        onward = re.search(r"\b(?:until|till|up to|through to|right to|to) the (?:very )?end\b|\bfrom then on\b|\bfor the rest of (?:it|the \w+)\b", rest)
+        if when is not None and isinstance(when.timing, ast.At) and onward is not None:  # "once the left foot lands it stays down till the end"
+            when = _When(ast.FromTo(when.timing.moment, ast.End()), f"{when.said} ... {onward.group(0)}", when.event, when.foot)
+            rest = _cut(rest, onward.span())
         if (when is None and (acting := re.search(r"\b(kick|punch)ing (?:foot|leg|knee|ankle|heel|shin|hand|arm|fist|wrist|elbow)\b", clause))
                 and not re.search(r"\b(?:exaggerat\w*|bigger|smaller|calmer|energy|swing|amplif\w*)\b", clause)):  # a pose of the acting limb: at its action
             when = _When(ast.At(p.moment(acting.group(1))), f"'{acting.group(0)}': at the {acting.group(1)}", acting.group(1))
@@ -1612,16 +1711,19 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     named = _last_part(request)  # the last sided part named, or edited: what a later clause's "it" means
     named_group = None  # the last group of parts named ("the arms"): what a later clause's "them" means
     for sep, when, rest in parsed:
-        said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows)\b",
-                               f"{when.said if when else ''} {rest}")
+        said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows|head|pelvis)\b",
+                               f"{when.said if when else ''} {rest}")  # ("the head bobs, hold it steady": the head)
         subject = re.sub(r"\b(?:by|to|at|near|beside|next to|toward|towards|on|onto|under|over|above|below|in front of|behind|up to) "
                          r"(?:the |his |her |your |their )?\w+\b", " ", rest)  # "bring it up by his chin": the chin is where, not what
-        if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", rest) and not _COMPLAINT.search(rest)
+        if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", re.sub(r"\b(?:speed|slow|tighten|hurry|quicken) (?:it|them) (?:up|down)\b", "", rest))
+                and not _COMPLAINT.search(rest)
                 and not any(w in _PARTS for w in _words(subject))):
             rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1).replace("the the ", "the ")  # "when the right arm goes up, straighten it"
         group = re.findall(r"\b(arms|legs|hands|feet|knees|elbows|shoulders)\b", f"{when.said if when else ''} {rest}")
         if not said_part and not group and named_group is not None and re.search(r"\b(?:them|em)\b", rest):
             rest = re.sub(r"\b(?:them|em)\b", f"the {named_group}", rest, count=1)  # "arms are flailing, rein them in": the arms
+        elif not said_part and not group and named_group is not None:  # "the arms fly around, make their movement smaller"
+            rest = re.sub(r"\btheir (movements?|motions?|swings?|moves)\b", rf"the \1 of the {named_group}", rest, count=1)
         named_group = group[-1] if group else named_group
         if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
             rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
@@ -1635,7 +1737,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             rest = f"{acted} {rest}"
         if when is None and sep == "then" and previous_event is not None:
             when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
-        elif when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then":
+        elif (when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then"
+              and not re.search(r"\b(?:the (?:whole |entire )?(?:getup|get up|dance|routine|roll|crawl|cartwheel|spin|flip|backflip|walk|run|motion|"
+                                r"clip|thing|combo|sequence|animation)|everything|it all)\b", rest)):  # "speed the getup up ..., turn his head at the end": all of it
             when = timed[0]  # one time said for the whole instruction
         if when is None and p.instead and len(parsed) == 1 and (replaced := _last_program(request)) is not None:
             timings = {e.timing for e in replaced[1].edits if isinstance(getattr(e, "timing", None), (ast.At, ast.FromTo, ast.Starting, ast.WhilePlanted))}
@@ -1703,7 +1807,7 @@ def _against_complaint(text: str) -> str:
 _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|your|their) )?(?:left |right |other )?(?:arms?|legs?|hands?|feet|foot|sides?|knees?|elbows?|ones?)(?: too)?")
 """A clause that only says which parts ("both arms", "the left one"): it belongs to the clause before."""
 _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
-                        r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|"
+                        r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|staring|stares|slumped|slouching|"
                         r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic|scraping|scrapes|dragging|"
                         r"catching|wandering|wanders)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
@@ -1722,15 +1826,19 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?: around| about| all over(?: the place)?| everywhere| wildly| too much)?$|"
                         r"(?:the |his |her )?(?:(?:left|right) )?(?:arm|leg|elbow|knee)s? (?:ends?|is|are|looks?|stays?|still looks?) (?:up )?(?:all |too |so |kinda |kind of |a bit |still )*"
                         r"(?:bent|straight|stiff|locked|floppy|limp)$|"
-                        r"(?:the |his |her |that |this )?\w+(?: \w+){0,2} (?:is|are|was|looks|feels|seems|drags) (?:too |so |way too |a bit |kinda |really |kind of )?"
+                        r"(?:the |his |her |that |this )?\w+(?: \w+){0,3} (?:is|are|was|looks|feels|seems|drags) (?:too |so |way too |a bit |kinda |really |kind of )?"
                         r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early|weak|flat|lifeless|"
                         r"boring|awkward|unnatural|wooden|off|wrong|bad|weird|fake|tiny|small|lame|meh|busy|much)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
-                        r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$)")
+                        r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$|"
+                        r"(?:the |his |her )?(?:head|hips|pelvis|body|torso|chest|shoulders?|arms?|hands?|legs?|feet|foot) (?:is |are |keeps? )?"
+                        r"(?:bob|bobbing|bobs|wobble|wobbling|wobbles|wander|wanders|wandering|drift|drifts|drifting|sway|swaying|sways|jitter|jitters|jittering|"
+                        r"shake|shaking|shakes|jerking|shift|shifts|shifting|flopping)"
+                        r"(?: around| about| all over(?: the place)?| everywhere| too much| a lot| so much)*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
-                    r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest)"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:guard|defen[cs]e|hands up)$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+                    r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
                     r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
@@ -1950,7 +2058,10 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         else:
             timing, where = ast.FromTo(moment, ast.End()), f"'{phase.group(1)}': from the {event} to the end"
     elif when is not None:
-        if isinstance(when.timing, ast.At) and when.event is not None:
+        if isinstance(when.timing, ast.At) and when.event is not None and re.match(r"(?:after|from|since|once)\b", when.said):
+            timing = ast.FromTo(when.timing.moment, ast.End())  # "everything after the right foot's last plant drags, tighten it up"
+            where = f"'{when.said}': from then to the end"
+        elif isinstance(when.timing, ast.At) and when.event is not None:
             timing = ast.FromTo(ast.Start(), when.timing.moment)
             where = f"'{when.said}': the lead-up, from the start to the {when.event}"
         else:
@@ -2025,9 +2136,18 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
                       r"\b(?:do|perform) (?:it|this|that|the whole thing) (?:on|with|to) the (?:other|opposite) side\b|"
                       r"^(?:mirror|flip|reflect)(?:ed)?$", text)  # "mirror the whole walk", its time cut off
     copy = re.search(r"\b(left|right) (arm|leg|hand|foot)s? (?:should |to |must )?(?:just )?(?:be )?(?:do|does|doing|copy|copies|copying|follow|follows|following|match|matches|"
-                     r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what(?:ever)? )?(?:the |his |her |your )?(left|right) (?:arm|leg|hand|foot|one)\b", text)
+                     r"matching|mirror|mirrors|mirroring|repeat|repeats)\w* (?:exactly )?(?:just )?(?:what(?:ever)? )?(?:the |his |her |your )?(left|right)(?: (?:arm|leg|hand|foot|one)\b| (?:does|do|did)\b|$)", text)
     onto = re.search(r"\b(?:copy|put|give|transfer)\w* (?:the |his |her |your )?(left|right) (arm|leg|hand|foot)s?(?: movement| motion| moves)? (?:onto|to|on|over to|for) "
                      r"(?:the |his |her |your )?(left|right)(?: (?:arm|leg|hand|foot|one|side)\b|(?! \w+\b(?<!\band)(?<!\btoo)(?<!\bat)(?<!\bin)(?<!\bfrom)(?<!\bduring)(?<!\bthroughout)))", text)
+    onto_it = re.search(r"\b(?:copy|put|give|transfer)\w* (?:the |his |her |your )?(left|right) (arm|leg|hand|foot)s?(?: movement| motion| moves)? "
+                        r"(?:over )?(?:onto|to|on|over to|across to|into) (?:it|that|that one|the other(?: one| side| arm| leg| hand| foot)?)$", text)
+    if onto_it is not None:  # "the left arm looks off, copy the right arm over to it": the other one follows
+        kind = "leg" if onto_it.group(2) in ("leg", "foot") else "arm"
+        follower = "left" if onto_it.group(1) == "right" else "right"
+        timing = _as_range(when.timing, p) if when is not None else ast.Throughout()
+        p.add(f"'{onto_it.group(0)}': the {follower} {kind} does the {onto_it.group(1)} {kind}'s movement, mirrored",
+              ast.Mirror(f"{follower}_{kind}", timing))
+        return True
     # (follower, leader): "copy the right arm's movement onto the left arm", "the left arm copies the right arm"
     for m, follower, leader in ((onto, 3, 1), (copy, 1, 3)):
         if m is not None and m.group(follower) != m.group(leader):
@@ -2039,7 +2159,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     other_side = re.search(r"\b(?:same|that|the) (?:\w+ )?(?:kick|punch|jab|move|motion|thing)\b.*\b(?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"^(?:can we |could we |let us |lets )?(?:have (?:him |her |them )?)?(?:have|do|try) (?:it|this|that) (?:off|on|from|with) the (?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b|"
-                           r"\b(?:left|right)[- ]?(?:leg|legged|foot|footed|arm|armed|hand|handed) (?:kick|punch|jab)\b|"
+                           r"\b(?:left|right)[- ]?(?:leg|legged|foot|footed|arm|armed|hand|handed)(?: (?:spin|spinning|round|roundhouse|front|side|back|jump|jumping|high|low))? (?:kick|punch|jab)\b|"
                            r"\bswap (?:it|this|that|sides|it around)\b(?! (?:arms|legs))", text)
     if other_side is not None:
         said = other_side.group(0)
@@ -2106,7 +2226,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 _FIX_WORDS = re.compile(
     r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|lock|locked|stuck|glued|glue|nailed|nail|cemented|rooted|"
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
-    r"keep (?:it|them|that foot|(?:the |his |her |your )?(?:left |right )?(?:foot|feet|heel|heels)) (?:there|down|put)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
+    r"keep (?:it|them|that foot|(?:the |his |her |your )?(?:left |right )?(?:foot|feet|heel|heels)) (?:there|down|put)|keep (?:the |his |her )?(?:head|pelvis|hips|chest) (?:put|there)|stays? down|stays? (?:on the (?:ground|floor)|planted)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
     r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
     r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep|leave the (?:ground|floor))|(?:keep|kept) (?:\w+ ){1,3}stuck)\b")
 _FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
@@ -2316,7 +2436,7 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 def _knee_to_chest(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     if re.search(r"\b(?:elbow|elbows|arm|arms|hand|hands|chin|head)\b", text):
         return False  # "tuck the elbows in": an arm's move
-    m = re.search(r"\b(?:knee|knees|leg|legs)\b(?: up)? (?:to|towards|toward|into|up to) (?:your |the )?chest\b|\btuck(?:s|ed)?\b(?: (?:your |the )?(?:(?:left|right) )?(?:knee|knees|legs|leg))?( up)?", text)
+    m = re.search(r"\b(?:knee|knees|leg|legs)\b(?: up)?(?: (?:way |much |a lot |a bit |a little |even )?(?:more|further|higher|closer|tighter))?(?: up)? (?:to|towards|toward|into|up to) (?:your |the |his |her )?chest\b|\btuck(?:s|ed)?\b(?: (?:your |the )?(?:(?:left|right) )?(?:knee|knees|legs|leg))?( up)?", text)
     if not m:
         return False
     plural = bool(re.search(r"\b(?:knees|legs)\b", text)) or m.group(0).startswith("tuck") and not re.search(r"\b(?:knee|leg)\b", text)
@@ -2662,7 +2782,7 @@ _SHRINK = {"slightly": 0.8, None: 0.6, "moderate": 0.6, "a_lot": 0.4}
 
 
 _FACTOR = re.compile(r"\b(?:(twice|double|two times|2 times|three times|triple|3 times)|(half|halve|halved)|a (third|quarter) (less|more)|"
-                     r"(\d+(?:\.\d+)?) ?(?:x|times)|(\d+(?:\.\d+)?) ?% (more|less|bigger|smaller|longer|shorter))\b")
+                     r"(\d+(?:\.\d+)?) ?(?:x|times)|(\d+(?:\.\d+)?) ?% (more|less|bigger|smaller|longer|shorter|further|farther))\b")
 """A size said as a factor: "double it", "twice the distance", "to half", "a third less", "1.5x", "20% more"."""
 
 
@@ -2680,7 +2800,7 @@ def _factor(text: str) -> tuple[float, str] | None:
     elif m.group(5):
         value = float(m.group(5))
     else:
-        value = 1 + float(m.group(6)) / 100 * (1 if m.group(7) in ("more", "bigger", "longer") else -1)
+        value = 1 + float(m.group(6)) / 100 * (1 if m.group(7) in ("more", "bigger", "longer", "further", "farther") else -1)
     return round(value, 2), m.group(0)
 
 
@@ -2721,8 +2841,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if overall is not None or (factor is not None and not _DIRECTION_PATTERN.search(text)):
         more = more or bool(re.search(r"\bgo for it\b", text)) or (factor is not None and factor[0] > 1)
         less = less or (factor is not None and factor[0] < 1)
-    swing = re.search(r"\b(?:arm ?swing|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
-                      r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms)\b", text)
+    swing = re.search(r"\b(?:arm ?swings?|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
+                      r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms|arms\b.* their (?:movements?|motions?|swings?))\b", text)
     if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
     if swing is None:  # "make the arms go bigger", "tone the arms down"
@@ -2741,7 +2861,18 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if amount is None and re.search(r"\bexaggerat", text):
         amount, amount_said = ast.NamedAmount("a_lot"), "exaggerate: twice the size"
     amount, amount_said = _scale_amount(amount, bigger, amount_said, factor)
-    if swing:
+    last = p.edits[-1][1] if p.edits else None
+    if isinstance(last, ast.Scale) and not (swing or bounce or energy or moves) and re.search(r"\b(?:it|that|this)\b", text):
+        # "too much hip bounce on the landing, dial it back by about half": how much, of the clause before
+        why = p.edits[-1][0].split("; ")[0]
+        p.edits[-1] = (f"{why}; {_amount_words(amount, amount_said)} (said in '{text.strip(' ,')}'); planted feet stay planted",
+                       dataclasses.replace(last, amount=amount))
+        return True
+    sides = set(re.findall(r"\b(left|right) (?:arm|hand)s?\b", text))
+    if swing and len(sides) == 1 and not re.search(r"\bboth\b", text):  # "the right arm pump needs to be way bigger"
+        side = sides.pop()
+        part, what = ast.BodyPart(f"{side}_arm"), f"the {side} arm's swing"
+    elif swing:
         part, what = ast.Group("arms"), "the arms' swing"
     elif bounce:
         part, what = ast.Joint("pelvis"), "the pelvis's bounce"
@@ -2785,7 +2916,8 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                      r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|covers|eat up|eats up|gain|gains) (?:more|a lot more) (?:ground|floor|distance|space)\b|"
                      r"\b(?:travel|go|jump|leap|hop|move|step|carried|carry|carries|taken|thrown|roll|rolls|crawl|crawls|cartwheel|cartwheels) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
-                     r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
+                     r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*|crawl\w*|roll\w*|cartwheel\w*|walk\w*|run\w*|step\w*|hop\w*|leap\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
+                     r"\b(?:go|goes|travel\w*|mov\w+|crawl\w*|roll\w*|cartwheel\w*) \d+(?:\.\d+)? ?% (?:further|farther)\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                        r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?|roll|cartwheel|crawl|lunge|leap|hop|slide|travel)\b|\bsteps? (?:in )?(?:way |much |far )?too far\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
@@ -2794,6 +2926,25 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                        r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel|strides?|steps?)\b|"
                        r"\b(?:gets?|go|goes|travel\w*|cover\w*|mov\w+|steps?) (?:only )?(?:about |roughly |around |maybe )?half as far\b", text)
     factor = _factor(text)
+    extra = re.search(r"\b(?:another|an extra|extra|additional|a further)? ?(\d+(?:\.\d+)?) ?(m|meters?|metres?|cm)( (?:more|further|farther|extra|less|shorter))?"
+                      r"(?: (?:of )?(?:distance|travel|ground))?\b", text)
+    if (extra is not None and (extra.group(3) or re.search(r"\b(?:another|extra|additional|further)\b|\bof (?:distance|travel|ground)\b", extra.group(0)))
+            and not re.search(r"\b(?:foot|feet|hand|hands|knee|head|arm|leg|kick|punch|wrist|ankle|strides?|steps?)\b", text)
+            and re.search(r"\b(?:distance|travel\w*|ground|far|further|farther|go|goes|roll\w*|crawl\w*|cartwheel\w*|walk\w*|run\w*|jump\w*|leap\w*)\b", text)):
+        # "needs another half meter of distance on it": a length added to what the pelvis travels
+        metres = float(extra.group(1)) / (100 if extra.group(2) == "cm" else 1)
+        minus = bool(extra.group(3) and re.search(r"less|shorter", extra.group(3)))
+        travel = p.ctx.travel
+        if travel is None or travel < 0.2:
+            raise _fail(p.request.instruction, understood, f"'{extra.group(0)}' on a motion that travels "
+                        f"{0 if travel is None else travel:.2f} m", "meojax scales the distance a motion travels; this one barely "
+                        "moves from where it starts, so say how the steps should change instead ('longer strides').")
+        new = travel - metres if minus else travel + metres
+        if new <= 0.05:
+            raise _fail(p.request.instruction, understood, f"'{extra.group(0)}' from {travel:.2f} m of travel",
+                        f"The motion travels {travel:.2f} m; say less than that, or a factor ('half as far').")
+        factor = (round(new / travel, 2), f"{travel:.2f} m of travel {'less' if minus else 'and'} {metres:g} m: {new:.2f} m")
+        grow, shrink = (None, extra) if minus else (extra, None)
     if not grow and not shrink and factor is not None and re.search(r"\b(?:travel|travels|distance|ground)\b", text):
         grow, shrink = (_FACTOR.search(text), None) if factor[0] > 1 else (None, _FACTOR.search(text))
     if not grow and not shrink:
