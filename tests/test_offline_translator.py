@@ -515,6 +515,20 @@ CASES = [
      TOUCHDOWN + "let off = when left_ankle lifts before top; translate pelvis down from start to off; pause at land for 30 frames"),
     ("punch", "guard!! left glove stays up by his face the whole combo, he keeps dropping it", "place left_wrist beside head slightly throughout"),
     ("punch", "fire the L fist 2 inches higher", PUNCH + "translate left_wrist up by 5.08cm at punch"),
+    # after the other halves' silent misses, this session
+    ("kick", "keep his left foot on the floor the whole time", "fix left_ankle throughout"),
+    ("walk", "keep the right foot on the floor the whole time", "fix right_ankle throughout"),  # planted at frame 0
+    ("walk", "keep the left foot on the floor the whole time", "place left_ankle on ground throughout"),  # in the air at frame 0
+    ("walk", "neither foot should slide, keep em both planted the whole time", "fix left_ankle throughout; fix right_ankle throughout"),
+    ("walk", "He's still hunched over at the end. Have him stand up straighter.", "rotate knees extend slightly at end; lean backward slightly at end"),
+    ("walk", "left arm swing looks limp, crank up the elbow bend on that side", "rotate left_elbow flex throughout"),
+    ("walk", "legs do way too much in the 2nd half, shrink that down", "scale legs by 0.4x from middle to end"),
+    ("walk", "she wanders off sideways too much, halve the drift", "scale path by 0.5x throughout"),
+    ("jump", "tuck reads too quick, give him a few more frames of hang time up top", TOP + "pause at top for 9 frames"),
+    ("jump", "speed the whole get-up up 1.5x, and he ends with his hands on his hips",
+     "speed faster by 1.5x throughout; place left_wrist on left_hip at end; place right_wrist on right_hip at end"),
+    ("jump", "Crouch lower before the jump and throw the arms up over the head at the top.",
+     TOP + "let off = when left_ankle lifts before top; translate pelvis down from start to off; place left_wrist above head at top; place right_wrist above head at top"),
 ]
 
 

@@ -118,6 +118,14 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\btil\b", "till", t)
     t = re.sub(r"\bb4\b", "before", t)
     t = re.sub(r"\bglove(s?)\b", r"hand\1", t)  # a boxer's gloves are his hands
+    t = re.sub(r"\bup top\b", "at the top", t)
+    t = re.sub(r"\bkeep (?:the |his |her |their |your )?((?:left |right )?(?:foot|feet|heel|heels)) (?:flat )?on the (?:ground|floor)\b", r"keep the \1 planted on the floor", t)  # planted, not placed (unless it starts in the air: `_fix`)
+    t = re.sub(r"\bneither (foot|hand|arm|leg|knee|elbow)\b", lambda m: "the " + {"foot": "feet", "knee": "knees", "elbow": "elbows"}.get(m.group(1), m.group(1) + "s"), t)
+    t = re.sub(r"\b(?:both|them both|em both)\b(?= planted)", "both feet", t)  # "keep em both planted"
+    t = re.sub(r"\bstill (?=(?:too|hunched|slouched|slouching|bent|leaning|looks?|seems?|feels?|a bit|kind of|kinda|way|so|low|high|stiff|off|not)\b)", "", t)  # "he's still hunched": yet, not motionless
+    t = re.sub(r"\b(?:crank|dial|turn|bump|jack|ramp) up (?:the )?", "more ", t)  # "crank up the elbow bend"
+    t = re.sub(r"\b(the|whole|entire|his|her|that|this) get[ -]?up\b", r"\1 getup", t)  # the motion, not a direction
+    t = re.sub(r"\b(?:get|put|throw|stick|fling|shoot)(?:s)? (?:both |the |his |her |their )?arms up\b", "put both hands above the head", t)  # (straight up: the shoulders' flexion)
     t = re.sub(r"\b(?:no ,? )?(?:the |your |his |her |my )?other (left|right)\b(?! (?:arm|hand|leg|foot|knee|elbow|shoulder|hip|wrist|ankle|side))", "the other way", t)  # "other left lol"
     t = re.sub(r"\blike (?=(?:half a|a couple|a few|about|\d|one|two|three|four|five|ten)\b)", "", t)  # "for like half a sec"
     t = re.sub(r"\b(a couple(?: of)?|couple of|a few|few|an|one|two|three|four|five|six|seven|eight|nine|ten|half(?: an?)?)"
@@ -133,7 +141,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"(^|, )right (as|when|after|before|at|on) (?=the |his |her |he |she |they |you )", r"\1just \2 ", t)  # "right as his left foot lands": just as
     t = re.sub(r"\b(?:sit|sink|get|go|drop|settle) (?:a (?:bit|little|lot) )?(?:deeper|further down|lower)(?= (?:into|in) (?:the |his |her )?(?:crouch|squat|stance)\b)", "sink lower", t)
     t = re.sub(r"\b(?:goes|go|going) for (?:the |a |his |her )?(kick|punch|jump)\b", r"\1s", t)  # "before he goes for the kick": before he kicks
-    t = re.sub(r"\bspeed ((?:the |his |her |your |this |that )?(?:dance|walk|run|kick|punch|jump|motion|clip|thing|whole thing|move)) up\b", r"speed up \1", t)
+    t = re.sub(r"\bspeed ((?:the |his |her |your |this |that )?(?:whole |entire )?(?:dance|walk|run|kick|punch|jump|motion|clip|thing|whole thing|move|getup|roll|crawl|"
+               r"cartwheel|spin|flip|backflip|routine|combo|sequence)) up\b", r"speed up \1", t)
     t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
     t = re.sub(r"\bem\b", "them", t)
     if re.search(r"\b(?:arms|hands|elbows)\b", t):  # "arms flailing on the kick, tuck em in tight": the hands in to the body
@@ -149,8 +158,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bcrouched\b", "crouch", t)
     t = re.sub(r"\bthe (?:one|leg|foot) (?:he|she|they|you)(?:'s|'re| is| are)? standing on\b", "the standing leg", t)
     t = re.sub(r"\b(?:while|when) (?:he|she|they|you)(?:'s|'re| is| are)? up there\b", "", t)  # the moment just said
-    t = re.sub(r"\b(?:tighten|speed|quicken|hurry)( (?:it|this|that|things|everything|the \w+))? up (?:by )?(?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)",
-               r"speed\1 up \2% faster", t)  # "tighten it up ~30%": 30% faster, not 0.3x
+    t = re.sub(r"\b(?:tighten|speed|quicken|hurry)( (?:it|this|that|things|everything|the \w+))? up( (?:the |his |her )?(?:whole |entire )?\w+)? (?:by )?(?:about |around |roughly |~)?"
+               r"(\d+(?:\.\d+)?) ?(?:percent|per cent|%)", r"speed\1 up\2 \3% faster", t)  # "tighten it up ~30%": 30% faster, not 0.3x
     t = re.sub(r"\bslow( (?:it|this|that|things|everything|the \w+))? down (?:by )?(?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)",
                r"slow\1 down \2% slower", t)
     t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller|further|farther|longer|shorter))", lambda m: f"{float(m.group(1)) / 100:g}x", t)
@@ -1276,7 +1285,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
                                ast.Shifted(p.moment(_EVENT_WORDS[m.group(1)]), 0, AROUND_SECONDS)), None, None)),
         (rf"\binto (?:the |your )?{ev}\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None, None)),
-        (r"\b(?:finish|end|finishing|ending)(?: up)? (?:with|on|in)\b|\bby the end\b",
+        (r"\b(?:finish|finishes|end|ends|finishing|ending)(?: up)? (?:with|on|in)\b|\bby the end\b",
          lambda m: (ast.At(ast.End()), None, None)),
     ]
     if re.search(r"\b(?:when|while|as|once|at the moment|the moment) both feet (?:are )?(?:down|planted|on the (?:ground|floor))\b", text):
@@ -1726,7 +1735,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             rest = re.sub(r"\btheir (movements?|motions?|swings?|moves)\b", rf"the \1 of the {named_group}", rest, count=1)
         named_group = group[-1] if group else named_group
         if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
-            rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder)\b", rf"the {named.split()[0]} \1", rest)
+            rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder|side)\b", rf"the {named.split()[0]} \1", rest)
         named = said_part[-1] if said_part else named
         bare = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and|also|even) )*(?:higher|lower|further|farther|wider)(?: too| as well)?", rest)
         tempo_only = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and) )*(?:faster|quicker|slower|snappier)(?: too| as well)?", rest)
@@ -1807,7 +1816,7 @@ def _against_complaint(text: str) -> str:
 _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|your|their) )?(?:left |right |other )?(?:arms?|legs?|hands?|feet|foot|sides?|knees?|elbows?|ones?)(?: too)?")
 """A clause that only says which parts ("both arms", "the left one"): it belongs to the clause before."""
 _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
-                        r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|staring|stares|slumped|slouching|"
+                        r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|staring|stares|slumped|slouching|hunched|"
                         r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic|scraping|scrapes|dragging|"
                         r"catching|wandering|wanders)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
@@ -1816,7 +1825,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her |its |that |this )?(?!not\b|but\b|make\b|get\b|bring\b|keep\b)\w+(?: \w+)? (?:is |are |was |looks? |seems? |feels? |sits? |gets? |goes |comes )?"
                         r"(?:up |down |out |in )?(?:way |a bit |a little |kinda |kind of |just |much )?too (?:high|low|close|wide|narrow|short|long|bent|straight|small|big|early|late)"
                         r"(?: (?:on|at|in|during|when|as) [\w ]+)?$|"
-                        r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty)\b|"
+                        r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty|quick|fast|rushed|short)\b|"
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
@@ -1972,6 +1981,8 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
                             "split second": 0.2, "half second": 0.5, "half a second": 0.5, "a quarter of a second": 0.25,
                             "a third of a second": 1 / 3, "a quarter second": 0.25, "a third second": 1 / 3}[unit])
         said = m.group(0)
+    elif (few := re.search(r"\b(?:a few|a couple(?: of)?|some|a handful of) (?:more |extra )?frames\b", text)) is not None:
+        frames, said = c.seconds(0.1 if "couple" in few.group(0) else 0.15), f"{few.group(0)}: about {0.1 if 'couple' in few.group(0) else 0.15:g} s"
     else:
         brief = re.search(r"\b(?:briefly|a little|a bit|shortly|quickly|for a moment)\b", text)
         frames, said = (c.seconds(0.5), brief.group(0)) if brief else (c.seconds(1), "")
@@ -2256,6 +2267,13 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
                   ast.Fix(ast.Joint(j), ast.FromTo(ast.FrameAt(landings[-1]), ast.End())))  # from where each foot comes to rest
             continue
         p.edits = [(w, e) for w, e in p.edits if not (isinstance(e, ast.Fix) and e.joint == ast.Joint(j))]  # the later clause says when
+        foot = next((f for f in p.ctx.feet if j == f"{f.side}_ankle"), None)
+        if (foot is not None and re.search(r"\bplanted on the floor\b", text)
+                and (isinstance(timing, ast.Throughout) or isinstance(timing, ast.FromTo) and timing.start == ast.Start())
+                and not any(a <= p.ctx.seconds(0.1) for a, _ in foot.planted)):  # "keep the right foot on the ground the whole time", and it starts in the air
+            p.add(f"'{m.group(0)}': the {foot.side} foot is in the air at frame 0, so it cannot be kept where it is: put {j} on the "
+                  f"ground over {where} instead; {why_side}", ast.Place(ast.Joint(j), "on", ast.Ground(), None, timing))
+            continue
         p.add(f"'{m.group(0)}': keep {j} where it is in the world over {where}; {why_side}", ast.Fix(ast.Joint(j), timing))
     if all("risen" not in statement.to_text().split() for _, statement in p.edits):  # the feet's own landings took its place
         p.lets.pop("risen", None)
@@ -2890,8 +2908,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             p.add(f"a calmer {action}: the {joint.replace('_', ' ')} reaches less far at the {action}'s height; "
                   f"{_amount_words(None, '')}", ast.Translate(ast.Joint(joint), ast.Direction(direction), None, when_at))
             return True
-        elif re.search(r"\bfootwork\b", text):
-            part, what = ast.Group("legs"), "the footwork (the legs)"
+        elif re.search(r"\bfootwork\b|\blegs\b", text):
+            part, what = ast.Group("legs"), "the legs' movement"
         elif (limb := re.search(r"\b(left|right) (arm|hand|leg|foot)\b", text)) is not None:  # "the left arm is flailing, tone it down"
             kind = "arm" if limb.group(2) in ("arm", "hand") else "leg"
             part, what = ast.BodyPart(f"{limb.group(1)}_{kind}"), f"the {limb.group(1)} {kind}'s movement"
@@ -2924,7 +2942,8 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)(?: forward| ahead)?\b|\b(?:closer|nearer) to where (?:he|she|they|you) (?:started|starts|began|start)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
                        r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel|strides?|steps?)\b|"
-                       r"\b(?:gets?|go|goes|travel\w*|cover\w*|mov\w+|steps?) (?:only )?(?:about |roughly |around |maybe )?half as far\b", text)
+                       r"\b(?:gets?|go|goes|travel\w*|cover\w*|mov\w+|steps?) (?:only )?(?:about |roughly |around |maybe )?half as far\b|"
+                       r"\b(?:halve|half) (?:the |her |his |that |its )?(?:drift|drifting|wandering|travel|distance)\b", text)
     factor = _factor(text)
     extra = re.search(r"\b(?:another|an extra|extra|additional|a further)? ?(\d+(?:\.\d+)?) ?(m|meters?|metres?|cm)( (?:more|further|farther|extra|less|shorter))?"
                       r"(?: (?:of )?(?:distance|travel|ground))?\b", text)
