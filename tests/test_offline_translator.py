@@ -518,6 +518,16 @@ CASES = [
     # after the other halves' silent misses, this session
     ("kick", "keep his left foot on the floor the whole time", "fix left_ankle throughout"),
     ("walk", "keep the right foot on the floor the whole time", "fix right_ankle throughout"),  # planted at frame 0
+    ("kick", "at full extension the kicking leg still looks kinda bent - can we straighten that out", KICK + "rotate right_knee extend a_lot at kick"),
+    ("walk", "give him a little hesitation when the left foot touches down, like he's second guessing - a beat, maybe a third of a second",
+     "let l = when left_ankle lands; pause at l for 10 frames"),
+    ("jump", "once he's off the ground and until he touches back down, really tuck the knees",
+     TOP + "let off = when left_ankle lifts before top; let land = when left_ankle lands after top; rotate left_hip flex a_lot from off to land - 0.1s; "
+           "rotate left_knee flex a_lot from off to land - 0.1s; rotate right_hip flex a_lot from off to land - 0.1s; rotate right_knee flex a_lot from off to land - 0.1s"),
+    ("punch", "the moment the right foot plants after the punch, let the guard hand drop down by his side",
+     PUNCH + "let l = when right_ankle lands after punch; translate left_wrist down at l"),
+    ("walk", "sink him lower the whole walk, and pick up the pace in the second half like he just remembered he's late",
+     "translate pelvis down throughout; speed faster from middle to end"),
     ("walk", "keep the left foot on the floor the whole time", "place left_ankle on ground throughout"),  # in the air at frame 0
     ("walk", "neither foot should slide, keep em both planted the whole time", "fix left_ankle throughout; fix right_ankle throughout"),
     ("walk", "He's still hunched over at the end. Have him stand up straighter.", "rotate knees extend slightly at end; lean backward slightly at end"),

@@ -119,6 +119,10 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bb4\b", "before", t)
     t = re.sub(r"\bglove(s?)\b", r"hand\1", t)  # a boxer's gloves are his hands
     t = re.sub(r"\bup top\b", "at the top", t)
+    t = re.sub(r"\b(?:sink|drop|lower|crouch|get) (?:him|her|them) (?:a (?:bit|little|lot) )?(?:lower|down|deeper)\b", "sink lower", t)
+    t = re.sub(r"\bpick(?:s|ing)? (?:up )?the pace(?: up)?\b", "speed up", t)
+    t = re.sub(r"\b(?:once|after|when|as soon as) (?:he|she|they|you)(?:'s|'re| is| are)? off the (?:ground|floor)(?: ,)? (?:and )?(?:until|till|up to) (?:he|she|they|you) "
+               r"(?:touch(?:es)?|comes?|gets?|is|are|lands?) (?:back )?(?:down|on the (?:ground|floor))\b", "during the airtime", t)  # the whole flight
     t = re.sub(r"\bkeep (?:the |his |her |their |your )?((?:left |right )?(?:foot|feet|heel|heels)) (?:flat )?on the (?:ground|floor)\b", r"keep the \1 planted on the floor", t)  # planted, not placed (unless it starts in the air: `_fix`)
     t = re.sub(r"\bneither (foot|hand|arm|leg|knee|elbow)\b", lambda m: "the " + {"foot": "feet", "knee": "knees", "elbow": "elbows"}.get(m.group(1), m.group(1) + "s"), t)
     t = re.sub(r"\b(?:both|them both|em both)\b(?= planted)", "both feet", t)  # "keep em both planted"
@@ -1180,10 +1184,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         return ast.FrameAt(f)
 
     ev = _EVENT_PATTERN
+    # the action the words name ("the kicking leg" too), else the motion's ("before it comes back": at its height)
+    action_event = _action_event(text) or {"kick": "kick", "jump": "top"}.get(c.action or "", "punch")
     acting = {"kicking": c.kick_side, "standing": "left" if c.kick_side == "right" else "right"}
     text = re.sub(r"\b(kicking|standing) (foot|leg)\b", lambda m: f"{acting[m.group(1)]} {m.group(2)}", text)
-    # the action the words name, else the motion's ("before it comes back": at its height)
-    action_event = _action_event(text) or {"kick": "kick", "jump": "top"}.get(c.action or "", "punch")
     foot = r"(?:the |your |his |her )?(left|right)(?: foot| leg|'s? foot)?(?:'s)?"
     secs = r"(\d+(?:\.\d+)?|a|one|two|three|four|five|half a)"
 
@@ -1223,13 +1227,15 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.At(p.moment(f"swing_{m.group(1) or m.group(2)}")), f"swing_{m.group(1) or m.group(2)}", m.group(1) or m.group(2))),
         (r"\bfrom (?:when|the moment|the time) (?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
          r"(?: after (?:the )?(?:punch|kick|jump))? (?:until|till|to) the (?:very )?end\b", lands_until_end),
-        (rf"\b(?:(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|touches (?:back )?down|plants)"
+        (rf"\b(?:(?:as )?soon as|as|when|once|after|(?:at )?the moment) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|touches (?:back )?down|plants)"
          r"(?: again)? after (?:the |his |her |that )?(kick|punch|jump)\b",  # "as the right foot comes back down after the kick"
          lambda m: (ast.At(p.moment(f"lands_{m.group(1)}_after_{m.group(2)}")), f"lands_{m.group(1)}_after_{m.group(2)}", m.group(1))),
         (rf"\b(?:(?:(?:after|from|since) )?(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
          rf"comes (?:back )?down|touches (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
+        (r"\b(?:at|on|in|through) (?:the |his |her |its )?(?:full|max|maximum|peak) extension\b",  # "at full extension": the action's height
+         lambda m: (ast.At(p.moment(action_event)), action_event, None)),
         (r"\b(?:on|at|during|in|for) (?:the |his |her |that )?(?:big |full |long |high )?reach\b",  # "on the big reach": that arm's top
          lambda m: (ast.At(p.moment("highest_" + named_arm() + "_wrist")), None, None)),
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
@@ -1653,7 +1659,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
     action_side = ctx.kick_side if re.search(r"\bkick", text) or ctx.action == "kick" else ctx.punch_side
     text = re.sub(r"\b(?:the )?(arm|hand|leg|foot) on the (?:kicking|punching|acting) side\b", rf"the {action_side} \1", text)
-    text = re.sub(r"\b(?:the )?off (arm|hand|leg|foot)\b", lambda m: f"the {'left' if action_side == 'right' else 'right'} {m.group(1)}", text)
+    text = re.sub(r"\b(?:the )?(?:off|guard|guarding|rear|lead) (arm|hand|fist)\b" if action == "punch" else r"\b(?:the )?off (arm|hand|leg|foot)\b",
+                  lambda m: f"the {'left' if action_side == 'right' else 'right'} {m.group(1)}", text)  # a boxer's guard hand is the one not punching
     front = "left" if ctx.back == "right" else "right"
     standing = "left" if ctx.kick_side == "right" else "right"
     steps = re.search(r"\b(?:first|second|third|fourth|fifth|last|final) (?:step|stride)\b", text)  # the step's own swing leg (`_step`)
@@ -1724,6 +1731,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                                f"{when.said if when else ''} {rest}")  # ("the head bobs, hold it steady": the head)
         subject = re.sub(r"\b(?:by|to|at|near|beside|next to|toward|towards|on|onto|under|over|above|below|in front of|behind|up to) "
                          r"(?:the |his |her |your |their )?\w+\b", " ", rest)  # "bring it up by his chin": the chin is where, not what
+        rest = re.sub(r"\b(straighten|bend|raise|lower|lift|drop|tuck|extend|flex|pin|lock|fix) (?:that|this)\b(?! (?:arm|leg|hand|foot|knee|elbow|one|side|bit|part))",
+                      r"\1 it", rest)  # "the kicking leg looks bent, can we straighten that": the leg
         if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", re.sub(r"\b(?:speed|slow|tighten|hurry|quicken) (?:it|them) (?:up|down)\b", "", rest))
                 and not _COMPLAINT.search(rest)
                 and not any(w in _PARTS for w in _words(subject))):
@@ -1957,7 +1966,7 @@ _HOW = ("Say a body part (hand, arm, elbow, shoulder, foot, leg, knee, hip, head
 
 
 def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
-    if not re.search(r"\b(?:stop|stops|pause|pauses|freeze|freezes|wait|halt|hang|hold (?:it|still|that|the pose|the position|there|for)|hold (?:him|her|them)(?: there| still)? for|"
+    if not re.search(r"\b(?:stop|stops|pause|pauses|freeze|freezes|wait|halt|hang|hesitat\w*|hold (?:it|still|that|the pose|the position|there|for)|hold (?:him|her|them)(?: there| still)? for|"
                      r"hold$|hold ,|linger|stay still|stand still)\b", text):
         held = re.search(rf"\bhold (?:the |that |your )?{_EVENT_PATTERN}\b", text)
         if held is None:
@@ -1968,9 +1977,13 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
             re.search(r"\b(?:planted|still|in place|steady|fixed|where)\b", text) and not re.search(r"\b(?:stop|pause|freeze)\b", text):
         return False  # "hold your foot still": a fix
     c = p.ctx
-    m = re.search(rf"\bfor {_NUMBER} (second|seconds|sec|secs|frame|frames|moment|moments|beat|beats)\b|"
-                  r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b|\bfor (second|moment|beat|while|bit)\b|\bfor (half a second|a quarter of a second|"
-                  r"a third of a second|a quarter second|a third second)\b", text)
+    length = (rf"\bfor {_NUMBER} (second|seconds|sec|secs|frame|frames|moment|moments|beat|beats)\b|"
+              r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b(?!(?: ,)? (?:maybe |about |roughly |like |say )?(?:half a|a quarter|a third))|\bfor (second|moment|beat|while|bit)\b|"
+              r"\b(?:for |maybe |about |roughly |like |say )(half a second|a quarter of a second|"
+              r"a third of a second|a quarter second|a third second)\b")
+    m, whole = re.search(length, text), re.search(length, _normalise(p.request.instruction))
+    if whole is not None and (m is None or m.group(3) and whole.group(5)):
+        m = whole  # "give him a little hesitation ..., a beat, maybe a third of a second": the length said in a clause of its own
     if m and m.group(1):
         n, unit = _number(m.group(1)), m.group(2)
         frames = round(n) if unit.startswith("frame") else c.seconds(n * (0.5 if unit.startswith(("moment", "beat")) else 1))
@@ -2463,6 +2476,9 @@ def _knee_to_chest(text: str, p: _Program, when: _When | None, understood: list[
     if amount is None:
         amount, amount_said = ast.NamedAmount("a_lot"), "to the chest: all the way"
     timing, where = _default_moment(p, when)
+    if isinstance(timing, ast.FromTo) and isinstance(timing.end, ast.NamedMoment) and (timing.end.name == "land" or timing.end.name.startswith("lands_")):
+        timing = ast.FromTo(timing.start, ast.Shifted(timing.end, 0, -0.1))  # untucked by the touchdown: the feet land where the source plants them
+        where += ", until 0.1 s before the touchdown"
     for s in sides:
         p.add(f"'{m.group(0)}': bring the {s} thigh up toward the chest ({why_side}), {where}; "
               f"{_amount_words(amount, amount_said)}", ast.Rotate(ast.Joint(f"{s}_hip"), ast.Direction("flex"), amount, timing))
