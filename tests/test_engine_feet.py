@@ -130,6 +130,27 @@ def test_a_plant_holding_a_frame_where_the_program_moves_that_leg_is_not_locked(
     assert not locks[f, 0] and locks[:, 0].any() and (locks[:, 0] <= planted[:, 0]).all()
 
 
+def test_a_plant_the_program_touches_only_at_its_first_frame_stays_locked_on_the_rest():
+    """A leg turned up to the frame its foot lands (a tuck that ends on the touchdown) does not
+    free that foot for the whole plant after it: the plant is locked from the next frame on, and
+    still free where the turn reaches into its middle or a statement moves the foot itself."""
+    src = clip("deepmimic:walk")
+    P = motion_positions(src)
+    planted = feet.held_plants(P, src.fps, feet.planted_feet(P, src.fps, np.ones(src.num_frames, bool)))
+    a = int(np.flatnonzero(planted[1:, 0] & ~planted[:-1, 0])[0]) + 1  # the left foot's landing, and the plant after it
+    b = a + int(np.argmin(planted[a:, 0])) - 1 if not planted[a:, 0].all() else src.num_frames - 1
+    assert a > 5 and b - a > 4 * feet.EDGE_SECONDS * src.fps, "the walk's left foot lands and stays a while"
+    for last, locked in ((a, np.arange(a + 1, b + 1)), ((a + b) // 2, np.array([], int))):
+        plan = resolve(compile_program(parse(f"load motion_0\nrotate left_hip flex from frame {a - 5} to frame {last}\nsave motion_1\n")), src)
+        locks = feet.foot_locks(plan, P, src.fps)
+        np.testing.assert_array_equal(np.flatnonzero(locks[a: b + 1, 0]) + a, locked)
+        np.testing.assert_array_equal(locks[b + 1:], planted[b + 1:])
+        np.testing.assert_array_equal(locks[:, 1], planted[:, 1])
+    # a statement that says where the foot lands moves the plant itself: all of it is free
+    plan = resolve(compile_program(parse(f"load motion_0\ntranslate left_ankle outward at frame {a}\nsave motion_1\n")), src)
+    assert not feet.foot_locks(plan, P, src.fps)[a: b + 1, 0].any()
+
+
 def test_nothing_free_is_nothing_changed():
     src = _batch(clip("deepmimic:walk"))
     assert feet.clean_feet(src, src, np.ones((1, src.num_frames, 2), bool), np.zeros((1, src.num_frames), bool)) is src

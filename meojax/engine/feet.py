@@ -109,12 +109,13 @@ def _leg_of(joint: str) -> int | None:
     return 0 if j in LEG_JOINTS[0] else 1 if j in LEG_JOINTS[1] else None
 
 
-def released_frames(plan: Plan, T: int) -> np.ndarray:
+def released_frames(plan: Plan, T: int, *, placed_only: bool = False) -> np.ndarray:
     """(T, 2) bool: the frames at which some statement moves each leg (left, right) itself: a
     rotation of its hip, ankle or foot (not its knee: see `bent_knees`), a translate, place or
     fix of its ankle or foot, a mirror onto it, a `scale path` (whose steps land elsewhere; a
     `scale` of a movement keeps the source's plants). The planted runs holding such a frame are not
-    locked: the program lifts that foot."""
+    locked: the program lifts that foot. `placed_only`: only the statements that say where the
+    foot goes (its goals, a `scale path`), not the turns of the leg."""
     out = np.zeros((T, 2), bool)
     for k in pose_steps(plan):
         c = plan.constraints[k]
@@ -123,9 +124,8 @@ def released_frames(plan: Plan, T: int) -> np.ndarray:
             leg = _leg_of(name)
             if leg is None:
                 continue
-            moves = (isinstance(t, MirrorTarget) or (isinstance(t, RotateTarget) and J[name] not in KNEES)
-                     or (isinstance(t, ScaleTarget) and t.path)
-                     or (isinstance(t, (TranslateTarget, PlaceTarget, FixTarget)) and name.endswith(("ankle", "foot"))))
+            placed = (isinstance(t, ScaleTarget) and t.path) or (isinstance(t, (TranslateTarget, PlaceTarget, FixTarget)) and name.endswith(("ankle", "foot")))
+            moves = placed or not placed_only and (isinstance(t, MirrorTarget) or (isinstance(t, RotateTarget) and J[name] not in KNEES))
             if moves:
                 out[frames_of(c)[frames_of(c) < T], leg] = True
     return out
@@ -153,21 +153,36 @@ def held_frames(plan: Plan, T: int) -> np.ndarray:
     return out
 
 
+EDGE_SECONDS = 0.1
+"""A plant the program moves the leg on only within this long of its first or last frame (a tuck
+that ends on the touchdown) stays locked on its other frames."""
+
+
 def foot_locks(plan: Plan, P: np.ndarray, fps: float) -> np.ndarray:
     """(T, 2) bool: the frames of one motion (source joint positions `P`) where each foot (left,
     right) is kept where the source has it: the source's planted runs (`planted_feet`, held on by
     `held_plants`), less the runs in which the program moves that leg
-    (`released_frames`)."""
+    (`released_frames`). A run whose leg the program only turns at its edges (within
+    `EDGE_SECONDS` of its first or last frame, the run longer than four times that, and no
+    statement saying where that foot goes) is locked on the frames the program leaves alone: the
+    foot comes down onto its plant, eased, instead of floating over all of it ("land with the feet
+    apart" moves the plant itself: released)."""
     T = len(P)
     planted = held_plants(P, fps, planted_feet(P, fps, np.ones(T, bool)))
-    released = released_frames(plan, T)
+    released, placed = released_frames(plan, T), released_frames(plan, T, placed_only=True)
+    edge = max(1, round(EDGE_SECONDS * fps))
     out = np.zeros((T, 2), bool)
     for k in range(2):
         run = planted[:, k]
         starts = np.flatnonzero(run & ~np.r_[False, run[:-1]])
         ends = np.flatnonzero(run & ~np.r_[run[1:], False])
         for a, b in zip(starts, ends):
-            out[a: b + 1, k] = not released[a: b + 1, k].any()
+            moved = released[a: b + 1, k]
+            inner = moved[edge: -edge] if b - a + 1 > 2 * edge else moved
+            if not moved.any():
+                out[a: b + 1, k] = True
+            elif b - a + 1 > 4 * edge and not inner.any() and not placed[a: b + 1, k].any():
+                out[a: b + 1, k] = ~moved  # only its edges moved: the rest of the plant holds
     return out
 
 
