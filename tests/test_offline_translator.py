@@ -526,6 +526,13 @@ CASES = [
            "rotate left_knee flex a_lot from off to land - 0.1s; rotate right_hip flex a_lot from off to land - 0.1s; rotate right_knee flex a_lot from off to land - 0.1s"),
     ("punch", "the moment the right foot plants after the punch, let the guard hand drop down by his side",
      PUNCH + "let l = when right_ankle lands after punch; translate left_wrist down at l"),
+    ("kick", "eyes on the target - chin up at the peak of the kick", KICK + "turn head up slightly at kick"),
+    ("kick", "anticipation drags. tighten everything before the kick by like 30%, leave the rest", KICK + "speed faster by 1.3x from start to kick"),
+    ("walk", "keep his right foot planted until halfway through", "fix right_ankle from start to middle"),
+    ("walk", "both hands up by the face at the end, boxer's guard",
+     "place left_wrist in_front_of head slightly at end; place right_wrist in_front_of head slightly at end"),
+    ("walk", "slow the first half second down & have her looking right while she does it",
+     "speed slower from start to start + 0.5s; turn head right from start to start + 0.5s"),
     ("walk", "sink him lower the whole walk, and pick up the pace in the second half like he just remembered he's late",
      "translate pelvis down throughout; speed faster from middle to end"),
     ("walk", "keep the left foot on the floor the whole time", "place left_ankle on ground throughout"),  # in the air at frame 0

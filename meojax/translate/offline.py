@@ -131,7 +131,10 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(the|whole|entire|his|her|that|this) get[ -]?up\b", r"\1 getup", t)  # the motion, not a direction
     t = re.sub(r"\b(?:get|put|throw|stick|fling|shoot)(?:s)? (?:both |the |his |her |their )?arms up\b", "put both hands above the head", t)  # (straight up: the shoulders' flexion)
     t = re.sub(r"\b(?:no ,? )?(?:the |your |his |her |my )?other (left|right)\b(?! (?:arm|hand|leg|foot|knee|elbow|shoulder|hip|wrist|ankle|side))", "the other way", t)  # "other left lol"
-    t = re.sub(r"\blike (?=(?:half a|a couple|a few|about|\d|one|two|three|four|five|ten)\b)", "", t)  # "for like half a sec"
+    t = re.sub(r"\blike (?=(?:half a|a couple|a few|about|one|two|three|four|five|ten)\b|\d)", "", t)  # "for like half a sec"
+    t = re.sub(r"\b(?:at |on )?(?:the )?(?:very )?(?:peak|top|height|apex|highest point) of (?:the |his |her |that )?(kick|punch|jab)\b", r"at the \1", t)  # the kick's height, not the body's
+    t = re.sub(r"\beverything (?:before|up to|until|till|leading up to|leading into) (?:the |his |her )?(kick|punch|jump|landing)\b", r"into the \1", t)
+    t = re.sub(r"\b(?:while|as) (?:he|she|they|you) (?:does|do|is doing|are doing) (?:it|that|this)\b", "", t)  # the time the other clause says
     t = re.sub(r"\b(a couple(?: of)?|couple of|a few|few|an|one|two|three|four|five|six|seven|eight|nine|ten|half(?: an?)?)"
                r" (cm|centimet(?:er|re)s?|inch(?:es)?|deg(?:rees?)?|met(?:er|re)s?)\b",
                lambda m: f"{_NUMBER_WORDS[m.group(1)]:g} {m.group(2)}", t)
@@ -164,6 +167,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:while|when) (?:he|she|they|you)(?:'s|'re| is| are)? up there\b", "", t)  # the moment just said
     t = re.sub(r"\b(?:tighten|speed|quicken|hurry)( (?:it|this|that|things|everything|the \w+))? up( (?:the |his |her )?(?:whole |entire )?\w+)? (?:by )?(?:about |around |roughly |~)?"
                r"(\d+(?:\.\d+)?) ?(?:percent|per cent|%)", r"speed\1 up\2 \3% faster", t)  # "tighten it up ~30%": 30% faster, not 0.3x
+    t = re.sub(r"\btighten( [^,%]*?)? by (?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)", r"speed\1 up \2% faster", t)  # "tighten everything ... by 30%"
     t = re.sub(r"\bslow( (?:it|this|that|things|everything|the \w+))? down (?:by )?(?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)",
                r"slow\1 down \2% slower", t)
     t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller|further|farther|longer|shorter))", lambda m: f"{float(m.group(1)) / 100:g}x", t)
@@ -1291,6 +1295,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
                                ast.Shifted(p.moment(_EVENT_WORDS[m.group(1)]), 0, AROUND_SECONDS)), None, None)),
         (rf"\binto (?:the |your )?{ev}\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None, None)),
+        (r"\b(?:until|till|up to|to) (?:halfway|half way|the middle)(?: through| point| mark)?\b",
+         lambda m: (ast.FromTo(ast.Start(), ast.Middle()), None, None)),
+        (r"\bfrom (?:halfway|half way|the middle)(?: through| point| mark)?(?: on(?:wards?)?| to the end)?\b",
+         lambda m: (ast.FromTo(ast.Middle(), ast.End()), None, None)),
         (r"\b(?:finish|finishes|end|ends|finishing|ending)(?: up)? (?:with|on|in)\b|\bby the end\b",
          lambda m: (ast.At(ast.End()), None, None)),
     ]
@@ -1855,7 +1863,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?: around| about| all over(?: the place)?| everywhere| too much| a lot| so much)*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:guard|defen[cs]e|hands up)$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
