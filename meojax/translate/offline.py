@@ -45,6 +45,8 @@ AFTER_SECONDS = 5 / 30
 """`after you kick` starts this long after the kick (`kick + 5` at 30 fps)."""
 BEFORE_SECONDS = 20 / 30
 """`before you punch` covers this long before the punch (`punch - 20` at 30 fps)."""
+JUST_BEFORE_SECONDS = 0.2
+"""`right before the kick`, `just before`: this long before it."""
 AROUND_SECONDS = 0.5
 """A range-only edit said at a moment covers this long either side of it."""
 JUMP_RISE_M = 0.2
@@ -87,6 +89,7 @@ _SIMILE = re.compile(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|some
 def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
+    t = re.sub(r"\s*\(the one (?:he|she|they|you)(?:'s|'re| is| are)? (?:isn't|is not|not|doesn't|does not|aren't|are not) (?:kicking|punching|kick|punch)(?: with)?\)", "", t)  # "the plant foot (the one he isn't kicking with)": said already
     t = re.sub(r"\s[&+]\s", " and ", t)  # "keep the hand up & extend the cross"
     t = re.sub(r"\brein (them|it|that|those|the \w+) in\b", r"tone \1 down", t)
     t = re.sub(r"\bcut (?:the |his |her )?(step|steps|stride|strides|travel|distance) (?:roughly |about |around )?in half\b", r"half the \1", t)
@@ -117,6 +120,17 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"^(?:wait|hold on|hang on)(?=,? (?:no|sorry|actually|i meant|not)\b)", "", t)  # "wait no, ...": not a pause
     t = re.sub(r"\btil\b", "till", t)
     t = re.sub(r"\bb4\b", "before", t)
+    t = re.sub(r"([a-z])\1{2,}", r"\1", t)  # "waaay", "sooo", "slooow": the letter once
+    t = re.sub(r"\blil\b", "little", t)
+    t = re.sub(r"\bshld\b", "should", t)
+    t = re.sub(r"\bthru\b", "through", t)
+    t = re.sub(r"\bgotta\b", "has to", t)
+    t = re.sub(r"\brn\b", "right now", t)
+    t = re.sub(r"\bw\b(?= (?:the|his|her|my|your|a|both|bent|straight|his)\b)", "with", t)  # "w the other hand"
+    t = re.sub(r"\bcover(s|ed|ing)? up\b", r"cover\1", t)  # "cover up his face": the face, not up
+    t = re.sub(r"\bsnap (it|that|the (?:punch|kick|jab|arm)) (?:out|up)\b", r"make \1 snappier", t)
+
+    t = re.sub(r"\b(pump|swing|shake|move|work)(?:s)? (?:the |his |her )?(arms|legs) and (?:the |his |her )?(arms|legs)\b", r"\1 the \2 and \1 the \3", t)
     t = re.sub(r"\bglove(s?)\b", r"hand\1", t)  # a boxer's gloves are his hands
     t = re.sub(r"\bup top\b", "at the top", t)
     t = re.sub(r"\b(?:sink|drop|lower|crouch|get) (?:him|her|them) (?:a (?:bit|little|lot) )?(?:lower|down|deeper)\b", "sink lower", t)
@@ -179,6 +193,10 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(straighten\w*)((?: \w+){0,3}?) out\b", r"\1\2", t)  # "straighten it out": straighten it
     t = re.sub(r"\b(\w+)n't\b", lambda m: {"ca": "can", "wo": "will"}.get(m.group(1), m.group(1)) + " not", t)
     t = re.sub(r"'(s|re|ll|ve|d|m)\b", "", t)
+    t = re.sub(r"\b(\w+) (is |are )?(too|so|way too) (slow|fast|quick) and (?:too |so |way too )?(low|high|short|small|big|wide)\b",
+               lambda m: f"{m.group(1)} {m.group(2) or ''}{m.group(3)} {m.group(4)} and {m.group(1)} {_TOO[m.group(5)]}", t)  # "kick's too slow and too low": both, of the kick
+    t = re.sub(r"^(?:bro|dude|man|yo|ugh|lol|ok so|so)\b,? ", "", t)
+    t = re.sub(r"\blean(?:s|ing)? into (?:the |that |this |his |her )?(punch|kick|jab)\b", r"lean forward at the \1", t)
     t = re.sub(r"\s+[-\u2013\u2014]+\s+|\s*[\u2013\u2014]\s*", " , ", t)  # a dash between words parts clauses
     t = re.sub(r"(?<=\d)\.(?=\d)", "<dot>", t)
     t = re.sub(r"[.!?;:]", ",", t)
@@ -713,8 +731,9 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     other = _OTHER_SIDE.search(text)
     if other is not None and re.search(r"\b(?:too|as well|also|same|copy|both)\b", text):
         other = None  # "do the same with your other arm": a mirror, a new edit
-    bare = re.sub(r"^(?:(?:hmm|um|uh|ok|okay|actually|wait|oh)(?: ,)? )+", "", text)  # "hmm only the left one actually, right arm goes back to how it was"
+    bare = re.sub(r"^(?:(?:hmm|um|uh|ok|okay|actually|wait|oh|nah|nope)(?: ,)? )+", "", text)  # "hmm only the left one actually, right arm goes back to how it was"
     bare = re.sub(r"(?: ,)? (?:the )?(?:left|right|other) (?:arm|hand|leg|foot|one) (?:goes|go|can go|should go) back(?: to (?:how|what|where) it was| to normal)?$", "", bare)
+    bare = re.sub(r"(?: ,)? (?:and )?(?:leave|keep) (?:the )?(?:left|right|other) (?:arm|hand|leg|foot|one) (?:how|as|the way|where) it (?:was|is)$", "", bare)
     bare = re.sub(r" actually$", "", bare)
     only = re.fullmatch(r"(?:no ,? |just |but )?(?:only|just) (?:the |your |with (?:the |your )?)?(left|right)(?: one| side| hand| arm| leg| foot| knee| elbow| shoulder)?(?: ,? please)?", bare)
     if only is not None:
@@ -1341,7 +1360,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:right |just |soon )?after (?:you |the |your |each |that |he |she |they )?{ev}\b",
          lambda m: _after(p, _EVENT_WORDS[m.group(1)])),
         (rf"\b(?:right |just )?before (?:you |the |your |each |that |he |she |they )?{ev}\b",
-         lambda m: _before(p, _EVENT_WORDS[m.group(1)])),
+         lambda m: _before(p, _EVENT_WORDS[m.group(1)], JUST_BEFORE_SECONDS if m.group(0).startswith(("right", "just")) else BEFORE_SECONDS)),
         (rf"\b(?:until|till|up to) (?:you |the |your |he |she |they )?{ev}\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None)),
         (r"\b(?:at|on|near) the (?:very )?(?:top|peak|apex|height|highest point)(?: of (?:the |your |that )?(?:jump|leap|hop))?\b|"
@@ -1462,9 +1481,9 @@ def _after(p: _Program, event: str):
     return ast.FromTo(ast.Shifted(moment, p.ctx.seconds(AFTER_SECONDS)), ast.End()), None
 
 
-def _before(p: _Program, event: str):
+def _before(p: _Program, event: str, seconds: float = BEFORE_SECONDS):
     moment = p.moment(event)
-    return ast.FromTo(ast.Shifted(moment, -p.ctx.seconds(BEFORE_SECONDS)), moment), None
+    return ast.FromTo(ast.Shifted(moment, -p.ctx.seconds(seconds)), moment), None
 
 
 def _describe_timing(w: _When | None) -> str:
@@ -1675,8 +1694,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     text = re.sub(r"\b(?:back|rear|hind) (foot|leg|heel|knee)\b" if steps else r"\b(?:back|rear|trailing|hind) (foot|leg|heel|knee)\b",
                   lambda m: f"{ctx.back} {m.group(1)}", text)
     text = re.sub(r"\b(?:front|lead|leading) (foot|leg|heel|knee)\b", lambda m: f"{front} {m.group(1)}", text)
-    if ctx.action == "kick":
-        text = re.sub(r"\b(?:support|supporting|plant|standing) (foot|leg|heel|knee)\b", lambda m: f"{standing} {m.group(1)}", text)
+    if action == "kick":
+        text = re.sub(r"\b(?:support|supporting|plant|planted|standing) (foot|leg|heel|knee)\b", lambda m: f"{standing} {m.group(1)}", text)
     text = re.sub(r"\b(?:more|less|bigger|smaller|much) up and down\b|\bup and down(?= (?:in|of|through) (?:the |his |her |your )?(?:hips|pelvis|body|walk|run|steps?)\b)",
                   lambda m: m.group(0).replace("up and down", "bounce"), text)
     text = re.sub(r"\b(?:explode|burst|spring|push|power) (?:up )?(?:out of|from|off) (?:the |your )?(?:crouch|squat|floor|ground)\b",
@@ -1734,6 +1753,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     previous_event = None
     named = _last_part(request)  # the last sided part named, or edited: what a later clause's "it" means
     named_group = None  # the last group of parts named ("the arms"): what a later clause's "them" means
+    kicked = False  # whether `named` is the kicking foot of a kick the clause named ("the kick is too low, get it up")
     for sep, when, rest in parsed:
         said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows|head|pelvis)\b",
                                f"{when.said if when else ''} {rest}")  # ("the head bobs, hold it steady": the head)
@@ -1745,15 +1765,22 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                 and not _COMPLAINT.search(rest)
                 and not any(w in _PARTS for w in _words(subject))):
             rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1).replace("the the ", "the ")  # "when the right arm goes up, straighten it"
+            if kicked and when is None:  # "the kick is like knee height, get it up higher": at the kick
+                when = _When(ast.At(p.moment("kick")), "the kick the clause before names", "kick")
         group = re.findall(r"\b(arms|legs|hands|feet|knees|elbows|shoulders)\b", f"{when.said if when else ''} {rest}")
         if not said_part and not group and named_group is not None and re.search(r"\b(?:them|em)\b", rest):
             rest = re.sub(r"\b(?:them|em)\b", f"the {named_group}", rest, count=1)  # "arms are flailing, rein them in": the arms
         elif not said_part and not group and named_group is not None:  # "the arms fly around, make their movement smaller"
             rest = re.sub(r"\btheir (movements?|motions?|swings?|moves)\b", rf"the \1 of the {named_group}", rest, count=1)
+            if named_group == "arms":  # "arms r flailing all over, less swing pls"
+                rest = re.sub(r"\b(?<!the )swing\b(?! (?:of|the|his|her))", "swing of the arms", rest, count=1)
         named_group = group[-1] if group else named_group
         if named is not None and named.split()[0] in SIDES and not said_part:  # "standing on the left leg, sink into that knee"
             rest = re.sub(r"\bthat (knee|hip|ankle|foot|leg|elbow|wrist|hand|arm|shoulder|side)\b", rf"the {named.split()[0]} \1", rest)
+        kicked = kicked and not said_part
         named = said_part[-1] if said_part else named
+        if not said_part and re.search(r"\b(?:kick|kicks)\b", rest) and re.search(r"\b(?:is|looks|too|like|barely)\b", rest):
+            named, kicked = f"{ctx.kick_side} foot", True  # "the kick is like knee height, get that foot up higher": the kicking foot
         bare = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and|also|even) )*(?:higher|lower|further|farther|wider)(?: too| as well)?", rest)
         tempo_only = re.fullmatch(r"(?:(?:a bit|a little|much|way|a lot|and) )*(?:faster|quicker|slower|snappier)(?: too| as well)?", rest)
         acted = next((a for a, e in _ACTION_EVENT.items() if e == previous_event), None)
@@ -1807,7 +1834,7 @@ _TOO = {
     "close to the body": "out to the side", "close to his body": "out to the side", "close to her body": "out to the side",
     "far apart": "closer together", "apart": "closer together", "wide": "narrower", "narrow": "wider", "long": "shorter", "short": "longer",
     "far left": "to the right", "far to the left": "to the right", "far right": "to the left", "far to the right": "to the left",
-    "far out": "in", "out": "in", "far in": "out", "bouncy": "less bouncy", "springy": "less bouncy",
+    "far out": "in", "out": "in", "far in": "out", "bouncy": "less bouncy", "springy": "less bouncy", "upright": "leaning forward",
 }
 _TOO_PATTERN = re.compile(r"\b(?:way |a bit |a little |a tad |much |slightly |kind of |kinda |just )?too (" + "|".join(sorted(_TOO, key=len, reverse=True)) + r")\b|"
                           r"\b(forward|back|backward|backwards|up|down|out|apart) (?:way |a bit |a little )?too (?:much|far)\b")
@@ -1840,7 +1867,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
                         r"(?:the |his |her |its |that |this )?(?!not\b|but\b|make\b|get\b|bring\b|keep\b)\w+(?: \w+)? (?:is |are |was |looks? |seems? |feels? |sits? |gets? |goes |comes )?"
-                        r"(?:up |down |out |in )?(?:way |a bit |a little |kinda |kind of |just |much )?too (?:high|low|close|wide|narrow|short|long|bent|straight|small|big|early|late)"
+                        r"(?:up |down |out |in )?(?:way |a bit |a little |kinda |kind of |just |much )?too (?:high|low|close|wide|narrow|short|long|bent|straight|small|big|early|late|upright)"
                         r"(?: (?:on|at|in|during|when|as) [\w ]+)?$|"
                         r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty|quick|fast|rushed|short)\b|"
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
@@ -1857,17 +1884,20 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"boring|awkward|unnatural|wooden|off|wrong|bad|weird|fake|tiny|small|lame|meh|busy|much)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
                         r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$|"
+                        r"(?:the |his |her )?(?:kick|punch|jab|jump|foot|hand)\w* (?:is |only )?(?:like |barely |only |just )?(?:at |up to )?(?:knee|waist|hip|belly|chest|shoulder|head) (?:height|level|high)$|"
                         r"(?:the |his |her )?(?:head|hips|pelvis|body|torso|chest|shoulders?|arms?|hands?|legs?|feet|foot) (?:is |are |keeps? )?"
                         r"(?:bob|bobbing|bobs|wobble|wobbling|wobbles|wander|wanders|wandering|drift|drifts|drifting|sway|swaying|sways|jitter|jitters|jittering|"
                         r"shake|shaking|shakes|jerking|shift|shifts|shifting|flopping)"
-                        r"(?: around| about| all over(?: the place)?| everywhere| too much| a lot| so much)*$)")
+                        r"(?: around| about| all over(?: the place)?| everywhere| too much| a lot| so much)*$|"
+                        r"(?:the |his |her )?(?:(?:left|right) )?(?:hand|arm|elbow|hands|arms|elbows|foot|feet|leg|legs|knee|knees) "
+                        r"(?:flaps?|flapping|flails?|flailing|sticks? out|sticking out|pokes? out|swings? out|hangs? out|keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
-                    r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
+                    r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is |are )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
                     r"^keep (?:the |his |her )?(?:walk|run|kick|punch|jump|dance|motion|clip|rest|timing|pace)(?: as (?:it )?is)?$|"
                     r"^(?:the |his |her )?\w+ (?:can|should|will|may) (?:stay|remain|be) (?:like|as|the way|how) (?:they|it|he|she) (?:are|is|were|was)$|"
                     r"^(?:the |his |her )?(?:legs|arms|feet|hands|head|rest|body|hips|torso) (?:stay|stays|remain|remains|untouched|unchanged|stay the same|"
@@ -2884,13 +2914,14 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         more = more or bool(re.search(r"\bgo for it\b", text)) or (factor is not None and factor[0] > 1)
         less = less or (factor is not None and factor[0] < 1)
     swing = re.search(r"\b(?:arm ?swings?|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
-                      r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms|arms\b.* their (?:movements?|motions?|swings?))\b", text)
+                      r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms|arms\b.* their (?:movements?|motions?|swings?)|"
+                      r"(?:left|right) arm\b.*\bswing|arms\b.*\b(?:less|more|smaller|bigger) swing)\b", text)
     if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
     if swing is None:  # "make the arms go bigger", "tone the arms down"
         swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b|\b(?:tone|calm|quiet|settle|tame)\w* (?:down )?(?:both of )?(?:the |his |her |your )?arms\b|"
                           r"\barms (?:are |is )?(?:way |so |a bit |much )?too (?:busy|much|big|wild|active)\b", text)
-    moves = re.search(r"\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
+    moves = re.search(r"\b(?:pump|swing|work)\w* (?:the |his |her )?legs\b|\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
                       r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b", text)  # "make the kick bigger"
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
     energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|oomph|juice|pizzazz|"
@@ -2998,7 +3029,8 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
         raise _fail(p.request.instruction, understood, f"a direction for '{said}'",
                     "meojax scales the distance travelled along the motion's own path (longer or shorter), not its direction: "
                     "say 'cover more ground' or 'shorter steps'.")
-    amount, _, amount_said = _extract_amount(text)
+    amount, _, amount_said = _extract_amount(re.sub(r"\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?anywhere\b", "", text)
+                                             if grow else text)  # "he barely goes anywhere ..., way more ground": a lot more
     spot = re.search(r"\b(?:on the spot|in one place|in place)\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?(?:anywhere|forward)\b", text)
     if spot and factor is None and not grow:  # "marching on the spot", "barely gets anywhere": almost no travel
         amount, factor = None, (0.25, f"{spot.group(0)}: almost no travel")
