@@ -5,7 +5,8 @@ Which feet are locked is decided here, once per motion (`foot_locks`): a foot th
 (`skeleton.foot_planted`: its lowest joint on the floor, its ankle slow; held on while it stays
 near the floor, `held_plants`, where the rule flickers at its threshold), except the planted runs in
 which the program moves that leg (`released_frames`: a rotation of its hip, ankle or foot, a
-goal for its ankle or foot, a mirror of it). A knee bend does not release its foot: the knee
+goal for its ankle or foot, a mirror of it; a run whose leg is only turned at its first or last
+0.1 s stays locked on its other frames, `foot_locks`). A knee bend does not release its foot: the knee
 keeps its new bend and the body comes down to it (`plant_keyframes`).
 
 Two passes keep the locks:
