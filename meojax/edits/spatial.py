@@ -222,7 +222,6 @@ def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     return two_bone_ik(SK, quats, root, chain, target), root
 
 
-
 def hold_foot(quats: jax.Array, root: jax.Array, ankle: int, target: jax.Array, rotation: jax.Array
               ) -> tuple[jax.Array, jax.Array]:
     """A foot held whole, as `fix` of an ankle or a foot asks: the ankle exactly at the world
@@ -234,6 +233,7 @@ def hold_foot(quats: jax.Array, root: jax.Array, ankle: int, target: jax.Array, 
     local = rot.matrix_to_quat(R[SK.parents[ankle]].T @ rotation)
     local = jnp.where(jnp.dot(local, quats[ankle]) < 0, -local, local)  # the sign the pose had
     return quats.at[ankle].set(local.astype(quats.dtype)), root
+
 
 # --------------------------------------------------------------------------- mirroring
 

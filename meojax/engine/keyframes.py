@@ -4,9 +4,10 @@ covers, on a batch of motions at once.
 Statements apply in program order: rotations toward a joint limit in the joint's local frame
 (`edits.spatial.rotate_toward_limit`), IK for `translate` and `place` (the pelvis and spine
 joining in when a limb cannot reach), `fix` holding its joint as the hard constraint
-(`hold_effector`; a foot held whole, heel and toe, `hold_foot`), mirroring. The statements with a goal in the world (translate, place, fix) then
-run again (`GOAL_SWEEPS`), so that one whose IK moved the body does not undo another's goal at the
-same frame; relative ones (rotate, mirror) run once.
+(`hold_effector`; a foot held whole, heel and toe, `hold_foot`), mirroring. The statements with a
+goal in the world (translate, place, fix) then run again (`GOAL_SWEEPS`), so that one whose IK
+moved the body does not undo another's goal at the same frame; relative ones (rotate, mirror) run
+once.
 
 Only the frames a statement covers are computed: their (motion, frame) pairs are gathered from
 host arrays, padded to a power of two (so a kernel compiles once per size class, not once per

@@ -126,10 +126,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bthru\b", "through", t)
     t = re.sub(r"\bgotta\b", "has to", t)
     t = re.sub(r"\brn\b", "right now", t)
-    t = re.sub(r"\bw\b(?= (?:the|his|her|my|your|a|both|bent|straight|his)\b)", "with", t)  # "w the other hand"
+    t = re.sub(r"\bw\b(?= (?:the|his|her|my|your|a|both|bent|straight)\b)", "with", t)  # "w the other hand"
     t = re.sub(r"\bcover(s|ed|ing)? up\b", r"cover\1", t)  # "cover up his face": the face, not up
     t = re.sub(r"\bsnap (it|that|the (?:punch|kick|jab|arm)) (?:out|up)\b", r"make \1 snappier", t)
-
     t = re.sub(r"\b(pump|swing|shake|move|work)(?:s)? (?:the |his |her )?(arms|legs) and (?:the |his |her )?(arms|legs)\b", r"\1 the \2 and \1 the \3", t)
     t = re.sub(r"\bglove(s?)\b", r"hand\1", t)  # a boxer's gloves are his hands
     t = re.sub(r"\bup top\b", "at the top", t)
@@ -141,7 +140,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bneither (foot|hand|arm|leg|knee|elbow)\b", lambda m: "the " + {"foot": "feet", "knee": "knees", "elbow": "elbows"}.get(m.group(1), m.group(1) + "s"), t)
     t = re.sub(r"\b(?:both|them both|em both)\b(?= planted)", "both feet", t)  # "keep em both planted"
     t = re.sub(r"\bstill (?=(?:too|hunched|slouched|slouching|bent|leaning|looks?|seems?|feels?|a bit|kind of|kinda|way|so|low|high|stiff|off|not)\b)", "", t)  # "he's still hunched": yet, not motionless
-    t = re.sub(r"\b(?:crank|dial|turn|bump|jack|ramp) up (?:the )?", "more ", t)  # "crank up the elbow bend"
+    t = re.sub(r"\b(?:crank|dial|bump|jack|ramp) up (?:the )?", "more ", t)  # "crank up the elbow bend"
     t = re.sub(r"\b(the|whole|entire|his|her|that|this) get[ -]?up\b", r"\1 getup", t)  # the motion, not a direction
     t = re.sub(r"\b(?:get|put|throw|stick|fling|shoot)(?:s)? (?:both |the |his |her |their )?arms up\b", "put both hands above the head", t)  # (straight up: the shoulders' flexion)
     t = re.sub(r"\b(?:no ,? )?(?:the |your |his |her |my )?other (left|right)\b(?! (?:arm|hand|leg|foot|knee|elbow|shoulder|hip|wrist|ankle|side))", "the other way", t)  # "other left lol"
