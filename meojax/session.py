@@ -46,6 +46,7 @@ from .io import save as save_motion
 from .io.atomic import atomic_write_bytes
 from .io.trace import EditTrace, Goal
 from .language import Program, parse
+from .metrics.fidelity import idle_rotations
 from .motion import Motion
 from .translate.base import NavigationRequest, TranslationRequest, Translator, Turn
 from .translate.facts import MotionFacts
@@ -261,12 +262,17 @@ class Session:
     # ------------------------------------------------------------------ internals
 
     def _feedback(self, text: str) -> str | None:
-        """None if `text` parses, checks and resolves on the motion it loads; else the message."""
+        """None if `text` parses, checks and resolves on the motion it loads, and it is not only
+        rotations that would leave their joints as they are (`metrics.fidelity.idle_rotations`); else
+        the message."""
         try:
             program = parse(text, session_names=tuple(self._steps))
-            resolve(compile_program(program), self[program.loaded])
+            plan = resolve(compile_program(program), self[program.loaded])
         except MeojaxError as error:
             return str(error)
+        idle = idle_rotations(plan, self[program.loaded])
+        if idle and len(idle) == len(plan.constraints):  # every statement would leave the motion as it is
+            return "; ".join(idle)
         self._programs = {text: program}  # `_run` runs the last program that passed, unparsed again
         return None
 

@@ -289,3 +289,27 @@ def test_a_translator_returning_no_text_is_a_translation_error(kick):
     with pytest.raises(TranslationError, match="not program text"):
         s.edit("kick higher")
     assert s.names == ["motion_0"]
+
+
+def test_words_whose_rotation_would_change_nothing_are_refused_with_the_reason():
+    """A knee raised where the backflip's hips are past their flexion limit already would come back
+    unchanged: the session's feedback refuses it, naming the joint, its angle and what to say instead,
+    and keeps nothing of it. A rotation with room, or an exact angle, is not idle; a program with
+    any statement that changes something runs."""
+    from meojax.constraints import compile_program, resolve
+    from meojax.language import parse
+    from meojax.metrics.fidelity import idle_rotations
+
+    flip = mj.load("deepmimic:backflip")
+    s = Session(flip)
+    with pytest.raises(TranslationError, match=r"left_hip is at its flex limit there already .* say an angle"):
+        s.edit("raise the left knee at the top")
+    assert list(s.names) == ["motion_0"]
+    s.edit("tighter tuck, both knees way more into the chest at the top")  # the knees have room
+    assert list(s.names) == ["motion_0", "motion_1"]
+    walk = mj.load("deepmimic:walk")
+    plan = resolve(compile_program(parse("load motion_0\nrotate left_hip flex a_lot at frame 10\nsave motion_1\n")), walk)
+    assert idle_rotations(plan, walk) == []
+    plan = resolve(compile_program(parse("load motion_0\nlet top = when pelvis highest\nrotate left_hip flex by 20deg at top\n"
+                                         "rotate right_hip flex a_lot at top\nsave motion_1\n")), flip)
+    assert [m.split(" ")[1] for m in idle_rotations(plan, flip)] == ["4"]  # the exact angle is not idle; the fraction is

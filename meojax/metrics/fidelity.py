@@ -1,7 +1,8 @@
 """The fidelity tests of docs/language.md ("What each statement must achieve"), as reusable checks.
 
 `fidelity_checks(result, source)` measures, on joint positions, whether each statement of an
-applied program did what it says, and whether the frames far from every edit stayed as they were.
+applied program did what it says, and whether the frames far from every edit stayed as they were;
+`idle_rotations(plan, motion)`, before the edit, the rotations that would change nothing.
 """
 
 from __future__ import annotations
@@ -56,6 +57,32 @@ def _turn(q: np.ndarray, c, axis: np.ndarray) -> np.ndarray:
     d = np.asarray(quat_rotate(np.asarray(q, np.float32), rest), np.float64)
     angle = np.arctan2(d @ toward, -d[..., 1] + np.abs(d @ plane))
     return np.degrees(angle - float(swing_angle(rest, plane, toward)))
+
+
+IDLE_DEG = 2.0
+"""A `rotate` toward a limit that turns its joint less than this on every frame it sets changes nothing."""
+
+
+def idle_rotations(plan, motion) -> list[str]:
+    """The `rotate` statements of a resolved `plan` that turn toward a limit by a fraction and would
+    turn their joint less than `IDLE_DEG` on every frame they set, because it is at (or past) that
+    limit there already ("a tighter tuck" at a backflip's top): one sentence each, with the joint's
+    angle and limit and what to say instead. A session's translation feedback refuses them, so
+    that words do not come back as an unchanged motion."""
+    q = np.asarray(motion.rotations, np.float64)
+    out = []
+    for c in plan.constraints:
+        t = c.target
+        if not isinstance(t, RotateTarget) or t.fraction is None:
+            continue
+        frames = np.array([c.frames[-1]]) if c.timing != "range" else np.arange(c.frames[0], c.frames[1] + 1)
+        before = _turn(q[frames, J[c.joints[0]]], c, np.asarray(t.axis, np.float64))
+        turn = np.maximum(t.limit_deg - before, 0) * t.fraction
+        if turn.max() < IDLE_DEG:
+            out.append(f"line {c.line} (`{c.statement}`): {c.joints[0]} is at its {t.direction} limit there already "
+                       f"({before.max():.0f} deg of {t.limit_deg:g}), so it would turn {turn.max():.1f} deg; say an angle "
+                       f"('by 20deg', which goes past the limit) or move another joint")
+    return out
 
 
 def fidelity_checks(result, source) -> list[Check]:
