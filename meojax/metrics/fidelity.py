@@ -59,6 +59,11 @@ def _turn(q: np.ndarray, c, axis: np.ndarray) -> np.ndarray:
     return np.degrees(angle - float(swing_angle(rest, plane, toward)))
 
 
+def _frames(c) -> np.ndarray:
+    """The frames a statement sets: every frame of its range, else the frame its pose is at."""
+    return np.arange(c.frames[0], c.frames[1] + 1) if c.timing == "range" else np.array([c.frames[-1]])
+
+
 IDLE_DEG = 2.0
 """A `rotate` toward a limit that turns its joint less than this on every frame it sets changes nothing."""
 
@@ -75,7 +80,7 @@ def idle_rotations(plan, motion) -> list[str]:
         t = c.target
         if not isinstance(t, RotateTarget) or t.fraction is None:
             continue
-        frames = np.array([c.frames[-1]]) if c.timing != "range" else np.arange(c.frames[0], c.frames[1] + 1)
+        frames = _frames(c)
         before = _turn(q[frames, J[c.joints[0]]], c, np.asarray(t.axis, np.float64))
         turn = np.maximum(t.limit_deg - before, 0) * t.fraction
         if turn.max() < IDLE_DEG:
@@ -103,7 +108,7 @@ def fidelity_checks(result, source) -> list[Check]:
         elif isinstance(t, RotateTarget):
             j = J[c.joints[0]]
             axis = np.asarray(t.axis, np.float64)
-            frames = np.array([c.frames[-1]]) if c.timing != "range" else np.arange(c.frames[0], c.frames[1] + 1)
+            frames = _frames(c)
             before, after = _turn(q0[frames, j], c, axis), _turn(q1[fmap[frames], j], c, axis)
             asked = np.maximum(t.limit_deg - before, 0) * t.fraction if t.fraction is not None else np.full_like(before, t.degrees)
             err = np.abs((after - before) - asked).max()

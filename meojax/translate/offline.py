@@ -573,23 +573,28 @@ _UNDO_NAMED = re.compile(r"^(?:(?:no|nope|nah|ok|okay|actually|hmm|wait|ugh|um|u
 (`_edit_words`)."""
 
 
+_EDIT_KIND_WORDS = {ast.Lean: ("lean", "leaning", "tilt"), ast.Turn: ("turn", "look", "head turn"),
+                    ast.Speed: ("speed", "speed up", "speedup", "slow down", "slowdown", "slow motion", "tempo", "timing", "retime"),
+                    ast.Pause: ("pause", "hold", "freeze"), ast.Mirror: ("mirror", "flip", "swap"), ast.Fix: ("fix", "lock", "plant"),
+                    ast.Scale: ("scale", "size")}
+_EDIT_PART_WORDS = (("wrist", ("hand", "arm", "punch")), ("elbow", ("elbow", "arm")), ("shoulder", ("shoulder", "arm")),
+                    ("arm", ("arm", "arms", "arm swing", "swing")), ("ankle", ("foot", "leg", "kick")), ("knee", ("knee", "leg")),
+                    ("hip", ("hip", "leg")), ("leg", ("leg", "legs", "kick")), ("head", ("head",)), ("neck", ("neck", "head")),
+                    ("pelvis", ("hips", "pelvis", "bounce", "bob", "crouch")), ("spine", ("back", "spine", "chest")),
+                    ("path", ("stride", "strides", "steps", "travel", "distance")), ("body", ("energy", "movement")))
+"""The words that name an edit: by its kind, and by the joint or part it moves (its name holding the key)."""
+
+
 def _edit_words(edit) -> set[str]:
     """The words that name an edit ("the lean", "the arm swing", "the slow-down")."""
-    kinds = {ast.Lean: {"lean", "leaning", "tilt"}, ast.Turn: {"turn", "look", "head turn"},
-             ast.Speed: {"speed", "speed up", "speedup", "slow down", "slowdown", "slow motion", "tempo", "timing", "retime"},
-             ast.Pause: {"pause", "hold", "freeze"}, ast.Mirror: {"mirror", "flip", "swap"}, ast.Fix: {"fix", "lock", "plant"},
-             ast.Scale: {"scale", "size"}}
-    words = set(next((w for k, w in kinds.items() if isinstance(edit, k)), set()))
+    words = set(next((w for k, w in _EDIT_KIND_WORDS.items() if isinstance(edit, k)), ()))
     if isinstance(edit, ast.Speed):
         words.add(edit.tempo)
     part = getattr(edit, "joint", None) or getattr(edit, "part", None)
     name = part.name if part is not None else getattr(edit, "limb", "")
-    for joint, said in (("wrist", "hand arm punch"), ("elbow", "elbow arm"), ("shoulder", "shoulder arm"), ("arm", "arm arms arm swing swing"),
-                        ("ankle", "foot leg kick"), ("knee", "knee leg"), ("hip", "hip leg"), ("leg", "leg legs kick"),
-                        ("head", "head"), ("neck", "neck head"), ("pelvis", "hips pelvis bounce bob crouch"), ("spine", "back spine chest"),
-                        ("path", "stride strides steps travel distance"), ("body", "energy movement")):
-        if joint in name:
-            words |= set(said.split()) | {" ".join(said.split()[-2:])}
+    for key, said in _EDIT_PART_WORDS:
+        if key in name:
+            words.update(said)
     return words
 
 
@@ -1493,6 +1498,11 @@ def _describe_timing(w: _When | None) -> str:
         f" '{w.said}' (`{w.timing.to_text()}`)"
 
 
+def _is_landing(moment: ast.Moment) -> bool:
+    """Whether `moment` is a named touchdown ("land", "lands_left", "lands_right_2", ...)."""
+    return isinstance(moment, ast.NamedMoment) and (moment.name == "land" or moment.name.startswith("lands_"))
+
+
 def _as_range(timing: ast.Timing, p: _Program) -> ast.Timing:
     """A range for a statement that needs one (fix, speed, mirror), from a moment if need be."""
     if isinstance(timing, (ast.FromTo, ast.Throughout, ast.WhilePlanted)):
@@ -1509,7 +1519,7 @@ def _as_range(timing: ast.Timing, p: _Program) -> ast.Timing:
         return ast.FromTo(m, ast.End())
     if isinstance(m, ast.FrameAt) and p.ctx.num_frames is not None:
         return ast.FromTo(ast.FrameAt(max(m.frame - h, 0)), ast.FrameAt(min(m.frame + h, p.ctx.num_frames - 1)))
-    if isinstance(m, ast.NamedMoment) and (m.name == "land" or m.name.startswith("lands_")):
+    if _is_landing(m):
         return ast.FromTo(m, ast.Shifted(m, 2 * h))  # "on the landing": the touchdown and what it absorbs, not the flight before
     return ast.FromTo(ast.Shifted(m, -h), ast.Shifted(m, h))
 
@@ -2311,13 +2321,13 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
     else:
         timing, where = _as_range(when.timing, p), f"'{when.said}'"
     for j in joints:
-        landings = next((f.landings for f in p.ctx.feet if j == f"{f.side}_ankle"), ())
+        foot = next((f for f in p.ctx.feet if j == f"{f.side}_ankle"), None)
+        landings = foot.landings if foot is not None else ()
         if timing == ast.FromTo(ast.NamedMoment("risen"), ast.End()) and landings:  # "once he's on his feet, keep them still":
             p.add(f"'{m.group(0)}': keep {j} where it is in the world from its last landing (frame {landings[-1]}) to the end; {why_side}",
                   ast.Fix(ast.Joint(j), ast.FromTo(ast.FrameAt(landings[-1]), ast.End())))  # from where each foot comes to rest
             continue
         p.edits = [(w, e) for w, e in p.edits if not (isinstance(e, ast.Fix) and e.joint == ast.Joint(j))]  # the later clause says when
-        foot = next((f for f in p.ctx.feet if j == f"{f.side}_ankle"), None)
         if (foot is not None and re.search(r"\bplanted on the floor\b", text)
                 and (isinstance(timing, ast.Throughout) or isinstance(timing, ast.FromTo) and timing.start == ast.Start())
                 and not any(a <= p.ctx.seconds(0.1) for a, _ in foot.planted)):  # "keep the right foot on the ground the whole time", and it starts in the air
@@ -2513,7 +2523,7 @@ def _knee_to_chest(text: str, p: _Program, when: _When | None, understood: list[
     if amount is None:
         amount, amount_said = ast.NamedAmount("a_lot"), "to the chest: all the way"
     timing, where = _default_moment(p, when)
-    if isinstance(timing, ast.FromTo) and isinstance(timing.end, ast.NamedMoment) and (timing.end.name == "land" or timing.end.name.startswith("lands_")):
+    if isinstance(timing, ast.FromTo) and _is_landing(timing.end):
         timing = ast.FromTo(timing.start, ast.Shifted(timing.end, 0, -0.1))  # untucked by the touchdown: the feet land where the source plants them
         where += ", until 0.1 s before the touchdown"
     for s in sides:
@@ -3028,9 +3038,9 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
         raise _fail(p.request.instruction, understood, f"a direction for '{said}'",
                     "meojax scales the distance travelled along the motion's own path (longer or shorter), not its direction: "
                     "say 'cover more ground' or 'shorter steps'.")
-    amount, _, amount_said = _extract_amount(re.sub(r"\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?anywhere\b", "", text)
-                                             if grow else text)  # "he barely goes anywhere ..., way more ground": a lot more
-    spot = re.search(r"\b(?:on the spot|in one place|in place)\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?(?:anywhere|forward)\b", text)
+    barely = r"\b(?:barely|hardly|scarcely) (?:gets? |goes |going |moves? |moving |travels? |travelling )?"
+    amount, _, amount_said = _extract_amount(re.sub(barely + r"anywhere\b", "", text) if grow else text)  # "he barely goes anywhere ..., way more ground": a lot more
+    spot = re.search(r"\b(?:on the spot|in one place|in place)\b|" + barely + r"(?:anywhere|forward)\b", text)
     if spot and factor is None and not grow:  # "marching on the spot", "barely gets anywhere": almost no travel
         amount, factor = None, (0.25, f"{spot.group(0)}: almost no travel")
     if re.search(r"\bbaby\b|\btiny\b", said) and amount is None:
