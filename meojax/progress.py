@@ -4,13 +4,21 @@ On a terminal, each step is one status line, rewritten as the work goes on and e
 done; anywhere else (a pipe, a log file, CI) each step is a plain line. `quiet` says nothing. A
 kernel compiled for the first time is announced (`meojax.kernels.on_compile`): that is the step a
 user waits for the first time, and only the first time.
+
+The announcements come from background threads too (kernels prepared ahead), so every write is
+whole and under one lock, and `last_words`, the command's closing error, is the last thing it says: nothing
+after it, nothing in the middle of it.
 """
 
 from __future__ import annotations
 
 import contextlib
 import sys
+import threading
 from typing import TextIO
+
+_LOCK = threading.Lock()
+"""Held for every write, so that no two threads' lines are ever mixed."""
 
 
 class Progress:
@@ -19,16 +27,27 @@ class Progress:
         self.quiet = quiet
         self.live = not quiet and hasattr(self.stream, "isatty") and self.stream.isatty()
         self._status = ""
+        self._done = False
+
+    def _write(self, text: str) -> None:
+        with _LOCK:
+            if not self._done:
+                self.stream.write(text)
+                self.stream.flush()
+
+    def last_words(self, text: str) -> None:
+        """Write `text` (the command's error; even when quiet) whole, and nothing after it, from
+        whatever thread."""
+        with _LOCK:
+            self._done = True
+            self.stream.write(text)
+            self.stream.flush()
 
     def say(self, text: str) -> None:
         """A line that stays (a plain line; on a terminal, above the status line)."""
         if self.quiet:
             return
-        if self.live:
-            self.stream.write("\r\x1b[K" + text + "\n" + self._status)
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
+        self._write("\r\x1b[K" + text + "\n" + self._status if self.live else text + "\n")
 
     @contextlib.contextmanager
     def step(self, text: str):
@@ -38,18 +57,13 @@ class Progress:
             return
         previous = self._status
         self._status = f"{text} ..."
-        if self.live:
-            self.stream.write("\r\x1b[K" + self._status)
-        else:
-            self.stream.write(self._status + "\n")
-        self.stream.flush()
+        self._write("\r\x1b[K" + self._status if self.live else self._status + "\n")
         try:
             yield
         finally:
             self._status = previous
             if self.live:
-                self.stream.write("\r\x1b[K" + previous)
-                self.stream.flush()
+                self._write("\r\x1b[K" + previous)
 
     def bar(self, total: int, desc: str):
         """A tqdm progress bar for `total` items (on a terminal; off one, no bar: `say` the

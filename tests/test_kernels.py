@@ -4,8 +4,11 @@ parses the same without its proof, and the command line's light paths do not loa
 
 import io
 import os
+import re
 import subprocess
 import sys
+import threading
+import time
 
 import jax
 import jax.numpy as jnp
@@ -164,6 +167,42 @@ def test_progress_is_plain_lines_off_a_terminal_a_status_line_on_one_and_nothing
     assert plain.getvalue() == "infilling ...\ncompiling the infill kernels for 64-frame clips\n"
     assert "\r\x1b[Kinfilling ..." in tty.getvalue() and tty.getvalue().endswith("\r\x1b[K")
     assert quiet.getvalue() == ""
+
+
+class _SlowStream(io.StringIO):
+    """A stream whose writes yield to other threads halfway through, as a pipe's may."""
+
+    def write(self, text):
+        half = len(text) // 2
+        super().write(text[:half])
+        time.sleep(0.001)
+        return super().write(text[half:])
+
+
+def test_progress_lines_from_many_threads_stay_whole_and_nothing_follows_the_last_words():
+    """Background threads announcing compiles while the command ends with an error: every line
+    whole, the error one line, and nothing said after it."""
+    stream = _SlowStream()
+    p = Progress(stream)
+    stop = threading.Event()
+
+    def chatter(n):
+        while not stop.is_set():
+            p.say(f"compiling kernel {n} (first time only)")
+
+    threads = [threading.Thread(target=chatter, args=(n,)) for n in range(3)]
+    for t in threads:
+        t.start()
+    time.sleep(0.05)
+    p.last_words("meojax: error: line 2: frame 500 is outside the motion\n")
+    said = stream.getvalue()
+    time.sleep(0.05)
+    stop.set()
+    for t in threads:
+        t.join()
+    lines = stream.getvalue().splitlines()
+    assert stream.getvalue() == said and lines[-1] == "meojax: error: line 2: frame 500 is outside the motion"
+    assert all(re.fullmatch(r"compiling kernel \d \(first time only\)", line) for line in lines[:-1]) and len(lines) > 3
 
 
 @pytest.mark.parametrize("argv", [

@@ -254,14 +254,15 @@ def _check_arguments(args) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
+    from ..progress import Progress
+
+    voice = Progress(quiet=getattr(args, "quiet", False))
     try:
         _check_arguments(args)
         if args.command in COMPILE_CACHED:
             use_compile_cache()
-            if not getattr(args, "quiet", False):
-                from ..progress import Progress
-
-                Progress().announce_compiles(str(cache_dir()))
+            if not voice.quiet:
+                voice.announce_compiles(str(cache_dir()))
         elif args.command in UNCACHED:
             from .. import kernels
 
@@ -270,17 +271,16 @@ def main(argv: list[str] | None = None) -> int:
     except MeojaxError as e:
         if args.debug:
             raise
-        for line in str(e).splitlines() or [type(e).__name__]:
-            print(f"meojax: error: {line}", file=sys.stderr)
+        voice.last_words("".join(f"meojax: error: {line}\n" for line in str(e).splitlines() or [type(e).__name__]))
         return 2
     except OSError as e:  # the file system refused: a full disk, a folder one may not write in
         if args.debug:
             raise
         where = f"{shown(e.filename, 200)}: " if e.filename else ""
-        print(f"meojax: error: {where}{e.strerror or e}", file=sys.stderr)
+        voice.last_words(f"meojax: error: {where}{e.strerror or e}\n")
         return 2
     except KeyboardInterrupt:
-        print("meojax: interrupted", file=sys.stderr)
+        voice.last_words("meojax: interrupted\n")
         return 130
     return status if isinstance(status, int) else 0
 
