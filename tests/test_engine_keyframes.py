@@ -53,10 +53,64 @@ def test_place_goals_stand_in_their_relation_to_the_target(relation):
 
 def test_a_placement_on_the_ground_aims_at_the_contact_height_below_the_joint():
     motion = clip("deepmimic:kick")
-    (c,) = _plan("place right_ankle on ground at frame 20", motion).constraints
+    (c,) = _plan("place right_wrist on ground at frame 20", motion).constraints
     P = motion_positions(motion)
     goal = keyframes.place_goals(c, c.target, P)[0]
-    np.testing.assert_allclose(goal, P[20, J["right_ankle"]] * [1, 0, 1] + [0, FOOT_CONTACT_HEIGHT, 0], atol=1e-12)
+    np.testing.assert_allclose(goal, P[20, J["right_wrist"]] * [1, 0, 1] + [0, FOOT_CONTACT_HEIGHT, 0], atol=1e-12)
+
+
+def _heading(P, side):
+    d = P[J[f"{side}_foot"]] - P[J[f"{side}_ankle"]]
+    return np.degrees(np.arctan2(d[0], d[2]))
+
+
+@pytest.mark.parametrize("clip_name, side, joint, frame", [
+    ("deepmimic:walk", "right", "ankle", 30), ("deepmimic:walk", "left", "foot", 12), ("deepmimic:kick", "right", "ankle", "top"),
+])
+def test_a_foot_put_on_the_ground_stands_flat_where_it_points(clip_name, side, joint, frame):
+    """`place ANKLE|FOOT on ground` on a swinging foot and on a kick's top: the toe at the height of a
+    planted foot's lowest joint, the ankle as high above it as the rest pose's flat foot holds it
+    (neither the toe pointed into the air nor the toe through the floor), the foot pointing where it
+    pointed, and the other foot where it was."""
+    motion = clip(clip_name)
+    src = motion_positions(motion)
+    if frame == "top":
+        frame = int(np.argmax(src[:, J[f"{side}_ankle"], 1]))
+    plan = _plan(f"place {side}_{joint} on ground at frame {frame}", motion)
+    _, _, edited = _solve([plan], [motion])
+    P = motion_positions(Motion(edited.root[0, : motion.num_frames], edited.rotations[0, : motion.num_frames], motion.fps))[frame]
+    toe = keyframes.SMPL22.offsets_array[J[f"{side}_foot"]]
+    other = "left" if side == "right" else "right"
+    assert src[frame, J[f"{side}_ankle"], 1] - FOOT_CONTACT_HEIGHT > 0.1
+    assert abs(P[J[f"{side}_foot"], 1] - FOOT_CONTACT_HEIGHT) < 0.01
+    assert abs(P[J[f"{side}_ankle"], 1] - (FOOT_CONTACT_HEIGHT - toe[1])) < 0.01
+    assert abs((_heading(P, side) - _heading(src[frame], side) + 180) % 360 - 180) < 3
+    assert np.linalg.norm(P[J[f"{other}_ankle"]] - src[frame, J[f"{other}_ankle"]]) < 0.01
+
+
+@pytest.mark.parametrize("clip_name, side, frame", [("deepmimic:jump", "left", 77), ("deepmimic:walk", "right", 30),
+                                                    ("deepmimic:punch", "left", 20)])
+def test_a_hand_put_on_the_floor_reaches_it_with_the_knees_bending_and_the_feet_staying(clip_name, side, frame):
+    """`place WRIST on ground` from a standing or landing pose, lower than the arm and spine can
+    reach: the body crouches, so the wrist gets to the floor (within the 3 cm of `on`), the knees
+    bend, and forward (ahead of the pelvis's facing), and the feet stay where they are."""
+    motion = clip(clip_name)
+    src = motion_positions(motion)
+    plan = _plan(f"place {side}_wrist on ground at frame {frame}", motion)
+    _, _, edited = _solve([plan], [motion])
+    P = motion_positions(Motion(edited.root[0, : motion.num_frames], edited.rotations[0, : motion.num_frames], motion.fps))[frame]
+    assert src[frame, J[f"{side}_wrist"], 1] > 0.7 and abs(P[J[f"{side}_wrist"], 1] - FOOT_CONTACT_HEIGHT) < 0.03
+    forward = np.cross(P[J["left_hip"]] - P[J["right_hip"]], [0.0, 1.0, 0.0]) * [1, 0, 1]  # the pelvis's facing
+    forward /= np.linalg.norm(forward)
+    flexion = []
+    for leg in ("left", "right"):
+        hip, knee, ankle = (J[f"{leg}_{b}"] for b in ("hip", "knee", "ankle"))
+        assert np.linalg.norm(P[ankle] - src[frame, ankle]) < 0.01
+        assert (P[knee] - (P[hip] + P[ankle]) / 2) @ forward > 0.05, leg
+        angle = lambda Q: np.degrees(np.arccos((Q[hip] - Q[knee]) @ (Q[ankle] - Q[knee])  # noqa: E731
+                                               / np.linalg.norm(Q[hip] - Q[knee]) / np.linalg.norm(Q[ankle] - Q[knee])))
+        flexion.append(angle(src[frame]) - angle(P))
+    assert min(flexion) > -3 and max(flexion) > 10, flexion
 
 
 def test_a_placement_aims_at_the_target_where_it_is_now():

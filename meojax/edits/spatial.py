@@ -11,7 +11,7 @@ covers. They are what the engine calls to turn a resolved plan into keyframes:
   feet stay where they are: a crouch);
 - `hold_effector`: a joint held exactly where `fix` wants it, the body pulled after a limb that
   cannot reach; `hold_foot`: a foot held whole, its ankle there and the foot turned as it was, so
-  that the toe stays too;
+  that the toe stays too; `place_foot`: a foot put down, moved and turned (flat on the floor);
 - `mirror_limb`: a limb takes the mirrored local rotations of the opposite limb.
 """
 
@@ -141,6 +141,11 @@ REACH_TOLERANCE_M = 0.01
 """A limb that ends further than this from its target asks the body to help (see `_reach_with_limb`)."""
 
 
+LEG_BEND_COST = 1e-3
+"""What turning a hip or knee costs a hand's reach (m^2 per rad^2; the spine's and arms' 1e-4): the
+legs bend only for what the back and arms cannot reach, a hand to the floor, not to the knees."""
+
+
 def _reach_with_limb(quats, root, joint: int, target):
     """Two-bone IK on the limb; when the target is out of the limb's reach, the pelvis and spine
     (and, for a leg, both legs, the other foot staying where it is) join in by damped least
@@ -164,7 +169,12 @@ def _reach_with_limb(quats, root, joint: int, target):
         held = jnp.array([other, _J["left_ankle"], _J["right_ankle"]])
         targets = (jnp.concatenate([jnp.array([joint]), held]), jnp.concatenate([target[None], P[held]]), jnp.array([1.0, 1.0, 4.0, 4.0]))
     free = jnp.zeros(SK.num_joints, bool).at[jnp.array([_J[n] for n in free_names])].set(True)
-    helped, helped_root = solve_ik(SK, solved, root, targets, free_joints=free, move_root=True, iterations=20)
+    cost = 1e-4
+    if not is_leg:  # a hand reaching below the hips: the legs bend too, last (a crouch to the floor), the feet staying
+        legs = jnp.zeros(SK.num_joints, bool).at[jnp.array([_J[f"{side}_{b}"] for side in ("left", "right") for b in ("hip", "knee")])].set(True)
+        free = free | (legs & (target[1] < P[_J["pelvis"], 1]))
+        cost = jnp.where(legs, LEG_BEND_COST, 1e-4)
+    helped, helped_root = solve_ik(SK, solved, root, targets, free_joints=free, move_root=True, iterations=20, regularization=cost)
     far = miss > REACH_TOLERANCE_M
     return jnp.where(far, helped, solved), jnp.where(far, helped_root, root)
 
@@ -228,7 +238,18 @@ def hold_foot(quats: jax.Array, root: jax.Array, ankle: int, target: jax.Array, 
     `target` (as `hold_effector` puts it), and the foot turned to the world `rotation` (3, 3) it had
     where the hold began, so that the toe stays where it was too (a planted foot does not pivot
     about its ankle). Returns (quats, root)."""
-    quats, root = hold_effector(quats, root, ankle, target)
+    return _turn_foot(*hold_effector(quats, root, ankle, target), ankle, rotation)
+
+
+def place_foot(quats: jax.Array, root: jax.Array, ankle: int, target: jax.Array, rotation: jax.Array
+               ) -> tuple[jax.Array, jax.Array]:
+    """A foot put down, as `place` of an ankle or a foot on the ground asks: the ankle moved to the
+    world `target` as `move_effector` moves it (the other foot staying where it is), the foot turned
+    to the world `rotation` (3, 3). Returns (quats, root)."""
+    return _turn_foot(*move_effector(quats, root, ankle, target), ankle, rotation)
+
+
+def _turn_foot(quats, root, ankle: int, rotation):
     R, _ = forward_kinematics(SK, quats, root)
     local = rot.matrix_to_quat(R[SK.parents[ankle]].T @ rotation)
     local = jnp.where(jnp.dot(local, quats[ankle]) < 0, -local, local)  # the sign the pose had

@@ -29,7 +29,9 @@ from ..constraints.plan import (
     RotateTarget, ScaleTarget, TranslateTarget, TurnTarget,
 )
 from ..edits.scale import plant_feet_frames, scale_movement, scale_path
-from ..edits.spatial import hold_effector, hold_foot, limit_of, mirror_limb, move_effector, rotate_toward_limit, swing_of
+from ..edits.spatial import (
+    hold_effector, hold_foot, limit_of, mirror_limb, move_effector, place_foot, rotate_toward_limit, swing_of,
+)
 from ..edits.turn import turn_chain
 from ..errors import EditError
 from ..kernels import kernel
@@ -159,6 +161,8 @@ def apply_statement(cs: list[ResolvedConstraint], q, root, P_src, P_now, mirrore
             goals[b, batch_frames[b]] = t.position
         else:
             raise AssertionError(f"unhandled constraint {ci.kind}")
+    if isinstance(c.target, PlaceTarget) and c.target.target == "ground" and c.target.relation == "on" and joint in FOOT_HOLDS:
+        return batch_frames, *_feet_flat(q, root, bi, fi, goals[bi, fi], joint)
     new_q, new_root = move_kernel(q[bi, fi], root[bi, fi], goals[bi, fi], joint=joint, hold=isinstance(c.target, FixTarget))
     return batch_frames, _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
 
@@ -172,6 +176,25 @@ def _hold_feet(cs, batch_frames, bi, fi, q, root, P_src, ankle: int):
     goals = np.stack([P[f, ankle] for P, f in zip(P_src, first)]).astype(np.float32)
     new_q, new_root = hold_foot_kernel(q[bi, fi], root[bi, fi], goals[bi], R_world[bi, ankle].astype(np.float32),
                                        ankle=ankle)
+    return _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
+
+
+def _feet_flat(q, root, bi, fi, goals, joint: int):
+    """`place` of an ankle or a foot `on ground` (`goals`: where `place_goals` puts that joint): the
+    foot flat on the floor, turned the way it points now, level as in the rest pose, so that its
+    toe is at the height of a planted foot's lowest joint and its ankle as high above the floor as
+    a standing foot holds it (`edits.spatial.place_foot`: the other foot stays)."""
+    ankle = FOOT_HOLDS[joint]
+    toe = SMPL22.offsets_array[SMPL22.children[ankle][0]].astype(np.float64)
+    R = np.asarray(fk_world_kernel(q[bi, fi], root[bi, fi]), np.float64)[:, ankle]
+    points = R @ toe
+    theta = np.arctan2(points[:, 0], points[:, 2]) - np.arctan2(toe[0], toe[2])  # the foot's heading, about the vertical
+    c, s = np.cos(theta), np.sin(theta)
+    level = np.zeros((len(theta), 3, 3))
+    level[:, 0, 0], level[:, 0, 2], level[:, 1, 1], level[:, 2, 0], level[:, 2, 2] = c, s, 1.0, -s, c
+    if joint != ankle:  # the toe's goal: its ankle behind it, as the level foot holds it
+        goals = goals - level @ toe
+    new_q, new_root = place_foot_kernel(q[bi, fi], root[bi, fi], goals.astype(np.float32), level.astype(np.float32), ankle=ankle)
     return _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
 
 
@@ -235,6 +258,15 @@ def _swing_args(joint: str, direction: str, axis: np.ndarray) -> tuple[np.ndarra
     return swing
 
 
+def ground_height(joint: str) -> float:
+    """How high above the floor `place JOINT on ground` puts the joint: an ankle as high as a flat
+    foot holds it (its toe base at `FOOT_CONTACT_HEIGHT`, in the rest pose's foot), any other joint
+    (a toe base, a hand) at `FOOT_CONTACT_HEIGHT`."""
+    if joint.endswith("_ankle"):
+        return FOOT_CONTACT_HEIGHT - float(SMPL22.offsets_array[J[joint.replace("_ankle", "_foot")], 1])
+    return FOOT_CONTACT_HEIGHT
+
+
 def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now: np.ndarray | None = None) -> np.ndarray:
     """The world positions a `place` statement sends its joint to, per frame of `t.frames`: the
     relation's offset from the target joint as it is in `P_now` (default: the source), the body
@@ -244,8 +276,7 @@ def place_goals(c: ResolvedConstraint, t: PlaceTarget, P_src: np.ndarray, P_now:
     up = np.array([0.0, 1.0, 0.0])
     d = t.clearance_m + PLACE_MARGIN_M
     if t.target_position is None:  # the ground
-        floor = np.array([0.0, FOOT_CONTACT_HEIGHT, 0.0])
-        tp = jp * [1, 0, 1] + floor
+        tp = jp * [1, 0, 1] + [0.0, ground_height(c.joints[0]), 0.0]
     else:
         tp = (P_now if P_now is not None else P_src)[frames][:, J[t.target]]
     fwd, left = body_axes_from_positions(P_src[frames])
@@ -302,6 +333,11 @@ def fk_world_kernel(q, root):
 @kernel("engine.hold_foot", static_argnames=("ankle",), label=lambda *args, **kw: "the foot-holding kernel")
 def hold_foot_kernel(q, root, goals, rotations, *, ankle):
     return jax.vmap(lambda a, b, g, r: hold_foot(a, b, ankle, g, r))(q, root, goals, rotations)
+
+
+@kernel("engine.place_foot", static_argnames=("ankle",), label=lambda *args, **kw: "the foot-placing kernel")
+def place_foot_kernel(q, root, goals, rotations, *, ankle):
+    return jax.vmap(lambda a, b, g, r: place_foot(a, b, ankle, g, r))(q, root, goals, rotations)
 
 
 @kernel("engine.rotate", label=lambda *args: "the rotation kernel")

@@ -59,6 +59,16 @@ def _turn(q: np.ndarray, c, axis: np.ndarray) -> np.ndarray:
     return np.degrees(angle - float(swing_angle(rest, plane, toward)))
 
 
+def _lowest(P: np.ndarray, joint: str) -> np.ndarray:
+    """The height per frame of what stands on the floor: for an ankle or a foot, the lower of its
+    foot's two joints (a foot flat on the floor stands on its toe base, the ankle above it); for
+    another joint, the joint itself."""
+    if not joint.endswith(("_ankle", "_foot")):
+        return P[:, J[joint], 1]
+    side = joint.split("_")[0]
+    return P[:, [J[f"{side}_ankle"], J[f"{side}_foot"]], 1].min(-1)
+
+
 def _frames(c) -> np.ndarray:
     """The frames a statement sets: every frame of its range, else the frame its pose is at."""
     return np.arange(c.frames[0], c.frames[1] + 1) if c.timing == "range" else np.array([c.frames[-1]])
@@ -134,7 +144,8 @@ def fidelity_checks(result, source) -> list[Check]:
                 s = (d * left).sum(-1) * side
                 ok, val = s >= t.clearance_m - tol, float(s.min())
             elif t.relation == "on":
-                gap = np.abs(d[:, 1] - FOOT_CONTACT_HEIGHT) if t.target == "ground" else np.linalg.norm(d, axis=-1)
+                gap = (np.abs(_lowest(P1[fmap[f]], c.joints[0]) - FOOT_CONTACT_HEIGHT) if t.target == "ground"
+                       else np.linalg.norm(d, axis=-1))
                 ok, val = gap <= 0.03, float(gap.max())
             else:  # towards / away_from: the distance changed by most of the clearance
                 before = np.linalg.norm(t.joint_position - t.target_position, axis=-1)
