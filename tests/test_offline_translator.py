@@ -316,7 +316,7 @@ CASES = [
     # arms over the head by the shoulder, "up by his ear", the last second, "copy ... onto", sinking
     # with the feet left to stay planted, the kick itself
     ("jump", "right as he leaves the ground, fling the right arm up over his head",
-     TOP + "let takeoff = when left_ankle lifts before top; rotate right_shoulder flex a_lot at takeoff"),
+     TOP + "let takeoff = when left_ankle lifts before top; rotate right_shoulder flex a_lot at takeoff; place right_wrist above head at takeoff"),
     ("jump", "Throw both arms straight up at the top of the jump.",
      TOP + "rotate left_shoulder flex a_lot at top; rotate right_shoulder flex a_lot at top"),
     ("walk", "hold his left hand up by his ear the whole walk", "place left_wrist beside head slightly throughout"),
@@ -560,6 +560,35 @@ CASES = [
      "speed faster by 1.5x throughout; place left_wrist on left_hip at end; place right_wrist on right_hip at end"),
     ("jump", "Crouch lower before the jump and throw the arms up over the head at the top.",
      TOP + "let off = when left_ankle lifts before top; translate pelvis down from start to off; place left_wrist above head at top; place right_wrist above head at top"),
+    # contact times said another way, a foot's own pronoun, the first seconds, a kick's top and its whole
+    ("walk", "pin the right foot to the floor while it's down", "fix right_ankle while right_ankle planted"),
+    ("walk", "the left foot is the pivot, it shouldn't slide at all while it's on the floor", "fix left_ankle while left_ankle planted"),
+    ("walk", "slow the first 2 seconds down", "speed slower from start to start + 2s"),
+    ("punch", "hold still when the right foot lands for the second time",
+     "let lands_right = when right_ankle lands; let lands_right_2 = when right_ankle lands after lands_right; pause at lands_right_2 for 30 frames"),
+    ("walk", "give it a tiny beat when the left foot hits the floor", "let lands_left = when left_ankle lands; pause at lands_left for 15 frames"),
+    ("jump", "by the time her right foot comes down, both hands on her hips",
+     "let lands_right = when right_ankle lands; place left_wrist on left_hip at lands_right; place right_wrist on right_hip at lands_right"),
+    ("jump", "just before his left foot leaves the ground, drop the hips a bit",
+     "let lifts_left = when left_ankle lifts; translate pelvis down slightly at lifts_left - 0.1s"),
+    ("jump", "widen the stance once he's down", TOUCHDOWN + "translate left_ankle outward from land to end; translate right_ankle outward from land to end"),
+    ("jump", "look up at the top and slow down the landing", TOP + "let land = when left_ankle lands after top; turn head up at top; speed slower from land to end"),
+    ("kick", "everything after the kick peaks should be quicker", KICK + "speed faster from kick to end"),
+    ("kick", "hold at the top for half a second, then rush the rest", KICK + "pause at kick for 15 frames; speed faster from kick + 5 to end"),
+    ("kick", "keep both hands up by his face for the whole kick",
+     "place left_wrist in_front_of head slightly throughout; place right_wrist in_front_of head slightly throughout"),
+    ("kick", "he should be peering over his left shoulder as the foot comes up",
+     KICK + "turn neck left at kick; turn head left at kick; turn spine3 left slightly at kick"),
+    ("kick", "he travels too much on the kick, cut the steps down by a third", "scale path by 0.67x throughout"),
+    # complaints of flailing or puny movement, then what to do about it; a limb copying the other
+    ("punch", "his right arm is flapping around like crazy, tone it down", "scale right_arm by 0.6x throughout"),
+    ("walk", "she's waving her arms around, chill the arms out", "scale arms by 0.6x throughout"),
+    ("jump", "the arm swing before takeoff is weak, pump it up",
+     TOP + "let takeoff = when left_ankle lifts before top; scale arms a_lot from start to takeoff"),
+    ("walk", "the left arm looks wrong, have it do whatever the right arm is doing", "mirror left_arm throughout"),
+    ("walk", "make the left leg mimic the right one's steps", "mirror left_leg throughout"),
+    ("walk", "pump teh arms, she's hardly using them", "scale arms throughout"),
+    ("walk", "swing the arms more, and have her staring at her feet by the end", "scale arms throughout; turn head down at end"),
 ]
 
 

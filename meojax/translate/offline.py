@@ -89,6 +89,16 @@ _SIMILE = re.compile(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|some
 def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
+    t = re.sub(r"\b(?:teh|hte)\b", "the", t)  # short slips the spelling pass leaves alone
+    t = re.sub(r"\b(a bit|a little|way|kinda|so|much) to (locked|stiff|straight|bent|high|low|far|fast|slow|big|small|wide|narrow)\b", r"\1 too \2", t)  # "a bit to locked"
+    t = re.sub(r"\bsoften (it|that|them|(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees|arm|arms|leg|legs))(?! (?:up|the landing))\b",
+               lambda m: f"bend {m.group(1)} slightly", t)  # "soften the elbow": a little bent
+    t = re.sub(r"\b(?:mimic|mimics|mirror|mirrors|copy|copies|match|matches|follow|follows) (the (?:left|right) (?:one|arm|leg))(?:'s| s)? (?:steps|moves|movements?|motions?|swing)\b",
+               r"copy \1", t)  # "make the right leg mimic the left one's steps"
+    t = re.sub(r"\b(?:have|make|let) (?:it|them|that one) (?:do|does) (?:whatever|what|exactly what) the (left|right) (arm|leg|hand|foot)(?:'s| s| is)? (?:doing|does)"
+               r"(?: \(?(?:flipped|mirrored)\)?)?",
+               lambda m: f"make the {'right' if m.group(1) == 'left' else 'left'} {m.group(2)} copy the {m.group(1)} {m.group(2)}", t)  # "have it do whatever the left arm's doing"
+    t = re.sub(r"\bhave (him|her|them) (?:staring|looking|gazing) (?:down )?at (?:his|her|their) (?:feet|toes)\b", r"have \1 look down", t)
     t = re.sub(r"\s*\(the one (?:he|she|they|you)(?:'s|'re| is| are)? (?:isn't|is not|not|doesn't|does not|aren't|are not) (?:kicking|punching|kick|punch)(?: with)?\)", "", t)  # "the plant foot (the one he isn't kicking with)": said already
     t = re.sub(r"\s[&+]\s", " and ", t)  # "keep the hand up & extend the cross"
     t = re.sub(r"\brein (them|it|that|those|the \w+) in\b", r"tone \1 down", t)
@@ -206,6 +216,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\s+", " ", t).strip(" ,")
     t = re.sub(r"[a-z]{4,}", lambda m: _spelled(m.group(0)), t)
     t = re.sub(r"\b(?:just |by |only )?a hair\b", "a tiny bit", t)  # an amount, not hair
+    t = re.sub(r"\b(?:peer|peek|peep|gaze|stare)(?:s|ing|ed)? (?=(?:way |far |back |right |all the way )*over (?:his|her|the|your|their) (?:left |right )?shoulder)",
+               "look ", t)  # "peering over his right shoulder": a look
     t = re.sub(r"\b(?:loads|tons|heaps|a ton|a bunch) (more|less)\b", r"a lot \1", t)
     t = re.sub(r"\bhold (?:the |his |her )?(?:very )?(?:top|peak|apex|height) of (?:the |his |her |that )?(jump|kick|punch|leap|hop)\b", r"pause at the top of the \1", t)
     t = re.sub(r"\btakes? (twice|two times|three times|\d+(?:\.\d+)? ?(?:x|times)) as long\b", r"\1 as slow", t)  # "make the roll take twice as long"
@@ -236,6 +248,26 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(left|right) heel (?:strikes|hits|touches down|lands|comes down|plants)\b", r"\1 foot lands", t)
     t = re.sub(r"\b(?:the )?(left|right) (?:foot |heel )?(first|second|third|fourth|last|final) (?:plant|landing|touchdown|touch down|foot ?fall|heel strike)\b",
                r"the \2 time the \1 foot lands", t)  # "after the R foot's last plant"
+    t = re.sub(r"\b(?:when|as|once) (?:the |his |her |your )?(left|right) (?:foot |heel )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants) "
+               r"(?:for )?the (first|second|third|fourth|last|final) time\b", r"the \2 time the \1 foot lands", t)  # "when the right foot lands for the second time"
+    t = re.sub(r"\bby the time\b", "when", t)  # "by the time his right foot comes down, ..."
+    t = re.sub(r"\b(?:(?:his|her|the|their) )?((?:left |right )?(?:arm|arms|leg|legs|foot|feet|hand|hands)) (?:is |are |keeps? |keep )?"
+               r"(?:flopping|flapping|flailing|flinging|waving|flying|jerking|thrashing|whipping|swinging) (?:around|about|everywhere|all over(?: the place)?)"
+               r"(?: like (?:a |an )?\w+(?: \w+)?)?", r"the \1 moving too much", t)  # "his left arm is flopping around like a noodle"
+    t = re.sub(r"\b(?:he|she|they|he is|she is|they are) (?:flopping|flapping|flailing|flinging|waving|throwing|whipping|swinging) (?:his|her|their|the) "
+               r"(arms|legs|feet|hands|arm|leg) (?:around|about|everywhere|all over(?: the place)?)(?: like (?:a |an )?\w+(?: \w+)?)?", r"the \1 moving too much", t)
+    t = re.sub(r"\b(?:chill|calm|settle|tame)( the \w+| it| them| that| his \w+| her \w+)? (?:out|down)\b", r"tone\1 down", t)  # "chill the legs out"
+    t = re.sub(r"\b((?:the |his |her )?\w+(?: \w+)?)((?: (?:before|after|during|on|in) (?:the )?\w+)?) (?:is|are|looks?|feels?|seems?) (?:\w+ )?"
+               r"(?:puny|weak|tiny|timid|wimpy|lame|small|flat|weak sauce) , (?:(exaggerate|amplify|boost|enlarge) (?:it|them|that)|(pump|amp|beef) (?:it|them|that) up)\b",
+               lambda m: f"{m.group(3) or 'exaggerate'} {m.group(1)}{m.group(2)}", t)  # "the arm swing before takeoff is kinda puny, exaggerate it"
+    if "moving too much" in t:  # "his left arm is flopping around ..., tone it way down": that movement smaller
+        t = re.sub(r"\btone (it|them|that|this|(?:the |his |her )?(?:left |right )?(?:arm|arms|leg|legs|feet|hands)) (way |a lot |a bit |a little |right )?down\b",
+                   lambda m: f"make {m.group(1)} move {m.group(2) or ''}less", t)
+    if re.search(r"\b(?:left|right) foot\b", t):  # "right before her left foot leaves the floor, sink deeper into the crouch": lower, at the time the foot says
+        t = re.sub(r"\b(sink|sinks|drop|drops|settle|settles)( deeper| lower| further| more)? into (?:the |his |her |that )?(?:crouch|squat)\b",
+                   lambda m: f"{m.group(1)}{m.group(2) or ' deeper'}", t)
+    t = re.sub(r"\bgive (?:it|him|her|them|that|this) (?:a |one )?(little |tiny |short |brief |quick |small )?(?:beat|pause|hitch|breath|moment)\b",
+               lambda m: f"pause {'briefly' if m.group(1) else 'for a moment'}", t)  # "give it a little beat when ...": a pause
     t = re.sub(r"\b(?:the |his |her )(?:whole )?(?:dance|routine|performance|whole thing|motion|movement|movements|moves) (?:look |looks |feel |feels |go |goes )?(bigger|larger|smaller)\b",
                r"\1 movements", t)  # "make the dance bigger": the whole body's movement
     t = re.sub(r"\b(?:the )?(?:halfway|half way|midway|mid way) (?:point|mark)\b|\bthe mid ?point\b", "halfway", t)
@@ -284,13 +316,16 @@ def _vocabulary() -> frozenset[str]:
 
 def _spelled(word: str) -> str:
     """`word` as the rules spell it, where it is one slip from a single word they know and is not one
-    itself: two letters swapped ("shoudler", "slihgtly") or one doubled ("strraight"). Letters dropped,
-    added or changed are left alone: they make other words ("swaying", "saying")."""
+    itself: two letters swapped ("shoudler", "slihgtly"), one doubled ("strraight"), or, in a word of seven
+    letters or more, one dropped ("sholder"). Shorter words with a letter dropped, and letters added or
+    changed, are left alone: they make other words ("swaying", "saying")."""
     known = _vocabulary()
     if word in known:
         return word
     near = {word[:i] + word[i + 1] + word[i] + word[i + 2:] for i in range(len(word) - 1)}
     near |= {word[:i] + word[i + 1:] for i in range(1, len(word)) if word[i] == word[i - 1]}
+    if len(word) >= 7:  # a long word with a letter dropped ("sholder"); short ones make other words
+        near |= {word[:i] + ch + word[i:] for i in range(1, len(word) + 1) for ch in "abcdefghijklmnopqrstuvwxyz"}
     found = {w for w in near - {word} if w in known or w.endswith("s") and w[:-1] in known}  # "gaurds": guard, guards
     return next(iter(found)) if len(found) == 1 else word
 
@@ -991,9 +1026,10 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
     """Corrections that take the rest from the last edit: "same for the left hand" / "do the right one
     too" (that edit on the other side, on top of the newest motion), "at the end instead" (that edit
     at another time, in its place), "the other way" (that edit the other way, in its place)."""
-    same = re.fullmatch(r"(?:now |and )?(?:do )?(?:the )?same(?: thing)? (?:for|with|on) (?:the |your )?(left|right|other) ?(?:\w+)?|"
+    same = re.fullmatch(r"(?:(?:now |and )?(?:do )?(?:the )?same(?: thing)? (?:for|with|on) (?:the |your )?(left|right|other) ?(?:\w+)?|"
                         r"(?:now |and )?(?:do )?(?:the |your )?(left|right|other) (?:one|side|hand|arm|leg|foot|knee|elbow|shoulder) "
-                        r"(?:too|as well|also)", text)
+                        r"(?:too|as well|also))(?: ,)?(?: but)?(?: (not (?:quite |nearly )?(?:as|so|that) much|less|a (?:bit|little) less|"
+                        r"more|a (?:bit|little) more|even more))?", text)  # "same with the right, but not quite as much"
     other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?:(?: ,)? (?:please|pls|lol|haha|sorry|thanks))*", text)
     moved = re.sub(r"^((?:(?:no|nah|actually|ok|okay|now)(?: ,)? )*)(?:move|shift|put|push) (?:it|that|this|the edit) (?:to|until|till) (?:the )?", r"\1at the ", text)
     instead = re.fullmatch(r"(?:(?:no|nah|nope|actually|sorry|oops|wait|hmm)(?: ,)? )*(?:not (?:at |in |during |on |for )?(?:the )?\w+(?: \w+)?(?: ,)? (?:but )?)?"
@@ -1028,8 +1064,11 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
         p = _Program(request, ctx)
         p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved} again, on the {side} side, on top of it"
         _keep_lets(p, lets)
+        size = same.group(3)
         for before, after in zip(edits, new):
-            p.add(f"was `{before.to_text()}`: the same on the {side} side", after)
+            if size is not None:  # one level less, or more
+                after = _scale(after, _DOWN_A_LEVEL, 1 / 1.5) if re.search(r"\b(?:not|less)\b", size) else _scale(after, _UP_A_LEVEL, 1.5)
+            p.add(f"was `{before.to_text()}`: the same on the {side} side" + (f", '{size}'" if size else ""), after)
         return p
     if other_way is not None:
         flipped = [_opposite(e) for e in edits]
@@ -1174,6 +1213,8 @@ def _swap_sides(node, *, to: str | None):
         return node  # moments stay: "the other hand" still acts at the same moment
     if isinstance(node, ast.Joint):
         return ast.Joint(side_of(node.name))
+    if isinstance(node, ast.BodyPart):
+        return ast.BodyPart(side_of(node.name))
     if isinstance(node, ast.Mirror):
         return dataclasses.replace(node, limb=side_of(node.limb))
     if isinstance(node, ast.Node):
@@ -1265,6 +1306,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.At(p.moment(action_event)), action_event, None)),
         (r"\b(?:on|at|during|in|for) (?:the |his |her |that )?(?:big |full |long |high )?reach\b",  # "on the big reach": that arm's top
          lambda m: (ast.At(p.moment("highest_" + named_arm() + "_wrist")), None, None)),
+        (r"\b(?:when|as|once|while) (?:the |his |her |your )?(?:kicking )?(?:foot|leg) (?:comes|goes|swings|gets|kicks) up\b" if c.action == "kick" else r"(?!x)x",
+         lambda m: (ast.At(p.moment("kick")), "kick", None)),  # "as the foot comes up": the kicking foot's top
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
          r"(?: (?:up|highest|at its highest|to its highest|the highest|at the top))+\b",
          lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
@@ -1272,6 +1315,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
         (rf"\b(?:right |just |a moment |a beat )?before {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants)\b",
          lambda m: (lambda t, e, sd: (ast.At(ast.Shifted(t.moment, 0, -0.2)), None, sd))(*_landing(p, m.group(1), None))),
+        (rf"\b(?:right |just |a moment |a beat )?before {foot} (?:foot )?(?:lifts(?: off)?|leaves the (?:ground|floor)|pushes off|comes off the (?:ground|floor)|takes off)\b",
+         lambda m: (ast.At(ast.Shifted(p.moment(f"lifts_{m.group(1)}"), 0, -0.1)), None, m.group(1))),  # "right before her left foot leaves the floor"
         (rf"\b(?:as soon as|as|when|once) {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|comes (?:up|off the (?:ground|floor))|takes off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(first|second|third|fourth|last|final) (?:push off|toe off|lift off|take off)\b|"
@@ -1281,6 +1326,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          swing),  # "more clearance on the swing", "lift it higher as it comes through"
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
+        (r"\b(?:for |during |over |through )?the (?:whole|entire) kick\b" if c.action == "kick" else r"(?!x)x",  # a kick clip: all of it
+         lambda m: (ast.Throughout(), "kick", None)),
         (r"\bthe kick itself\b|\bjust the kick\b|\b(?:for |during |over |through )?the (?:whole|entire) kick\b",  # from the foot's lift to its landing after the kick
          lambda m: (ast.FromTo(p.moment(f"lifts_{c.kick_side}"), p.moment("kick_done")), "kick", None)),
         (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
@@ -1288,6 +1335,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:once|after|when|as soon as|from when) (?:he|she|they|you) (?:is |are |comes? |gets? |stands? |has got |has gotten )?(?:back )?"
          r"(?:up|standing|upright|on (?:his|her|their|your) feet)(?: (?:out of|from) (?:the |his |her |their )?\w+)?(?: at the end)?\b",
          lambda m: (ast.FromTo(p.moment("risen"), ast.End()), None, None)),
+        (r"\b(once|after|when|as soon as) (?:he|she|they|you) (?:is |are |has |have )?(?:down|landed|back down|touched down|back on the (?:ground|floor))\b"
+         if c.action == "jump" else r"(?!x)x",  # "widen the stance once she's down": the landing on
+         lambda m: ((ast.FromTo(p.moment("land"), ast.End()) if m.group(1) in ("once", "after") else ast.At(p.moment("land"))), "land", None)),
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
         (r"\b(?:(?:during|in|over|through|for|across) )?(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?|airborne(?: bit| part| phase| section| stretch| portion)?)\b",
          lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
@@ -1311,7 +1361,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.FromTo(p.moment("top"), p.moment("land")), None, None)),
         (rf"\b(?:(?:in|for|during|over) )?the (?:last|final) {secs} seconds?\b|\b(?:(?:in|for|during|over) )?the (?:last|final) second\b|^(?:last|final) second\b",
          lambda m: (ast.FromTo(ast.Shifted(ast.End(), 0, -seconds(m.group(1) or "one")), ast.End()), None, None)),
-        (rf"\b(?:in|for|during|over) the first {secs} seconds?\b|\b(?:in|for|during|over) the first second\b",
+        (rf"\b(?:(?:in|for|during|over) )?the first {secs} seconds?\b|\b(?:(?:in|for|during|over) )?the first second\b",
          lambda m: (ast.FromTo(ast.Start(), ast.Shifted(ast.Start(), 0, seconds(m.group(1) or "one"))), None, None)),
         (rf"\b(?:through|throughout|all through) (?:the |your )?{ev}\b",
          lambda m: (ast.FromTo(ast.Shifted(p.moment(_EVENT_WORDS[m.group(1)]), 0, -AROUND_SECONDS),
@@ -1361,6 +1411,13 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.FromTo(ast.Start(), ast.Middle()), None)),
         (r"\b(?:(?:for|during|in|over) )?the (?:second|last|back|latter) half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^(?:second|last) half\b",
          lambda m: (ast.FromTo(ast.Middle(), ast.End()), None)),
+        (r"\b(?:when|as|once|at|on) (?:the |his |her |that )?jab(?: is)?(?: all the way out| fully out| fully extended| at full extension| lands| hits)?\b"
+         if re.search(r"\b(?:left|right) (?:elbow|arm|hand|wrist|fist|shoulder)\b", text) else r"(?!x)x",  # "left elbow ... when the jab is all the way out": that arm's
+         lambda m: (lambda side: (ast.At(p.moment(f"furthest_{side}_wrist")), None))(
+             re.search(r"\b(left|right) (?:elbow|arm|hand|wrist|fist|shoulder)\b", text).group(1))),
+        (rf"\b(?:from|after) (?:the |his |her |that )?{ev}(?:'s)? (?:peaks|tops out|peak|top|apex|height|highest point)\b|"
+         rf"\b(?:from|after) the (?:peak|top|apex|height|highest point) of (?:the |his |her |that )?{ev}\b",  # from the height on, not after the action
+         lambda m: (ast.FromTo(p.moment(_EVENT_WORDS[m.group(1) or m.group(2)]), ast.End()), _EVENT_WORDS[m.group(1) or m.group(2)])),
         (rf"\b(?:right |just |soon )?after (?:you |the |your |each |that |he |she |they )?{ev}\b",
          lambda m: _after(p, _EVENT_WORDS[m.group(1)])),
         (rf"\b(?:right |just )?before (?:you |the |your |each |that |he |she |they )?{ev}\b",
@@ -1369,7 +1426,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None)),
         (r"\b(?:at|on|near) the (?:very )?(?:top|peak|apex|height|highest point)(?: of (?:the |your |that )?(?:jump|leap|hop))?\b|"
          r"\b(?:in|at) (?:the )?(?:mid )?air\b|\bmid ?air\b|\bwhile (?:you are |in )?(?:the )?air(?:borne)?\b|\bairborne\b",
-         lambda m: (ast.At(p.moment("top")), "top")),
+         lambda m: (lambda e: (ast.At(p.moment(e)), e))(  # a kick's top is the kick's, not a jump's
+             "kick" if c.action == "kick" and re.search(r"\b(?:top|peak|apex|height|highest)\b", m.group(0)) and not re.search(r"\b(?:jump|leap|hop)", m.group(0)) else "top")),
         (rf"\b(?:at|on|near) the (?:very )?(?:top|peak|height|highest point|tip|end|extension) of (?:the |your |that )?{ev}\b",
          lambda m: (ast.At(p.moment(_EVENT_WORDS[m.group(1)])), _EVENT_WORDS[m.group(1)])),
         (rf"\b(?:when|as|while|whenever|once) (?:you |the |your |he |she |they )?(?:are |do |do the |do your |throw |throw the |throw your )?{ev}\b|"
@@ -1709,7 +1767,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                   lambda m: m.group(0).replace("up and down", "bounce"), text)
     text = re.sub(r"\b(?:explode|burst|spring|push|power) (?:up )?(?:out of|from|off) (?:the |your )?(?:crouch|squat|floor|ground)\b",
                   "jump higher", text)
-    text = re.sub(r"\b(?:land|landing|come down) (?:softly|softer|soft)\b|\b(?:soft|softer) landing\b|\bcushion the landing\b",
+    text = re.sub(r"\b(?:land|landing|come down) (?:softly|softer|soft)\b|\b(?:soft|softer) landing\b|\b(?:cushion|soften) (?:the |his |her )?landing\b",
                   "bend your knees more when you land", text)
     p.instead = bool(re.search(r"\binstead\b", text))
     text = re.sub(r"\s*\binstead\b\s*", " ", text).strip(" ,")
@@ -1734,6 +1792,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         clauses = [c for c in clauses if not _ASIDE.search(c[1])] or clauses
     foot_named = None  # the last foot a clause named: what a later clause's "as it comes through" means
     for sep, clause in clauses:
+        said_foot = (re.findall(r"\b(left|right) (?:foot|leg|ankle)\b", clause.split(" while it ")[0]) or [foot_named])[-1]
+        if said_foot is not None:  # "lock the left foot to the floor while it's down": while that foot is planted
+            clause = re.sub(r"\bwhile it (?:is |stays )?(?:down|planted|on the (?:ground|floor))\b", f"while the {said_foot} foot is planted", clause)
         if foot_named is not None and not re.search(r"\b(?:left|right) (?:foot|leg|ankle|knee)\b", clause):
             clause = re.sub(r"\bas it (comes|swings|passes)\b", rf"as the {foot_named} foot \1", clause)
             clause = re.sub(r"\b(when|as|once|after|before) it (lands|comes (?:back )?down|touches (?:back )?down|plants|lifts)\b",
@@ -1800,6 +1861,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         if when is None and sep == "then" and previous_event is not None:
             when = _When(_after(p, previous_event)[0], f"then: after the {previous_event}")
         elif (when is None and len(timed) == 1 and len(parsed) > 1 and not _names_action(rest) and sep != "then"
+              and not timed[0].said.startswith("by ")  # "..., and have him staring at his feet by the end": that clause's deadline
               and not re.search(r"\b(?:the (?:whole |entire )?(?:getup|get up|dance|routine|roll|crawl|cartwheel|spin|flip|backflip|walk|run|motion|"
                                 r"clip|thing|combo|sequence|animation)|everything|it all)\b", rest)):  # "speed the getup up ..., turn his head at the end": all of it
             when = timed[0]  # one time said for the whole instruction
@@ -1826,7 +1888,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
             if when.foot is not None:  # "on the right foot's push-off, drive the other knee up": the left
                 other = "left" if when.foot == "right" else "right"
                 rest = re.sub(r"\b(?:the )?other (knee|leg|foot|hip|ankle|heel|thigh)\b", lambda m: f"the {other} {m.group(1)}", rest)
-            if when.foot is not None and not any(w in _PARTS for w in _words(rest)) and not re.search(r"\b(?:he|she|they|you)\b", rest):
+            if when.foot is not None and not any(w in _PARTS for w in _words(rest)) and not re.search(r"\b(?:he|she|they|you|him|her|them)\b", rest):
                 carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it" (but "... he should sink": the body)
         _clause(rest, p, when, understood, carry)
         previous_event = ((when.event if when is not None and when.event else _action_event(rest)) or previous_event
@@ -1871,7 +1933,8 @@ _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|you
 _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
                         r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|staring|stares|slumped|slouching|hunched|"
                         r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic|scraping|scrapes|dragging|"
-                        r"catching|wandering|wanders)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
+                        r"catching|wandering|wanders|barely|hardly)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
+                        r"(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees)(?:'s| is| are| looks?| seems?| feels?)? (?:\w+ ){0,2}too (?:straight|locked|stiff|rigid|bent)\b|"
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
@@ -1902,7 +1965,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:flaps?|flapping|flails?|flailing|sticks? out|sticking out|pokes? out|swings? out|hangs? out|keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
@@ -1937,7 +2000,7 @@ _HEAD_WORDS = frozenset({
     "glance", "hunch", "slouch", "crouch", "squat", "bend", "raise", "lift", "lower", "drop", "straighten", "swing", "pump",
     "stride", "strides", "step", "steps", "bounce", "energy", "exaggerate", "tuck", "put", "place", "touch",
     "slap", "tap", "reach", "throw", "stand", "sit", "shrug", "stretch", "extend", "kick", "punch", "jump", "eyes", "chin",
-    "slow", "fast", "quick", "hurry", "linger", "copy", "flip", "stoop", "arch", "nod", "tilt", "tip", "bob",
+    "slow", "fast", "quick", "hurry", "rush", "linger", "copy", "flip", "stoop", "arch", "nod", "tilt", "tip", "bob",
     "widen", "spread", "cross", "point", "open", "close", "hang", "higher", "further", "farther", "wider",
 })
 """Words that begin a request of their own: a clause split off without one belongs to the clause
@@ -2072,7 +2135,7 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 
 _FASTER = (r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|"
            r"quick(?! (?:glance|look|peek|check|turn|nod|shrug|flick|tap))|rapidly|double speed|"
-           r"double time|snappier|snappy|more snap|crisper|more pop|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow|sluggish|plodding|"
+           r"double time|rush(?= (?:the |it\b|through|that|this|everything))|snappier|snappy|more snap|crisper|more pop|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow|sluggish|plodding|"
            r"floaty|too floaty)\b")
 _SLOWER = (r"\b(?:slower|slow (?:it |this |that |things )?down|stretch (?:(?:it|this|that|things|the (?:air ?time|hang ?time|moment|hold|pause|beat|timing|whole thing|ending|end|start|flight)) )?out(?! (?:the |his |her |your |their )?(?:strides?|steps?|arms?|legs?|hands?|body|torso|spine))|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|rushed|hurried|rushing|"
            r"(?:give|let) (?:it|this|that|them|him|her) (?:more )?(?:time|room|breathe)|take (?:more|its) time)\b")
@@ -2132,6 +2195,9 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         if isinstance(when.timing, ast.At) and when.event is not None and re.match(r"(?:after|from|since|once)\b", when.said):
             timing = ast.FromTo(when.timing.moment, ast.End())  # "everything after the right foot's last plant drags, tighten it up"
             where = f"'{when.said}': from then to the end"
+        elif isinstance(when.timing, ast.At) and when.event == "land" and re.search(r"\blanding\b", when.said):
+            timing = ast.FromTo(when.timing.moment, ast.End())  # "slow down the landing": the touchdown and what follows it
+            where = f"'{when.said}': from the touchdown to the end"
         elif isinstance(when.timing, ast.At) and when.event is not None:
             timing = ast.FromTo(ast.Start(), when.timing.moment)
             where = f"'{when.said}': the lead-up, from the start to the {when.event}"
@@ -2297,8 +2363,8 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 _FIX_WORDS = re.compile(
     r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|lock|locked|stuck|glued|glue|nailed|nail|cemented|rooted|"
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
-    r"keep (?:it|them|that foot|(?:the |his |her |your )?(?:left |right )?(?:foot|feet|heel|heels)) (?:there|down|put)|keep (?:the |his |her )?(?:head|pelvis|hips|chest) (?:put|there)|stays? down|stays? (?:on the (?:ground|floor)|planted)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stay put|not (?:go|move|wander) anywhere|"
-    r"do not (?:move|lift|slide)|not (?:move|lift|slide)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
+    r"keep (?:it|them|that foot|(?:the |his |her |your )?(?:left |right )?(?:foot|feet|heel|heels)) (?:there|down|put)|keep (?:the |his |her )?(?:head|pelvis|hips|chest) (?:put|there)|stays? down|stays? (?:on the (?:ground|floor)|planted)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stays? put|not (?:go|move|wander) anywhere|"
+    r"do not (?:move|lift|slide|travel|budge|drift)|not (?:move|lift|slide|travel|budge|drift)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
     r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep|leave the (?:ground|floor))|(?:keep|kept) (?:\w+ ){1,3}stuck)\b")
 _FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
                         r"wanders?|wobbles?|moves? around|shuffles?|hops?|hopping)\b")
@@ -2306,8 +2372,8 @@ _FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:sl
 
 def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     m = _FIX_WORDS.search(text) or _FOOT_SLIP.search(text)
-    if not m:
-        return False
+    if not m or re.search(r"\b(?:elbow|elbows|knee|knees|arm|arms|leg|legs)(?:'s| is| are| looks?| seems?| feels?)? (?:\w+ ){0,2}(?:too )?locked\b", text):
+        return False  # "left elbow's a bit too locked": straight, not held in place
     if not any(w in _PARTS for w in _words(text)) and re.search(r"\b(?:it|them|that|there)\b", text):
         if when is not None and when.foot is not None:  # "once the left foot is down, keep it there"
             text = f"{text} {when.foot} foot"
@@ -2418,9 +2484,13 @@ def _overhead(text: str, p: _Program, when: _When | None, understood: list[str])
         return False
     sides = SIDES if m.group(1) in (None, "both") and m.group(2) == "arms" else (m.group(1),) if m.group(1) in SIDES else (p.ctx.side,)
     timing, where = _default_moment(p, when)
+    over = re.search(r"\b(?:over|above) (?:your |his |her |their |the )?head\b|\boverhead\b", text)
     for side in sides:
         p.add(f"'{m.group(0)}': the {side} arm up over the head, the shoulder flexed toward its limit, {where}",
               ast.Rotate(ast.Joint(f"{side}_shoulder"), ast.Direction("flex"), ast.NamedAmount("a_lot"), timing))
+        if over is not None:  # "... straight up over her head": the hand ends above it, whatever the body's pose
+            p.add(f"'{over.group(0)}': the {side} hand above the head, {where}",
+                  ast.Place(ast.Joint(f"{side}_wrist"), "above", ast.Joint("head"), None, timing))
     return True
 
 
@@ -2863,7 +2933,8 @@ _SHRINK = {"slightly": 0.8, None: 0.6, "moderate": 0.6, "a_lot": 0.4}
 
 
 _FACTOR = re.compile(r"\b(?:(twice|double|two times|2 times|three times|triple|3 times)|(half|halve|halved)|a (third|quarter) (less|more)|"
-                     r"(\d+(?:\.\d+)?) ?(?:x|times)|(\d+(?:\.\d+)?) ?% (more|less|bigger|smaller|longer|shorter|further|farther))\b")
+                     r"(\d+(?:\.\d+)?) ?(?:x|times)|(\d+(?:\.\d+)?) ?% (more|less|bigger|smaller|longer|shorter|further|farther)|"
+                     r"by (?:like |about |around |roughly |maybe |say )?(?:a|one) (third|quarter))\b")
 """A size said as a factor: "double it", "twice the distance", "to half", "a third less", "1.5x", "20% more"."""
 
 
@@ -2880,6 +2951,9 @@ def _factor(text: str) -> tuple[float, str] | None:
         value = 1 + part if m.group(4) == "more" else 1 - part
     elif m.group(5):
         value = float(m.group(5))
+    elif m.group(8):  # "cut it down by a third", "lengthen them by a quarter"
+        part = 1 / 3 if m.group(8) == "third" else 0.25
+        value = 1 - part if re.search(r"\b(?:cut|trim|reduce|shorten|shrink|less|shorter|smaller|down|lower|slower)\w*\b", text) else 1 + part
     else:
         value = 1 + float(m.group(6)) / 100 * (1 if m.group(7) in ("more", "bigger", "longer", "further", "farther") else -1)
     return round(value, 2), m.group(0)
@@ -2911,7 +2985,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         p.add(f"'{steady.group(0)}': the pelvis's bounce, which the head rides on, smaller, over {where}; "
               f"{_amount_words(amount, amount_said)}", ast.Scale(ast.Joint("pelvis"), amount, timing))
         return True
-    less = bool(re.search(r"\b(?:less|smaller|tone (?:it |that |the \w+ )?down|tone down|reduce|subtler|calmer|calm|gentler|busy|halve|"
+    less = bool(re.search(r"\b(?:less|smaller|tone (?:it |that |(?:the |his |her )?(?:left |right )?\w+ )?down|tone down|reduce|subtler|calmer|calm|gentler|busy|halve|"
                          r"softer|relaxed|more relaxed|subdued|lazier|lazy|tired|too much|smoother|quieter|"
                          r"less aggressive|not so|dial (?:it |that )?(?:back|down))\b", text))
     more = bool(re.search(r"\b(?:more|bigger|larger|wider|exaggerat\w*|pump|amplify|stronger|harder|livelier|lively|sell|"
@@ -2925,12 +2999,14 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     swing = re.search(r"\b(?:arm ?swings?|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
                       r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms|arms\b.* their (?:movements?|motions?|swings?)|"
                       r"(?:left|right) arm\b.*\bswing|arms\b.*\b(?:less|more|smaller|bigger) swing)\b", text)
+    if swing is None and not _DIRECTION_PATTERN.search(text):  # "swing the left arm a lot more": its swing
+        swing = re.search(r"\bswing (?:the |your |his |her )?(?:left|right) arm\b", text)
     if swing is None and (overall is not None or factor is not None) and not _DIRECTION_PATTERN.search(text):
         swing = re.search(r"\b(?:with|of|in) (?:the |his |her |your )?arms\b", text)
     if swing is None:  # "make the arms go bigger", "tone the arms down"
         swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b|\b(?:tone|calm|quiet|settle|tame)\w* (?:down )?(?:both of )?(?:the |his |her |your )?arms\b|"
                           r"\barms (?:are |is )?(?:way |so |a bit |much )?too (?:busy|much|big|wild|active)\b", text)
-    moves = re.search(r"\b(?:pump|swing|work)\w* (?:the |his |her )?legs\b|\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
+    moves = re.search(r"\b(?:pump|swing|work)\w* (?:the |his |her )?legs\b|\btone (?:the |his |her )?(?:left |right )?(?:legs|feet|arm|leg|hands)(?: \w+)? down\b|\b(?:arm|arms|leg|legs|feet|hands) move (?:way |a lot |a bit |a little |much )?(?:less|more)\b|\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
                       r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b", text)  # "make the kick bigger"
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
     energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|oomph|juice|pizzazz|"
@@ -2974,6 +3050,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             return True
         elif re.search(r"\bfootwork\b|\blegs\b", text):
             part, what = ast.Group("legs"), "the legs' movement"
+        elif re.search(r"\barms\b", text):  # "arms are flailing all over the place, rein them in"
+            part, what = ast.Group("arms"), "the arms' movement"
         elif (limb := re.search(r"\b(left|right) (arm|hand|leg|foot)\b", text)) is not None:  # "the left arm is flailing, tone it down"
             kind = "arm" if limb.group(2) in ("arm", "hand") else "leg"
             part, what = ast.BodyPart(f"{limb.group(1)}_{kind}"), f"the {limb.group(1)} {kind}'s movement"
@@ -3002,7 +3080,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                      r"\b(?:go|goes|travel\w*|mov\w+|crawl\w*|roll\w*|cartwheel\w*) \d+(?:\.\d+)? ?% (?:further|farther)\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
-                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?|roll|cartwheel|crawl|lunge|leap|hop|slide|travel)\b|\bsteps? (?:in )?(?:way |much |far )?too far\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
+                       r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?|roll|cartwheel|crawl|lunge|leap|hop|slide|travel)\b|\bsteps? (?:in )?(?:way |much |far )?too (?:far|much)\b|\b(?:cut|trim|shorten|reduce)\w* (?:that |the |this |his |her |those |these )?(?:step|steps|stride|strides)(?: down| back)?\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)(?: forward| ahead)?\b|\b(?:closer|nearer) to where (?:he|she|they|you) (?:started|starts|began|start)\b|\b(?:travel|go|jump) less far\b|"
                        r"\b(?:not|don't|do not|less)\b[^,]*\b(?:drift|travel|move|go)\w* (?:forward |ahead )?(?:as|so) (?:much|far)\b|"
                        r"\b(?:drift|travel)\w* less\b|\b(?:drift|travel|go)\w* (?:way |much |far )?too far\b|\btighter (?:cartwheel|turn|spin|circle|path)\b|\bhalf (?:the |as much )?(?:distance|ground|travel|strides?|steps?)\b|"
