@@ -11,13 +11,12 @@
 
 No engine runs here (its compile alone would take half a minute on CPU): the engines are plain
 functions of the motions. The clips are the validation clips of three Bandai tarballs, read in place
-(a few seconds), or the dataset cache's when it is there. Skips when the shared data is absent.
+(a few seconds). Skips when the shared data is absent.
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
@@ -34,16 +33,14 @@ from meojax.metrics import fid_k
 from meojax.motion import Motion
 from meojax.skeleton import JOINT_INDEX
 
-ROOT = Path(__file__).resolve().parents[1]
-CACHE = ROOT / "cache" / "bandai.npz"
 TARBALLS = ("dataset-1.tar.gz", "dataset-2-normal.tar.gz", "dataset-2-active.tar.gz")
 BOOTSTRAP = 60
 
 
 @pytest.fixture(scope="module")
 def clips() -> list[tuple[str, Motion]]:
-    if CACHE.exists():
-        return T.validation_clips(CACHE, limit=120)
+    """The same clips whether or not the dataset cache was built (its first validation clips are
+    another sample, on which the laws' margins differ)."""
     import tarfile
 
     from meojax.io.dataset import build, is_validation
