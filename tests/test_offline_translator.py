@@ -589,6 +589,14 @@ CASES = [
     ("walk", "make the left leg mimic the right one's steps", "mirror left_leg throughout"),
     ("walk", "pump teh arms, she's hardly using them", "scale arms throughout"),
     ("walk", "swing the arms more, and have her staring at her feet by the end", "scale arms throughout; turn head down at end"),
+    # every stance of a foot that is locked while it is down; a skid, a look not done, a landing again, half a sec
+    ("punch", "the right foot skids, lock it while it's down",
+     "fix right_ankle while right_ankle planted; fix right_ankle while right_ankle planted after frame 28; "
+     "fix right_ankle while right_ankle planted after frame 49"),
+    ("kick", "he's not watching the kick. turn his head to the left as the leg comes up",
+     KICK + "turn head left at kick"),
+    ("kick", "when the kicking foot lands again, freeze for half a sec",
+     KICK + "let lands_right_after_kick = when right_ankle lands after kick; pause at lands_right_after_kick for 15 frames"),
 ]
 
 

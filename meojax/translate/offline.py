@@ -90,6 +90,7 @@ def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
     t = re.sub(r"\b(?:teh|hte)\b", "the", t)  # short slips the spelling pass leaves alone
+    t = re.sub(r"\bsecs\b", "seconds", re.sub(r"\bsec\b", "second", t))  # "like half a sec"
     t = re.sub(r"\b(a bit|a little|way|kinda|so|much) to (locked|stiff|straight|bent|high|low|far|fast|slow|big|small|wide|narrow)\b", r"\1 too \2", t)  # "a bit to locked"
     t = re.sub(r"\bsoften (it|that|them|(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees|arm|arms|leg|legs))(?! (?:up|the landing))\b",
                lambda m: f"bend {m.group(1)} slightly", t)  # "soften the elbow": a little bent
@@ -729,6 +730,10 @@ def _side_correction(text: str, ctx: _Context) -> str | None:
     lead = r"(?:(?:no|nope|actually|sorry|oops|wait|hmm|ugh|i meant) ,? ?)*"
     side = r"(?:the |his |her |your )?(?:left|right)(?: (?:one|hand|arm|leg|foot|side|knee|elbow|shoulder))?"
     other = r"not (?:the |his |her |your )?(?:left|right|other)(?: (?:one|hand|arm|leg|foot|side|knee|elbow|shoulder))?"
+    wrong = re.fullmatch(lead + r"(?:the )?wrong (hand|arm|leg|foot|side)(?: (?:lol|haha|sorry|oops))? ,? (?:it is|it should be|should be|i meant|use|it) "
+                         r"the (left|right)(?: one| \1)?(?: that \w+)?(?: instead)?", t)  # "wrong foot lol, it's the right one that kicks"
+    if wrong is not None:
+        return f"the {wrong.group(2)} {wrong.group(1)} instead"
     if not (re.fullmatch(lead + rf"(?:make it|use|do it (?:with|on)|switch (?:it )?to|it should be|should be|i meant) {side}(?: instead)?(?: ,? please)?", t)
             or re.fullmatch(lead + rf"{side} ,? {other}", t) or re.fullmatch(lead + rf"{other} ,? {side}(?: instead)?", t)):
         return None
@@ -1741,6 +1746,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                       f"{last[0].loaded}")
         understood.append(f"instead of the edit that made {last[0].saved}")
     action = ctx.action if ctx.action in ("kick", "punch", "jump") else next((a for a in ("kick", "punch") if re.search(rf"\b{a}", text)), None)
+    if action in ("kick", "punch"):  # "once the kicking foot plants again": back down after the action
+        text = re.sub(r"\b(lands|plants|touches down|comes (?:back )?down) again\b(?! after)", rf"\1 after the {action}", text)
     if action is not None:  # "before he fires it": the motion's own action, or the one the words name
         text = re.sub(r"\b(before|after|as|when|once) (he|she|they|you) (?:fires?|releases?|lets?|unleash(?:es)?) (?:it|that|them)(?: go| off| loose)?\b",
                       rf"\1 \2 {action}s", text)
@@ -1935,6 +1942,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic|scraping|scrapes|dragging|"
                         r"catching|wandering|wanders|barely|hardly)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
                         r"(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees)(?:'s| is| are| looks?| seems?| feels?)? (?:\w+ ){0,2}too (?:straight|locked|stiff|rigid|bent)\b|"
+                        r"(?:he|she|they) (?:is |are )?not \w+ing\b|"  # "he's not spotting the kick"
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
@@ -2089,7 +2097,7 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     c = p.ctx
     length = (rf"\bfor {_NUMBER} (second|seconds|sec|secs|frame|frames|moment|moments|beat|beats)\b|"
               r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b(?!(?: ,)? (?:maybe |about |roughly |like |say )?(?:half a|a quarter|a third))|\bfor (second|moment|beat|while|bit)\b|"
-              r"\b(?:for |maybe |about |roughly |like |say )(half a second|a quarter of a second|"
+              r"\b(?:for |maybe |about |roughly |like |say )?(half a second|a quarter of a second|"
               r"a third of a second|a quarter second|a third second)\b")
     m, whole = re.search(length, text), re.search(length, _normalise(p.request.instruction))
     if whole is not None and (m is None or m.group(3) and whole.group(5)):
@@ -2367,7 +2375,7 @@ _FIX_WORDS = re.compile(
     r"do not (?:move|lift|slide|travel|budge|drift)|not (?:move|lift|slide|travel|budge|drift)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
     r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep|leave the (?:ground|floor))|(?:keep|kept) (?:\w+ ){1,3}stuck)\b")
 _FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
-                        r"wanders?|wobbles?|moves? around|shuffles?|hops?|hopping)\b")
+                        r"wanders?|wobbles?|moves? around|shuffles?|hops?|hopping|skids?|skidding|swims?|swimming)\b")
 
 
 def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
@@ -2399,6 +2407,14 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
                 and not any(a <= p.ctx.seconds(0.1) for a, _ in foot.planted)):  # "keep the right foot on the ground the whole time", and it starts in the air
             p.add(f"'{m.group(0)}': the {foot.side} foot is in the air at frame 0, so it cannot be kept where it is: put {j} on the "
                   f"ground over {where} instead; {why_side}", ast.Place(ast.Joint(j), "on", ast.Ground(), None, timing))
+            continue
+        if timing == ast.WhilePlanted(ast.Joint(j)) and foot is not None and len(foot.planted) > 1:
+            # "lock it while it's down": every time it is down (`while F planted` is the first stretch; each later one
+            # is the first after the frame before it starts)
+            for k, (a, _) in enumerate(foot.planted):
+                stretch = ast.WhilePlanted(ast.Joint(j), ast.After(ast.FrameAt(a - 1)) if k else None)
+                p.add(f"'{m.group(0)}': keep {j} where it is in the world while it is down, stance {k + 1} of {len(foot.planted)} "
+                      f"(from frame {a}); {why_side}", ast.Fix(ast.Joint(j), stretch))
             continue
         p.add(f"'{m.group(0)}': keep {j} where it is in the world over {where}; {why_side}", ast.Fix(ast.Joint(j), timing))
     if all("risen" not in statement.to_text().split() for _, statement in p.edits):  # the feet's own landings took its place
