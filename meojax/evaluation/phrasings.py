@@ -10,7 +10,8 @@ kind (from the sixth on, without sight of their tests either): `phrasings_unseen
 the third), `phrasings_sealed.toml` (``sealed``), `phrasings_veiled.toml` (``veiled``),
 `phrasings_hidden.toml` (``hidden``), `phrasings_masked.toml` (``masked``), `phrasings_unread.toml`
 (``unread``), `phrasings_untold.toml` (``untold``), `phrasings_unsaid.toml` (``unsaid``) and
-`phrasings_unheard.toml` (``unheard``, the eleventh); all read together by `load_cases`. Each names a
+`phrasings_unheard.toml` (``unheard``, the eleventh) and `phrasings_unspoken.toml` (``unspoken``, the twelfth);
+all read together by `load_cases`. Each names a
 DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
 instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A translator (the offline
 one, the Anthropic one, any `Translator`) runs each case in a fresh `Session` (`run_case`); every
@@ -141,14 +142,17 @@ tests or their results (6 cases per kind, 3 plain and 3 hard)."""
 UNHEARD_FILE = Path(__file__).with_name("phrasings_unheard.toml")
 """The unheard half: an eleventh blind half, written without sight of the translators, the other halves,
 their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
+UNSPOKEN_FILE = Path(__file__).with_name("phrasings_unspoken.toml")
+"""The unspoken half: a twelfth blind half, written without sight of the translators, the other halves,
+their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
 KINDS = ("part", "placement", "fix", "timing", "mirror", "size", "travel", "look", "posture", "contact",
          "group", "correction", "compound", "decline")
 LEVELS = ("plain", "hard")
 HALVES = ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread",
-          "untold", "unsaid", "unheard")
+          "untold", "unsaid", "unheard", "unspoken")
 ALL_HALVES = ("dev", "held_out")
-"""What ``half = "all"`` selects (the fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, unsaid
-and unheard halves are each run on their own)."""
+"""What ``half = "all"`` selects (the fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, unsaid,
+unheard and unspoken halves are each run on their own)."""
 OUTCOMES = ("right", "refused", "silent_wrong", "error", "setup")
 ALIASES = {"waist": "pelvis", "chest": "spine3", "left_hand": "left_wrist", "right_hand": "right_wrist"}
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -199,7 +203,7 @@ class Case:
     implicit sides, slang, conversations)."""
     half: str
     """``dev``, ``held_out``, ``fresh``, ``blind``, ``unseen``, ``sealed``, ``veiled``, ``hidden``, ``masked``,
-    ``unread``, ``untold``, ``unsaid`` or ``unheard``."""
+    ``unread``, ``untold``, ``unsaid``, ``unheard`` or ``unspoken``."""
     clip: str
     """The source, as `meojax.load` names it ("deepmimic:kick")."""
     instruction: str
@@ -221,11 +225,11 @@ def load_cases(path: str | Path | None = None) -> tuple[Case, ...]:
     """The cases of `path` (default: the package's `phrasings.toml`, `phrasings_fresh.toml`,
     `phrasings_blind.toml`, `phrasings_unseen.toml`, `phrasings_sealed.toml`, `phrasings_veiled.toml`,
     `phrasings_hidden.toml`, `phrasings_masked.toml`, `phrasings_unread.toml`, `phrasings_untold.toml`,
-    `phrasings_unsaid.toml` and `phrasings_unheard.toml`, joined),
+    `phrasings_unsaid.toml`, `phrasings_unheard.toml` and `phrasings_unspoken.toml`, joined),
     each checked for its format: known kinds, levels, halves, checks, joints, moments, ids used once
     (CaseFormatError otherwise)."""
     extra = [f for f in (FRESH_FILE, BLIND_FILE, UNSEEN_FILE, SEALED_FILE, VEILED_FILE, HIDDEN_FILE, MASKED_FILE,
-                           UNREAD_FILE, UNTOLD_FILE, UNSAID_FILE, UNHEARD_FILE) if f.exists()]
+                           UNREAD_FILE, UNTOLD_FILE, UNSAID_FILE, UNHEARD_FILE, UNSPOKEN_FILE) if f.exists()]
     paths = [Path(path)] if path else [CASES_FILE] + extra
     cases, seen = [], set()
     for raw in (raw for p in paths for raw in tomllib.loads(p.read_text("utf-8")).get("case", [])):
@@ -1072,10 +1076,10 @@ class PhrasingsReport:
 
 def select(cases: Sequence[Case], half: str = "all") -> tuple[Case, ...]:
     """The cases of one half ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden",
-    "masked", "unread", "untold", "unsaid", "unheard"), or "all": dev and held_out."""
+    "masked", "unread", "untold", "unsaid", "unheard", "unspoken"), or "all": dev and held_out."""
     if half not in ("all",) + HALVES:
         raise ValueError(f"half is dev, held_out, fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, "
-                         f"unsaid, unheard or all, not {half!r}")
+                         f"unsaid, unheard, unspoken or all, not {half!r}")
     return tuple(c for c in cases if c.half == half or (half == "all" and c.half in ALL_HALVES))
 
 
@@ -1083,7 +1087,7 @@ def run_phrasings(translator=None, half: str = "all", infill: Any = "diffusion",
                   cases: Sequence[Case] | None = None, pattern: str | None = None, seed: int = 0,
                   progress: Callable[[CaseResult], None] | None = None) -> PhrasingsReport:
     """Run the benchmark's cases of `half` (all: dev and held_out; or fresh, blind, unseen, sealed, veiled,
-    hidden, masked, unread, untold, unsaid or unheard) through `translator` (None: the offline one) with the `infill` engine; `pattern`: only the ids that
+    hidden, masked, unread, untold, unsaid, unheard or unspoken) through `translator` (None: the offline one) with the `infill` engine; `pattern`: only the ids that
     match this glob ("look-*"). Logs a line per case (logger ``meojax.evaluation.phrasings``) and calls `progress` with
     each result."""
     if translator is None:
