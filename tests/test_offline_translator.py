@@ -597,6 +597,28 @@ CASES = [
      KICK + "turn head left at kick"),
     ("kick", "when the kicking foot lands again, freeze for half a sec",
      KICK + "let lands_right_after_kick = when right_ankle lands after kick; pause at lands_right_after_kick for 15 frames"),
+    # a time said twice or with a parenthesis; the moment a foot touches down; from touchdown on; the rest left alone
+    ("jump", "at landing (when the left foot comes down) throw both arms up",
+     TOUCHDOWN + "place left_wrist above head at land; place right_wrist above head at land"),
+    ("walk", "pause for a moment the instant the left foot touches down", "let lands_left = when left_ankle lands; pause at lands_left for 15 frames"),
+    ("jump", "from touchdown on, bend the knees more", TOUCHDOWN + "rotate left_knee flex from land to end; rotate right_knee flex from land to end"),
+    ("kick", "after the kick keep the right foot planted until the end", KICK + "fix right_ankle from kick + 5 to end"),
+    ("walk", "the first second in slow motion, the rest stays at normal speed", "speed slower a_lot from start to start + 1s"),
+    ("punch", "when it's fully extended push the fist further out", PUNCH + "translate right_wrist forward at punch"),
+    # a foot that should not slide, a limb that does what the other does, the other foot first
+    ("walk", "stop the right foot slipping while it's on the floor", "fix right_ankle while right_ankle planted"),
+    ("walk", "make the right arm move exactly like the left arm does", "mirror right_arm throughout"),
+    ("punch", "his right arm just dangles there, have it copy what the left one does", "mirror right_arm throughout"),
+    ("walk", "flip it so he steps off with the other foot", "mirror body throughout"),
+    # travel, gaze, weight, size, by words not yet known
+    ("punch", "he lunges way too far forward, keep him closer to where he started", "scale path by 0.6x throughout"),
+    ("walk", "have him eat up about twice the ground", "scale path by 2x throughout"),
+    ("walk", "she drifts too much, cut the drift in half", "scale path by 0.5x throughout"),
+    ("walk", "eyes on the ceiling at the end", "turn head up at end"),
+    ("punch", "tilt the upper body into the punch", PUNCH + "lean forward at punch"),
+    ("walk", "the right arm hardly swings, make it swing twice as much", "scale right_arm by 2x throughout"),
+    ("walk", "arms held out wide the whole time", "translate left_wrist outward a_lot throughout; translate right_wrist outward a_lot throughout"),
+    ("punch", "get em both up by his chin", PUNCH + "place left_wrist in_front_of head at punch; place right_wrist in_front_of head at punch"),
 ]
 
 

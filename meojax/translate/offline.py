@@ -91,6 +91,19 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bw/(?=\s)", "with", t)
     t = re.sub(r"\b(?:teh|hte)\b", "the", t)  # short slips the spelling pass leaves alone
     t = re.sub(r"\bsecs\b", "seconds", re.sub(r"\bsec\b", "second", t))  # "like half a sec"
+    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?eyes (?:on|to|at|up at) (?:the )?(?:sky|ceiling|heavens|stars|clouds)\b", "look up", t)
+    t = re.sub(r"\b(?:tip|tilt|lean|throw)s? (?:the |his |her )?(?:torso|upper body|chest|body|shoulders) (?:forward )?into (the |that |his |her )?(punch|kick|jab)\b",
+               r"lean into \1\2", t)  # "tip the torso into the punch"
+    t = re.sub(r"\bstop (the |his |her )?((?:left |right )?(?:foot|feet|heel|heels|hand|hands|head|hips|pelvis)) (?:from )?(sliding|skating|slipping|moving|drifting|wandering)\b",
+               lambda m: f"do not let {m.group(1) or 'the '}{m.group(2)} {m.group(3)[:-3]}e" if m.group(3) in ("sliding", "skating") else
+               f"do not let {m.group(1) or 'the '}{m.group(2)} {m.group(3)[:-3]}", t)  # "stop the left foot sliding": a fix, not a pause
+    t = re.sub(r"\b(?:swing|swings|move|moves) (?:exactly |just )?like (the (?:left|right) (?:arm|leg))(?: does| is doing)?\b", r"copy \1", t)  # "make the left arm swing like the right arm does"
+    t = re.sub(r"\bcopy (?:what|whatever|exactly what) (the (?:left|right) (?:one|arm|leg))(?: does| is doing| do)?\b", r"copy \1", t)
+    t = re.sub(r"\b(?:(?:the|his|her|both) )?(?:arms|hands) (?:stretched |spread |held )?out wide\b", "move both hands outward a lot", t)  # "arms out wide like an airplane": the hands far apart
+    t = re.sub(r"\b(?:put|get|bring|keep|hold) (?:em|them) (?:both )?up (?:by|to|at|near|in front of) (?:his|her|their|the) (?:face|chin|head)\b",
+               "put both hands in front of the head", t)  # "put em both up by his face": the hands, nothing else named
+    t = re.sub(r"\b(push|extend|send|shoot|drive|throw)(\w*) (the |his |her |that )?(fist|punch|jab) (?:further|farther|more) out\b",
+               r"\1\2 \3\4 further forward", t)  # a punching fist further out: further from the body, ahead
     t = re.sub(r"\b(a bit|a little|way|kinda|so|much) to (locked|stiff|straight|bent|high|low|far|fast|slow|big|small|wide|narrow)\b", r"\1 too \2", t)  # "a bit to locked"
     t = re.sub(r"\bsoften (it|that|them|(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees|arm|arms|leg|legs))(?! (?:up|the landing))\b",
                lambda m: f"bend {m.group(1)} slightly", t)  # "soften the elbow": a little bent
@@ -102,8 +115,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bhave (him|her|them) (?:staring|looking|gazing) (?:down )?at (?:his|her|their) (?:feet|toes)\b", r"have \1 look down", t)
     t = re.sub(r"\s*\(the one (?:he|she|they|you)(?:'s|'re| is| are)? (?:isn't|is not|not|doesn't|does not|aren't|are not) (?:kicking|punching|kick|punch)(?: with)?\)", "", t)  # "the plant foot (the one he isn't kicking with)": said already
     t = re.sub(r"\s[&+]\s", " and ", t)  # "keep the hand up & extend the cross"
+    t = re.sub(r"\b(take-?off|landing|touchdown|the kick|the punch|the top) \((?:when|as|i\.?e\.?,?|that is,?) [^)]*\)", r"\1", t)  # "at take-off (when the left foot leaves the floor)": said twice
     t = re.sub(r"\brein (them|it|that|those|the \w+) in\b", r"tone \1 down", t)
-    t = re.sub(r"\bcut (?:the |his |her )?(step|steps|stride|strides|travel|distance) (?:roughly |about |around )?in half\b", r"half the \1", t)
+    t = re.sub(r"\bcut (?:the |his |her )?(step|steps|stride|strides|travel|distance|drift|drifting|wandering) (?:roughly |about |around )?in half\b", r"half the \1", t)
     t = re.sub(r"\b(?:on|to|behind) (?:the |his |her |their |your )?back of (?:the |his |her |their |your )?(?:neck|head)\b", "behind the head", t)
     if re.search(r"\bfeet\b", t):  # "once he's on his feet they shuffle around": the feet
         t = re.sub(r"\b(?:they|them|em) (shuffle|slide|slip|skate|drift|wander|move)(s?)(?= around| about|\b)", r"the feet \1\2", t)
@@ -805,7 +819,7 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
             return _times(factor, request, ctx, *last)
     less = _LESS.search(text)
     if less is not None and re.search(r"\b(?:swing|bounce|bouncy|energy|aggressive|calm|calmer|stride|strides|steps|lean|kick|punch|"
-                                      r"jump|tap|movement|movements|motion|gesture|travel\w*|drift\w*|distance|ground|spot)\b", text) \
+                                      r"jump|tap|movement|movements|motion|gesture|travel\w*|drift\w*|distance|ground|spot|lunges?|lunging|started|starts)\b", text) \
             and not (re.search(r"\blean\b", text) and (last := _last_program(request)) is not None
                      and any(isinstance(e, ast.Lean) for e in last[1].edits)):
         less = None  # "tone down the arm swing, it's too much": a request of its own (but "too much, just a little lean" after a lean: less of it)
@@ -1303,10 +1317,12 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:(?:as )?soon as|as|when|once|after|(?:at )?the moment) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|touches (?:back )?down|plants)"
          r"(?: again)? after (?:the |his |her |that )?(kick|punch|jump)\b",  # "as the right foot comes back down after the kick"
          lambda m: (ast.At(p.moment(f"lands_{m.group(1)}_after_{m.group(2)}")), f"lands_{m.group(1)}_after_{m.group(2)}", m.group(1))),
-        (rf"\b(?:(?:(?:after|from|since) )?(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
+        (rf"\b(?:(?:(?:after|from|since) )?(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|(?:at )?the (?:very )?(?:moment|instant|second)|right when|just as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
          rf"comes (?:back )?down|touches (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
+        (r"\b(?:when|as|once) (?:it(?: is)? (?:fully|completely) extended|the (?:punch|fist|arm|kick|leg|foot)(?: is)? (?:fully |all the way |completely )?(?:extended|out))\b",
+         lambda m: (ast.At(p.moment(action_event)), action_event, None)),  # "when it's fully extended": the action's height
         (r"\b(?:at|on|in|through) (?:the |his |her |its )?(?:full|max|maximum|peak) extension\b",  # "at full extension": the action's height
          lambda m: (ast.At(p.moment(action_event)), action_event, None)),
         (r"\b(?:on|at|during|in|for) (?:the |his |her |that )?(?:big |full |long |high )?reach\b",  # "on the big reach": that arm's top
@@ -1344,6 +1360,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          if c.action == "jump" else r"(?!x)x",  # "widen the stance once she's down": the landing on
          lambda m: ((ast.FromTo(p.moment("land"), ast.End()) if m.group(1) in ("once", "after") else ast.At(p.moment("land"))), "land", None)),
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
+        (r"\bfrom (?:the )?(?:touchdown|touch down|landing)(?: on(?:wards?)?| to the end)?\b|\bafter (?:the )?(?:touchdown|touch down)\b",  # "spread em wider from touchdown on"
+         lambda m: (ast.FromTo(p.moment("land"), ast.End()), "land", None)),
         (r"\b(?:(?:during|in|over|through|for|across) )?(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?|airborne(?: bit| part| phase| section| stretch| portion)?)\b",
          lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
         (r"\bwhile (?:the |his |her |that )?(?:(left|right) )?(?:foot|leg) (?:is )?(?:off the (?:floor|ground)|in the air|up)(?: (?:in|during|for) the kick)?\b",
@@ -1811,6 +1829,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         if when is not None and isinstance(when.timing, ast.At) and onward is not None:  # "once the left foot lands it stays down till the end"
             when = _When(ast.FromTo(when.timing.moment, ast.End()), f"{when.said} ... {onward.group(0)}", when.event, when.foot)
             rest = _cut(rest, onward.span())
+        elif when is not None and isinstance(when.timing, ast.FromTo) and when.timing.end == ast.End() and onward is not None:
+            rest = _cut(rest, onward.span())  # "after the kick keep the left foot planted until the end": the end said twice
         if (when is None and (acting := re.search(r"\b(kick|punch)ing (?:foot|leg|knee|ankle|heel|shin|hand|arm|fist|wrist|elbow)\b", clause))
                 and not re.search(r"\b(?:exaggerat\w*|bigger|smaller|calmer|energy|swing|amplif\w*)\b", clause)):  # a pose of the acting limb: at its action
             when = _When(ast.At(p.moment(acting.group(1))), f"'{acting.group(0)}': at the {acting.group(1)}", acting.group(1))
@@ -1940,9 +1960,11 @@ _QUALIFIER = re.compile(r"(?:on |with |for )?(?:(?:both|each|all|the|his|her|you
 _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|needs?|has to|must|could|would|can|will)"
                         r"(?=.*\b(?:too|so|keeps?|kind of|sort of|looks?|seems?|feels?|dropping|drops|sagging|limp|stiff|floppy|staring|stares|slumped|slouching|hunched|"
                         r"weird|wrong|off|bad|not enough|drifts?|slides?|rushed|sloppy|dead|lifeless|robotic|scraping|scrapes|dragging|"
-                        r"catching|wandering|wanders|barely|hardly)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
+                        r"catching|wandering|wanders|barely|hardly|hangs there|doing nothing)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
                         r"(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees)(?:'s| is| are| looks?| seems?| feels?)? (?:\w+ ){0,2}too (?:straight|locked|stiff|rigid|bent)\b|"
                         r"(?:he|she|they) (?:is |are )?not \w+ing\b|"  # "he's not spotting the kick"
+                        r"(?:the |his |her )?(?:left |right )?(?:arm|arms|leg|legs|hand|hands) (?:just )?(?:hangs?|dangles?|sits?) there\b|"
+                        r"(?:the |his |her )?(?:left |right )?(?:arm|arms|leg|legs) (?:barely|hardly) (?:moves?|swings?|does anything)\b|"
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
                         r"drunk|injured|hurt|weak|sad|angry|happy|excited|confident|sneaky|cold)\b|"
                         r"(?!not\b|but\b)(?:the |his |her |its )?\w+ \w+ing\b.*\btoo (?:much|far|high|low|fast|slow|big|early|late)\b|"
@@ -1973,7 +1995,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:flaps?|flapping|flails?|flailing|sticks? out|sticking out|pokes? out|swings? out|hangs? out|keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
@@ -2305,7 +2327,8 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
                            r"^(?:can we |could we |let us |lets )?(?:have (?:him |her |them )?)?(?:have|do|try) (?:it|this|that) (?:off|on|from|with) the (?:other|opposite) (?:leg|arm|side|hand|foot)\b|"
                            r"\blefty\b|\bleft[- ](?:handed|footed)\b|\bright[- ](?:handed|footed)\b|\bsouthpaw\b|"
                            r"\b(?:left|right)[- ]?(?:leg|legged|foot|footed|arm|armed|hand|handed)(?: (?:spin|spinning|round|roundhouse|front|side|back|jump|jumping|high|low))? (?:kick|punch|jab)\b|"
-                           r"\bswap (?:it|this|that|sides|it around)\b(?! (?:arms|legs))", text)
+                           r"\bswap (?:it|this|that|sides|it around)\b(?! (?:arms|legs))|"
+                           r"\b(?:flip|mirror|switch) (?:it|this|that)\b.*\b(?:starts?|starting|steps?|stepping|leads?|leading) (?:off )?(?:on|with) the (?:other|opposite) (?:foot|leg|side|hand)\b", text)
     if other_side is not None:
         said = other_side.group(0)
         acting = p.ctx.kick_side if re.search(r"kick|foot|leg", said) else p.ctx.punch_side
@@ -3094,7 +3117,8 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
                      r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*|crawl\w*|roll\w*|cartwheel\w*|walk\w*|run\w*|step\w*|hop\w*|leap\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
                      r"\b(?:go|goes|travel\w*|mov\w+|crawl\w*|roll\w*|cartwheel\w*) \d+(?:\.\d+)? ?% (?:further|farther)\b|"
-                     r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b", text)
+                     r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b|"
+                     r"\b(?:cover|covers|eat up|eats up|take up|takes up|use|uses) (?:roughly |about |around |like )?(?:twice|double|two times) (?:the |as much )?(?:floor )?(?:space|ground|distance|floor)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                        r"\bshorten\w* (?:the |your |his |her |their )?(?:strides?|steps?|roll|cartwheel|crawl|lunge|leap|hop|slide|travel)\b|\bsteps? (?:in )?(?:way |much |far )?too (?:far|much)\b|\b(?:cut|trim|shorten|reduce)\w* (?:that |the |this |his |her |those |these )?(?:step|steps|stride|strides)(?: down| back)?\b|\bcover less (?:ground|distance)\b|\bless distance\b|\b(?:more )?on the spot\b|\bin place\b|\b(?:barely|hardly|scarcely) (?:gets? |goes |moves? |travels? )?anywhere\b|"
                        r"\bin one place\b|\bdrifts? (?:forward |ahead )?(?:way |far |a bit )?too (?:much|far)(?: forward| ahead)?\b|\b(?:closer|nearer) to where (?:he|she|they|you) (?:started|starts|began|start)\b|\b(?:travel|go|jump) less far\b|"
