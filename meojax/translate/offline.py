@@ -86,6 +86,10 @@ _SIMILE = re.compile(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|some
 """A clause that says why or how it should look ("..., like someone's chasing him"), not what to do."""
 
 
+_STOPPED = {"sliding": "slide", "skating": "skate", "slipping": "slip", "moving": "move", "drifting": "drift", "wandering": "wander"}
+"""What "stop the foot sliding" lets it not do ("do not let the foot slide": a fix)."""
+
+
 def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
@@ -95,8 +99,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:tip|tilt|lean|throw)s? (?:the |his |her )?(?:torso|upper body|chest|body|shoulders) (?:forward )?into (the |that |his |her )?(punch|kick|jab)\b",
                r"lean into \1\2", t)  # "tip the torso into the punch"
     t = re.sub(r"\bstop (the |his |her )?((?:left |right )?(?:foot|feet|heel|heels|hand|hands|head|hips|pelvis)) (?:from )?(sliding|skating|slipping|moving|drifting|wandering)\b",
-               lambda m: f"do not let {m.group(1) or 'the '}{m.group(2)} {m.group(3)[:-3]}e" if m.group(3) in ("sliding", "skating") else
-               f"do not let {m.group(1) or 'the '}{m.group(2)} {m.group(3)[:-3]}", t)  # "stop the left foot sliding": a fix, not a pause
+               lambda m: f"do not let {m.group(1) or 'the '}{m.group(2)} {_STOPPED[m.group(3)]}", t)  # "stop the left foot sliding": a fix, not a pause
     t = re.sub(r"\b(?:swing|swings|move|moves) (?:exactly |just )?like (the (?:left|right) (?:arm|leg))(?: does| is doing)?\b", r"copy \1", t)  # "make the left arm swing like the right arm does"
     t = re.sub(r"\bcopy (?:what|whatever|exactly what) (the (?:left|right) (?:one|arm|leg))(?: does| is doing| do)?\b", r"copy \1", t)
     t = re.sub(r"\b(?:(?:the|his|her|both) )?(?:arms|hands) (?:stretched |spread |held )?out wide\b", "move both hands outward a lot", t)  # "arms out wide like an airplane": the hands far apart
