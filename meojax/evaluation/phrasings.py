@@ -5,14 +5,13 @@ The cases are data, `phrasings.toml` beside this module (halves ``dev`` and ``he
 halves, each in a file of its own and each run on its own (``half = "all"`` means dev and held_out):
 `phrasings_fresh.toml` (half ``fresh``: written blind, after the translator was tuned on the other two),
 `phrasings_blind.toml` (``blind``: a second blind half, written without reading the translator, the other
-cases or their results), and nine more written blind the same way, each of 84 cases, 3 plain and 3 hard per
+cases or their results), and ten more written blind the same way, each of 84 cases, 3 plain and 3 hard per
 kind (from the sixth on, without sight of their tests either): `phrasings_unseen.toml` (``unseen``,
 the third), `phrasings_sealed.toml` (``sealed``), `phrasings_veiled.toml` (``veiled``),
 `phrasings_hidden.toml` (``hidden``), `phrasings_masked.toml` (``masked``), `phrasings_unread.toml`
-(``unread``), `phrasings_untold.toml` (``untold``), `phrasings_unsaid.toml` (``unsaid``) and
+(``unread``), `phrasings_untold.toml` (``untold``), `phrasings_unsaid.toml` (``unsaid``),
 `phrasings_unheard.toml` (``unheard``, the eleventh) and `phrasings_unspoken.toml` (``unspoken``, the twelfth);
-all read together by `load_cases`. Each names a
-DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
+all read together by `load_cases`. Each names a DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
 instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A translator (the offline
 one, the Anthropic one, any `Translator`) runs each case in a fresh `Session` (`run_case`); every
 case comes out as one of `OUTCOMES`:
