@@ -188,14 +188,18 @@ def _feet_flat(q, root, bi, fi, goals, joint: int):
     toe = SMPL22.offsets_array[SMPL22.children[ankle][0]].astype(np.float64)
     R = np.asarray(fk_world_kernel(q[bi, fi], root[bi, fi]), np.float64)[:, ankle]
     points = R @ toe
-    theta = np.arctan2(points[:, 0], points[:, 2]) - np.arctan2(toe[0], toe[2])  # the foot's heading, about the vertical
-    c, s = np.cos(theta), np.sin(theta)
-    level = np.zeros((len(theta), 3, 3))
-    level[:, 0, 0], level[:, 0, 2], level[:, 1, 1], level[:, 2, 0], level[:, 2, 2] = c, s, 1.0, -s, c
+    level = _about_vertical(np.arctan2(points[:, 0], points[:, 2]) - np.arctan2(toe[0], toe[2]))  # the foot's heading, no tilt
     if joint != ankle:  # the toe's goal: its ankle behind it, as the level foot holds it
         goals = goals - level @ toe
     new_q, new_root = place_foot_kernel(q[bi, fi], root[bi, fi], goals.astype(np.float32), level.astype(np.float32), ankle=ankle)
     return _scatter(q, bi, fi, new_q), _scatter(root, bi, fi, new_root)
+
+
+def _about_vertical(theta) -> np.ndarray:
+    """The rotation matrices (..., 3, 3) by `theta` radians about the vertical (+y)."""
+    c, s = np.cos(theta), np.sin(theta)
+    o, i = np.zeros_like(c), np.ones_like(c)
+    return np.stack([np.stack([c, o, s], -1), np.stack([o, i, o], -1), np.stack([-s, o, c], -1)], -2)
 
 
 def _scale(cs: list[ResolvedConstraint], batch_frames, q, root, P_src):
@@ -232,7 +236,7 @@ def _mirror_body(cs: list[ResolvedConstraint], batch_frames, q, root, source):
     F = np.diag([-1.0, 1.0, 1.0])
     for b, (ci, frames) in enumerate(zip(cs, batch_frames)):
         origin, theta = ci.target.plane[:3], float(ci.target.plane[3])
-        Y = np.array([[np.cos(theta), 0, np.sin(theta)], [0, 1, 0], [-np.sin(theta), 0, np.cos(theta)]])
+        Y = _about_vertical(theta)
         M = Y @ F @ Y.T
         poses = np.array(mirror_kernel(source[b, frames], every), np.float64)
         pelvis = quat_to_matrix_np(np.asarray(source[b, frames, 0], np.float64))

@@ -74,6 +74,14 @@ def _frames(c) -> np.ndarray:
     return np.arange(c.frames[0], c.frames[1] + 1) if c.timing == "range" else np.array([c.frames[-1]])
 
 
+def _asked_turn(t: RotateTarget, before: np.ndarray) -> np.ndarray:
+    """The degrees a `rotate` asks of its joint per frame, from its angle `before`: the fraction of
+    the way to the limit (none past it), or the exact degrees."""
+    if t.fraction is None:
+        return np.full_like(before, t.degrees)
+    return np.maximum(t.limit_deg - before, 0) * t.fraction
+
+
 IDLE_DEG = 2.0
 """A `rotate` toward a limit that turns its joint less than this on every frame it sets changes nothing."""
 
@@ -92,7 +100,7 @@ def idle_rotations(plan, motion) -> list[str]:
             continue
         frames = _frames(c)
         before = _turn(q[frames, J[c.joints[0]]], c, np.asarray(t.axis, np.float64))
-        turn = np.maximum(t.limit_deg - before, 0) * t.fraction
+        turn = _asked_turn(t, before)
         if turn.max() < IDLE_DEG:
             out.append(f"line {c.line} (`{c.statement}`): {c.joints[0]} is at its {t.direction} limit there already "
                        f"({before.max():.0f} deg of {t.limit_deg:g}), so it would turn {turn.max():.1f} deg; say an angle "
@@ -120,7 +128,7 @@ def fidelity_checks(result, source) -> list[Check]:
             axis = np.asarray(t.axis, np.float64)
             frames = _frames(c)
             before, after = _turn(q0[frames, j], c, axis), _turn(q1[fmap[frames], j], c, axis)
-            asked = np.maximum(t.limit_deg - before, 0) * t.fraction if t.fraction is not None else np.full_like(before, t.degrees)
+            asked = _asked_turn(t, before)
             err = np.abs((after - before) - asked).max()
             checks.append(Check(text, line, bool(err <= 5.0), float(err), 5.0, "degrees off the requested turn"))
         elif isinstance(t, PlaceTarget):

@@ -1330,8 +1330,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.At(p.moment(action_event)), action_event, None)),
         (r"\b(?:on|at|during|in|for) (?:the |his |her |that )?(?:big |full |long |high )?reach\b",  # "on the big reach": that arm's top
          lambda m: (ast.At(p.moment("highest_" + named_arm() + "_wrist")), None, None)),
-        (r"\b(?:when|as|once|while) (?:the |his |her |your )?(?:kicking )?(?:foot|leg) (?:comes|goes|swings|gets|kicks) up\b" if c.action == "kick" else r"(?!x)x",
-         lambda m: (ast.At(p.moment("kick")), "kick", None)),  # "as the foot comes up": the kicking foot's top
+        *([(r"\b(?:when|as|once|while) (?:the |his |her |your )?(?:kicking )?(?:foot|leg) (?:comes|goes|swings|gets|kicks) up\b",
+            lambda m: (ast.At(p.moment("kick")), "kick", None))] if c.action == "kick" else []),  # "as the foot comes up": the kicking foot's top
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
          r"(?: (?:up|highest|at its highest|to its highest|the highest|at the top))+\b",
          lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
@@ -1350,8 +1350,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          swing),  # "more clearance on the swing", "lift it higher as it comes through"
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
-        (r"\b(?:for |during |over |through )?the (?:whole|entire) kick\b" if c.action == "kick" else r"(?!x)x",  # a kick clip: all of it
-         lambda m: (ast.Throughout(), "kick", None)),
+        *([(r"\b(?:for |during |over |through )?the (?:whole|entire) kick\b",
+            lambda m: (ast.Throughout(), "kick", None))] if c.action == "kick" else []),  # a kick clip: all of it
         (r"\bthe kick itself\b|\bjust the kick\b|\b(?:for |during |over |through )?the (?:whole|entire) kick\b",  # from the foot's lift to its landing after the kick
          lambda m: (ast.FromTo(p.moment(f"lifts_{c.kick_side}"), p.moment("kick_done")), "kick", None)),
         (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
@@ -1359,9 +1359,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:once|after|when|as soon as|from when) (?:he|she|they|you) (?:is |are |comes? |gets? |stands? |has got |has gotten )?(?:back )?"
          r"(?:up|standing|upright|on (?:his|her|their|your) feet)(?: (?:out of|from) (?:the |his |her |their )?\w+)?(?: at the end)?\b",
          lambda m: (ast.FromTo(p.moment("risen"), ast.End()), None, None)),
-        (r"\b(once|after|when|as soon as) (?:he|she|they|you) (?:is |are |has |have )?(?:down|landed|back down|touched down|back on the (?:ground|floor))\b"
-         if c.action == "jump" else r"(?!x)x",  # "widen the stance once she's down": the landing on
-         lambda m: ((ast.FromTo(p.moment("land"), ast.End()) if m.group(1) in ("once", "after") else ast.At(p.moment("land"))), "land", None)),
+        *([(r"\b(once|after|when|as soon as) (?:he|she|they|you) (?:is |are |has |have )?(?:down|landed|back down|touched down|back on the (?:ground|floor))\b",
+            lambda m: ((ast.FromTo(p.moment("land"), ast.End()) if m.group(1) in ("once", "after") else ast.At(p.moment("land"))), "land", None))]
+          if c.action == "jump" else []),  # "widen the stance once she's down": the landing on
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
         (r"\bfrom (?:the )?(?:touchdown|touch down|landing)(?: on(?:wards?)?| to the end)?\b|\bafter (?:the )?(?:touchdown|touch down)\b",  # "spread em wider from touchdown on"
          lambda m: (ast.FromTo(p.moment("land"), ast.End()), "land", None)),
@@ -1419,6 +1419,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
     if m and c.feet:
         return _step(p, m, text)
 
+    arm = re.search(r"\b(left|right) (?:elbow|arm|hand|wrist|fist|shoulder)\b", text)  # the arm a jab is of
     rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None]]]] = [
         (r"\b(?:from|between) frames? (\d+) (?:to|and|until|till) (?:frame )?(\d+)\b",
          lambda m: (ast.FromTo(frame(m.group(1)), frame(m.group(2))), None)),
@@ -1437,10 +1438,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.FromTo(ast.Start(), ast.Middle()), None)),
         (r"\b(?:(?:for|during|in|over) )?the (?:second|last|back|latter) half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^(?:second|last) half\b",
          lambda m: (ast.FromTo(ast.Middle(), ast.End()), None)),
-        (r"\b(?:when|as|once|at|on) (?:the |his |her |that )?jab(?: is)?(?: all the way out| fully out| fully extended| at full extension| lands| hits)?\b"
-         if re.search(r"\b(?:left|right) (?:elbow|arm|hand|wrist|fist|shoulder)\b", text) else r"(?!x)x",  # "left elbow ... when the jab is all the way out": that arm's
-         lambda m: (lambda side: (ast.At(p.moment(f"furthest_{side}_wrist")), None))(
-             re.search(r"\b(left|right) (?:elbow|arm|hand|wrist|fist|shoulder)\b", text).group(1))),
+        *([(r"\b(?:when|as|once|at|on) (?:the |his |her |that )?jab(?: is)?(?: all the way out| fully out| fully extended| at full extension| lands| hits)?\b",
+            lambda m: (ast.At(p.moment(f"furthest_{arm.group(1)}_wrist")), None))] if arm else []),  # "left elbow ... when the jab is all the way out": that arm's
         (rf"\b(?:from|after) (?:the |his |her |that )?{ev}(?:'s)? (?:peaks|tops out|peak|top|apex|height|highest point)\b|"
          rf"\b(?:from|after) the (?:peak|top|apex|height|highest point) of (?:the |his |her |that )?{ev}\b",  # from the height on, not after the action
          lambda m: (ast.FromTo(p.moment(_EVENT_WORDS[m.group(1) or m.group(2)]), ast.End()), _EVENT_WORDS[m.group(1) or m.group(2)])),
