@@ -42,6 +42,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from .errors import MeojaxError
+from .infill.config import EDIT_INFILL
 
 log = logging.getLogger(__name__)
 
@@ -124,7 +125,7 @@ class ClusterReport:
                                    for source, reason in self.failed.items()])
 
 
-def edit_files(sources: Iterable[str], program, out_dir, *, address, infill="diffusion", seed: int = 0,
+def edit_files(sources: Iterable[str], program, out_dir, *, address, infill=EDIT_INFILL, seed: int = 0,
                batch_size: int | None = None, fmt: str = "bvh", skeleton: str = "auto", mapping=None,
                scale: float | None = None, cache_dir=None, redo: bool = False,
                on_result: Callable[[str, str, str], None] | None = None) -> ClusterReport:
@@ -134,7 +135,7 @@ def edit_files(sources: Iterable[str], program, out_dir, *, address, infill="dif
     per source, named after it (`io.sources.output_names`). program: MEO text or a `Program`.
     address: a scheduler's address ("tcp://host:8786"), "local:N" (a cluster of N one-thread
     worker processes on this machine, closed at the end) or a `distributed.Client`. infill: a name
-    ("diffusion", "spline", ...) or an `Infiller` (sent to each worker once). batch_size: most
+    ("spline", the default, "diffusion", ...) or an `Infiller` (sent to each worker once). batch_size: most
     clips per batch (`engine.batch.CHUNK` by default). fmt: "bvh" or "npz". skeleton, mapping,
     scale: as `meojax edit` (`io.save_edit`, `io.load`). cache_dir: the kernel store's folder on
     the workers (default: the client's, `meojax.kernels.store()`: $MEOJAX_CACHE_DIR or

@@ -41,6 +41,7 @@ from .constraints import compile_program, resolve
 from .constraints.plan import Plan
 from .engine import ApplyResult, apply
 from .errors import MeojaxError, SessionError, TranslationError, shown
+from .infill.config import EDIT_INFILL
 from .io import load as load_motion
 from .io import save as save_motion
 from .io.atomic import atomic_write_bytes
@@ -133,7 +134,7 @@ class Session:
     """An editing session over one motion: the undo stack, the history, and optional persistence."""
 
     def __init__(self, motion: Motion, context: str = "", translator: Translator | None = None,
-                 directory: str | Path | None = None, infill: Any = "diffusion", *, seed: int = 0,
+                 directory: str | Path | None = None, infill: Any = EDIT_INFILL, *, seed: int = 0,
                  source: str | Path | None = None):
         if translator is None:
             from .translate.offline import OfflineTranslator
@@ -420,7 +421,7 @@ class Session:
         recorded = index["infill"]
         self.context = index["context"]
         self.translator = translator
-        self.infill = infill if infill is not None else (recorded if recorded.startswith(("spline", "diffusion")) else "diffusion")
+        self.infill = infill if infill is not None else (recorded if recorded.startswith(("spline", "diffusion")) else EDIT_INFILL)
         self.seed = index["seed"]
         self.directory = d
         source = index.get("source")

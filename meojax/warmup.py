@@ -14,6 +14,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from .infill.config import EDIT_INFILL
+
 log = logging.getLogger(__name__)
 EFFECTORS = ("right_ankle", "left_ankle", "right_wrist", "left_wrist")
 
@@ -37,7 +39,7 @@ def buckets(frames) -> list[int]:
     return sorted({length_bucket(max(int(f), 2)) for f in frames})
 
 
-def warmup(frames, *, fps: float = 30.0, infill="diffusion", effectors=EFFECTORS,
+def warmup(frames, *, fps: float = 30.0, infill=EDIT_INFILL, effectors=EFFECTORS,
            progress: Callable[[int, int, str], None] | None = None) -> list[int]:
     """Run the warm-up edits for clips of `frames` lengths; the buckets warmed up, sorted. Each
     step is logged (logger "meojax.warmup", INFO) and, given `progress`, reported to it as

@@ -413,16 +413,17 @@ def test_shipped_weights_are_small_and_documented():
     assert w.meta["steps"] > 0 and np.isfinite(np.asarray(w.normalizer.std)).all()
 
 
-def test_default_apply_uses_the_shipped_model():
+def test_edits_default_to_the_spline_and_ask_for_the_shipped_model_by_name():
     m = _walk()
     prog = "load motion_0\nlet k = when left_wrist highest\nrotate left_elbow flex a_lot at k\nsave motion_1\n"
-    d = mj.apply(prog, m, seed=0)
+    d = mj.apply(prog, m, infill="diffusion", seed=0)
     s = mj.apply(prog, m, infill="spline")
+    np.testing.assert_array_equal(np.asarray(mj.apply(prog, m).motion.rotations), np.asarray(s.motion.rotations))
     assert d.keyframes == s.keyframes
     k = d.keyframes[0]
     np.testing.assert_allclose(d.motion.rotations[k], s.motion.rotations[k], atol=1e-6)  # same keyframe
     assert not np.allclose(np.asarray(d.motion.rotations), np.asarray(s.motion.rotations))  # other infill
-    again = mj.apply(prog, m, seed=0)
+    again = mj.apply(prog, m, infill="diffusion", seed=0)
     np.testing.assert_array_equal(np.asarray(again.motion.rotations), np.asarray(d.motion.rotations))
 
 

@@ -35,6 +35,7 @@ import time
 from pathlib import Path
 
 from ..errors import MeojaxError
+from ..infill.config import EDIT_INFILL
 from .common import infill_option, load_motion
 
 
@@ -148,7 +149,7 @@ def cmd_phrasings(args) -> None:
     from ..evaluation.phrasings import load_cases, run_phrasings
     from .chat import make_translator
 
-    names = args.infill or ["diffusion"]
+    names = args.infill or [EDIT_INFILL]
     if len(names) != 1:
         raise MeojaxError("--task phrasings takes one --infill engine")
     infill = infill_option(names[0], args.weights)

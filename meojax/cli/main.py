@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from ..errors import NUL_IN_PATH, MeojaxError, printable, shown
+from ..infill.config import EDIT_INFILL
 from .common import infill_option, load_motion, read_mapping, read_program
 
 
@@ -109,7 +110,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="the translator for --say")
     p.add_argument("-o", "--output", required=True, help="the edited motion (.bvh or .npz); for many sources a folder (DIR/)")
     p.add_argument("--format", choices=("bvh", "npz"), help="the files written into a folder -o (default bvh)")
-    p.add_argument("--infill", default="diffusion", help="diffusion (default), diffusion-single, diffusion:STEPS or spline")
+    p.add_argument("--infill", default=EDIT_INFILL, help="spline (default: it measures closest to real motion on edits), diffusion, "
+                   "diffusion-single or diffusion:STEPS (the learned infill)")
     p.add_argument("--weights", help="a folder of exported weights (meojax train --export-to DIR) for the diffusion engine, instead of the shipped ones")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--map", help="JSON joint map for BVH inputs")
@@ -173,7 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("warmup", help="compile the edit kernels for the common clip lengths ahead of time (kept in the cache)")
     p.add_argument("--frames", type=int, nargs="+", default=list(WARMUP_FRAMES), help="clip lengths to prepare (each rounds up to its bucket)")
     p.add_argument("--fps", type=float, default=30.0)
-    p.add_argument("--infill", default="diffusion")
+    p.add_argument("--infill", default=EDIT_INFILL)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_warmup)
 

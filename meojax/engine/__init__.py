@@ -13,9 +13,9 @@ The path of an edit, each stage a module of this package and a function of its i
    unless asked otherwise), keeping the source's important frames inside them (large extrema of
    the hands and feet, and frames the caller asks to preserve, such as frames edited earlier in
    a session);
-4. `batch`: infill the windows (`infill`: the diffusion models by default, or the spline, behind
-   one interface), clips padded to a length bucket, as one vmapped call; every frame outside them
-   is copied exactly (a program that only retimes or pauses has no window, and runs no infill);
+4. `batch`: infill the windows (`infill`: the spline displacement by default, or the diffusion
+   models, behind one interface), clips padded to a length bucket, as one vmapped call; every
+   frame outside them is copied exactly (a program that only retimes or pauses has no window, and runs no infill);
 5. `feet`: clean up foot contact inside the windows: a foot planted in the source stays planted
    (unless the program moves that leg in that plant), and no foot goes below the floor;
 6. `retime`: `speed` and `pause` warp the timeline (`edits.timewarp`); the motion changes length.
@@ -42,6 +42,7 @@ from ..constraints.plan import PauseTarget, Plan, RetimeTarget
 from ..errors import EditError, MeojaxError
 from ..infill import InfillProblem, Infiller
 from ..infill.base import TRANSITION_SECONDS
+from ..infill.config import EDIT_INFILL
 from ..io.trace import EditTrace
 from ..kinematics.reference import motion_positions
 from ..language import Program, parse
@@ -88,14 +89,16 @@ class ApplyResult:
     (`meojax.io.save_onto`)."""
 
 
-def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "diffusion", seed: int = 0,
+def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = EDIT_INFILL, seed: int = 0,
           key: jax.Array | None = None, preserve: tuple[int, ...] = (), window_seconds: float = TRANSITION_SECONDS,
           session_names=None) -> ApplyResult:
     """Run an MEO `program` on `motion`.
 
-    infill: "diffusion" (the shipped models, two stages, `infill.diffusion.DEFAULT_STEPS` DDIM
+    infill: "spline" (the default, `infill.config.EDIT_INFILL`: the source's own motion in each
+    window, displaced by a cubic Hermite through the edit, which measures closest to real motion
+    on edits), "diffusion" (the shipped models, two stages, `infill.diffusion.DEFAULT_STEPS` DDIM
     steps), "diffusion-single" (the single-stage ablation), either with ":STEPS" ("diffusion:1000"
-    is the paper's ancestral sampler), "spline" (cubic Hermite displacement), or an `Infiller`.
+    is the paper's ancestral sampler), or an `Infiller`.
     seed / key: the PRNG key of a stochastic infiller. preserve: frames of `motion` to keep as
     they are inside the windows (e.g. frames edited earlier in a session). window_seconds: how far
     on each side of an edited frame the motion may change (the result's `plan.window()` says which
@@ -105,7 +108,7 @@ def apply(program: str | Program, motion: Motion, *, infill: str | Infiller = "d
                        window_seconds=window_seconds, session_names=session_names)[0]
 
 
-def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "diffusion", seed: int = 0,
+def apply_batch(program: str | Program, motions, *, infill: str | Infiller = EDIT_INFILL, seed: int = 0,
                 key: jax.Array | None = None, preserve=None, window_seconds: float = TRANSITION_SECONDS,
                 session_names=None, sharding=None) -> list[ApplyResult]:
     """Run one program on many motions at once (all at one frame rate; `apply_many` takes any):
@@ -156,7 +159,7 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = "di
                     np.flatnonzero(edited.known[b, :T]), preserved[b]) for b, T in enumerate(lengths)]
 
 
-def apply_many(program: str | Program, motions, *, infill: str | Infiller = "diffusion", seed: int = 0,
+def apply_many(program: str | Program, motions, *, infill: str | Infiller = EDIT_INFILL, seed: int = 0,
                key: jax.Array | None = None, window_seconds: float = TRANSITION_SECONDS, session_names=None, most: int = CHUNK,
                on_batch: Callable[[int, int, float], None] | None = None) -> Iterator[tuple[int, ApplyResult | MeojaxError]]:
     """Run one program on any number of motions, of any frame rates and lengths: yields
@@ -206,7 +209,7 @@ def apply_many(program: str | Program, motions, *, infill: str | Infiller = "dif
     return run()
 
 
-def prefetch(motions, *, infill: str | Infiller = "diffusion", seed: int = 0, key: jax.Array | None = None) -> None:
+def prefetch(motions, *, infill: str | Infiller = EDIT_INFILL, seed: int = 0, key: jax.Array | None = None) -> None:
     """Start loading the compiled kernels that an edit of `motions` (one batch) will need, in the
     background, when compiled kernels are kept across processes (`meojax.kernels.enable`; the
     command line does this as soon as a clip is read). Otherwise it does nothing."""

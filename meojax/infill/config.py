@@ -2,12 +2,24 @@
 the denoiser's shape (`ModelConfig`), the optimisation and masking settings of a train step
 (`TrainConfig`), and a training run (`RunConfig`, `meojax train`'s options, whose defaults are the
 other two's), so that loading the weights, running exported kernels (`meojax.kernels`) and
-`meojax --help` need none of them."""
+`meojax --help` need none of them; and which engine edits use by default (`EDIT_INFILL`)."""
 
 from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+
+
+EDIT_INFILL = "spline"
+"""The infill engine an edit uses unless told otherwise (`apply`, sessions, the command line), chosen
+by measurement: on edits of real motion the spline displacement is closer to real motion of the
+same event than the learned infill (window FID_k 7.6 against 9.8, 1.29 [1.01, 1.82] x in paired
+bootstrap ranges; median window jerk 125 against 137 m/s^3; planted-foot skate 3.4 against 5.5
+cm/s; `meojax eval --task transitions`), and nearer the truth where the answer is known. An edit's
+window always holds the source's real motion, which the displacement keeps and the model rewrites.
+The learned infill is better where a gap has no real motion in it (in-betweening: 0.34-0.50 x
+SLERP's error, `meojax eval --task inbetween`), and any edit can ask for it (`infill="diffusion"`,
+`--infill diffusion`)."""
 
 
 def _features():

@@ -784,8 +784,8 @@ class MeojaxSettings(bpy.types.PropertyGroup):
     program: StringProperty(name="Program", subtype="FILE_PATH",
                             description="A .meo program to apply; when set it is used instead of the instruction")
     context: StringProperty(name="Context", description="What the clip shows (e.g. a person kicks with the right leg), for the translator")
-    infill: EnumProperty(name="Infill", items=(("diffusion", "Diffusion", "meojax's diffusion in-betweener"),
-                                               ("spline", "Spline", "a spline in-between (fast)")), default="diffusion")
+    infill: EnumProperty(name="Infill", items=(("spline", "Spline", "the clip's own motion, displaced through the edit (meojax's default)"),
+                                               ("diffusion", "Diffusion", "meojax's learned in-betweener")), default="spline")
     llm: EnumProperty(name="Translator", items=(("offline", "Offline", "meojax's offline translator: no network"),
                                                 ("anthropic", "Anthropic", "the Anthropic API (ANTHROPIC_API_KEY in Blender's environment)")),
                       default="offline")
