@@ -619,6 +619,31 @@ CASES = [
     ("walk", "the right arm hardly swings, make it swing twice as much", "scale right_arm by 2x throughout"),
     ("walk", "arms held out wide the whole time", "translate left_wrist outward a_lot throughout; translate right_wrist outward a_lot throughout"),
     ("punch", "get em both up by his chin", PUNCH + "place left_wrist in_front_of head at punch; place right_wrist in_front_of head at punch"),
+    # the whole of the action, the arm that is not acting, a part frozen for a while, a glance, one arm to the sky
+    ("kick", "keep the left foot down for the entire kick", "fix left_ankle throughout"),
+    ("punch", "bend the elbow of the arm that isn't punching when he hits", PUNCH + "rotate left_elbow flex at punch"),
+    ("punch", "the elbow on the left arm is too straight at the punch, bend it", PUNCH + "rotate left_elbow flex at punch"),
+    ("kick", "freeze the kicking foot at the top for half a second", KICK + "fix right_ankle from kick to kick + 0.5s"),
+    ("kick", "don't let the foot drop so fast: hold it where it is at the top of the kick for 10 frames", KICK + "fix right_ankle from kick to kick + 10"),
+    ("walk", "at the end he glances over his left shoulder", "turn neck left at end; turn head left at end"),
+    ("jump", "at the top the left arm reaches for the sky", TOP + "place left_wrist above head at top"),
+    # a foot's flight as a range, size of one leg, toning the movement down, a copy of the other arm, the other foot kicking
+    ("kick", "slow it down from when the right foot leaves the floor until it lands again",
+     "let lifts_right = when right_ankle lifts; let back = when right_ankle lands after lifts_right; speed slower from lifts_right to back"),
+    ("walk", "make the left leg's movement bigger", "scale left_leg throughout"),
+    ("walk", "tone the movement down", "scale body by 0.6x throughout"),
+    ("walk", "have the left arm do whatever the right one's doing", "mirror left_arm throughout"),
+    ("kick", "flip it so the other leg does the kicking", "mirror body throughout"),
+    # a foot that squirms while it should be down, a punch left out there, an arm that is dead weight
+    ("walk", "the left foot wiggles while it's supposed to be planted, lock it", "fix left_ankle while left_ankle planted"),
+    ("punch", "let the punch hang there for half a second before he pulls it back", PUNCH + "pause at punch for 15 frames"),
+    ("walk", "the left arm is dead weight, swing it more", "scale left_arm throughout"),
+    # a time said in a parenthesis, a hip named with its side after it, scratching the head, eyeing the landing, a complaint's own time
+    ("walk", "once he's done walking (last second or so), put his left hand on his hip, left side", "place left_wrist on left_hip from end - 1s to end"),
+    ("walk", "have him scratch his head at the end, w/ the hand on his right side", "place right_wrist on head at end"),
+    ("jump", "coming down he oughta be eyeing the floor, chin tucked", TOP + "let land = when left_ankle lands after top; turn head down from top to land"),
+    ("walk", "he stops way too quick at the end. i mean once his left foot is planted, slower", "let lands_left = when left_ankle lands; speed slower from lands_left to end"),
+    ("walk", "tone every bit of the movement down, smaller overall, same speed", "scale body by 0.6x throughout"),
 ]
 
 

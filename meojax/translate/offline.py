@@ -115,7 +115,18 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:have|make|let) (?:it|them|that one) (?:do|does) (?:whatever|what|exactly what) the (left|right) (arm|leg|hand|foot)(?:'s| s| is)? (?:doing|does)"
                r"(?: \(?(?:flipped|mirrored)\)?)?",
                lambda m: f"make the {'right' if m.group(1) == 'left' else 'left'} {m.group(2)} copy the {m.group(1)} {m.group(2)}", t)  # "have it do whatever the left arm's doing"
+    t = re.sub(r"\b(?:(?:have|make|let) )?(?:his |her |the )?(left|right) (arm|leg|hand|foot) (?:do|does) (?:whatever|what|exactly what) the (?:left|right|other)"
+               r"(?: one| arm| leg| hand| foot)?(?:'s| s| is)? (?:doing|does)(?:\s*,?\s*mirror[- ]?image(?: style)?| mirrored| flipped)?",
+               lambda m: f"make the {m.group(1)} {m.group(2)} copy the {'right' if m.group(1) == 'left' else 'left'} {m.group(2)}", t)  # "have his right arm do whatever the left's doing"
+    t = re.sub(r"\b(?:flip|mirror|swap) (?:it|this|that|the (?:whole )?(?:thing|motion|clip|animation))(?: so| so that)? (?:the )?other (?:foot|leg|hand|arm|side) "
+               r"(?:does|is doing|takes|leads) (?:the )?(?:kicking|punching|kick|punch|work|lead)\b", "mirror the whole thing", t)  # "flip it so the other foot does the kicking"
+    t = re.sub(r"\b(?:the )?(left |right )?(arm|leg|arms|legs)(?:'s|'| s)? (?:movement|movements|motion|swing|swings|action) (bigger|larger|smaller|wider|more|less)\b",
+               lambda m: f"{m.group(3)} {m.group(1) or ''}{m.group(2)} swing", t)  # "make the right leg's movement larger": its swing
     t = re.sub(r"\bhave (him|her|them) (?:staring|looking|gazing) (?:down )?at (?:his|her|their) (?:feet|toes)\b", r"have \1 look down", t)
+    t = re.sub(r"\b(left|right) (foot|heel)\b(.*?)\bwhile (?:it|that foot)(?:'s| is| s)? (?:supposed|meant) to be (?:on the (?:ground|floor)|planted|down)\b",
+               r"\1 \2\3while the \1 foot is planted", t)  # "his right foot squirms around while it's supposed to be on the ground"
+    t = re.sub(r"\s*\b(?:before|until|till) (?:he|she|they|you) (?:yanks?|pulls?|brings?|snaps?|draws?|takes?) (?:it|them|the (?:arm|fist|hand|punch|leg|foot|kick)) back\b",
+               "", t)  # "let the punch hang out there for a sec before he yanks it back": the hold ends as it comes back
     t = re.sub(r"\s*\(the one (?:he|she|they|you)(?:'s|'re| is| are)? (?:isn't|is not|not|doesn't|does not|aren't|are not) (?:kicking|punching|kick|punch)(?: with)?\)", "", t)  # "the plant foot (the one he isn't kicking with)": said already
     t = re.sub(r"\s[&+]\s", " and ", t)  # "keep the hand up & extend the cross"
     t = re.sub(r"\b(take-?off|landing|touchdown|the kick|the punch|the top) \((?:when|as|i\.?e\.?,?|that is,?) [^)]*\)", r"\1", t)  # "at take-off (when the left foot leaves the floor)": said twice
@@ -223,6 +234,18 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(\w+) (is |are )?(too|so|way too) (slow|fast|quick) and (?:too |so |way too )?(low|high|short|small|big|wide)\b",
                lambda m: f"{m.group(1)} {m.group(2) or ''}{m.group(3)} {m.group(4)} and {m.group(1)} {_TOO[m.group(5)]}", t)  # "kick's too slow and too low": both, of the kick
     t = re.sub(r"^(?:bro|dude|man|yo|ugh|lol|ok so|so)\b,? ", "", t)
+    t = re.sub(r"\bi mean\b,? ?|\bfinally (?=up\b|on (?:his|her) feet\b)", "", t)  # "i mean once his right foot is planted", "once he is finally up"
+    t = re.sub(r"\b(?:once|when|after) [^(),.]{3,40} \((?:in |for |over )?(?:about )?(?:the )?((?:last|first|final) (?:second|half second|\d+ seconds|two seconds|few seconds))"
+               r"(?: or so)?\)", r"in the \1", t)  # "once he is up on his feet (last second or so)": the time said in the parenthesis
+    t = re.sub(r"\bon (his|her|the) hip,? (left|right) side\b", r"on \1 \2 hip", t)  # "on his hip, right side"
+    t = re.sub(r"\bscratch (?:his|her|their|the) head\b(.*?),? (?:with|w/?) the hand on (?:his|her|the) (left|right)(?: side)?\b",
+               r"put the \2 hand on the head\1", t)  # "scratch his head at the end, w/ the hand on his left side"
+    t = re.sub(r"\bscratch (?:his|her|their|the) head\b", "put a hand on the head", t)
+    t = re.sub(r"\b(?:oughta|ought to|gotta) be\b", "should be", t)
+    t = re.sub(r"\b(?:(?:his|her|the) )?chin (?:tucked|tuckd|tuck|in|down)\b", "tuck the chin", t)  # "chin tucked": the head tipped down
+    t = re.sub(r"\b(?:eyeing|eying|watching|spotting|looking at) (?:his |her |the )?(?:landing spot|landing|landing zone|feet|toes|floor|ground)\b", "looking down", t)
+    t = re.sub(r"\bease (?:the rest(?: of it)?|it|that) out\b", "", t)  # "ease the rest of it out, slower": the slower said
+    t = re.sub(r"\b(smaller|bigger|larger) overall\b", r"\1 movements", t)
     t = re.sub(r"\blean(?:s|ing)? into (?:the |that |this |his |her )?(punch|kick|jab)\b", r"lean forward at the \1", t)
     t = re.sub(r"\s+[-\u2013\u2014]+\s+|\s*[\u2013\u2014]\s*", " , ", t)  # a dash between words parts clauses
     t = re.sub(r"(?<=\d)\.(?=\d)", "<dot>", t)
@@ -250,6 +273,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(higher|raise|raises|lift|lifts|up)\b([^,]*) , up a lot$", r"\1\2 a lot", t)  # "kick higher, up to head height"
     t = re.sub(r" , (?:like|about|around|roughly|say) (?:at |to )?(?:the |his |her |their |your )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee)s?"
                r"(?: (?:height|level))?$", "", t)  # "kick lower, like at his waist": how far, said again
+    t = re.sub(r"\b(?:the |his |her |your )?(left|right) (arm|hand) (?:is |goes |going )?(?:up )?reach(?:es|ing)? (?:up )?(?:for|to|toward|towards) the (?:sky|ceiling|heavens|stars)\b",
+               r"put the \1 hand above the head", t)  # "the right arm reaching for the sky": that arm alone
     t = re.sub(r"\breach(?:es|ing)? (?:up )?(?:for|to|toward|towards) the (?:sky|ceiling|heavens|stars)\b", "put both hands above the head", t)
     t = re.sub(r"\b(?:(?:put|stick|shove|tuck|keep) )?(?:(his|her|their|the|both) )?hands (?:in|into) (?:his |her |their |the )?pockets\b",
                lambda m: f"put {m.group(1) or 'both'} hands on the hips", t)  # the nearest the skeleton has: hands at the hips
@@ -293,13 +318,15 @@ def _normalise(instruction: str) -> str:
                lambda m: f"{m.group(1)} {'in the last second' if m.group(2) in ('end', 'ending', 'finish', 'last part') else 'in the first second'}", t)
     t = re.sub(r"\b(speed up|slow down|quicken|hurry|stretch out|slow|speed) the (?:very )?middle(?: part)?(?: of (?:the |his |her )?\w+)?\b", r"\1 around the middle", t)
     t = re.sub(r"\b(?:during|through|throughout|in|for) (?:the |his |her )?(?:whole |entire )?(cartwheel|flip|backflip|roll|crawl|getup|get up|spin|routine|dance|walk|run|combo|combination|sequence)\b|"
-               r"\bthe (?:whole|entire) (?:combo|combination|sequence)\b",
-               "throughout", t)  # the clip's own movement: all of it
+               r"\bthe (?:whole|entire) (?:combo|combination|sequence)\b|"
+               r"\b(?:during|through|throughout|in|for|over) (?:the |his |her )?(?:whole|entire) (?:kick|punch|jump|leap)\b",
+               "throughout", t)  # the clip's own movement, the whole of the action said: all of it
     t = re.sub(r"\b(?:glued|stuck|pinned|locked|fixed|nailed|clamped|held|tight|tucked) (?:to|on|onto|against) (the |his |her |their |your )?"
                r"(chest|head|hips?|belly|stomach|face|shoulders?|knees?|waist|thighs?|left \w+|right \w+)\b", r"on \1\2", t)  # a place on the body, not a fixed point
     t = re.sub(r"\b(shorter|longer|bigger|smaller|wider) (?:, |and )(quicker|faster|slower|lighter) (steps|strides)\b", r"\1 \3 and \2 \3", t)
     t = re.sub(r"\b(run|walk|jog|march|step|dance|jump|hop)(?:s|ing)? (?:in place|on the spot)\b", r"\1 on the spot", t)
-    t = re.sub(r"\btone (everything|it all|the whole thing|the whole motion|all of it)(?: down)?\b", "tone it down", t)
+    t = re.sub(r"\btone (?:everything|it all|the whole thing|the whole motion|all of it|(?:every bit of |all of )?(?:the |his |her )?(?:movement|movements|motion|moves|gestures))(?: down)?\b",
+               "tone it down", t)  # "tone every bit of the movement down": the whole body's size, not a way down
     t = re.sub(r"\b(?:keep |have )?(?:the |his |her )?head (?:tucked|tucked in|down and tucked)\b|\btuck (?:the |his |her )?head(?: in)?\b", "tuck the chin", t)
     t = re.sub(r"\bmore (?:height|air|elevation|lift) (?:on|in|for|with) (?:the |his |her |that )?(kick|punch)\b", r"\1 higher", t)
     t = re.sub(r"\bmore (?:height|air|elevation|lift)(?: (?:on|in|for|with) (?:the |his |her |that )?(?:jump|flip|backflip|leap|hop|cartwheel))?\b(?! time)", "jump higher", t)
@@ -745,7 +772,7 @@ def _side_correction(text: str, ctx: _Context) -> str | None:
     acting = {"kicking": ctx.kick_side, "punching": ctx.punch_side, "standing": "left" if ctx.kick_side == "right" else "right"}
     t = re.sub(r"\b(kicking|standing|punching) (leg|foot|arm|hand|side)\b", lambda m: f"{acting[m.group(1)]} {m.group(2)}", text)
     lead = r"(?:(?:no|nope|actually|sorry|oops|wait|hmm|ugh|i meant) ,? ?)*"
-    side = r"(?:the |his |her |your )?(?:left|right)(?: (?:one|hand|arm|leg|foot|side|knee|elbow|shoulder))?"
+    side = r"(?:to |on )?(?:the |his |her |your )?(?:left|right)(?: (?:one|hand|arm|leg|foot|side|knee|elbow|shoulder))?"
     other = r"not (?:the |his |her |your )?(?:left|right|other)(?: (?:one|hand|arm|leg|foot|side|knee|elbow|shoulder))?"
     wrong = re.fullmatch(lead + r"(?:the )?wrong (hand|arm|leg|foot|side)(?: (?:lol|haha|sorry|oops))? ,? (?:it is|it should be|should be|i meant|use|it) "
                          r"the (left|right)(?: one| \1)?(?: that \w+)?(?: instead)?", t)  # "wrong foot lol, it's the right one that kicks"
@@ -796,6 +823,10 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
     bare = re.sub(r"(?: ,)? (?:the )?(?:left|right|other) (?:arm|hand|leg|foot|one) (?:goes|go|can go|should go) back(?: to (?:how|what|where) it was| to normal)?$", "", bare)
     bare = re.sub(r"(?: ,)? (?:and )?(?:leave|keep) (?:the )?(?:left|right|other) (?:arm|hand|leg|foot|one) (?:how|as|the way|where) it (?:was|is)$", "", bare)
     bare = re.sub(r" actually$", "", bare)
+    keep = r"(?:keep|leave) (?:the |his |her )?(left|right) (?:one|arm|hand|leg|foot)(?: down| up| alone| where it was| (?:like|as|how|the way) it (?:was|is))*"
+    bare = re.sub(rf"^{keep}(?: ,)? (?:only|just) (?:the )?(left|right)(?: one| arm| hand| leg| foot)?(?: (?:goes|moves|comes|should go) (?:up|down|out))?$",
+                  r"only the \2 one", bare)  # "keep the right one down like it was , only the left goes up"
+    bare = re.sub(rf"^{keep}$", lambda m: f"only the {'left' if m.group(1) == 'right' else 'right'} one", bare)  # the other side alone
     only = re.fullmatch(r"(?:no ,? |just |but )?(?:only|just) (?:the |your |with (?:the |your )?)?(left|right)(?: one| side| hand| arm| leg| foot| knee| elbow| shoulder)?(?: ,? please)?", bare)
     if only is not None:
         return _only_side(only.group(1), request, ctx)
@@ -1309,6 +1340,10 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\bfrom (?:when |the moment |the time )?{foot} (?:foot )?(?:leaves the (?:ground|floor)|lifts(?: off)?|pushes off|comes off the (?:ground|floor)) "
          r"(?:to|until|till|up to) (?:the |its |his |her )?(?:full height|top|peak|highest(?: point)?|height|full extension|kick)\b",
          lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1)}"), p.moment(f"highest_{m.group(1)}_ankle" if m.group(1) != c.kick_side else "kick")), None, m.group(1))),
+        (rf"\bfrom (?:when |the moment |the time )?{foot} (?:foot )?(?:leaves the (?:ground|floor)|lifts(?: off)?|pushes off|comes off the (?:ground|floor)) "
+         r"(?:to|until|till|up to) (?:when |the moment )?(?:it|the (?:left|right) foot|(?:his|her) (?:left|right) foot) (?:lands|touches down|comes (?:back )?down|plants)"
+         r"(?: again| after the (?:kick|punch|jump))?\b",  # "from when the right foot leaves the floor until it lands again": that foot's flight
+         lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1)}"), p.moment(f"lands_{m.group(1)}_after_lift")), None, m.group(1))),
         (r"\b(?:when|as|once|where) (?:the |your |his |her |that )?(punch|jab|strike|kick|hit|blow) (?:lands|hits|connects|makes contact)\b",
          lambda m: (ast.At(p.moment("kick" if m.group(1) == "kick" else "punch")), "kick" if m.group(1) == "kick" else "punch", None)),
         (rf"\b(?:while|when|whenever|as long as) {foot} (?:foot )?(?:is |stays |are )?(?:planted|on the (?:ground|floor)|down|in contact)\b",
@@ -1452,7 +1487,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:at|on|near) the (?:very )?(?:top|peak|apex|height|highest point)(?: of (?:the |your |that )?(?:jump|leap|hop))?\b|"
          r"\b(?:in|at) (?:the )?(?:mid )?air\b|\bmid ?air\b|\bwhile (?:you are |in )?(?:the )?air(?:borne)?\b|\bairborne\b",
          lambda m: (lambda e: (ast.At(p.moment(e)), e))(  # a kick's top is the kick's, not a jump's
-             "kick" if c.action == "kick" and re.search(r"\b(?:top|peak|apex|height|highest)\b", m.group(0)) and not re.search(r"\b(?:jump|leap|hop)", m.group(0)) else "top")),
+             "kick" if (c.action == "kick" or c.action is None and re.search(r"\bkick", p.request.instruction.lower()))
+             and re.search(r"\b(?:top|peak|apex|height|highest)\b", m.group(0)) and not re.search(r"\b(?:jump|leap|hop)", m.group(0)) else "top")),
         (rf"\b(?:at|on|near) the (?:very )?(?:top|peak|height|highest point|tip|end|extension) of (?:the |your |that )?{ev}\b",
          lambda m: (ast.At(p.moment(_EVENT_WORDS[m.group(1)])), _EVENT_WORDS[m.group(1)])),
         (rf"\b(?:when|as|while|whenever|once) (?:you |the |your |he |she |they )?(?:are |do |do the |do your |throw |throw the |throw your )?{ev}\b|"
@@ -1777,7 +1813,15 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
 
     text = re.sub(r"\b(?:the )?(?:other )?(hand|arm|fist|leg|foot) (?:, )?the one (?:that |which )?(?:is not|does not|doesn't) (?:doing the )?(punch|kick)(?:ing)?\b(?: ,(?= is\b| are\b))?",
                   r"the non \2ing \1", text)  # "the other hand, the one that isn't punching"
+    text = re.sub(r"\b(?:the )?(?:other )?(hand|arm|fist|leg|foot) (?:that |which )(?:is not|does not|doesn't) (?:doing the )?(punch|kick)(?:ing)?\b",
+                  r"the non \2ing \1", text)  # "the arm that isn't punching"
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
+    text = re.sub(r"\b(?:the )?(elbow|wrist|hand|fist|shoulder) (?:on|of) (?:the |his |her |your )?(left|right) arm\b|"
+                  r"\b(?:the )?(knee|ankle|foot|heel|hip) (?:on|of) (?:the |his |her |your )?(left|right) leg\b",
+                  lambda m: f"the {m.group(2) or m.group(4)} {m.group(1) or m.group(3)}", text)  # "the elbow on the left arm": the left elbow
+    if action == "punch":  # "when he hits": as the punch lands, not a foot on the floor
+        text = re.sub(r"\b(when|as|once|before|after) (he|she|they|you) (?:hits|strikes|connects)\b(?! (?:the )?(?:floor|ground|mat|deck|wall)\b)",
+                      r"\1 \2 punches", text)
     action_side = ctx.kick_side if re.search(r"\bkick", text) or ctx.action == "kick" else ctx.punch_side
     text = re.sub(r"\b(?:the )?(arm|hand|leg|foot) on the (?:kicking|punching|acting) side\b", rf"the {action_side} \1", text)
     text = re.sub(r"\b(?:the )?(?:off|guard|guarding|rear|lead) (arm|hand|fist)\b" if action == "punch" else r"\b(?:the )?off (arm|hand|leg|foot)\b",
@@ -1848,6 +1892,9 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                 and before is not None and isinstance(before.timing, ast.FromTo) and before.timing.end == ast.End()):
             parsed[k] = (sep, before, rest)  # "once he's on his feet ..., keep em still till the end": from then on
     timed = [w for _, w, _ in parsed if w is not None]
+    if len(timed) > 1:  # "he pops up too quick at the end, once his right foot is planted, slower": the time of the one clause that is no complaint
+        own = [w for _, w, rest in parsed if w is not None and not (_COMPLAINT.search(rest) or _ASIDE.search(rest))]
+        timed = own if len(own) == 1 else timed
     carry: dict = {}
     previous_event = None
     named = _last_part(request)  # the last sided part named, or edited: what a later clause's "it" means
@@ -1987,7 +2034,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early|weak|flat|lifeless|"
                         r"boring|awkward|unnatural|wooden|off|wrong|bad|weird|fake|tiny|small|lame|meh|busy|much)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
-                        r"(?:hanging|dangling|doing nothing|dead|limp|floppy|flopping|lifeless)(?: there| around| down)?$|"
+                        r"(?:hanging|dangling|doing nothing|dead|dead weight|limp|floppy|flopping|lifeless)(?: there| around| down)?$|"
                         r"(?:the |his |her )?(?:kick|punch|jab|jump|foot|hand)\w* (?:is |only )?(?:like |barely |only |just )?(?:at |up to )?(?:knee|waist|hip|belly|chest|shoulder|head) (?:height|level|high)$|"
                         r"(?:the |his |her )?(?:head|hips|pelvis|body|torso|chest|shoulders?|arms?|hands?|legs?|feet|foot) (?:is |are |keeps? )?"
                         r"(?:bob|bobbing|bobs|wobble|wobbling|wobbles|wander|wanders|wandering|drift|drifts|drifting|sway|swaying|sways|jitter|jitters|jittering|"
@@ -1997,7 +2044,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:flaps?|flapping|flails?|flailing|sticks? out|sticking out|pokes? out|swings? out|hangs? out|keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:at |keep )?(?:the )?same (?:speed|pace|tempo|timing)$|^(?:do not|never) let (?:the |his |her |that |it\b)?(?:\w+ ){0,2}(?:drop|fall|sink|come down|go down)(?: right away| immediately| so (?:fast|soon|quickly)| too (?:fast|soon|early))?$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
@@ -2118,6 +2165,9 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     if re.search(r"\b(?:foot|feet|hand|hands|ankle|ankles|wrist|wrists|head|hip|hips|pelvis|waist)\b", text) and \
             re.search(r"\b(?:planted|still|in place|steady|fixed|where)\b", text) and not re.search(r"\b(?:stop|pause|freeze)\b", text):
         return False  # "hold your foot still": a fix
+    if re.search(r"\bfreez\w* (?:(?:the |his |her |that |your )?(?:left |right |kicking |punching |standing )?(?:foot|feet|hand|hands|ankle|ankles|wrist|wrists|knee|knees)\b|"
+                 r"(?:it|them) where (?:it is|they are))|\bhold (?:it|them) (?:right )?where (?:it is|they are)", text):
+        return False  # "freeze the kicking foot at the top", "freeze it where it is": that part held, the rest moving (a fix)
     c = p.ctx
     length = (rf"\bfor {_NUMBER} (second|seconds|sec|secs|frame|frames|moment|moments|beat|beats)\b|"
               r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b(?!(?: ,)? (?:maybe |about |roughly |like |say )?(?:half a|a quarter|a third))|\bfor (second|moment|beat|while|bit)\b|"
@@ -2394,12 +2444,12 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
 
 
 _FIX_WORDS = re.compile(
-    r"\b(?:planted|plant|still|in place|steady|fixed|fix|pinned|pin|anchored|anchor|lock|locked|stuck|glued|glue|nailed|nail|cemented|rooted|"
+    r"\b(?:planted|plant|still|in place|steady|fixed|fix|freeze|freezes|frozen|pinned|pin|anchored|anchor|lock|locked|stuck|glued|glue|nailed|nail|cemented|rooted|"
     r"where (?:it is|they are)|on the (?:ground|floor) the whole|(?:flat )?on the (?:ground|floor) (?:until|till|up to|from|the whole)|"
     r"keep (?:it|them|that foot|(?:the |his |her |your )?(?:left |right )?(?:foot|feet|heel|heels)) (?:there|down|put)|keep (?:the |his |her )?(?:head|pelvis|hips|chest) (?:put|there)|stays? down|stays? (?:on the (?:ground|floor)|planted)|keep (?:\w+ ){1,4}flat on the (?:ground|floor)|stays? put|not (?:go|move|wander) anywhere|"
     r"do not (?:move|lift|slide|travel|budge|drift)|not (?:move|lift|slide|travel|budge|drift)|stop (?:moving|sliding|skating)|no (?:sliding|skating|hopping|slipping)|"
     r"(?:do not|never) let (?:\w+ ){1,4}(?:move|slide|lift|budge|drift|slip|skate|wander|creep|leave the (?:ground|floor))|(?:keep|kept) (?:\w+ ){1,3}stuck)\b")
-_FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|"
+_FOOT_SLIP = re.compile(r"\b(?:foot|feet|heel|heels|ankle|ankles) (?:\w+ )?(?:slides?|sliding|skates?|skating|slips?|slipping|drifts?|drifting|squirms?|squirming|wiggles?|wiggling|"
                         r"wanders?|wobbles?|moves? around|shuffles?|hops?|hopping|skids?|skidding|swims?|swimming)\b")
 
 
@@ -2419,6 +2469,9 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
         timing, where = ast.Throughout(), "the whole motion (no time was said)"
     else:
         timing, where = _as_range(when.timing, p), f"'{when.said}'"
+    held = _held_for(text)
+    if held is not None and when is not None and isinstance(when.timing, ast.At):  # "at the top for a third of a second"
+        timing, where = ast.FromTo(when.timing.moment, held[0](when.timing.moment)), f"'{when.said}' {held[1]}"
     for j in joints:
         foot = next((f for f in p.ctx.feet if j == f"{f.side}_ankle"), None)
         landings = foot.landings if foot is not None else ()
@@ -2446,6 +2499,22 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
         p.lets.pop("risen", None)
         p.lets.pop("body_lowest", None)
     return True
+
+
+def _held_for(text: str):
+    """A length said after a moment ("for about a third of a second", "for 10 frames"): (the
+    moment that long after a given one, the words), or None."""
+    m = re.search(rf"\bfor (?:about |roughly |around |maybe |just )?(?:{_NUMBER} (seconds?|frames?)|(half a second|a third of a second|"
+                  r"a quarter of a second|a second|a moment|a beat))\b", text)
+    if m is None:
+        return None
+    if m.group(3):
+        seconds = {"half a second": 0.5, "a third of a second": 1 / 3, "a quarter of a second": 0.25}.get(m.group(3), 0.5)
+        return (lambda moment: ast.Shifted(moment, 0, round(seconds, 3))), m.group(0)
+    n = _number(m.group(1))
+    if m.group(2).startswith("second"):
+        return (lambda moment: ast.Shifted(moment, 0, n)), m.group(0)
+    return (lambda moment: ast.Shifted(moment, max(1, round(n)))), m.group(0)
 
 
 def _effectors(clause: str, p: _Program, *, default: str | None) -> tuple[list[str], str]:
@@ -2873,7 +2942,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if re.search(r"\b(?:look|looks|looking|glance|glances|glancing|peek|peeks|check|checks)\b(?: \w+){0,3} over (?:your |the |his |her |their )?shoulder\b", text):
         raise _fail(p.request.instruction, understood, "which shoulder to look over",
                     "Say the side: 'look over your left shoulder' or 'look over your right shoulder'.")
-    head = re.search(r"\b(?:look|looks|looking|glance|glancing|gaze|eyes|head|chin|face)\b", text)
+    head = re.search(r"\b(?:look|looks|looking|glance|glances|glanced|glancing|gaze|eyes|head|chin|face)\b", text)
     others = re.sub(r"\bover (?:your |the |his |her |their )?(?:left |right )?shoulder\b|\bat (?:your |the )?feet\b", "", text)
     if head is not None and head.group(0) in ("head", "chin", "face") and re.search(
             r"\b(?:hand|hands|arm|arms|fist|fists|wrist|wrists|elbow|elbows|foot|feet|leg|legs|knee|knees|hip|hips|"
@@ -2918,7 +2987,7 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         return False
     word = vertical.group(1)
     direction = "up" if word.startswith("up") or "sky" in word else "down"
-    if head.group(0) not in ("look", "looks", "looking", "glance", "glancing", "gaze", "eyes", "head", "chin"):
+    if head.group(0) not in ("look", "looks", "looking", "glance", "glances", "glanced", "glancing", "gaze", "eyes", "head", "chin"):
         return False
     if re.search(r"\b(?:hand|hands|arm|arms|foot|leg|knee|hip|hips|wrist|elbow|shoulder)\b", re.sub(r"\bat (?:your |the )?feet\b", "", text)):
         return False  # "put your hands up by your face": not the head's
@@ -3048,7 +3117,8 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         swing = re.search(r"\b(?:the |his |her |your )?arms (?:go |look |get |move )?(?:bigger|larger|wider|smaller)\b|\b(?:tone|calm|quiet|settle|tame)\w* (?:down )?(?:both of )?(?:the |his |her |your )?arms\b|"
                           r"\barms (?:are |is )?(?:way |so |a bit |much )?too (?:busy|much|big|wild|active)\b", text)
     moves = re.search(r"\b(?:pump|swing|work)\w* (?:the |his |her )?legs\b|\btone (?:the |his |her )?(?:left |right )?(?:legs|feet|arm|leg|hands)(?: \w+)? down\b|\b(?:arm|arms|leg|legs|feet|hands) move (?:way |a lot |a bit |a little |much )?(?:less|more)\b|\b(?:bigger|larger|smaller|more|less) (?:moves|movements|motions)\b|\b(?:moves|movements|motions) (?:go |look |get )?(?:bigger|larger|smaller)\b|"
-                      r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b", text)  # "make the kick bigger"
+                      r"\b(?:kick|punch|leg|arm) (?:go |goes |look |looks |get |gets )?(?:bigger|larger|smaller)\b|"  # "make the kick bigger"
+                      r"\b(?:bigger|larger|smaller|wider|more|less) (?:(?:left|right) )?(?:leg|legs|arm) (?:swings?|movements?|motions?)\b", text)  # "bigger right leg swing"
     bounce = re.search(r"\b(?:bounce|bouncy|bouncier|bob|bobbing|spring|springy|springier)\b", text)
     energy = re.search(r"\b(?:energy|energetic|lively|livelier|dynamic|vigorous|aggressive|intense|intensity|calm|calmer|oomph|juice|pizzazz|"
                        r"sell (?:it|the \w+)|busy|"
@@ -3089,7 +3159,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             p.add(f"a calmer {action}: the {joint.replace('_', ' ')} reaches less far at the {action}'s height; "
                   f"{_amount_words(None, '')}", ast.Translate(ast.Joint(joint), ast.Direction(direction), None, when_at))
             return True
-        elif re.search(r"\bfootwork\b|\blegs\b", text):
+        elif re.search(r"\bfootwork\b|\blegs\b|(?<!left )(?<!right )\bleg (?:swings?|movements?|motions?)\b", text):
             part, what = ast.Group("legs"), "the legs' movement"
         elif re.search(r"\barms\b", text):  # "arms are flailing all over the place, rein them in"
             part, what = ast.Group("arms"), "the arms' movement"
