@@ -219,6 +219,37 @@ def bench_edit_batch(cfg: BenchConfig, batch: int = 64, frames: int = 120, infil
     return rows
 
 
+def bench_model(cfg: BenchConfig, batch: int = 64) -> list[dict]:
+    """What bounds the diffusion engine's batch: one pass of the body model on `batch` windows
+    (its FLOPs by XLA's cost analysis, its time, its rate), a plain matmul of the model's widest
+    shape for the machine's rate, and the passes the shipped sampler makes per window (each DDIM
+    step's, doubled by mirror averaging, and the root model's). `least_batch_s` is the body passes'
+    FLOPs over that matmul rate: less than any batch of edits needing one window each can take here
+    (the root passes and everything else come on top)."""
+    from .engine.batch import make_infiller
+    from .infill.features import FEATURE_DIM, WINDOW
+    from .infill.model import Denoiser
+
+    infiller = make_infiller("diffusion")
+    model = Denoiser(infiller.body)
+    x = jnp.zeros((batch, WINDOW, FEATURE_DIM), jnp.float32)
+    mask = jnp.zeros(x.shape, bool)
+    body = jax.jit(jax.vmap(lambda x, c, m: model.apply({"params": infiller.params["body"]}, x, jnp.int32(500), c, m)))
+    cost = body.lower(x, x, mask).compile().cost_analysis()
+    flops = float((cost[0] if isinstance(cost, (list, tuple)) else cost)["flops"])
+    t = time_call(body, (x, x, mask), cfg)
+    width = infiller.body.width
+    a, b = jnp.ones((batch * WINDOW, width), jnp.float32), jnp.ones((width, width * infiller.body.mlp_ratio), jnp.float32)
+    mm = time_call(jax.jit(jnp.matmul), (a, b), cfg)
+    rate = 2 * a.shape[0] * a.shape[1] * b.shape[1] / mm["median_s"]
+    sampler = infiller.sampler
+    body_passes = (1 + sampler.mirror) * sampler.steps
+    return [{"bench": "model_body_pass", "windows": batch, "gflop": flops / 1e9, **t, "gflop_per_s": flops / 1e9 / t["median_s"]},
+            {"bench": "matmul", "shape": [batch * WINDOW, width, width * infiller.body.mlp_ratio], **mm, "gflop_per_s": rate / 1e9},
+            {"bench": "model_passes_per_window", "body": body_passes, "root": (1 + sampler.mirror) * sampler.two_stage,
+             "windows": batch, "least_batch_s": body_passes * flops / rate, "most_edits_per_s": batch * rate / (body_passes * flops)}]
+
+
 REPO = Path(__file__).resolve().parents[1]
 """The checkout: the startup bench's programs are its experiments/programs (an installed package
 has none, and that bench says so)."""
@@ -437,7 +468,7 @@ def bench_load(cfg: BenchConfig) -> list[dict]:
 
 BENCHES: dict[str, Callable[[BenchConfig], list[dict]]] = {
     "fk": bench_fk, "ik": bench_ik, "io": bench_io, "edit": bench_edit, "edit_batch": bench_edit_batch,
-    "sampler": bench_sampler, "startup": bench_startup, "kernels": bench_kernels, "load": bench_load,
+    "sampler": bench_sampler, "startup": bench_startup, "kernels": bench_kernels, "load": bench_load, "model": bench_model,
 }
 
 

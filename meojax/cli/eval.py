@@ -56,7 +56,8 @@ def add_eval_parser(subparsers):
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")
     p.add_argument("--infill", nargs="+", metavar="ENGINE",
                    help="engines to compare, each an infill name apply() accepts (diffusion, diffusion-single, diffusion:STEPS, spline, slerp, "
-                        "zero-velocity; default: diffusion spline, and for inbetween zero-velocity slerp spline diffusion)")
+                        "zero-velocity; default: diffusion spline for edit and transitions, spline for phrasings, zero-velocity slerp spline diffusion "
+                        "for inbetween)")
     p.add_argument("--weights", help="a folder of exported weights (meojax train --export-to DIR) for the diffusion engines, instead of the shipped ones")
     p.add_argument("--json", help="write every figure and every pair's checks to this JSON file")
     p.add_argument("--plot", help="write a PNG of the figures, with the paper's anchors")

@@ -166,7 +166,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_blender_parser(sub)
 
     p = sub.add_parser("bench", help="speed figures as JSON rows")
-    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, load, edit, edit_batch, sampler, startup, kernels)")
+    p.add_argument("what", nargs="*", default=["fk", "ik"], help="which benchmarks (fk, ik, io, load, edit, edit_batch, sampler, startup, kernels, model)")
     p.add_argument("--repeats", type=int, default=10)
     p.add_argument("--warmup", type=int, default=3)
     p.add_argument("-o", "--output", help="also append the JSON rows to this file")

@@ -1,6 +1,7 @@
 """Infilling: rewrite the transition windows around edited keyframes so the motion passes through
-them. Two `Infiller`s: the diffusion models (`diffusion.DiffusionInfill`, the default; trained by
-`trainer`, shipped in `weights/`) and the spline (`spline.SplineInfill`, also their seed);
+them. Two `Infiller`s: the spline (`spline.SplineInfill`: the source displaced through the edit, edits'
+default, `config.EDIT_INFILL`; also the models' seed) and the diffusion models
+(`diffusion.DiffusionInfill`, the in-betweener; trained by `trainer`, shipped in `weights/`);
 `rate.AtFrameRate` runs any of them at another frame rate.
 
 The names below are imported on first use, so that `infill.config` (the models' and the training
