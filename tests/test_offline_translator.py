@@ -644,7 +644,22 @@ CASES = [
     ("jump", "coming down he oughta be eyeing the floor, chin tucked", TOP + "let land = when left_ankle lands after top; turn head down from top to land"),
     ("walk", "he stops way too quick at the end. i mean once his left foot is planted, slower", "let lands_left = when left_ankle lands; speed slower from lands_left to end"),
     ("walk", "tone every bit of the movement down, smaller overall, same speed", "scale body by 0.6x throughout"),
+    # what a clause says is wrong is never made more of; "pull it back" is the way the part named before goes
+    ("walk", "his left arm sticks way out to the side, bring it in", "rotate left_shoulder adduct throughout"),
+    ("punch", "the left fist pokes out too far in front at the punch, pull it back", PUNCH + "translate left_wrist backward at punch"),
+    ("walk", "raise the right hand at the end but not too high", "translate right_wrist up at end"),
 ]
+
+
+def test_an_edit_toward_what_a_clause_says_is_wrong_is_left_out():
+    """The guard behind every handler: a clause that says what is wrong ("too straight", "sticks
+    out") never yields an edit that makes more of it, whichever rule read the clause."""
+    from meojax.translate.offline import _complained
+
+    assert _complained("the elbow is way too straight") == ("way too straight", {"extend"})
+    assert _complained("his arm sticks way out") == ("sticks way out", {"outward", "abduct"})
+    assert _complained("the fist pokes out too far in front")[1] == {"forward"} | {"outward", "abduct"}
+    assert _complained("raise it but not too high") is None and _complained("raise the left hand too") is None
 
 
 def test_a_slip_of_the_keys_is_read_as_the_word_only_where_one_word_is_near():

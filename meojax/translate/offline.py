@@ -1901,7 +1901,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     named_group = None  # the last group of parts named ("the arms"): what a later clause's "them" means
     kicked = False  # whether `named` is the kicking foot of a kick the clause named ("the kick is too low, get it up")
     for sep, when, rest in parsed:
-        said_part = re.findall(r"\b(?:left|right) (?:arm|hand|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows|head|pelvis)\b",
+        said_part = re.findall(r"\b(?:left|right) (?:arm|hand|fist|wrist|elbow|shoulder|leg|foot|knee|ankle|hip)\b|\b(?:knees|elbows|head|pelvis)\b",
                                f"{when.said if when else ''} {rest}")  # ("the head bobs, hold it steady": the head)
         subject = re.sub(r"\b(?:by|to|at|near|beside|next to|toward|towards|on|onto|under|over|above|below|in front of|behind|up to) "
                          r"(?:the |his |her |your |their )?\w+\b", " ", rest)  # "bring it up by his chin": the chin is where, not what
@@ -1909,7 +1909,7 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                       r"\1 it", rest)  # "the kicking leg looks bent, can we straighten that": the leg
         if (named is not None and not said_part and re.search(r"\b(?:it|them)\b", re.sub(r"\b(?:speed|slow|tighten|hurry|quicken) (?:it|them) (?:up|down)\b", "", rest))
                 and not _COMPLAINT.search(rest)
-                and not any(w in _PARTS for w in _words(subject))):
+                and not any(w in _PARTS for w in _words(re.sub(r"\b(it|them) back\b", r"\1", subject)))):  # "pull it back": the way, not the back
             rest = re.sub(r"\b(?:it|them)\b", f"the {named}", rest, count=1).replace("the the ", "the ")  # "when the right arm goes up, straighten it"
             if kicked and when is None:  # "the kick is like knee height, get it up higher": at the kick
                 when = _When(ast.At(p.moment("kick")), "the kick the clause before names", "kick")
@@ -1966,7 +1966,13 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
                 rest = re.sub(r"\b(?:the )?other (knee|leg|foot|hip|ankle|heel|thigh)\b", lambda m: f"the {other} {m.group(1)}", rest)
             if when.foot is not None and not any(w in _PARTS for w in _words(rest)) and not re.search(r"\b(?:he|she|they|you|him|her|them)\b", rest):
                 carry["part"] = ("ankle", False, when.foot)  # "on the right foot's next step, lift it" (but "... he should sink": the body)
+        made = len(p.edits)
         _clause(rest, p, when, understood, carry)
+        complaint = _complained(rest)
+        if complaint is not None and any(_direction_of(e) in complaint[1] for _, e in p.edits[made:]):
+            # "the elbow is way too straight, crank it bent" read as more of what is wrong: that is the complaint, not the request
+            p.edits[made:] = [(why, e) for why, e in p.edits[made:] if _direction_of(e) not in complaint[1]]
+            understood.append(f"'{complaint[0]}' says what is wrong, not what to do")
         previous_event = ((when.event if when is not None and when.event else _action_event(rest)) or previous_event
                           or _ACTION_EVENT.get(ctx.action or ""))
     if not p.edits:  # every clause was an aside or a time ("actually, make it the right" with no edit before)
@@ -1983,6 +1989,31 @@ _TOO = {
     "far left": "to the right", "far to the left": "to the right", "far right": "to the left", "far to the right": "to the left",
     "far out": "in", "out": "in", "far in": "out", "bouncy": "less bouncy", "springy": "less bouncy", "upright": "leaning forward",
 }
+_COMPLAINED = (
+    (r"too (?:straight|locked|stiff|rigid)", {"extend"}), (r"too bent", {"flex"}),
+    (r"too (?:high|far up)", {"up"}), (r"too (?:low|far down)", {"down"}),
+    (r"too (?:far )?forward|too far (?:out )?in front|sticks? (?:way |right )?out in front", {"forward"}),
+    (r"too (?:far )?back(?:ward)?s?", {"backward"}),
+    (r"too (?:wide|far out|far apart)|(?:sticks?|flaps?|pokes?) (?:way |right )?out(?! in front)", {"outward", "abduct"}),
+    (r"too (?:close|narrow|tucked)", {"inward", "adduct"}),
+    (r"too (?:fast|quick|rushed)", {"faster"}), (r"too slow", {"slower"}),
+)
+
+
+def _complained(clause: str) -> tuple[str, set[str]] | None:
+    """(the words, the directions) of what a clause says is wrong ("the elbow is way too straight",
+    "his arm sticks out in front"), unless it is said as a limit ("but not too high"); None if it
+    says no such thing. An edit the clause makes in one of these directions is more of what is
+    wrong."""
+    said, ways = [], set()
+    for pattern, directions in _COMPLAINED:
+        m = re.search(rf"\b(?:way |a bit |a little |a tad |much |kind of |kinda |just |so )?(?:{pattern})\b", clause)
+        if m is not None and not re.search(r"\b(?:not|never|without|no)\b(?: \w+){0,3} $", clause[: m.start()]):
+            said.append(m.group(0))
+            ways |= directions
+    return (", ".join(said), ways) if said else None
+
+
 _TOO_PATTERN = re.compile(r"\b(?:way |a bit |a little |a tad |much |slightly |kind of |kinda |just )?too (" + "|".join(sorted(_TOO, key=len, reverse=True)) + r")\b|"
                           r"\b(forward|back|backward|backwards|up|down|out|apart) (?:way |a bit |a little )?too (?:much|far)\b")
 
