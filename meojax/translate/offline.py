@@ -242,6 +242,8 @@ def _normalise(instruction: str) -> str:
                r"put the \2 hand on the head\1", t)  # "scratch his head at the end, w/ the hand on his left side"
     t = re.sub(r"\bscratch (?:his|her|their|the) head\b", "put a hand on the head", t)
     t = re.sub(r"\b(?:oughta|ought to|gotta) be\b", "should be", t)
+    t = re.sub(r"\b((?:sticks?|pokes?|juts?) (?:way |right |too far )?(?:out )?in front\b[^,.]*[,.] ?(?:so )?(?:pull|bring|tuck|draw) (?:it|them)) in(?: closer)?(?: to (?:his|her|the) body)?\b",
+               r"\1 back", t)  # "his arm sticks way out in front ..., pull it in closer to his body": back toward him
     t = re.sub(r"\b(?:(?:his|her|the) )?chin (?:tucked|tuckd|tuck|in|down)\b", "tuck the chin", t)  # "chin tucked": the head tipped down
     t = re.sub(r"\b(?:eyeing|eying|watching|spotting|looking at) (?:his |her |the )?(?:landing spot|landing|landing zone|feet|toes|floor|ground)\b", "looking down", t)
     t = re.sub(r"\bease (?:the rest(?: of it)?|it|that) out\b", "", t)  # "ease the rest of it out, slower": the slower said
@@ -1992,7 +1994,7 @@ _TOO = {
 _COMPLAINED = (
     (r"too (?:straight|locked|stiff|rigid)", {"extend"}), (r"too bent", {"flex"}),
     (r"too (?:high|far up)", {"up"}), (r"too (?:low|far down)", {"down"}),
-    (r"too (?:far )?forward|too far (?:out )?in front|sticks? (?:way |right )?out in front", {"forward"}),
+    (r"too (?:far )?forward|too far (?:out )?in front|sticks? (?:way |right |too far )?(?:out )?in front", {"forward"}),
     (r"too (?:far )?back(?:ward)?s?", {"backward"}),
     (r"too (?:wide|far out|far apart)|(?:sticks?|flaps?|pokes?) (?:way |right )?out(?! in front)", {"outward", "abduct"}),
     (r"too (?:close|narrow|tucked)", {"inward", "adduct"}),
