@@ -38,6 +38,7 @@ UNSAID = ph.load_cases(ph.UNSAID_FILE)
 UNHEARD = ph.load_cases(ph.UNHEARD_FILE)
 UNSPOKEN = ph.load_cases(ph.UNSPOKEN_FILE)
 UNVOICED = ph.load_cases(ph.UNVOICED_FILE)
+UNWRITTEN = ph.load_cases(ph.UNWRITTEN_FILE)
 
 
 def _swap_sides(text: str) -> str:
@@ -84,13 +85,13 @@ def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
 @pytest.mark.parametrize("half, prefix", [("blind", "b-"), ("unseen", "u-"), ("sealed", "s-"), ("veiled", "v-"), ("hidden", "h-"),
                                            ("masked", "m-"), ("unread", "r-"), ("untold", "t-"), ("unsaid", "d-"),
                                            ("unheard", "n-"), ("unspoken", "k-"),
-                                           ("unvoiced", "w-")])
+                                           ("unvoiced", "w-"), ("unwritten", "x-")])
 def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
     """phrasings_blind.toml ... phrasings_hidden.toml: the third to the seventh writers' halves, loaded
     with the others and run on their own (`--half blind` ...)."""
     own = {"blind": BLIND, "unseen": UNSEEN, "sealed": SEALED, "veiled": VEILED, "hidden": HIDDEN, "masked": MASKED, "unread": UNREAD, "untold": UNTOLD,
            "unsaid": UNSAID, "unheard": UNHEARD, "unspoken": UNSPOKEN,
-           "unvoiced": UNVOICED}[half]
+           "unvoiced": UNVOICED, "unwritten": UNWRITTEN}[half]
     assert len(own) == 84 and {c.half for c in own} == {half}
     assert all(c.id.startswith(prefix) for c in own)
     per = collections.Counter((c.kind, c.level) for c in own)
@@ -100,7 +101,7 @@ def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
     cases = ph.load_cases()
     assert len({c.id for c in cases}) == len(cases)
     assert ph.select(cases, half) == own
-    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced"}
+    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten"}
 
 
 def test_eval_takes_each_half():

@@ -10,8 +10,9 @@ kind (from the sixth on, without sight of their tests either): `phrasings_unseen
 the third), `phrasings_sealed.toml` (``sealed``), `phrasings_veiled.toml` (``veiled``),
 `phrasings_hidden.toml` (``hidden``), `phrasings_masked.toml` (``masked``), `phrasings_unread.toml`
 (``unread``), `phrasings_untold.toml` (``untold``), `phrasings_unsaid.toml` (``unsaid``),
-`phrasings_unheard.toml` (``unheard``, the eleventh), `phrasings_unspoken.toml` (``unspoken``, the twelfth)
-and `phrasings_unvoiced.toml` (``unvoiced``, the thirteenth); all read together by `load_cases`. Each names a DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
+`phrasings_unheard.toml` (``unheard``, the eleventh), `phrasings_unspoken.toml` (``unspoken``, the twelfth),
+`phrasings_unvoiced.toml` (``unvoiced``, the thirteenth) and `phrasings_unwritten.toml` (``unwritten``, the
+fourteenth); all read together by `load_cases`. Each names a DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
 instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A translator (the offline
 one, the Anthropic one, any `Translator`) runs each case in a fresh `Session` (`run_case`); every
 case comes out as one of `OUTCOMES`:
@@ -147,14 +148,17 @@ their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
 UNVOICED_FILE = Path(__file__).with_name("phrasings_unvoiced.toml")
 """The unvoiced half: a thirteenth blind half, written without sight of the translators, the other halves,
 their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
+UNWRITTEN_FILE = Path(__file__).with_name("phrasings_unwritten.toml")
+"""The unwritten half: a fourteenth blind half, written without sight of the translators, the other halves,
+their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
 KINDS = ("part", "placement", "fix", "timing", "mirror", "size", "travel", "look", "posture", "contact",
          "group", "correction", "compound", "decline")
 LEVELS = ("plain", "hard")
 HALVES = ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread",
-          "untold", "unsaid", "unheard", "unspoken", "unvoiced")
+          "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten")
 ALL_HALVES = ("dev", "held_out")
 """What ``half = "all"`` selects (the fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, unsaid,
-unheard, unspoken and unvoiced halves are each run on their own)."""
+unheard, unspoken, unvoiced and unwritten halves are each run on their own)."""
 OUTCOMES = ("right", "refused", "silent_wrong", "error", "setup")
 ALIASES = {"waist": "pelvis", "chest": "spine3", "left_hand": "left_wrist", "right_hand": "right_wrist"}
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -205,7 +209,7 @@ class Case:
     implicit sides, slang, conversations)."""
     half: str
     """``dev``, ``held_out``, ``fresh``, ``blind``, ``unseen``, ``sealed``, ``veiled``, ``hidden``, ``masked``,
-    ``unread``, ``untold``, ``unsaid``, ``unheard``, ``unspoken`` or ``unvoiced``."""
+    ``unread``, ``untold``, ``unsaid``, ``unheard``, ``unspoken``, ``unvoiced`` or ``unwritten``."""
     clip: str
     """The source, as `meojax.load` names it ("deepmimic:kick")."""
     instruction: str
@@ -227,12 +231,13 @@ def load_cases(path: str | Path | None = None) -> tuple[Case, ...]:
     """The cases of `path` (default: the package's `phrasings.toml`, `phrasings_fresh.toml`,
     `phrasings_blind.toml`, `phrasings_unseen.toml`, `phrasings_sealed.toml`, `phrasings_veiled.toml`,
     `phrasings_hidden.toml`, `phrasings_masked.toml`, `phrasings_unread.toml`, `phrasings_untold.toml`,
-    `phrasings_unsaid.toml`, `phrasings_unheard.toml`, `phrasings_unspoken.toml` and `phrasings_unvoiced.toml`,
-    joined),
+    `phrasings_unsaid.toml`, `phrasings_unheard.toml`, `phrasings_unspoken.toml`, `phrasings_unvoiced.toml` and
+    `phrasings_unwritten.toml`, joined),
     each checked for its format: known kinds, levels, halves, checks, joints, moments, ids used once
     (CaseFormatError otherwise)."""
     extra = [f for f in (FRESH_FILE, BLIND_FILE, UNSEEN_FILE, SEALED_FILE, VEILED_FILE, HIDDEN_FILE, MASKED_FILE,
-                           UNREAD_FILE, UNTOLD_FILE, UNSAID_FILE, UNHEARD_FILE, UNSPOKEN_FILE, UNVOICED_FILE)
+                           UNREAD_FILE, UNTOLD_FILE, UNSAID_FILE, UNHEARD_FILE, UNSPOKEN_FILE, UNVOICED_FILE,
+                           UNWRITTEN_FILE)
              if f.exists()]
     paths = [Path(path)] if path else [CASES_FILE] + extra
     cases, seen = [], set()
@@ -1080,10 +1085,11 @@ class PhrasingsReport:
 
 def select(cases: Sequence[Case], half: str = "all") -> tuple[Case, ...]:
     """The cases of one half ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden",
-    "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced"), or "all": dev and held_out."""
+    "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten"), or "all": dev and
+    held_out."""
     if half not in ("all",) + HALVES:
         raise ValueError(f"half is dev, held_out, fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, "
-                         f"unsaid, unheard, unspoken, unvoiced or all, not {half!r}")
+                         f"unsaid, unheard, unspoken, unvoiced, unwritten or all, not {half!r}")
     return tuple(c for c in cases if c.half == half or (half == "all" and c.half in ALL_HALVES))
 
 
@@ -1091,7 +1097,7 @@ def run_phrasings(translator=None, half: str = "all", infill: Any = "diffusion",
                   cases: Sequence[Case] | None = None, pattern: str | None = None, seed: int = 0,
                   progress: Callable[[CaseResult], None] | None = None) -> PhrasingsReport:
     """Run the benchmark's cases of `half` (all: dev and held_out; or fresh, blind, unseen, sealed, veiled,
-    hidden, masked, unread, untold, unsaid, unheard, unspoken or unvoiced) through `translator` (None: the offline one) with the `infill` engine; `pattern`: only the ids that
+    hidden, masked, unread, untold, unsaid, unheard, unspoken, unvoiced or unwritten) through `translator` (None: the offline one) with the `infill` engine; `pattern`: only the ids that
     match this glob ("look-*"). Logs a line per case (logger ``meojax.evaluation.phrasings``) and calls `progress` with
     each result."""
     if translator is None:
