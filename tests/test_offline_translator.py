@@ -648,6 +648,14 @@ CASES = [
     ("walk", "his left arm sticks way out to the side, bring it in", "rotate left_shoulder adduct throughout"),
     ("punch", "the left fist pokes out too far in front at the punch, pull it back", PUNCH + "translate left_wrist backward at punch"),
     ("walk", "raise the right hand at the end but not too high", "translate right_wrist up at end"),
+    # a palm on top of the head, one spot, loosening the arms, a broom up the back, a toe dragged, the non-punching arm
+    ("walk", "at the end his left palm resting up on top of his head", "place left_wrist above head by 5cm at end"),
+    ("walk", "keep the right foot in the same spot the whole time", "fix right_ankle throughout"),
+    ("walk", "loosen up the arms so they really swing", "scale arms a_lot throughout"),
+    ("walk", "he walks like he swallowed a broomstick, let him hunch a bit", "lean forward slightly throughout"),
+    ("walk", "once the left foot lands, have him drag the right toe along the floor instead of lifting it up",
+     "let lands_left = when left_ankle lands; place right_ankle on ground at lands_left"),
+    ("punch", "the non-kicking leg is moving around way too much, calm it down", "scale left_leg by 0.4x throughout"),
 ]
 
 

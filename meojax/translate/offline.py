@@ -242,6 +242,17 @@ def _normalise(instruction: str) -> str:
                r"put the \2 hand on the head\1", t)  # "scratch his head at the end, w/ the hand on his left side"
     t = re.sub(r"\bscratch (?:his|her|their|the) head\b", "put a hand on the head", t)
     t = re.sub(r"\b(?:oughta|ought to|gotta) be\b", "should be", t)
+    t = re.sub(r"\bpalms?\b", "hand", t)  # "her right palm on top of her head": the hand
+    t = re.sub(r"\b(resting|sitting) up on top of\b", r"\1 on top of", t)
+    t = re.sub(r"\bin (?:one|the same|a single) (?:spot|place)\b", "in place", t)  # "keep the left foot in one spot": not inward
+    t = re.sub(r"\bloosen (?:up )?(?:the |his |her )?(arms|legs|shoulders)(?: up)?(?: (?:so|and) (?:that )?(?:they|the \1) (?:really |actually )?(?:pump|swing|move))?\b",
+               r"pump the \1 a lot", t)  # "loosen the arms up so they really pump": a bigger swing, not a way up
+    t = re.sub(r"\blike (?:there (?:is |s )?|(?:he|she|they) (?:has|have|swallowed|got) )?(?:a |an )?(?:broom|broomstick|stick|pole|rod|board|plank)"
+               r"(?: (?:up|in|stuck up|stuck in|down) (?:his|her|their) (?:back|butt|spine|behind|shirt))?\b",
+               "" if re.search(r"\bstiff\b", t) else "too stiff", t)  # a broom up her back: stiff (unless said already)
+    t = re.sub(r"\bdrag (?:the |his |her )?(left|right) (?:toe|toes|foot)(?: tip)? (?:along|across|on) the (?:floor|ground)\b",
+               r"keep the \1 foot on the ground", t)  # "drag the right toe along the floor"
+    t = re.sub(r"\s*\binstead of (?:picking|lifting|raising) (?:it|them) up\b", "", t)
     t = re.sub(r"\b((?:sticks?|pokes?|juts?) (?:way |right |too far )?(?:out )?in front\b[^,.]*[,.] ?(?:so )?(?:pull|bring|tuck|draw) (?:it|them)) in(?: closer)?(?: to (?:his|her|the) body)?\b",
                r"\1 back", t)  # "his arm sticks way out in front ..., pull it in closer to his body": back toward him
     t = re.sub(r"\b(?:(?:his|her|the) )?chin (?:tucked|tuckd|tuck|in|down)\b", "tuck the chin", t)  # "chin tucked": the head tipped down
@@ -305,6 +316,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b((?:the |his |her )?\w+(?: \w+)?)((?: (?:before|after|during|on|in) (?:the )?\w+)?) (?:is|are|looks?|feels?|seems?) (?:\w+ )?"
                r"(?:puny|weak|tiny|timid|wimpy|lame|small|flat|weak sauce) , (?:(exaggerate|amplify|boost|enlarge) (?:it|them|that)|(pump|amp|beef) (?:it|them|that) up)\b",
                lambda m: f"{m.group(3) or 'exaggerate'} {m.group(1)}{m.group(2)}", t)  # "the arm swing before takeoff is kinda puny, exaggerate it"
+    t = re.sub(r"\bnon (punching|kicking) the (arm|hand|leg|foot)\b", r"non \1 \2", t)
     if "moving too much" in t:  # "his left arm is flopping around ..., tone it way down": that movement smaller
         t = re.sub(r"\btone (it|them|that|this|(?:the |his |her )?(?:left |right )?(?:arm|arms|leg|legs|feet|hands)) (way |a lot |a bit |a little |right )?down\b",
                    lambda m: f"make {m.group(1)} move {m.group(2) or ''}less", t)
@@ -1085,7 +1097,8 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
                         r"(?:now |and )?(?:do )?(?:the |your )?(left|right|other) (?:one|side|hand|arm|leg|foot|knee|elbow|shoulder) "
                         r"(?:too|as well|also))(?: ,)?(?: but)?(?: (not (?:quite |nearly )?(?:as|so|that) much|less|a (?:bit|little) less|"
                         r"more|a (?:bit|little) more|even more))?", text)  # "same with the right, but not quite as much"
-    other_way = re.fullmatch(r"(?:no ,? )?(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?:(?: ,)? (?:please|pls|lol|haha|sorry|thanks))*", text)
+    other_way = re.fullmatch(r"(?:(?:no|nah|nope|actually|oops)(?: ,)? )*(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?:(?: ,)? (?:please|pls|lol|haha|sorry|thanks))*"
+                             r"(?:(?: ,)? (?:and |but )?(not (?:quite |nearly )?(?:as|so|that) much|less|a (?:bit|little) less))?", text)  # "nah other way. and not as much"
     moved = re.sub(r"^((?:(?:no|nah|actually|ok|okay|now)(?: ,)? )*)(?:move|shift|put|push) (?:it|that|this|the edit) (?:to|until|till) (?:the )?", r"\1at the ", text)
     instead = re.fullmatch(r"(?:(?:no|nah|nope|actually|sorry|oops|wait|hmm)(?: ,)? )*(?:not (?:at |in |during |on |for )?(?:the )?\w+(?: \w+)?(?: ,)? (?:but )?)?"
                            r"(?:(?:do|make|put|have|keep|apply) (?:it|that|this|the edit) )?(?:(?:only|just) )?(.+?)(?: instead)?(?: ,? please)?", moved)
@@ -1133,8 +1146,10 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
         p = _Program(request, ctx, loaded=turn.loaded)
         p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved} the other way, in its place, from {turn.loaded}"
         _keep_lets(p, lets)
+        less = other_way.lastindex is not None and other_way.group(other_way.lastindex) is not None and other_way is not said_way
         for before, after in zip(edits, flipped):
-            p.add(f"was `{before.to_text()}`: the other way", after)
+            p.add(f"was `{before.to_text()}`: the other way" + (", one level less" if less else ""),
+                  _scale(after, _DOWN_A_LEVEL, 1 / 1.5) if less else after)
         return p
     p = probe
     p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved}, {when.said} instead, in its place, from {turn.loaded}"
