@@ -624,6 +624,7 @@ CASES = [
     ("punch", "bend the elbow of the arm that isn't punching when he hits", PUNCH + "rotate left_elbow flex at punch"),
     ("punch", "the elbow on the left arm is too straight at the punch, bend it", PUNCH + "rotate left_elbow flex at punch"),
     ("kick", "freeze the kicking foot at the top for half a second", KICK + "fix right_ankle from kick to kick + 0.5s"),
+    ("kick", "hold the right foot in place at the top of the kick for a second", KICK + "fix right_ankle from kick to kick + 1s"),
     ("kick", "don't let the foot drop so fast: hold it where it is at the top of the kick for 10 frames", KICK + "fix right_ankle from kick to kick + 10"),
     ("walk", "at the end he glances over his left shoulder", "turn neck left at end; turn head left at end"),
     ("jump", "at the top the left arm reaches for the sky", TOP + "place left_wrist above head at top"),

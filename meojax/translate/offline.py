@@ -2557,7 +2557,7 @@ def _held_for(text: str):
     if m is None:
         return None
     if m.group(3):
-        seconds = {"half a second": 0.5, "a third of a second": 1 / 3, "a quarter of a second": 0.25}.get(m.group(3), 0.5)
+        seconds = {"half a second": 0.5, "a third of a second": 1 / 3, "a quarter of a second": 0.25, "a second": 1.0}.get(m.group(3), 0.5)  # a moment, a beat: half a second
         return (lambda moment: ast.Shifted(moment, 0, round(seconds, 3))), m.group(0)
     n = _number(m.group(1))
     if m.group(2).startswith("second"):
