@@ -25,20 +25,9 @@ CASES = ph.load_cases()
 phrasings_unseen.toml (unseen), phrasings_sealed.toml (sealed), phrasings_veiled.toml (veiled) and
 phrasings_hidden.toml (hidden)."""
 EDITS = [c for c in CASES if c.expect == "edit"]
-FRESH = ph.load_cases(ph.FRESH_FILE)
-BLIND = ph.load_cases(ph.BLIND_FILE)
-UNSEEN = ph.load_cases(ph.UNSEEN_FILE)
-SEALED = ph.load_cases(ph.SEALED_FILE)
-VEILED = ph.load_cases(ph.VEILED_FILE)
-HIDDEN = ph.load_cases(ph.HIDDEN_FILE)
-MASKED = ph.load_cases(ph.MASKED_FILE)
-UNREAD = ph.load_cases(ph.UNREAD_FILE)
-UNTOLD = ph.load_cases(ph.UNTOLD_FILE)
-UNSAID = ph.load_cases(ph.UNSAID_FILE)
-UNHEARD = ph.load_cases(ph.UNHEARD_FILE)
-UNSPOKEN = ph.load_cases(ph.UNSPOKEN_FILE)
-UNVOICED = ph.load_cases(ph.UNVOICED_FILE)
-UNWRITTEN = ph.load_cases(ph.UNWRITTEN_FILE)
+HALF_CASES = {half: ph.load_cases(ph.half_file(half)) for half in ph.BLIND_HALVES}
+"""Each blind half's file on its own."""
+FRESH = HALF_CASES["fresh"]
 
 
 def _swap_sides(text: str) -> str:
@@ -89,9 +78,7 @@ def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
 def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
     """phrasings_blind.toml ... phrasings_hidden.toml: the third to the seventh writers' halves, loaded
     with the others and run on their own (`--half blind` ...)."""
-    own = {"blind": BLIND, "unseen": UNSEEN, "sealed": SEALED, "veiled": VEILED, "hidden": HIDDEN, "masked": MASKED, "unread": UNREAD, "untold": UNTOLD,
-           "unsaid": UNSAID, "unheard": UNHEARD, "unspoken": UNSPOKEN,
-           "unvoiced": UNVOICED, "unwritten": UNWRITTEN}[half]
+    own = HALF_CASES[half]
     assert len(own) == 84 and {c.half for c in own} == {half}
     assert all(c.id.startswith(prefix) for c in own)
     per = collections.Counter((c.kind, c.level) for c in own)
@@ -255,7 +242,7 @@ def test_a_program_that_does_what_is_asked_passes_and_one_on_the_wrong_side_fail
 
 @pytest.mark.parametrize("case_id", ["b-part-4", "b-fix-2", "b-contact-4", "b-correction-4", "u-mirror-3", "s-contact-2"])
 def test_a_sample_of_the_blind_oracles_passes_and_fails_on_the_wrong_side(case_id):
-    case = next(c for c in BLIND + UNSEEN + SEALED if c.id == case_id)
+    case = next(c for c in HALF_CASES["blind"] + HALF_CASES["unseen"] + HALF_CASES["sealed"] if c.id == case_id)
     right = ph.run_case(case, programs=case.oracle, infill="spline")
     assert right.outcome == "right", [(c.check, c.measured) for c in right.failed]
     swapped = [_swap_sides(p) for p in case.oracle]

@@ -1,21 +1,16 @@
 """The phrasings benchmark (issue 31, "Say it as an animator would"): instructions as animators type
 them, each judged on the edited motion, never on the program text.
 
-The cases are data, `phrasings.toml` beside this module (halves ``dev`` and ``held_out``) and the blind
-halves, each in a file of its own and each run on its own (``half = "all"`` means dev and held_out):
-`phrasings_fresh.toml` (half ``fresh``: written blind, after the translator was tuned on the other two),
-`phrasings_blind.toml` (``blind``: a second blind half, written without reading the translator, the other
-cases or their results), and ten more written blind the same way, each of 84 cases, 3 plain and 3 hard per
-kind (from the sixth on, without sight of their tests either): `phrasings_unseen.toml` (``unseen``,
-the third), `phrasings_sealed.toml` (``sealed``), `phrasings_veiled.toml` (``veiled``),
-`phrasings_hidden.toml` (``hidden``), `phrasings_masked.toml` (``masked``), `phrasings_unread.toml`
-(``unread``), `phrasings_untold.toml` (``untold``), `phrasings_unsaid.toml` (``unsaid``),
-`phrasings_unheard.toml` (``unheard``, the eleventh), `phrasings_unspoken.toml` (``unspoken``, the twelfth),
-`phrasings_unvoiced.toml` (``unvoiced``, the thirteenth) and `phrasings_unwritten.toml` (``unwritten``, the
-fourteenth); all read together by `load_cases`. Each names a DeepMimic clip, optional `context` and earlier instructions of the same conversation (`before`), the
-instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A translator (the offline
-one, the Anthropic one, any `Translator`) runs each case in a fresh `Session` (`run_case`); every
-case comes out as one of `OUTCOMES`:
+The cases are data, `phrasings.toml` beside this module (halves ``dev`` and ``held_out``) and the
+`BLIND_HALVES`, each in a file of its own, `phrasings_<half>.toml`, and each run on its own (``half =
+"all"`` means dev and held_out): ``fresh`` (written after the translator was tuned on the other two),
+``blind`` (written without reading the translator, the other cases or their results), and twelve more
+written blind the same way, ``unseen`` to ``unwritten``, each of 84 cases, 3 plain and 3 hard per kind
+(from the sixth on, without sight of their tests either); all read together by `load_cases`. Each
+names a DeepMimic clip, optional `context` and earlier instructions of the same conversation
+(`before`), the instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A
+translator (the offline one, the Anthropic one, any `Translator`) runs each case in a fresh `Session`
+(`run_case`); every case comes out as one of `OUTCOMES`:
 
 * ``right``: an edit came out and every check passed; for an ``expect = "decline"`` case, the
   translator raised `TranslationError`;
@@ -111,54 +106,25 @@ from ..skeleton import JOINT_INDEX, SMPL22
 log = logging.getLogger(__name__)
 
 CASES_FILE = Path(__file__).with_name("phrasings.toml")
-FRESH_FILE = Path(__file__).with_name("phrasings_fresh.toml")
-"""The fresh half: cases written after the translator was tuned on the other two."""
-BLIND_FILE = Path(__file__).with_name("phrasings_blind.toml")
-"""The blind half: cases written without sight of the translator, the other halves or their scores."""
-UNSEEN_FILE = Path(__file__).with_name("phrasings_unseen.toml")
-"""The unseen half: a third blind half, written without sight of the translator, the other halves or
-their scores (6 cases per kind, 3 plain and 3 hard)."""
-SEALED_FILE = Path(__file__).with_name("phrasings_sealed.toml")
-"""The sealed half: a fourth blind half, written without sight of the translator, the other halves or
-their scores (6 cases per kind, 3 plain and 3 hard)."""
-VEILED_FILE = Path(__file__).with_name("phrasings_veiled.toml")
-"""The veiled half: a fifth blind half, written without sight of the translators, the other halves, their
-tests or their scores (6 cases per kind, 3 plain and 3 hard)."""
-HIDDEN_FILE = Path(__file__).with_name("phrasings_hidden.toml")
-"""The hidden half: a sixth blind half, written without sight of the translators, the other halves, their
-tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-MASKED_FILE = Path(__file__).with_name("phrasings_masked.toml")
-"""The masked half: a seventh blind half, written without sight of the translators, the other halves, their
-tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-UNREAD_FILE = Path(__file__).with_name("phrasings_unread.toml")
-"""The unread half: an eighth blind half, written without sight of the translators, the other halves, their
-tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-UNTOLD_FILE = Path(__file__).with_name("phrasings_untold.toml")
-"""The untold half: a ninth blind half, written without sight of the translators, the other halves, their
-tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-UNSAID_FILE = Path(__file__).with_name("phrasings_unsaid.toml")
-"""The unsaid half: a tenth blind half, written without sight of the translators, the other halves, their
-tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-UNHEARD_FILE = Path(__file__).with_name("phrasings_unheard.toml")
-"""The unheard half: an eleventh blind half, written without sight of the translators, the other halves,
-their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-UNSPOKEN_FILE = Path(__file__).with_name("phrasings_unspoken.toml")
-"""The unspoken half: a twelfth blind half, written without sight of the translators, the other halves,
-their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-UNVOICED_FILE = Path(__file__).with_name("phrasings_unvoiced.toml")
-"""The unvoiced half: a thirteenth blind half, written without sight of the translators, the other halves,
-their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
-UNWRITTEN_FILE = Path(__file__).with_name("phrasings_unwritten.toml")
-"""The unwritten half: a fourteenth blind half, written without sight of the translators, the other halves,
-their tests or their results (6 cases per kind, 3 plain and 3 hard)."""
+"""The dev and held_out halves."""
+BLIND_HALVES = ("fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid",
+                "unheard", "unspoken", "unvoiced", "unwritten")
+"""The halves written after the rules, in order, each in its file (`half_file`) and run on its own: fresh
+after the translator was tuned on dev and held_out, the rest blind, each by a writer who saw neither the
+translators, nor the other halves, nor their results (84 cases, 3 plain and 3 hard per kind)."""
+
+
+def half_file(half: str) -> Path:
+    """The file of one of `BLIND_HALVES`: ``phrasings_<half>.toml`` beside this module."""
+    return Path(__file__).with_name(f"phrasings_{half}.toml")
+
+
 KINDS = ("part", "placement", "fix", "timing", "mirror", "size", "travel", "look", "posture", "contact",
          "group", "correction", "compound", "decline")
 LEVELS = ("plain", "hard")
-HALVES = ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread",
-          "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten")
 ALL_HALVES = ("dev", "held_out")
-"""What ``half = "all"`` selects (the fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, unsaid,
-unheard, unspoken, unvoiced and unwritten halves are each run on their own)."""
+"""What ``half = "all"`` selects (the `BLIND_HALVES` are each run on their own)."""
+HALVES = ALL_HALVES + BLIND_HALVES
 OUTCOMES = ("right", "refused", "silent_wrong", "error", "setup")
 ALIASES = {"waist": "pelvis", "chest": "spine3", "left_hand": "left_wrist", "right_hand": "right_wrist"}
 GROUPS: dict[str, tuple[str, ...]] = {
@@ -228,17 +194,10 @@ class Case:
 
 
 def load_cases(path: str | Path | None = None) -> tuple[Case, ...]:
-    """The cases of `path` (default: the package's `phrasings.toml`, `phrasings_fresh.toml`,
-    `phrasings_blind.toml`, `phrasings_unseen.toml`, `phrasings_sealed.toml`, `phrasings_veiled.toml`,
-    `phrasings_hidden.toml`, `phrasings_masked.toml`, `phrasings_unread.toml`, `phrasings_untold.toml`,
-    `phrasings_unsaid.toml`, `phrasings_unheard.toml`, `phrasings_unspoken.toml`, `phrasings_unvoiced.toml` and
-    `phrasings_unwritten.toml`, joined),
-    each checked for its format: known kinds, levels, halves, checks, joints, moments, ids used once
-    (CaseFormatError otherwise)."""
-    extra = [f for f in (FRESH_FILE, BLIND_FILE, UNSEEN_FILE, SEALED_FILE, VEILED_FILE, HIDDEN_FILE, MASKED_FILE,
-                           UNREAD_FILE, UNTOLD_FILE, UNSAID_FILE, UNHEARD_FILE, UNSPOKEN_FILE, UNVOICED_FILE,
-                           UNWRITTEN_FILE)
-             if f.exists()]
+    """The cases of `path` (default: the package's `phrasings.toml` and the file of each of
+    `BLIND_HALVES`, joined), each checked for its format: known kinds, levels, halves, checks, joints,
+    moments, ids used once (CaseFormatError otherwise)."""
+    extra = [f for f in map(half_file, BLIND_HALVES) if f.exists()]
     paths = [Path(path)] if path else [CASES_FILE] + extra
     cases, seen = [], set()
     for raw in (raw for p in paths for raw in tomllib.loads(p.read_text("utf-8")).get("case", [])):
@@ -1084,12 +1043,9 @@ class PhrasingsReport:
 
 
 def select(cases: Sequence[Case], half: str = "all") -> tuple[Case, ...]:
-    """The cases of one half ("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden",
-    "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten"), or "all": dev and
-    held_out."""
+    """The cases of one of `HALVES`, or "all": dev and held_out."""
     if half not in ("all",) + HALVES:
-        raise ValueError(f"half is dev, held_out, fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, "
-                         f"unsaid, unheard, unspoken, unvoiced, unwritten or all, not {half!r}")
+        raise ValueError(f"half is {', '.join(HALVES)} or all, not {half!r}")
     return tuple(c for c in cases if c.half == half or (half == "all" and c.half in ALL_HALVES))
 
 

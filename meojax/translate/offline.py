@@ -1037,7 +1037,7 @@ def _new_hold(text: str, request: TranslationRequest, ctx: _Context) -> _Program
         n, unit = _number(m.group(1)), m.group(2)
         frames = round(n) if unit.startswith("frame") else ctx.seconds(n)
     else:
-        frames = ctx.seconds({"half a second": 0.5, "a third of a second": 1 / 3}.get(m.group(3), 0.25))
+        frames = ctx.seconds(_SAID_SECONDS[m.group(3)])
     turn, tree = last
     p = _redo(request, ctx, turn, tree, f"held {frames} frames")
     for e in tree.edits:
@@ -1099,6 +1099,7 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
                         r"more|a (?:bit|little) more|even more))?", text)  # "same with the right, but not quite as much"
     other_way = re.fullmatch(r"(?:(?:no|nah|nope|actually|oops)(?: ,)? )*(?:the |go the )?(?:other|opposite) (?:way|direction)(?: round)?(?:(?: ,)? (?:please|pls|lol|haha|sorry|thanks))*"
                              r"(?:(?: ,)? (?:and |but )?(not (?:quite |nearly )?(?:as|so|that) much|less|a (?:bit|little) less))?", text)  # "nah other way. and not as much"
+    less = other_way is not None and other_way.group(1) is not None
     moved = re.sub(r"^((?:(?:no|nah|actually|ok|okay|now)(?: ,)? )*)(?:move|shift|put|push) (?:it|that|this|the edit) (?:to|until|till) (?:the )?", r"\1at the ", text)
     instead = re.fullmatch(r"(?:(?:no|nah|nope|actually|sorry|oops|wait|hmm)(?: ,)? )*(?:not (?:at |in |during |on |for )?(?:the )?\w+(?: \w+)?(?: ,)? (?:but )?)?"
                            r"(?:(?:do|make|put|have|keep|apply) (?:it|that|this|the edit) )?(?:(?:only|just) )?(.+?)(?: instead)?(?: ,? please)?", moved)
@@ -1146,7 +1147,6 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
         p = _Program(request, ctx, loaded=turn.loaded)
         p.load_why = f"'{_oneline(request.instruction)}': the edit that made {turn.saved} the other way, in its place, from {turn.loaded}"
         _keep_lets(p, lets)
-        less = other_way.lastindex is not None and other_way.group(other_way.lastindex) is not None and other_way is not said_way
         for before, after in zip(edits, flipped):
             p.add(f"was `{before.to_text()}`: the other way" + (", one level less" if less else ""),
                   _scale(after, _DOWN_A_LEVEL, 1 / 1.5) if less else after)
@@ -1828,10 +1828,8 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         acting = ctx.punch_side if m.group(1) == "punching" else ctx.kick_side
         return f"{'left' if acting == 'right' else 'right'} {m.group(2)}"
 
-    text = re.sub(r"\b(?:the )?(?:other )?(hand|arm|fist|leg|foot) (?:, )?the one (?:that |which )?(?:is not|does not|doesn't) (?:doing the )?(punch|kick)(?:ing)?\b(?: ,(?= is\b| are\b))?",
-                  r"the non \2ing \1", text)  # "the other hand, the one that isn't punching"
-    text = re.sub(r"\b(?:the )?(?:other )?(hand|arm|fist|leg|foot) (?:that |which )(?:is not|does not|doesn't) (?:doing the )?(punch|kick)(?:ing)?\b",
-                  r"the non \2ing \1", text)  # "the arm that isn't punching"
+    text = re.sub(r"\b(?:the )?(?:other )?(hand|arm|fist|leg|foot) (?:(?:, )?the one (?:that |which )?|that |which )(?:is not|does not|doesn't) (?:doing the )?"
+                  r"(punch|kick)(?:ing)?\b(?: ,(?= is\b| are\b))?", r"the non \2ing \1", text)  # "the other hand, the one that isn't punching", "the arm that isn't punching"
     text = re.sub(r"\bnon ?(punching|kicking) (hand|arm|fist|wrist|elbow|leg|foot|knee)\b", not_acting, text)
     text = re.sub(r"\b(?:the )?(elbow|wrist|hand|fist|shoulder) (?:on|of) (?:the |his |her |your )?(left|right) arm\b|"
                   r"\b(?:the )?(knee|ankle|foot|heel|hip) (?:on|of) (?:the |his |her |your )?(left|right) leg\b",
@@ -2202,6 +2200,12 @@ _HOW = ("Say a body part (hand, arm, elbow, shoulder, foot, leg, knee, hip, head
 # ----- pause
 
 
+_SAID_SECONDS = {"second": 1, "moment": 0.5, "beat": 0.5, "while": 2, "bit": 0.5, "split second": 0.2, "half second": 0.5,
+                 "half a second": 0.5, "a quarter of a second": 0.25, "a third of a second": 1 / 3, "a quarter second": 0.25,
+                 "a third second": 1 / 3}
+"""Lengths said in words, in seconds ("hold it a beat", "for a third of a second")."""
+
+
 def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     if not re.search(r"\b(?:stop|stops|pause|pauses|freeze|freezes|wait|halt|hang|hesitat\w*|hold (?:it|still|that|the pose|the position|there|for)|hold (?:him|her|them)(?: there| still)? for|"
                      r"hold$|hold ,|linger|stay still|stand still)\b", text):
@@ -2230,9 +2234,7 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         said = m.group(0)
     elif m:
         unit = m.group(3) or m.group(4) or m.group(5)
-        frames = c.seconds({"second": 1, "moment": 0.5, "beat": 0.5, "while": 2, "bit": 0.5,
-                            "split second": 0.2, "half second": 0.5, "half a second": 0.5, "a quarter of a second": 0.25,
-                            "a third of a second": 1 / 3, "a quarter second": 0.25, "a third second": 1 / 3}[unit])
+        frames = c.seconds(_SAID_SECONDS[unit])
         said = m.group(0)
     elif (few := re.search(r"\b(?:a few|a couple(?: of)?|some|a handful of) (?:more |extra )?frames\b", text)) is not None:
         frames, said = c.seconds(0.1 if "couple" in few.group(0) else 0.15), f"{few.group(0)}: about {0.1 if 'couple' in few.group(0) else 0.15:g} s"
@@ -2517,9 +2519,9 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
         timing, where = ast.Throughout(), "the whole motion (no time was said)"
     else:
         timing, where = _as_range(when.timing, p), f"'{when.said}'"
-    held = _held_for(text)
-    if held is not None and when is not None and isinstance(when.timing, ast.At):  # "at the top for a third of a second"
-        timing, where = ast.FromTo(when.timing.moment, held[0](when.timing.moment)), f"'{when.said}' {held[1]}"
+    held = _held_for(text, when.timing.moment) if when is not None and isinstance(when.timing, ast.At) else None
+    if held is not None:  # "at the top for a third of a second": from that moment, for that long
+        timing, where = ast.FromTo(when.timing.moment, held[0]), f"'{when.said}' {held[1]}"
     for j in joints:
         foot = next((f for f in p.ctx.feet if j == f"{f.side}_ankle"), None)
         landings = foot.landings if foot is not None else ()
@@ -2549,20 +2551,17 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
     return True
 
 
-def _held_for(text: str):
-    """A length said after a moment ("for about a third of a second", "for 10 frames"): (the
-    moment that long after a given one, the words), or None."""
+def _held_for(text: str, moment: ast.Point) -> tuple[ast.Shifted, str] | None:
+    """(`moment` shifted by the length the text says, the words) for "for about a third of a second",
+    "for 10 frames"; None if it says none."""
     m = re.search(rf"\bfor (?:about |roughly |around |maybe |just )?(?:{_NUMBER} (seconds?|frames?)|(half a second|a third of a second|"
-                  r"a quarter of a second|a second|a moment|a beat))\b", text)
+                  r"a quarter of a second)|a (second|moment|beat))\b", text)
     if m is None:
         return None
-    if m.group(3):
-        seconds = {"half a second": 0.5, "a third of a second": 1 / 3, "a quarter of a second": 0.25, "a second": 1.0}.get(m.group(3), 0.5)  # a moment, a beat: half a second
-        return (lambda moment: ast.Shifted(moment, 0, round(seconds, 3))), m.group(0)
+    if m.group(1) is None:
+        return ast.Shifted(moment, 0, round(_SAID_SECONDS[m.group(3) or m.group(4)], 3)), m.group(0)
     n = _number(m.group(1))
-    if m.group(2).startswith("second"):
-        return (lambda moment: ast.Shifted(moment, 0, n)), m.group(0)
-    return (lambda moment: ast.Shifted(moment, max(1, round(n)))), m.group(0)
+    return (ast.Shifted(moment, 0, n) if m.group(2).startswith("second") else ast.Shifted(moment, max(1, round(n)))), m.group(0)
 
 
 def _effectors(clause: str, p: _Program, *, default: str | None) -> tuple[list[str], str]:
