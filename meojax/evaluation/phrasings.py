@@ -101,6 +101,7 @@ from ..io.trace import EditTrace
 from ..kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from ..motion import Motion, body_axes_from_positions
 from ..constraints.moments import foot_contacts, stretches
+from ..infill.config import EDIT_INFILL
 from ..skeleton import JOINT_INDEX, SMPL22
 
 log = logging.getLogger(__name__)
@@ -926,7 +927,7 @@ def _clip(name: str) -> Motion:
     return _CLIPS[name]
 
 
-def run_case(case: Case, translator=None, infill: Any = "diffusion", *, programs: Sequence[str] | None = None,
+def run_case(case: Case, translator=None, infill: Any = EDIT_INFILL, *, programs: Sequence[str] | None = None,
              seed: int = 0) -> CaseResult:
     """Run `case` in a fresh session with `translator` (or, given `programs`, with those programs
     for its instructions, `before` first) and judge it."""
@@ -1049,13 +1050,13 @@ def select(cases: Sequence[Case], half: str = "all") -> tuple[Case, ...]:
     return tuple(c for c in cases if c.half == half or (half == "all" and c.half in ALL_HALVES))
 
 
-def run_phrasings(translator=None, half: str = "all", infill: Any = "diffusion", *,
+def run_phrasings(translator=None, half: str = "all", infill: Any = EDIT_INFILL, *,
                   cases: Sequence[Case] | None = None, pattern: str | None = None, seed: int = 0,
                   progress: Callable[[CaseResult], None] | None = None) -> PhrasingsReport:
-    """Run the benchmark's cases of `half` (all: dev and held_out; or fresh, blind, unseen, sealed, veiled,
-    hidden, masked, unread, untold, unsaid, unheard, unspoken, unvoiced or unwritten) through `translator` (None: the offline one) with the `infill` engine; `pattern`: only the ids that
-    match this glob ("look-*"). Logs a line per case (logger ``meojax.evaluation.phrasings``) and calls `progress` with
-    each result."""
+    """Run the benchmark's cases of `half` (all: dev and held_out; or one of `HALVES`) through
+    `translator` (None: the offline one) with the `infill` engine (the edits' default unless given);
+    `pattern`: only the ids that match this glob ("look-*"). Logs a line per case (logger
+    ``meojax.evaluation.phrasings``) and calls `progress` with each result."""
     if translator is None:
         from ..translate.offline import OfflineTranslator
         translator = OfflineTranslator()
