@@ -1,6 +1,7 @@
 """The engine's transition windows and important frames (`meojax.engine.windows`): the host
 dilation agrees with the infill package's jittable one (the oracle), and the window of a motion
-partitions into kept and free frames around its keyframes."""
+partitions into kept and free frames around its keyframes, an important frame holding only its
+limb."""
 
 from __future__ import annotations
 
@@ -65,11 +66,26 @@ def test_a_window_is_its_keyframes_widened_and_split_into_kept_and_free(keys, ma
     window = windows.dilate(known, margin)
     np.testing.assert_array_equal(w.keep | w.free, window | known)
     assert not (w.keep & w.free).any() and (w.keep >= known).all()
-    assert w.preserved == sorted(np.flatnonzero(w.keep & ~known))
     near = windows.dilate(known, windows.IMPORTANT_CLEARANCE)
-    important = set(np.flatnonzero(windows.important_frames(P, window & ~near)))
     asked = {f for f in preserve if 0 <= f < len(P) and window[f] and not known[f]}
-    assert set(w.preserved) == important | asked
+    assert set(np.flatnonzero(w.keep & ~known)) == asked  # a preserved frame is kept whole
+    holds = windows.important_holds(P, window & ~near & ~w.keep)
+    np.testing.assert_array_equal(w.held, holds)  # an important frame is free, its limb held
+    assert (w.free[w.held.any(-1)]).all()
+    assert set(w.preserved) == set(np.flatnonzero(holds.any(-1))) | asked
+
+
+def test_an_important_frame_holds_the_limb_whose_extreme_it_is():
+    """The kick's kicking ankle at its highest holds the pelvis and the right leg down to the
+    foot, and nothing of the arms or the other leg."""
+    P = motion_positions(clip("deepmimic:kick"))
+    top = int(np.argmax((P - P[:, :1])[:, windows.J["right_ankle"], 1]))
+    only = np.zeros(len(P), bool)
+    only[top] = True
+    held = windows.important_holds(P, only)[top]
+    names = {windows.SMPL22.names[j] for j in np.flatnonzero(held)}
+    assert {"pelvis", "right_hip", "right_knee", "right_ankle", "right_foot"} <= names
+    assert not names & {"left_knee", "left_ankle", "left_wrist", "right_wrist", "head"}
 
 
 def test_a_batchs_windows_are_each_motions_own_and_padding_is_neither():
@@ -78,13 +94,14 @@ def test_a_batchs_windows_are_each_motions_own_and_padding_is_neither():
     n = 64
     known = np.zeros((2, n), bool)
     known[0, 23] = known[1, [10, 11]] = True
-    keep, free, preserved = windows.batch_windows(known, [15, 6], P, [(), (30,)])
+    keep, free, held, preserved = windows.batch_windows(known, [15, 6], P, [(), (30,)])
     for b, (margin, frames) in enumerate(zip([15, 6], [(), (30,)])):
         T = len(P[b])
         w = windows.transition_window(known[b, :T], margin, P[b], frames)
         np.testing.assert_array_equal(keep[b, :T], w.keep)
         np.testing.assert_array_equal(free[b, :T], w.free)
-        assert preserved[b] == w.preserved and not (keep[b, T:] | free[b, T:]).any()
+        np.testing.assert_array_equal(held[b, :T], w.held)
+        assert preserved[b] == w.preserved and not (keep[b, T:] | free[b, T:] | held[b, T:].any(-1)).any()
 
 
 def test_the_window_an_edit_asks_for_is_the_plans_and_nothing_outside_it_changes():
@@ -107,3 +124,27 @@ def test_the_window_an_edit_asks_for_is_the_plans_and_nothing_outside_it_changes
     assert default.plan.window_seconds == TRANSITION_SECONDS and default.plan.window() == ((5, 35),)
     with pytest.raises(ValueError):
         apply(program, motion, infill="spline", window_seconds=-0.1)
+
+
+def test_an_important_frame_holds_its_limb_and_the_rest_moves_with_the_edit():
+    """The left hand raised 7 frames before the kick's top: with the spline, the kicking leg and
+    the pelvis at the top are the source's, and the left hand is already on its way up there; an
+    infiller that holds whole frames (a plain function) keeps that frame whole, as before."""
+    from meojax.engine import apply
+    from meojax.infill.spline import spline_infill
+
+    motion = clip("deepmimic:kick")
+    P = motion_positions(motion)
+    top = int(np.argmax((P - P[:, :1])[:, windows.J["right_ankle"], 1]))
+    program = f"load motion_0\ntranslate left_wrist up by 15cm at frame {top - 7}\nsave motion_1\n"
+    held = apply(program, motion, infill="spline")
+    whole = apply(program, motion, infill=lambda problem, key: spline_infill(problem))
+    assert top in held.preserved and top in whole.preserved
+    leg = [windows.J[n] for n in ("pelvis", "right_hip", "right_knee", "right_ankle", "right_foot")]
+    src_q, src_root = np.asarray(motion.rotations), np.asarray(motion.root)
+    for result in (held, whole):
+        np.testing.assert_allclose(np.asarray(result.motion.rotations)[top, leg], src_q[top, leg], atol=1e-6)
+        np.testing.assert_allclose(np.asarray(result.motion.root)[top], src_root[top], atol=1e-6)
+    np.testing.assert_array_equal(np.asarray(whole.motion.rotations)[top], src_q[top])
+    rise = motion_positions(held.motion)[top, windows.J["left_wrist"], 1] - P[top, windows.J["left_wrist"], 1]
+    assert rise > 0.02  # the hand moves through the kick's top instead of dropping back to the source there

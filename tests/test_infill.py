@@ -107,45 +107,47 @@ def keyframe_problem(source, frames, margin, preserved=(), **edit_kw) -> InfillP
 
 
 def spline_infill_np(problem: InfillProblem):
-    """The oracle: the module docstring's spline, frame by frame in float64."""
+    """The oracle: the module docstring's spline, frame by frame and part by part (the root's
+    position, then each joint's rotation, each with its anchors) in float64."""
     known, free = np.asarray(problem.known), np.asarray(problem.free)
     src_r, src_q = np.asarray(problem.source.root, np.float64), np.asarray(problem.source.rotations, np.float64)
     tgt_r, tgt_q = np.asarray(problem.target.root, np.float64), np.asarray(problem.target.rotations, np.float64)
     n = len(known)
-    anchors = [t for t in range(n) if known[t] or not free[t]]
-    d = np.zeros((n, 69))
-    for t in anchors:
-        if known[t]:
-            d[t, :3] = tgt_r[t] - src_r[t]
-            d[t, 3:] = _quat_to_aa_np(_quat_mul_np(tgt_q[t], _conj_np(src_q[t]))).reshape(-1)
-    m = np.zeros((n, 69))
-    for i, k in enumerate(anchors):
-        if known[k] and 0 < i < len(anchors) - 1 and known[anchors[i - 1]] and known[anchors[i + 1]]:
-            p, q = anchors[i - 1], anchors[i + 1]
-            m[k] = (d[q] - d[p]) / (q - p)
-    disp = np.zeros((n, 69))
-    for t in range(n):
-        before = [a for a in anchors if a <= t]
-        after = [a for a in anchors if a >= t]
-        if not before and not after:
-            continue
-        if not before:
-            disp[t] = d[after[0]]
-        elif not after:
-            disp[t] = d[before[-1]]
-        elif before[-1] == t:
-            disp[t] = d[t]
-        else:
-            a, b = before[-1], after[0]
-            h = b - a
-            s = (t - a) / h
-            disp[t] = ((2 * s**3 - 3 * s**2 + 1) * d[a] + (s**3 - 2 * s**2 + s) * h * m[a]
-                       + (-2 * s**3 + 3 * s**2) * d[b] + (s**3 - s**2) * h * m[b])
-    root = src_r + disp[:, :3]
-    quats = _quat_mul_np(_aa_to_quat_np(disp[:, 3:].reshape(n, 22, 3)), src_q)
-    pinned = known[:, None]
-    root = np.where(pinned, tgt_r, np.where(free[:, None], root, src_r))
-    quats = np.where(pinned[..., None], tgt_q, np.where(free[:, None, None], quats, src_q))
+    held = np.zeros((n, 22), bool) if problem.held is None else np.asarray(problem.held) & free[:, None]
+    d = np.zeros((n, 23, 3))
+    for t in np.flatnonzero(known):
+        d[t, 0] = tgt_r[t] - src_r[t]
+        d[t, 1:] = _quat_to_aa_np(_quat_mul_np(tgt_q[t], _conj_np(src_q[t])))
+    disp = np.zeros((n, 23, 3))
+    for part in range(23):
+        anchors = [t for t in range(n) if known[t] or not free[t] or held[t, max(part - 1, 0)]]
+        m = np.zeros((n, 3))
+        for i, k in enumerate(anchors):
+            if known[k] and 0 < i < len(anchors) - 1 and known[anchors[i - 1]] and known[anchors[i + 1]]:
+                p, q = anchors[i - 1], anchors[i + 1]
+                m[k] = (d[q, part] - d[p, part]) / (q - p)
+        for t in range(n):
+            before = [a for a in anchors if a <= t]
+            after = [a for a in anchors if a >= t]
+            if not before and not after:
+                continue
+            if not before:
+                disp[t, part] = d[after[0], part]
+            elif not after:
+                disp[t, part] = d[before[-1], part]
+            elif before[-1] == t:
+                disp[t, part] = d[t, part]
+            else:
+                a, b = before[-1], after[0]
+                h = b - a
+                s = (t - a) / h
+                disp[t, part] = ((2 * s**3 - 3 * s**2 + 1) * d[a, part] + (s**3 - 2 * s**2 + s) * h * m[a]
+                                 + (-2 * s**3 + 3 * s**2) * d[b, part] + (s**3 - s**2) * h * m[b])
+    root = src_r + disp[:, 0]
+    quats = _quat_mul_np(_aa_to_quat_np(disp[:, 1:]), src_q)
+    pinned, moves = known[:, None], free[:, None] & ~held
+    root = np.where(pinned, tgt_r, np.where(moves[:, :1], root, src_r))
+    quats = np.where(pinned[..., None], tgt_q, np.where(moves[..., None], quats, src_q))
     return root, quats
 
 
@@ -207,6 +209,37 @@ def test_matches_the_numpy_oracle():
         root, quats = spline_infill_np(problem)
         np.testing.assert_allclose(np.asarray(out.root), root, atol=2e-5)
         assert _angle_np(out.rotations, quats).max() < 1e-3  # degrees
+
+
+def _held_problem(seed=0):
+    """`_mixed_problem` with joints held on free frames: the pelvis and a leg on one frame, an arm
+    on two, a joint on a frame that is not free (nothing to hold there)."""
+    problem = _mixed_problem(seed)
+    held = np.zeros((T, 22), bool)
+    held[16, [0, 1, 4, 7, 10]] = True
+    held[[33, 34], 17] = held[[33, 34], 19] = True
+    held[45, 3] = True
+    return problem.replace(held=jnp.asarray(held))
+
+
+def test_held_joints_match_the_numpy_oracle_and_keep_the_sources_pose():
+    """A joint held on a free frame is an anchor of its own channels with zero displacement (the
+    pelvis of its position too): its rotation is the source's there, bit for bit, while the
+    joints not held move through the frame; holding nothing is bit-identical to no mask."""
+    for seed in (0, 1):
+        problem = _held_problem(seed)
+        out = _infill(problem)
+        root, quats = spline_infill_np(problem)
+        np.testing.assert_allclose(np.asarray(out.root), root, atol=2e-5)
+        assert _angle_np(out.rotations, quats).max() < 1e-3  # degrees
+        held = np.asarray(problem.held) & np.asarray(problem.free)[:, None]
+        np.testing.assert_array_equal(np.asarray(out.rotations)[held], np.asarray(problem.source.rotations)[held])
+        np.testing.assert_array_equal(np.asarray(out.root)[16], np.asarray(problem.source.root)[16])
+        moved = np.asarray(out.rotations)[16, 2] != np.asarray(problem.source.rotations)[16, 2]
+        assert moved.any()  # the other leg moves through the frame whose one leg is held
+        none = problem.replace(held=jnp.zeros((T, 22), bool))
+        for a, b in zip(jax.tree.leaves(_infill(none)), jax.tree.leaves(_infill(_mixed_problem(seed)))):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
 def test_target_equal_to_source_changes_nothing():

@@ -41,7 +41,7 @@ from ..constraints import compile_program, resolve
 from ..constraints.plan import PauseTarget, Plan, RetimeTarget
 from ..errors import EditError, MeojaxError
 from ..infill import InfillProblem, Infiller
-from ..infill.base import TRANSITION_SECONDS
+from ..infill.base import TRANSITION_SECONDS, holds_joints
 from ..infill.config import EDIT_INFILL
 from ..io.trace import EditTrace
 from ..kinematics.reference import motion_positions
@@ -144,9 +144,11 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = EDI
     locks = batch_locks(plans, P_src, fps, n)
     edited = plant_keyframes(plans, edited, source, locks)
     margins = [plan.transition_frames for plan in plans]
-    keep, free, preserved = batch_windows(edited.known, margins, P_src, preserve if preserve is not None else [()] * B)
+    keep, free, held, preserved = batch_windows(edited.known, margins, P_src, preserve if preserve is not None else [()] * B)
+    if not holds_joints(infiller):  # an important frame is kept whole: a known frame, the source's pose
+        keep, free, held = keep | held.any(-1), free & ~held.any(-1), None
     if free.any():
-        problem = InfillProblem(source, Motion(edited.root, edited.rotations, fps), keep, free, padding_mask(lengths, n))
+        problem = InfillProblem(source, Motion(edited.root, edited.rotations, fps), keep, free, padding_mask(lengths, n), held)
         if sharding is not None:
             problem, keys = jax.device_put((problem, keys), sharding)
         out = Motion(*run_infill(infiller, problem, keys), fps)
@@ -223,7 +225,7 @@ def prefetch(motions, *, infill: str | Infiller = EDIT_INFILL, seed: int = 0, ke
 
 
 def _prefetch(infiller, B: int, n: int, fps: float, rng: np.ndarray) -> None:
-    run_infill.prefetch(infiller, empty_problem(B, n, fps), batch_keys(rng, B))
+    run_infill.prefetch(infiller, empty_problem(B, n, fps, held=holds_joints(infiller)), batch_keys(rng, B))
     feet_kernel.prefetch(*empty_args(B, n))
 
 

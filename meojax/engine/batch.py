@@ -99,12 +99,14 @@ def run_infill(infiller, problems: InfillProblem, keys):
     return out.root, out.rotations
 
 
-def empty_problem(size: int, n: int, fps: float) -> InfillProblem:
+def empty_problem(size: int, n: int, fps: float, held: bool = False) -> InfillProblem:
     """A batch of `size` problems of `n` frames holding nothing: the shapes `run_infill` compiles
-    for (`Kernel.prefetch`)."""
+    for (`Kernel.prefetch`); held: with a `held` mask (as edits give an infiller that
+    `holds_joints`)."""
     q, root = np.zeros((size, n, len(SMPL22.names), 4), np.float32), np.zeros((size, n, 3), np.float32)
     mask = np.zeros((size, n), bool)
-    return InfillProblem(Motion(root, q, fps), Motion(root, q, fps), mask, mask, mask)
+    return InfillProblem(Motion(root, q, fps), Motion(root, q, fps), mask, mask, mask,
+                         np.zeros((size, n, len(SMPL22.names)), bool) if held else None)
 
 
 def chunk_sizes(n: int, most: int = CHUNK) -> list[int]:

@@ -46,6 +46,12 @@ class InfillProblem:
     known nor free. They come out as `source` like any other frame, but they are not motion: an
     infiller should not read them as the clip going on (the character standing still after its
     last frame). None: no padding."""
+    held: jax.Array | None = None
+    """Bool[Array, "num_frames 22"] joints held to the source on free frames: their local
+    rotations, and for the pelvis (joint 0) its position too, come out as `source`'s while the rest
+    of the frame is infilled (an important frame's limb, `engine.windows`). Only an infiller whose
+    `holds_joints` is true is given one; the engine gives any other those frames whole, as known
+    frames of the source's pose. None: nothing held."""
 
     @property
     def num_frames(self) -> int:
@@ -53,6 +59,11 @@ class InfillProblem:
 
     def replace(self, **changes) -> "InfillProblem":
         return dataclasses.replace(self, **changes)
+
+
+def holds_joints(infiller) -> bool:
+    """Whether `infiller` reads `InfillProblem.held` (its `holds_joints` attribute)."""
+    return bool(getattr(infiller, "holds_joints", False))
 
 
 class Infiller(Protocol):
@@ -77,26 +88,29 @@ def check_problem(problem: InfillProblem) -> None:
     }
     if problem.padding is not None:
         shapes["padding"] = (problem.padding.shape, (T,))
+    if problem.held is not None:
+        shapes["held"] = (problem.held.shape, (T, 22))
     for name, (got, want) in shapes.items():
         if tuple(got) != want:
             raise ValueError(f"InfillProblem.{name} has shape {tuple(got)}, expected {want} (num_frames = {T})")
 
 
 def enforce_constraints(problem: InfillProblem, motion: Motion) -> Motion:
-    """`motion` on the free frames, `target` on the known frames, `source` everywhere else, each
-    copied exactly (a select, not arithmetic), so an infiller's rounding never leaks outside its
-    windows."""
+    """`motion` on the free frames (but `source`'s held joints), `target` on the known frames,
+    `source` everywhere else, each copied exactly (a select, not arithmetic), so an infiller's
+    rounding never leaks outside its windows."""
     known, free = problem.known, problem.free
     src, tgt = problem.source, problem.target
+    free_joints = free[:, None] if problem.held is None else free[:, None] & ~problem.held
 
     def pick(out, s, t, k, f):
-        k = k.reshape(k.shape + (1,) * (out.ndim - 1))
-        f = f.reshape(f.shape + (1,) * (out.ndim - 1))
+        k = k.reshape(k.shape + (1,) * (out.ndim - k.ndim))
+        f = f.reshape(f.shape + (1,) * (out.ndim - f.ndim))
         return jnp.where(k, t, jnp.where(f, out, s))
 
     return Motion(
-        pick(motion.root, src.root, tgt.root, known, free),
-        pick(motion.rotations, src.rotations, tgt.rotations, known, free),
+        pick(motion.root, src.root, tgt.root, known, free_joints[:, 0]),
+        pick(motion.rotations, src.rotations, tgt.rotations, known, free_joints),
         src.fps,
     )
 

@@ -23,14 +23,19 @@ to the edge (frames past the clip's end, `InfillProblem.padding`, are no anchors
 displacements are interpolated in the tangent space at the identity (log map, exp map back),
 never as quaternion components.
 
-Each frame finds its previous and next anchor with a cumulative max / min over the anchor mask, so
-the whole infill is a handful of gathers and element-wise ops: jittable for a static clip length,
-no loop over frames, and vmappable over a batch of problems.
+A joint held on a free frame (`InfillProblem.held`: an important frame's limb) is an anchor of its
+own three channels there, with zero displacement (the pelvis's position with its rotation), so the
+rest of the body moves through that frame with the edit.
+
+Each channel finds its previous and next anchor with a cumulative max / min over the anchor mask,
+so the whole infill is a handful of gathers and element-wise ops: jittable for a static clip
+length, no loop over frames, and vmappable over a batch of problems.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -98,10 +103,16 @@ def spline_infill(problem: InfillProblem) -> Motion:
     if problem.padding is not None:  # past the clip's end: a run to the end holds its displacement
         anchor = anchor & ~problem.padding
     d_root, d_rot = displacement(problem)
-    T = src.root.shape[0]
-    d = jnp.concatenate([d_root, d_rot.reshape(T, -1)], axis=-1)  # one spline for all 69 channels
-    d = hermite_displacement(d, anchor, problem.known)
-    d_root, d_rot = d[:, :3], d[:, 3:].reshape(d_rot.shape)
+    if problem.held is None:
+        d = jnp.concatenate([d_root, d_rot.reshape(d_rot.shape[0], -1)], axis=-1)  # one spline for all 69 channels
+        d = hermite_displacement(d, anchor, problem.known)
+        d_root, d_rot = d[:, :3], d[:, 3:].reshape(d_rot.shape)
+    else:  # one spline per joint (the pelvis's position with its rotation), each with its own anchors
+        held = problem.held & problem.free[:, None]
+        parts = jnp.concatenate([d_root[:, None], d_rot], axis=1)  # (T, 23, 3)
+        anchors = anchor[:, None] | jnp.concatenate([held[:, :1], held], axis=1)
+        parts = jax.vmap(hermite_displacement, in_axes=(1, 1, None), out_axes=1)(parts, anchors, problem.known)
+        d_root, d_rot = parts[:, 0], parts[:, 1:]
     warped = Motion(src.root + d_root, rot.quat_multiply(rot.axis_angle_to_quat(d_rot), src.rotations), src.fps)
     return enforce_constraints(problem, warped)
 
@@ -111,7 +122,9 @@ def spline_infill(problem: InfillProblem) -> Motion:
 class SplineInfill:
     """The `Infiller` that ships first: displacement mapping with a cubic Hermite spline.
     Deterministic (the key is ignored); also the initial guess the diffusion infiller blends
-    toward (paper section 4.3.5)."""
+    toward (paper section 4.3.5). It holds single joints (`InfillProblem.held`)."""
+
+    holds_joints: ClassVar[bool] = True
 
     def __call__(self, problem: InfillProblem, key: jax.Array | None = None) -> Motion:
         del key
