@@ -116,6 +116,23 @@ def test_an_engine_returning_the_source_gets_the_sources_row(result):
     assert result.ratios() == {}  # no spline row to divide by
 
 
+def test_what_was_not_asked_is_measured_outside_the_edits_limb(result):
+    """The source itself keeps everything; a 1 cm shake of the whole body moves every joint outside
+    a hand's or foot's limb by 1 cm in the world, and nothing of the upper body relative to the
+    pelvis (the crouch's measure)."""
+    for per in result.kept["identity"].values():
+        assert per == {"median_mm": 0.0, "p90_mm": 0.0, "within": 1.0}
+    for label, per in result.kept["jitter"].items():
+        if label == "crouch lower":
+            assert per["p90_mm"] < 1e-3 and per["within"] == 1.0
+        else:
+            assert per["median_mm"] == pytest.approx(10.0, abs=0.1) and per["within"] == 0.0
+    assert "what was not asked" in result.table()
+    joints, relative = T.kept_joints(T.EVENTS[0])
+    names = {n for n, j in T.JOINT_INDEX.items() if j in joints}
+    assert not relative and "right_elbow" not in names and {"left_wrist", "pelvis", "head"} <= names
+
+
 def test_an_engine_that_adds_motion_scores_worse(result):
     src, bad = result.row("sources"), result.row("jitter")
     assert bad.fid_k.value > 3 * src.fid_k.value

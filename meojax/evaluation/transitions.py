@@ -45,7 +45,13 @@ The figures, per row (real, sources, each engine), each with a bootstrap 95 % ra
   frames, pooled over windows;
 * ground penetration: the mean depth (mm) of the lowest joint below the floor (y = 0) over the
   window's frames;
-* the count of windows.
+* the count of windows;
+* what was not asked (`kept_joints`): per engine and event, the peak distance (mm) from the source,
+  over the whole cut, of the joints outside the edit's own limb (for a hand or foot, every joint
+  but that limb's, in the world; for the crouch, the upper body relative to the pelvis, the legs
+  being what lowers it): its median over the edits, its 90th percentile, and the share of edits
+  under `KEPT_MM`. A target out of the limb's reach brings the spine and pelvis in
+  (`edits.spatial`), which this counts as moved.
 
 The ranges resample the edits (stratified by event and fold; the same resamples for every row, so
 rows are compared on the same edits) `bootstrap` times and take the 2.5th and 97.5th percentiles.
@@ -96,6 +102,8 @@ PLANTED_M = 0.05
 BOOTSTRAP = 1000
 """Bootstrap resamples of the edits for the ranges."""
 FOLDS = 2
+KEPT_MM = 5.0
+"""What was not asked is kept when it stays this close to the source (mm)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,6 +128,29 @@ class Event:
     def statement(self, moment: str, cm: float | None = None) -> str:
         direction = "up" if self.extreme == "highest" else "down"
         return f"translate {self.joint} {direction} by {self.cm if cm is None else cm:g}cm at {moment}"
+
+
+def kept_joints(event: "Event") -> tuple[np.ndarray, bool]:
+    """The joints an edit of `event` does not ask to move, and whether they are measured relative to
+    the pelvis (the crouch: the pelvis and legs are its chain, the upper body rides on them)."""
+    names = JOINT_INDEX
+    if event.joint == "pelvis":
+        chain = {"pelvis"} | {f"{s}_{b}" for s in ("left", "right") for b in ("hip", "knee", "ankle", "foot")}
+        relative = True
+    else:
+        side = event.joint.split("_")[0]
+        parts = ("collar", "shoulder", "elbow", "wrist") if event.joint.endswith("wrist") else ("hip", "knee", "ankle", "foot")
+        chain, relative = {f"{side}_{b}" for b in parts}, False
+    return np.array(sorted(j for n, j in names.items() if n not in chain)), relative
+
+
+def kept_mm(edited: np.ndarray, source: np.ndarray, event: "Event") -> float:
+    """The peak distance (mm) of `kept_joints` from the source over the frames of (T, 22, 3)
+    positions of an edit and its source."""
+    joints, relative = kept_joints(event)
+    if relative:
+        edited, source = edited - edited[:, :1], source - source[:, :1]
+    return float(1000.0 * np.linalg.norm(edited[:, joints] - source[:, joints], axis=-1).max())
 
 
 EVENTS = (
@@ -272,12 +303,13 @@ def engine_edit_fn(engine: Engine, seed: int = 0) -> EditFn:
     return run
 
 
-def run_edits(edits: Sequence[Edit], edit_fn: EditFn, *, batch: int = 64,
-              progress: Callable[[int, int], None] | None = None) -> tuple[list[np.ndarray | None], list[tuple[str, str]]]:
+def run_edits(edits: Sequence[Edit], edit_fn: EditFn, *, batch: int = 64, progress: Callable[[int, int], None] | None = None
+              ) -> tuple[list[np.ndarray | None], list[float | None], list[tuple[str, str]]]:
     """Every edit through `edit_fn` in batches of one event, each padded to one size (the last
-    edit repeated): each edit's window of the edited motion (None where it failed), and (clip and
-    event, error) for each failure."""
+    edit repeated): each edit's window of the edited motion and its `kept_mm` (None where it
+    failed), and (clip and event, error) for each failure."""
     windows: list[np.ndarray | None] = [None] * len(edits)
+    kept: list[float | None] = [None] * len(edits)
     failures = []
     done = 0
     by_event = {event: [i for i, e in enumerate(edits) if e.event == event] for event in dict.fromkeys(e.event for e in edits)}
@@ -308,11 +340,13 @@ def run_edits(edits: Sequence[Edit], edit_fn: EditFn, *, batch: int = 64,
                     failures.append((f"{edits[i].clip} {event.label}", f"the edit changed the length ({m.num_frames} frames)"))
                     continue
                 half = window_margin(m.fps)
-                windows[i] = motion_positions(m)[edits[i].frame - half : edits[i].frame + half + 1]
+                P = motion_positions(m)
+                windows[i] = P[edits[i].frame - half : edits[i].frame + half + 1]
+                kept[i] = kept_mm(P, motion_positions(edits[i].motion), event)
             done += len(chunk)
             if progress is not None:
                 progress(done, len(edits))
-    return windows, failures
+    return windows, kept, failures
 
 
 # ------------------------------------------------------------------------------------ the figures
@@ -491,6 +525,9 @@ class TransitionResult:
     """Engine -> wall time of its edits."""
     bootstrap: int
     known_answer: list[dict] = dataclasses.field(default_factory=list)
+    kept: dict[str, dict[str, dict[str, float]]] = dataclasses.field(default_factory=dict)
+    """Engine -> event label -> what was not asked (module docstring): "median_mm", "p90_mm",
+    "within" (the share of edits under `KEPT_MM`)."""
     base: str = "spline"
     """The row the `× base` column divides by (when there is one)."""
 
@@ -520,6 +557,15 @@ class TransitionResult:
         for r in self.rows:
             lines.append(f"  {r.name:<12} " + " ".join(f"{r.fid_k_by_event.get(lab, float('nan')):>18.2f}" for lab in labels))
         lines.append("  real event windows: " + ", ".join(f"{k} {v}" for k, v in self.real_windows.items()))
+        if self.kept:
+            lines.append(f"what was not asked: peak distance from the source of the joints outside the edit's limb, mm "
+                         f"(median / 90th percentile / share of edits under {KEPT_MM:g} mm):")
+            labels = list(dict.fromkeys(lab for per in self.kept.values() for lab in per))
+            lines.append(f"  {'':<12} " + " ".join(f"{lab:>22}" for lab in labels))
+            for name, per in self.kept.items():
+                lines.append(f"  {name:<12} " + " ".join(
+                    f"{per[lab]['median_mm']:>7.1f} / {per[lab]['p90_mm']:>5.1f} / {per[lab]['within']:>4.0%}" if lab in per else f"{'-':>22}"
+                    for lab in labels))
         if self.known_answer:
             lines.append(f"known answer ({len(self.known_answer)} real extremes lowered by a blur, the edit asks for them back): "
                          "distance to the truth over the window, cm")
@@ -538,7 +584,7 @@ class TransitionResult:
                 "reference_windows": self.reference_windows, "bootstrap": self.bootstrap, "seconds": self.seconds,
                 "rows": [r.to_json() for r in self.rows], "ratios": {k: v.to_json() for k, v in self.ratios().items()},
                 "failures": {k: [{"edit": w, "error": e} for w, e in v] for k, v in self.failures.items()},
-                "known_answer": self.known_answer}
+                "known_answer": self.known_answer, "kept": self.kept}
 
     def write_json(self, path: str | Path) -> None:
         Path(path).write_text(json.dumps(self.to_json(), indent=1) + "\n")
@@ -580,11 +626,11 @@ def evaluate_transitions(clips: Sequence[tuple[str, Motion]], infill=("spline", 
         raise MeojaxError(f"only {len(edits)} edits fit the given clips; the benchmark needs longer or more clips")
     fps = edits[0].motion.fps
     real = real_event_windows(clips, events)
-    results, failures, seconds = {}, {}, {}
+    results, kept, failures, seconds = {}, {}, {}, {}
     for name, fn in edit_fns.items():
         t0 = time.perf_counter()
-        results[name], failures[name] = run_edits(edits, fn, batch=batch, progress=None if progress is None else
-                                                  (lambda d, n, name=name: progress(name, d, n)))
+        results[name], kept[name], failures[name] = run_edits(edits, fn, batch=batch, progress=None if progress is None else
+                                                              (lambda d, n, name=name: progress(name, d, n)))
         seconds[name] = time.perf_counter() - t0
     ok = [i for i in range(len(edits)) if all(results[n][i] is not None for n in edit_fns)]
     keys = [(e, f) for e in events for f in range(FOLDS)]
@@ -610,8 +656,17 @@ def evaluate_transitions(clips: Sequence[tuple[str, Motion]], infill=("spline", 
         rows.append(measure(name, {k: Windows.of([results[name][i] for i in where[k]], fps) for k in keys},
                             reference, event_reference, resamples))
     ka = known_answer_edits(clips, events, edit_fns, per_event=known_answer) if known_answer else []
+    kept_table = {}
+    for name in edit_fns:
+        per = {}
+        for e in events:
+            mm = np.array([kept[name][i] for i in ok if edits[i].event == e])
+            if len(mm):
+                per[e.label] = {"median_mm": float(np.median(mm)), "p90_mm": float(np.percentile(mm, 90)),
+                                "within": float(np.mean(mm < KEPT_MM))}
+        kept_table[name] = per
     return TransitionResult(rows, len(ok), len(edits), len(clips), {e.label: len(real[e, 0]) + len(real[e, 1]) for e in events},
-                            reference_count, failures, seconds, bootstrap, ka)
+                            reference_count, failures, seconds, bootstrap, ka, kept_table)
 
 
 # --------------------------------------------------------------------------------- known answer
