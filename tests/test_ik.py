@@ -28,6 +28,7 @@ from meojax.kinematics import (
     two_bone_ik,
 )
 from meojax.kinematics.iterative import _linearize
+from meojax.kinematics.two_bone import HYPEREXTENDED_DEG
 from meojax.kinematics.reference import forward_kinematics_np, quat_to_matrix_np
 from meojax.skeleton import JOINT_INDEX, SMPL22
 
@@ -210,12 +211,33 @@ def test_two_bone_bends_the_anatomical_way(straight):
         assert np.sign(side) * off[abs(side)] > 0.05, (chain, off)
         if chain in (LEFT_ARM, RIGHT_ARM) and not straight:
             assert off[1] < 0  # and down (a straight arm bends about its hinge: straight back)
-    # hyperextended left knee (bent 20 degrees the wrong way)
-    q = quats.at[LEFT_LEG[1]].set(rot.axis_angle_to_quat(jnp.array([-0.35, 0.0, 0.0])))
+    # hyperextended left knee (bent 6 degrees the wrong way)
+    q = quats.at[LEFT_LEG[1]].set(rot.axis_angle_to_quat(jnp.array([-0.1, 0.0, 0.0])))
     _, P = fk(q, root)
     target = P[1] + 0.8 * (P[7] - P[1])
     _, P_out = fk(_first(_two_bone_batch, q, root, jnp.asarray(target, jnp.float32), chain=LEFT_LEG), root)
     assert P_out[4, 2] - P[1, 2] > 0.05
+
+
+@pytest.mark.parametrize("degrees", [-30.0, -15.0, -6.0, 0.0, 40.0])
+def test_two_bone_to_where_the_end_already_is_changes_nothing(degrees):
+    """The identity law, for knees bent either way (retargeted motion has knees bent 10-30 degrees
+    against the joint-limit table's hinge, a thigh twisted off it): the end asked to stay where
+    it is leaves the limb as it is; a knee bent more than `HYPEREXTENDED_DEG` against the hinge
+    keeps its side for a nearer target too."""
+    quats, root = rot.quat_identity((22,)), jnp.array([0.0, 0.9, 0.0])
+    q = quats.at[LEFT_LEG[1]].set(rot.axis_angle_to_quat(jnp.array([np.radians(degrees), 0.0, 0.0], jnp.float32)))
+    _, P = fk(q, root)
+    _, P_out = fk(_first(_two_bone_batch, q, root, jnp.asarray(P[7], jnp.float32), chain=LEFT_LEG), root)
+    np.testing.assert_allclose(P_out, P, atol=1e-5)
+    if degrees < -2 * HYPEREXTENDED_DEG:  # well past it (the rest pose's legs are not straight themselves)
+        target = P[1] + 0.9 * (P[7] - P[1])
+        _, P_near = fk(_first(_two_bone_batch, q, root, jnp.asarray(target, jnp.float32), chain=LEFT_LEG), root)
+        def side(P, end):  # where the knee sits off the hip-ankle line, forward (+z) or back
+            axis = (end - P[1]) / np.linalg.norm(end - P[1])
+            off = P[4] - P[1]
+            return np.sign((off - off @ axis * axis)[2])
+        assert side(P_near, target) == side(P, P[7]) == -1  # the knee stays behind the line
 
 
 def test_two_bone_pole_sets_the_bend_plane():

@@ -40,6 +40,9 @@ RIGHT_ARM = _chain("right_shoulder", "right_elbow", "right_wrist")
 _TINY = 1e-12
 _STRAIGHT = 1e-3
 """Below this sin(bend angle) the limb counts as straight and its bend plane comes from the hinge."""
+HYPEREXTENDED_DEG = 10.0
+"""A limb bent against its flexion axis by less than this is hyperextended (`two_bone_ik`)."""
+_HYPEREXTENDED = float(np.sin(np.radians(HYPEREXTENDED_DEG)))
 
 
 def _norm(v):
@@ -148,8 +151,11 @@ def two_bone_ik(
       (the end joint only when `keep_end_orientation`). A target out of reach gives the nearest
       reachable pose: the limb straight and pointing at it, or folded when it is too near.
 
-    The bend side follows the hinge: a limb that is hyperextended (bent against its flexion axis)
-    bends the anatomical way when the target comes nearer, in the same plane.
+    The bend side: a limb keeps the side it is bent to, so a target where its end already is
+    leaves it as it is. Only a limb hyperextended by a few degrees (bent against its flexion axis
+    by less than `HYPEREXTENDED_DEG`) bends the anatomical way when the target comes nearer, in
+    the same plane; a limb bent further against that axis is bent that way (retargeted motion
+    often has a thigh or arm twisted off the axis the joint-limit table assumes) and keeps its side.
     """
     a, b, c = _check_chain(skeleton, chain)
     dtype = quats.dtype
@@ -166,9 +172,13 @@ def two_bone_ik(
     u_hat = _unit(u, jnp.array([1.0, 0.0, 0.0], dtype))
     hinge = R_a @ jnp.asarray(hinge_axis(skeleton, b), dtype)
 
-    # Bend-plane normal, oriented so that positive bend is flexion; from the hinge when straight.
+    to_target = target - pa
+    distance = _norm(to_target)
+    # Bend-plane normal, oriented so that positive bend is the side the limb is bent to, but a
+    # few degrees of hyperextension flip to flexion for a nearer target; from the hinge when straight.
     bend = jnp.cross(u, v) / (l1 * l2)
-    bend = jnp.where(jnp.dot(bend, hinge) < 0, -bend, bend)
+    hyperextended = (jnp.dot(bend, hinge) < 0) & (_norm(bend) < _HYPEREXTENDED)
+    bend = jnp.where(hyperextended & (distance < _norm(pc - pa) - 1e-6), -bend, bend)
     straight = _norm(bend) < _STRAIGHT
     normal = jnp.where(straight, _reject(hinge, u_hat), bend)
     normal = _unit(_reject(normal, u_hat), _any_perpendicular(u_hat))
@@ -177,8 +187,6 @@ def two_bone_ik(
     v_in = _reject(v, normal)
     r = jnp.maximum(_norm(v_in), 1e-9)
     angle_old = jnp.arctan2(jnp.dot(jnp.cross(u, v_in), normal), jnp.dot(u, v_in))
-    to_target = target - pa
-    distance = _norm(to_target)
     # |u + v'|^2 = l1^2 + |v|^2 + 2 l1 r cos(angle)
     cos_new = jnp.clip((distance**2 - l1**2 - jnp.dot(v, v)) / (2.0 * l1 * r), -1.0, 1.0)
     angle_new = jnp.arctan2(_safe_sqrt(1.0 - cos_new**2), cos_new)
