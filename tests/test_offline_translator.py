@@ -1140,3 +1140,58 @@ def test_a_motion_named_as_the_one_there_is_not_a_request_for_another(words, ref
     from meojax.translate.offline import _normalise
 
     assert (declined(_normalise(words)) is not None) == refused
+
+
+# --------------------------------------------------------------------------- the unsung and unbidden halves' first run
+
+
+@pytest.mark.parametrize("clip, instruction, body", [
+    ("kick", "tone it down like 30%, it's way overacted", "scale body by 0.7x throughout"),  # down by 30 %, not to 30 %
+    ("walk", "scale the arm swing to 70%", "scale arms by 0.7x throughout"),
+    ("walk", "make the arm swing 20% bigger", "scale arms by 1.2x throughout"),
+    ("walk", "timing's fine but he needs to get like 50% further by the end", "scale path by 1.5x throughout"),
+    ("walk", "I'd say half as much ground again as he covers now", "scale path by 1.5x throughout"),
+    ("kick", "Do the same kick with the left leg.", "mirror body throughout"),  # two legs cannot kick at once
+    ("kick", "do the same kick with the left leg too", "mirror left_leg throughout"),
+    ("kick", "guard's down. both fists up in front of the face thru the whole kick pls",
+     "place left_wrist in_front_of head throughout; place right_wrist in_front_of head throughout"),  # how it is, not a way to go
+    ("walk", "head down", "turn head down throughout"),
+    ("walk", "lean into it more and pump those arms harder", "lean forward throughout; scale arms throughout"),
+    ("walk", "Have the right arm just copy the left arm's swing, so both arms go forward and back together.", "mirror right_arm throughout"),
+])
+def test_a_result_a_percentage_a_state_and_the_other_leg_are_read_as_said(clips, clip, instruction, body):
+    """"so both arms go together" says what comes of it, "the guard's down" how it is now; a
+    percentage is read with its word of a way ("down 30 %" is 0.7x, "to 70 %" 0.7x, "20 % bigger"
+    1.2x, "half as much again" 1.5x); the same kick with the other leg is the kick on that side."""
+    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
+
+
+def test_a_hold_said_twice_is_one_hold(clips):
+    got = translate(clips, "kick", "give it a beat at the top of the kick, like a freeze for a sec, then let it finish")
+    pauses = [s for s in parse(got).statements if isinstance(s, ast.Pause)]
+    assert len(pauses) == 1 and "a second" in got
+
+
+def test_a_size_said_against_the_original_redoes_the_last_edit_from_where_it_started(clips):
+    """"too slow now, only a touch slower than the original" after a slow-down: that slow-down again,
+    on the motion it started from, slightly."""
+    history = (turn("Slow the punch down.", PUNCH + "speed slower from start to punch", "motion_0", "motion_1"),)
+    got = translate(clips, "punch", "That's too slow now. It should only be a touch slower than the original.", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(PUNCH + "speed slower slightly from start to punch", "motion_0", "motion_2"), names(2))
+
+
+@pytest.mark.parametrize("words, declined", [
+    ("Give him a briefcase to carry in his right hand.", True), ("have her carry an umbrella", True),
+    ("give him a bigger arm swing", False), ("give him a limp on the left leg", False),
+    ("he runs like he's holding a coffee in his right hand, exaggerate that arm", False),
+    ("have her throw a quick glance back over her right shoulder", False),
+])
+def test_a_prop_is_declined_and_a_give_him_a_is_not(clips, words, declined):
+    from meojax.translate.declines import declined as decline_of
+    from meojax.translate.offline import _SIMILE, _normalise
+    assert (decline_of(_SIMILE.sub("", _normalise(words)), "") is not None) == declined, words
+
+
+def test_a_complaint_of_being_upright_is_not_read_as_standing_taller(clips):
+    with pytest.raises(TranslationError, match="says what is wrong"):
+        translate(clips, "walk", "way too upright for a sprint, get him driving forward over his hips")

@@ -54,7 +54,14 @@ DECLINES: tuple[Decline, ...] = (
             "meojax edits the motion of a skeleton, not its look",
             "change how it moves: where a part goes, when, and how fast"),
     Decline(r"\b(?:sword|balls?(?! of)|box|chair|table|wall|stairs?|ladder|cup|bottle|bag|bat|racket|gun|"
-            r"shield|prop|object|door|rope|ledge|platform|bench|hurdle|obstacle)\b",
+            r"shield|prop|object|door|rope|ledge|platform|bench|hurdle|obstacle|briefcase|suitcase|umbrella|phone|book|"
+            r"cane|staff|spear|knife|axe|hammer|bucket|tray|mug|flag|torch|guitar|microphone|baton|wand|barbell|"
+            r"dumbbells?|backpack|basket|broom|shovel)\b|"
+            r"(?:^|, |\bto |\band )(?:carry|hold|wield|grab|pick up) (?:a|an) "
+            r"(?!(?:beat|pose|moment|second|bit|little|lot|touch|tad|while|frame|breath|pause|step|half|quarter|third|"
+            r"split|fraction|couple|few|deep|low|high|wide|big|small|longer|short|punch|kick|jab|hook|uppercut|cross|look|"
+            r"glance|lunge|spin|turn|twist|jump|hop|leap|skip|stance|crouch|squat|bow|wave|nod|shrug|lean|rest|stop|freeze|"
+            r"stretch|reach|swing|dip|bounce|stride|guard|position|shape|line|balance|rhythm)\b)\w+",
             "there are no objects or props in the scene, only the character and the floor",
             "place a hand or foot where the object would be, e.g. 'put your right hand in front of your chest' "
             "or 'raise your right foot by 30 cm'"),

@@ -82,8 +82,11 @@ class OfflineTranslator:
 # --------------------------------------------------------------------------- words
 
 
-_SIMILE = re.compile(r"(?:^|, )(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b[^,]*")
-"""A clause that says why or how it should look ("..., like someone's chasing him"), not what to do."""
+_SIMILE = re.compile(r"(?:^|, )(?:(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b|the way (?:an? |the |someone|somebody|he|she|they|you)|"
+                     r"so (?:that )?(?:both|he|she|they|it|the|his|her|you)\b)[^,]*|"
+                     r"(?:^|,)? so (?:that )?(?:it|he|she|they) (?:doesn't|does not|don't|do not|won't|isn't|is not|looks?|feels?|reads?)\b[^,]*")
+"""A clause that says why or how it should look ("..., like someone's chasing him", "the way a skater
+pulls in", "..., so both arms go together", "so it doesn't look stiff"), not what to do."""
 
 
 _STOPPED = {"sliding": "slide", "skating": "skate", "slipping": "slip", "moving": "move", "drifting": "drift", "wandering": "wander"}
@@ -222,7 +225,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\btighten( [^,%]*?)? by (?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)", r"speed\1 up \2% faster", t)  # "tighten everything ... by 30%"
     t = re.sub(r"\bslow( (?:it|this|that|things|everything|the \w+))? down (?:by )?(?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)",
                r"slow\1 down \2% slower", t)
-    t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller|further|farther|longer|shorter))", lambda m: f"{float(m.group(1)) / 100:g}x", t)
+    t = re.sub(r"\bhalf as much (ground |distance |travel )?again\b", r"50% more \1", t)  # "half as much ground again as now": 1.5x
+    t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller|further|farther|longer|shorter))",
+               lambda m: _percent(t[: m.start()], float(m.group(1)) / 100), t)
     t = re.sub(r"\bsink (?:him |her |them |it )?(?:down )?into (?:his |her |their |the |your )?(?:legs|knees|hips)\b", "sink lower", t)
     t = re.sub(r"\b(?:more|extra|better) (?:ground )?clearance\b", "higher", t)  # a foot's clearance is its height over the floor
     t = re.sub(r"\blet (?:the |his |her |that )(punch|jab|kick|strike)(?:es|s)? (?:land|connect|hit|finish|extend|reach)\w*(?: fully| all the way)?\b",
@@ -629,6 +634,11 @@ class _Program:
         return ast.NamedMoment(event)
 
     def add(self, why: str, statement: ast.Statement) -> None:
+        if isinstance(statement, ast.Pause):  # "a beat at the top, like a freeze for a sec": one hold, said twice
+            for i, (_, s) in enumerate(self.edits):
+                if isinstance(s, ast.Pause) and s.timing == statement.timing:
+                    self.edits[i] = (f"{why}; the same hold said again (not `{s.to_text()}` as well)", statement)
+                    return
         if all(statement != s for _, s in self.edits):
             self.edits.append((why, statement))
 
@@ -879,15 +889,19 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
         less = None  # "the head pops up too much, tuck the chin": the "too much" says what is wrong, the other clause what to do
     comparative = next((_COMPARATIVES[w] for w in words if w in _COMPARATIVES), None)
     than = re.search(r"\bthan (?:the |in the |it was (?:in the |at )?)?(?:original|source|at first|before|to begin with|start)\b", text)
+
+    def way(e) -> str | None:  # a scale's way is its size: more, or less
+        if isinstance(e, ast.Scale):
+            return "less" if isinstance(e.amount, ast.ExactAmount) and e.amount.value < 1 else "more"
+        return _direction_of(e)
+
+    if (than is not None and other is None and less is None and comparative is not None and (last := _last_program(request)) is not None
+            and last[1].edits and all(way(e) == comparative for e in last[1].edits)):
+        less = than  # "too slow now, just a touch slower than the original" after "slower": the last edit again, less
     if (than is not None and other is None and less is None and set(words) - set(_COMPARATIVES) <= {"than", "original", "source", "first",
                                                                                                       "begin", "with", "start", "was", "in", "at"}
             and (last := _last_program(request)) is not None):
         turn, tree = last
-        def way(e) -> str | None:  # a scale's way is its size: more, or less
-            if isinstance(e, ast.Scale):
-                return "less" if isinstance(e.amount, ast.ExactAmount) and e.amount.value < 1 else "more"
-            return _direction_of(e)
-
         if comparative in {_OPPOSITE.get(way(e)) for e in tree.edits} and all(_opposite(e) for e in tree.edits):
             p = _Program(request, ctx, loaded=turn.loaded)  # "no, lower than the original" after "kick higher": the other way, from where it started
             p.load_why = (f"'{_oneline(request.instruction)}': the edit that made {turn.saved} the other way, on the motion it "
@@ -941,7 +955,7 @@ def _follow_up(text: str, request: TranslationRequest, ctx: _Context) -> _Progra
         comparative = "less"
     if comparative == "less":
         p = _Program(request, ctx, loaded=turn.loaded)
-        level = "slightly" if re.search(r"\b(?:just|only) (?:a )?(?:touch|tad|bit|little|hair|smidge)\b|\bbarely\b|\bsubtl", text) else None  # "too much, just a touch"
+        level = "slightly" if re.search(r"\b(?:just|only)\b(?: \w+){0,3}? (?:a )?(?:touch|tad|bit|little|hair|smidge)\b|\bbarely\b|\bsubtl", text) else None  # "too much, just a touch"
         p.load_why = (f"'{_oneline(request.instruction)}': redo the edit that made {turn.saved} from "
                       f"{turn.loaded}, " + (f"{level.replace('_', ' ')}" if level else "one level less"))
         _keep_lets(p, lets)
@@ -1238,7 +1252,7 @@ def _keep_lets(p: _Program, lets: Sequence[ast.Let]) -> None:
 
 
 def _direction_of(edit) -> str | None:
-    if isinstance(edit, (ast.Rotate, ast.Translate)):
+    if isinstance(edit, (ast.Rotate, ast.Translate, ast.Lean, ast.Turn)):
         return edit.direction.name
     if isinstance(edit, ast.Speed):
         return edit.tempo
@@ -1801,6 +1815,10 @@ def _sides_of(clause: str, part: str, plural: bool, ctx: _Context) -> tuple[tupl
 # --------------------------------------------------------------------------- a fresh instruction
 
 
+_THAN_ORIGINAL = re.compile(r"\b(?:than|compared (?:to|with)) (?:the |in the |it was (?:in the |at )?)?(?:original|source|at first|to begin with|start)\b")
+"""A size or speed said against the motion before the edits ("a touch slower than the original")."""
+
+
 def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
     p = _Program(request, ctx)
     understood: list[str] = []
@@ -1818,6 +1836,11 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         p.load_why = (f"'instead': in place of the edit that made {last[0].saved}, on the motion it started from, "
                       f"{last[0].loaded}")
         understood.append(f"instead of the edit that made {last[0].saved}")
+    elif (than := _THAN_ORIGINAL.search(text)) is not None and (last := _last_program(request)) is not None:
+        p.loaded = last[0].loaded  # "too slow now, just a little slower than the original": measured from where the last edit started
+        p.load_why = (f"'{than.group(0)}': in place of the edit that made {last[0].saved}, on the motion it started from, "
+                      f"{last[0].loaded}")
+        understood.append(f"in place of the edit that made {last[0].saved}")
     action = ctx.action if ctx.action in ("kick", "punch", "jump") else next((a for a in ("kick", "punch") if re.search(rf"\b{a}", text)), None)
     if action in ("kick", "punch"):  # "once the kicking foot plants again": back down after the action
         text = re.sub(r"\b(lands|plants|touches down|comes (?:back )?down) again\b(?! after)", rf"\1 after the {action}", text)
@@ -2012,6 +2035,8 @@ _COMPLAINED = (
     (r"too (?:wide|far out|far apart)|(?:sticks?|flaps?|pokes?) (?:way |right )?out(?! in front)", {"outward", "abduct"}),
     (r"too (?:close|narrow|tucked)", {"inward", "adduct"}),
     (r"too (?:fast|quick|rushed)", {"faster"}), (r"too slow", {"slower"}),
+    (r"too (?:upright|tall|straight up)", {"backward", "extend"}),
+    (r"^(?:the |his |her |their )?(?:guard(?: s| is)?|(?:hands?|fists?|arms?|head|chin) (?:is|are)) (?:down|low|dropping|dropped|sagging)$", {"down"}),  # "guard's down": how it is now
 )
 
 
@@ -2431,6 +2456,9 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
                            r"\b(?:left|right)[- ]?(?:leg|legged|foot|footed|arm|armed|hand|handed)(?: (?:spin|spinning|round|roundhouse|front|side|back|jump|jumping|high|low))? (?:kick|punch|jab)\b|"
                            r"\bswap (?:it|this|that|sides|it around)\b(?! (?:arms|legs))|"
                            r"\b(?:flip|mirror|switch) (?:it|this|that)\b.*\b(?:starts?|starting|steps?|stepping|leads?|leading) (?:off )?(?:on|with) the (?:other|opposite) (?:foot|leg|side|hand)\b", text)
+    if other_side is None and not re.search(r"\b(?:too|also|as well|both)\b", text):  # "do the same kick with the left leg": the kick on
+        # that side (both legs cannot kick at once; an arm can punch with the other, `mirror left_arm` below)
+        other_side = re.search(r"\b(?:same|that|the) (?:same )?kick (?:with|on|off) (?:the |your |his |her )?(?:left|right) (?:leg|foot)\b", text)
     if other_side is not None:
         said = other_side.group(0)
         acting = p.ctx.kick_side if re.search(r"kick|foot|leg", said) else p.ctx.punch_side
@@ -3153,7 +3181,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if overall is not None or (factor is not None and not _DIRECTION_PATTERN.search(text)):
         more = more or bool(re.search(r"\bgo for it\b", text)) or (factor is not None and factor[0] > 1)
         less = less or (factor is not None and factor[0] < 1)
-    swing = re.search(r"\b(?:arm ?swings?|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the )?arms|arms? pump\w*|"
+    swing = re.search(r"\b(?:arm ?swings?|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the |those |his |her )?arms|arms? pump\w*|"
                       r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms|arms\b.* their (?:movements?|motions?|swings?)|"
                       r"(?:left|right) arm\b.*\bswing|arms\b.*\b(?:less|more|smaller|bigger) swing)\b", text)
     if swing is None and not _DIRECTION_PATTERN.search(text):  # "swing the left arm a lot more": its swing
@@ -3227,6 +3255,19 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     return True
 
 
+def _percent(before: str, part: float) -> str:
+    """A bare percentage as a factor, read with the words before it in its clause: "tone it down
+    like 30%" is 0.7x, "turn it up 20%" 1.2x, "scale it to 70%" (or no word of a way) 0.7x."""
+    before = re.split(r"[,.;]", before)[-1]
+    if re.search(r"\b(?:to|at)(?: (?:like|about|around|roughly|maybe|~))? $", before):
+        return f"{part:g}x"
+    if re.search(r"\b(?:down|less|reduce\w*|cut|trim\w*|smaller|shrink\w*|lower|back off|dial\w*|decrease\w*|drop)\b", before):
+        return f"{1 - part:g}x"
+    if re.search(r"\b(?:up|more|increase\w*|boost\w*|bigger|extra|further|farther)\b", before):
+        return f"{1 + part:g}x"
+    return f"{part:g}x"
+
+
 def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -> bool:
     """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
@@ -3235,7 +3276,7 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
                      r"\b(?:travel|go|jump|leap|hop|move|step|carried|carry|carries|taken|thrown|roll|rolls|crawl|crawls|cartwheel|cartwheels) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
                      r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*|crawl\w*|roll\w*|cartwheel\w*|walk\w*|run\w*|step\w*|hop\w*|leap\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
-                     r"\b(?:go|goes|travel\w*|mov\w+|crawl\w*|roll\w*|cartwheel\w*) \d+(?:\.\d+)? ?% (?:further|farther)\b|"
+                     r"\b\d+(?:\.\d+)? ?% (?:further|farther)\b|"
                      r"\b(?:twice|double|two times|2 times|three times) (?:the |as much )?(?:distance|ground|travel)\b|"
                      r"\b(?:cover|covers|eat up|eats up|take up|takes up|use|uses) (?:roughly |about |around |like )?(?:twice|double|two times) (?:the |as much )?(?:floor )?(?:space|ground|distance|floor)\b", text)
     shrink = re.search(r"\b(?:shorter|smaller|tiny|baby|little|short|small|shorten\w*(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
