@@ -1158,6 +1158,7 @@ def test_a_motion_named_as_the_one_there_is_not_a_request_for_another(words, ref
     ("walk", "head down", "turn head down throughout"),
     ("walk", "lean into it more and pump those arms harder", "lean forward throughout; scale arms throughout"),
     ("walk", "Have the right arm just copy the left arm's swing, so both arms go forward and back together.", "mirror right_arm throughout"),
+    ("walk", "everything twice slower", "speed slower by 2x throughout"),  # as it is said by some: twice as slow
 ])
 def test_a_result_a_percentage_a_state_and_the_other_leg_are_read_as_said(clips, clip, instruction, body):
     """"so both arms go together" says what comes of it, "the guard's down" how it is now; a
@@ -1170,6 +1171,11 @@ def test_a_hold_said_twice_is_one_hold(clips):
     got = translate(clips, "kick", "give it a beat at the top of the kick, like a freeze for a sec, then let it finish")
     pauses = [s for s in parse(got).statements if isinstance(s, ast.Pause)]
     assert len(pauses) == 1 and "a second" in got
+
+
+def test_a_beat_in_the_music_is_how_long_not_a_request_for_music(clips):
+    got = translate(clips, "kick", "lil freeze on the kick peak, like a beat in the music, then go on")
+    assert [type(s) for s in parse(got).statements if isinstance(s, ast.Pause)] == [ast.Pause]
 
 
 def test_a_size_said_against_the_original_redoes_the_last_edit_from_where_it_started(clips):

@@ -82,7 +82,8 @@ class OfflineTranslator:
 # --------------------------------------------------------------------------- words
 
 
-_SIMILE = re.compile(r"(?:^|, )(?:(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b|the way (?:an? |the |someone|somebody|he|she|they|you)|"
+_SIMILE = re.compile(r"(?:^|, )(?:(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b|like (?:a|an) (?:beat|pulse|heartbeat|drum|rhythm) in\b|"
+                     r"the way (?:an? |the |someone|somebody|he|she|they|you)|"
                      r"so (?:that )?(?:both|he|she|they|it|the|his|her|you)\b)[^,]*|"
                      r"(?:^|,)? so (?:that )?(?:it|he|she|they) (?:doesn't|does not|don't|do not|won't|isn't|is not|looks?|feels?|reads?)\b[^,]*")
 """A clause that says why or how it should look ("..., like someone's chasing him", "the way a skater
@@ -225,6 +226,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\btighten( [^,%]*?)? by (?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)", r"speed\1 up \2% faster", t)  # "tighten everything ... by 30%"
     t = re.sub(r"\bslow( (?:it|this|that|things|everything|the \w+))? down (?:by )?(?:about |around |roughly |~)?(\d+(?:\.\d+)?) ?(?:percent|per cent|%)",
                r"slow\1 down \2% slower", t)
+    t = re.sub(r"\b(twice|two times|three times|2x|3x) (slower|faster|quicker)\b",
+               lambda m: f"{m.group(1)} as {'slow' if m.group(2) == 'slower' else 'fast'}", t)  # "twice slower": twice as slow
     t = re.sub(r"\bhalf as much (ground |distance |travel )?again\b", r"50% more \1", t)  # "half as much ground again as now": 1.5x
     t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller|further|farther|longer|shorter))",
                lambda m: _percent(t[: m.start()], float(m.group(1)) / 100), t)
