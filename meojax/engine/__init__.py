@@ -80,7 +80,9 @@ class ApplyResult:
     program: Program
     """The program that ran."""
     preserved: list[int]
-    """Frames of the input kept from the source inside the transition windows (important frames)."""
+    """Frames of the input kept from the source inside the transition windows: the important
+    frames (with the spline, only the limb whose extreme each is) and the frames asked to be
+    preserved (whole)."""
     frame_map: np.ndarray
     """(input frames,) the frame of the edited motion that each input frame became (retimes and
     pauses move frames; without them this is the identity)."""
