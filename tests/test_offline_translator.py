@@ -1173,6 +1173,12 @@ def test_a_hold_said_twice_is_one_hold(clips):
     assert len(pauses) == 1 and "a second" in got
 
 
+def test_the_other_way_said_with_its_side_turns_the_last_edit_round(clips):
+    history = (turn("Turn his head to the left at the punch.", PUNCH + "turn head left at punch", "motion_0", "motion_1"),)
+    got = translate(clips, "punch", "no no, other way. to his right", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected(PUNCH + "turn head right at punch", "motion_0", "motion_2"), names(2))
+
+
 def test_a_beat_in_the_music_is_how_long_not_a_request_for_music(clips):
     got = translate(clips, "kick", "lil freeze on the kick peak, like a beat in the music, then go on")
     assert [type(s) for s in parse(got).statements if isinstance(s, ast.Pause)] == [ast.Pause]

@@ -1120,7 +1120,7 @@ def _again(text: str, request: TranslationRequest, ctx: _Context) -> _Program | 
     moved = re.sub(r"^((?:(?:no|nah|actually|ok|okay|now)(?: ,)? )*)(?:move|shift|put|push) (?:it|that|this|the edit) (?:to|until|till) (?:the )?", r"\1at the ", text)
     instead = re.fullmatch(r"(?:(?:no|nah|nope|actually|sorry|oops|wait|hmm)(?: ,)? )*(?:not (?:at |in |during |on |for )?(?:the )?\w+(?: \w+)?(?: ,)? (?:but )?)?"
                            r"(?:(?:do|make|put|have|keep|apply) (?:it|that|this|the edit) )?(?:(?:only|just) )?(.+?)(?: instead)?(?: ,? please)?", moved)
-    said_way = re.fullmatch(r"(?:(?:no|sorry|oops|actually|i meant|not that way|wrong way|the wrong way|other way)\b ,? )*(?:to the |go |more )?(backwards?|forwards?|up|down|left|right)"
+    said_way = re.fullmatch(r"(?:(?:no|sorry|oops|actually|i meant|not that way|wrong way|the wrong way|other way)\b(?: ,)? )*(?:to (?:the |his |her |their |your )?|go |more )?(backwards?|forwards?|up|down|left|right)"
                             r"(?: ,? (?:sorry|please|instead|then))*", text)  # "no, backwards, sorry"
     last = _last_program(request)
     if last is None:
