@@ -1179,6 +1179,21 @@ def test_the_other_way_said_with_its_side_turns_the_last_edit_round(clips):
     assert meaning(got, names(2)) == meaning(expected(PUNCH + "turn head right at punch", "motion_0", "motion_2"), names(2))
 
 
+def test_a_length_said_alone_after_a_pause_is_the_new_hold(clips):
+    history = (turn("Pause at the top of the jump for one second.", "let top = when pelvis highest; pause at top for 1s", "motion_0", "motion_1"),)
+    got = translate(clips, "jump", "too long, way too long. quarter second is enough", history, names(2))
+    (pause,) = [s for s in parse(got, session_names=list(names(2))).statements if isinstance(s, ast.Pause)]
+    assert "load motion_0" in got and pause.frames == round(0.25 * clips["jump"].fps)
+
+
+def test_a_hold_written_in_seconds_is_made_shorter_in_seconds(clips):
+    """A pause typed in seconds has no frame count: "shorter" scales its seconds (it was held 1 frame)."""
+    history = (turn("pause at the top", "let top = when pelvis highest; pause at top for 1s", "motion_0", "motion_1"),)
+    got = translate(clips, "jump", "too much, shorter pause", history, names(2))
+    (pause,) = [s for s in parse(got, session_names=list(names(2))).statements if isinstance(s, ast.Pause)]
+    assert pause.seconds == pytest.approx(1 / 1.5, abs=1e-3)
+
+
 def test_a_beat_in_the_music_is_how_long_not_a_request_for_music(clips):
     got = translate(clips, "kick", "lil freeze on the kick peak, like a beat in the music, then go on")
     assert [type(s) for s in parse(got).statements if isinstance(s, ast.Pause)] == [ast.Pause]

@@ -1044,7 +1044,8 @@ def _new_hold(text: str, request: TranslationRequest, ctx: _Context) -> _Program
     place, with the hold that long; None if the last edit held nothing or the words say no length, or
     say a time of their own (a new pause)."""
     m = re.search(rf"\b(?:hold|pause|freeze|stop|wait|it|that)(?: (?:for|to|down to|up to|at|just|only))* {_NUMBER} (second|seconds|sec|secs|frame|frames)\b|"
-                  r"\b(?:hold|pause|freeze|stop|wait|it|that)(?: (?:for|to|down to|up to|at|just|only))* (half a second|a quarter of a second|a quarter second|a third of a second)\b", text)
+                  r"\b(?:hold|pause|freeze|stop|wait|it|that)(?: (?:for|to|down to|up to|at|just|only))* (half a second|a quarter of a second|a quarter second|a third of a second)\b|"
+                  r"(?:^|, |\ba )(half a second|quarter of a second|quarter second|third of a second)(?: is| will| would be| should be)? (?:enough|plenty|fine|do|max|tops)\b", text)  # "quarter second is enough"
     last = _last_program(request)
     if m is None or last is None or not any(isinstance(e, ast.Pause) for e in last[1].edits):
         return None
@@ -1054,11 +1055,12 @@ def _new_hold(text: str, request: TranslationRequest, ctx: _Context) -> _Program
         n, unit = _number(m.group(1)), m.group(2)
         frames = round(n) if unit.startswith("frame") else ctx.seconds(n)
     else:
-        frames = ctx.seconds(_SAID_SECONDS[m.group(3)])
+        said = m.group(3) or m.group(4)
+        frames = ctx.seconds(_SAID_SECONDS[said if said in _SAID_SECONDS else f"a {said}"])
     turn, tree = last
     p = _redo(request, ctx, turn, tree, f"held {frames} frames")
     for e in tree.edits:
-        new = dataclasses.replace(e, frames=frames) if isinstance(e, ast.Pause) else e
+        new = dataclasses.replace(e, frames=frames, seconds=None) if isinstance(e, ast.Pause) else e  # a hold written in seconds too
         p.add(f"was `{e.to_text()}`" + (f": held {frames} frames ('{m.group(0)}')" if new is not e else ": kept"), new)
     return p
 
@@ -1268,6 +1270,8 @@ def _direction_of(edit) -> str | None:
 def _scale(edit, levels: dict, factor: float):
     """`edit` with its amount moved by `levels` (named) or `factor` (exact)."""
     if isinstance(edit, ast.Pause):
+        if edit.seconds is not None:  # written in seconds ("pause at top for 1s"): its frames are 0
+            return dataclasses.replace(edit, seconds=round(edit.seconds * factor, 3))
         return dataclasses.replace(edit, frames=max(1, round(edit.frames * factor)))
     if isinstance(edit, ast.Scale):  # a size: its factor's distance from 1 grows or shrinks
         value = edit.amount.value if isinstance(edit.amount, ast.ExactAmount) else {"slightly": 1.25, "a_lot": 2.0}.get(
