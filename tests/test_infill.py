@@ -202,13 +202,18 @@ def test_frames_outside_the_windows_are_bit_identical_and_known_frames_exact():
     np.testing.assert_allclose(np.linalg.norm(np.asarray(out.rotations), axis=-1), 1.0, atol=1e-5)
 
 
+def _assert_matches_the_oracle(problem: InfillProblem) -> Motion:
+    """The spline's answer to `problem`, checked against `spline_infill_np`."""
+    out = _infill(problem)
+    root, quats = spline_infill_np(problem)
+    np.testing.assert_allclose(np.asarray(out.root), root, atol=2e-5)
+    assert _angle_np(out.rotations, quats).max() < 1e-3  # degrees
+    return out
+
+
 def test_matches_the_numpy_oracle():
     for seed in (0, 1):
-        problem = _mixed_problem(seed)
-        out = _infill(problem)
-        root, quats = spline_infill_np(problem)
-        np.testing.assert_allclose(np.asarray(out.root), root, atol=2e-5)
-        assert _angle_np(out.rotations, quats).max() < 1e-3  # degrees
+        _assert_matches_the_oracle(_mixed_problem(seed))
 
 
 def _held_problem(seed=0):
@@ -228,10 +233,7 @@ def test_held_joints_match_the_numpy_oracle_and_keep_the_sources_pose():
     joints not held move through the frame; holding nothing is bit-identical to no mask."""
     for seed in (0, 1):
         problem = _held_problem(seed)
-        out = _infill(problem)
-        root, quats = spline_infill_np(problem)
-        np.testing.assert_allclose(np.asarray(out.root), root, atol=2e-5)
-        assert _angle_np(out.rotations, quats).max() < 1e-3  # degrees
+        out = _assert_matches_the_oracle(problem)
         held = np.asarray(problem.held) & np.asarray(problem.free)[:, None]
         np.testing.assert_array_equal(np.asarray(out.rotations)[held], np.asarray(problem.source.rotations)[held])
         np.testing.assert_array_equal(np.asarray(out.root)[16], np.asarray(problem.source.root)[16])

@@ -148,7 +148,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = EDI
     margins = [plan.transition_frames for plan in plans]
     keep, free, held, preserved = batch_windows(edited.known, margins, P_src, preserve if preserve is not None else [()] * B)
     if not holds_joints(infiller):  # an important frame is kept whole: a known frame, the source's pose
-        keep, free, held = keep | held.any(-1), free & ~held.any(-1), None
+        whole = held.any(-1)
+        keep, free, held = keep | whole, free & ~whole, None
     if free.any():
         problem = InfillProblem(source, Motion(edited.root, edited.rotations, fps), keep, free, padding_mask(lengths, n), held)
         if sharding is not None:

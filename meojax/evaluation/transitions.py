@@ -133,7 +133,6 @@ class Event:
 def kept_joints(event: "Event") -> tuple[np.ndarray, bool]:
     """The joints an edit of `event` does not ask to move, and whether they are measured relative to
     the pelvis (the crouch: the pelvis and legs are its chain, the upper body rides on them)."""
-    names = JOINT_INDEX
     if event.joint == "pelvis":
         chain = {"pelvis"} | {f"{s}_{b}" for s in ("left", "right") for b in ("hip", "knee", "ankle", "foot")}
         relative = True
@@ -141,7 +140,7 @@ def kept_joints(event: "Event") -> tuple[np.ndarray, bool]:
         side = event.joint.split("_")[0]
         parts = ("collar", "shoulder", "elbow", "wrist") if event.joint.endswith("wrist") else ("hip", "knee", "ankle", "foot")
         chain, relative = {f"{side}_{b}" for b in parts}, False
-    return np.array(sorted(j for n, j in names.items() if n not in chain)), relative
+    return np.array(sorted(j for n, j in JOINT_INDEX.items() if n not in chain)), relative
 
 
 def kept_mm(edited: np.ndarray, source: np.ndarray, event: "Event") -> float:
