@@ -32,6 +32,7 @@ only for those); everything else about them is an ordinary jitted function.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import logging
@@ -45,6 +46,10 @@ from pathlib import Path
 import numpy as np
 
 CACHE_MAX_BYTES = 1 << 30
+COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+"""XLA options every kernel is compiled with on the CPU (`compiler_options`): XLA's loop emitters
+instead of its MLIR fusion emitters, which compile the engine's hundreds of small fusions in about
+two thirds of the time, the kernels running as fast (docs/results.md, "Start-up")."""
 """JAX's compilation cache beside the store is kept under this size (least recently used go)."""
 log = logging.getLogger(__name__)
 _STORE: Path | None = None
@@ -186,6 +191,21 @@ def _source_fingerprint() -> str:
     return h.hexdigest()[:12]
 
 
+@functools.cache
+def compiler_options() -> dict | None:
+    """`COMPILER_OPTIONS` when the default backend is the CPU and this JAX's XLA knows them (a tiny
+    program is compiled with them once to ask), else None: what every kernel is compiled with."""
+    import jax
+
+    if jax.default_backend() != "cpu":
+        return None
+    try:
+        jax.jit(lambda x: x + 1).lower(np.float32(0)).compile(compiler_options=COMPILER_OPTIONS)
+    except Exception:  # an XLA without these options: its defaults
+        return None
+    return dict(COMPILER_OPTIONS)
+
+
 def _flatten(args):
     import jax
 
@@ -222,6 +242,46 @@ def abandon(timeout: float = 10.0) -> None:
         pass
 
 
+class _Turns:
+    """Kernels are traced and lowered one at a time, in the order they were asked for (`take`, in
+    the asking thread): tracing holds the interpreter, so kernels traced side by side would all
+    start compiling late, where in turn each compiles while the next is traced, and the ones
+    prefetched first (the foot contact, the infill) are not held up by the keyframe kernel the
+    edit then asks for at once."""
+
+    WAIT_S = 10.0
+    """A turn not come after this long is taken anyway (a safety net: turns are served in order)."""
+
+    def __init__(self):
+        self._taken, self._serving, self._finished, self._cond = 0, 0, set(), threading.Condition()
+
+    def take(self) -> int:
+        with self._cond:
+            self._taken += 1
+            return self._taken - 1
+
+    @contextlib.contextmanager
+    def turn(self, ticket: int):
+        with self._cond:
+            self._cond.wait_for(lambda: self._serving >= ticket, timeout=self.WAIT_S)
+        try:
+            yield
+        finally:
+            self.done(ticket)
+
+    def done(self, ticket: int) -> None:
+        """`ticket`'s turn is over (or given up): the next one's comes."""
+        with self._cond:
+            self._finished.add(ticket)
+            while self._serving in self._finished:
+                self._finished.discard(self._serving)
+                self._serving += 1
+            self._cond.notify_all()
+
+
+_TURNS = _Turns()
+
+
 def _settle(future: Future, fn, *args) -> None:
     try:
         future.set_result(fn(*args))
@@ -235,7 +295,6 @@ class Kernel:
     says what it is for arguments shaped like `args` (leaves `jax.ShapeDtypeStruct`s)."""
 
     def __init__(self, fn, name: str, static_argnames: tuple[str, ...] = (), label=None):
-        import jax
 
         self.fn, self.name, self.static_argnames, self.label = fn, name, tuple(static_argnames), label
         # jax.jit tells calls apart by their arguments' pytree structure, but JAX compares the
@@ -247,7 +306,7 @@ class Kernel:
             return fn(*args, **kw)
 
         plain.__name__ = plain.__qualname__ = fn.__name__  # the compiled program's name
-        self._jit = jax.jit(plain, static_argnames=(*static_argnames, "_structure"))
+        self._plain_fn, self._jit = plain, {}
         self._calls: dict = {}
         functools.update_wrapper(self, fn)
 
@@ -265,7 +324,12 @@ class Kernel:
     def _plain(self, args: tuple, static: dict):
         import jax
 
-        return self._jit(*args, _structure=str(jax.tree.structure(args)), **static)
+        # compiler options go to a top-level jit only, not to one called inside another's trace
+        nested = any(isinstance(l, jax.core.Tracer) for l in jax.tree.leaves(args))
+        if nested not in self._jit:  # made at the first call: the options depend on the backend
+            self._jit[nested] = jax.jit(self._plain_fn, static_argnames=(*self.static_argnames, "_structure"),
+                                        compiler_options=None if nested else compiler_options())
+        return self._jit[nested](*args, _structure=str(jax.tree.structure(args)), **static)
 
     def prefetch(self, *args, **static) -> None:
         """Start loading (or exporting and compiling) the kernel for arguments shaped like
@@ -288,8 +352,17 @@ class Kernel:
                 self._calls[key] = call
         if mine:  # prepared here when called, in the background when prefetched
             specs = [jax.ShapeDtypeStruct(l.shape, l.dtype) for l in leaves]
-            work = functools.partial(_settle, call, self._prepare, signature, specs, treedef, static)
-            work() if wait else _PENDING.add(_POOL.submit(work))
+            ticket = _TURNS.take()
+            work = functools.partial(_settle, call, self._prepare, ticket, signature, specs, treedef, static)
+            if wait:
+                work()
+            else:
+                try:
+                    _PENDING.add(_POOL.submit(work))
+                except RuntimeError:  # no background thread at the interpreter's exit: prepared when called
+                    with _LOCK:
+                        del self._calls[key]
+                    _TURNS.done(ticket)
         if not wait:
             return None
         try:
@@ -300,7 +373,7 @@ class Kernel:
                     del self._calls[key]
             raise
 
-    def _prepare(self, signature, specs, treedef, static):
+    def _prepare(self, ticket, signature, specs, treedef, static):
         import jax
 
         treedef_text, shapes, static_items = signature
@@ -309,40 +382,42 @@ class Kernel:
         stem = f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:20]}"
         store = _STORE
         path = store / f"{stem}-{_source_fingerprint()}.jaxexport"
-        exported, what, t0 = None, None, time.perf_counter()
-        if path.exists():
-            try:
-                exported = jax.export.deserialize(bytearray(path.read_bytes()))
-            except Exception:  # a damaged or foreign file: export it again
-                exported = None
-        if exported is None:
-            what = self.label(*jax.tree.unflatten(treedef, specs)) if self.label else f"the {self.name} kernel"
-            log.info("compiling %s (first time only, kept in %s)", what, store.parent)
-            if _ON_COMPILE[0] is not None:
-                _ON_COMPILE[0](what)
-            t0 = time.perf_counter()
-
-            def flat(*xs):
-                return self.fn(*jax.tree.unflatten(treedef, xs), **static)
-
-            exported = jax.export.export(jax.jit(flat))(*specs)
-            try:
-                blob = exported.serialize()
-            except (ValueError, TypeError):  # an output structure the store cannot keep
-                return lambda *xs: self._plain(jax.tree.unflatten(treedef, xs), static)
-            from .io.atomic import atomic_write_bytes
-
-            with _WRITING:  # whole or not at all, and never cut short by `abandon`
+        with _TURNS.turn(ticket):  # traced in turn, compiled side by side
+            exported, what, t0 = None, None, time.perf_counter()
+            if path.exists():
                 try:
-                    if not _ABANDONED[0]:
-                        atomic_write_bytes(path, bytes(blob))
-                        for old in store.glob(f"{stem}-*.jaxexport"):  # the same kernel from other source: stale
-                            if old != path:
-                                old.unlink(missing_ok=True)
-                except Exception:  # a read-only or full cache costs speed, not the edit
-                    pass
-        t1 = time.perf_counter()
-        compiled = jax.jit(exported.call).lower(*specs).compile()
+                    exported = jax.export.deserialize(bytearray(path.read_bytes()))
+                except Exception:  # a damaged or foreign file: export it again
+                    exported = None
+            if exported is None:
+                what = self.label(*jax.tree.unflatten(treedef, specs)) if self.label else f"the {self.name} kernel"
+                log.info("compiling %s (first time only, kept in %s)", what, store.parent)
+                if _ON_COMPILE[0] is not None:
+                    _ON_COMPILE[0](what)
+                t0 = time.perf_counter()
+
+                def flat(*xs):
+                    return self.fn(*jax.tree.unflatten(treedef, xs), **static)
+
+                exported = jax.export.export(jax.jit(flat))(*specs)
+                try:
+                    blob = exported.serialize()
+                except (ValueError, TypeError):  # an output structure the store cannot keep
+                    return lambda *xs: self._plain(jax.tree.unflatten(treedef, xs), static)
+                from .io.atomic import atomic_write_bytes
+
+                with _WRITING:  # whole or not at all, and never cut short by `abandon`
+                    try:
+                        if not _ABANDONED[0]:
+                            atomic_write_bytes(path, bytes(blob))
+                            for old in store.glob(f"{stem}-*.jaxexport"):  # the same kernel from other source: stale
+                                if old != path:
+                                    old.unlink(missing_ok=True)
+                    except Exception:  # a read-only or full cache costs speed, not the edit
+                        pass
+            t1 = time.perf_counter()
+            lowered = jax.jit(exported.call).lower(*specs)
+        compiled = lowered.compile(compiler_options())
         _TIMINGS.append({"name": self.name, "what": what or f"the {self.name} kernel", "loaded": what is None,
                          "background": threading.current_thread().name.startswith("meojax-kernels"),
                          "trace_lower_s": round(t1 - t0, 3) if what is not None else 0.0,

@@ -18,6 +18,24 @@ def _safe_norm(v, axis=-1, keepdims=False):
     return jnp.where(sq > _EPS**2, jnp.sqrt(safe), 0.0)
 
 
+# --------------------------------------------------------------------------- small products
+
+# Dot products and matrix-vector products of 3-vectors as elementwise products summed, not `@` or
+# `jnp.dot`: XLA fuses these with the operations around them, where a dot is a kernel of its own (on
+# the CPU each is compiled apart, and the two-bone solve holds dozens). Matrix products stay dots:
+# summed elementwise, a chain of them (forward kinematics) is fused into kernels that recompute
+# each link, and ran several times slower.
+
+def vdot(a, b):
+    """(..., n) . (..., n) -> (...,)."""
+    return jnp.sum(a * b, axis=-1)
+
+
+def matvec(R, v):
+    """(..., 3, 3) @ (..., 3) -> (..., 3)."""
+    return jnp.sum(R * v[..., None, :], axis=-1)
+
+
 # --------------------------------------------------------------------------- quaternions
 
 def quat_identity(shape=()):

@@ -24,8 +24,11 @@ from meojax.kinematics import (
     ik_targets,
     merge_targets,
     pin_targets,
+    plant_legs,
+    reach_with_end,
     solve_ik,
     two_bone_ik,
+    two_bone_ik_limbs,
 )
 from meojax.kinematics.iterative import _linearize
 from meojax.kinematics.two_bone import HYPEREXTENDED_DEG
@@ -351,6 +354,39 @@ def test_two_bone_vmap_equals_loop():
     batched = _two_bone_batch(quats, root, target, chain=RIGHT_LEG)
     looped = np.stack([_two_bone(quats[i], root[i], target[i], chain=RIGHT_LEG) for i in range(16)])
     np.testing.assert_allclose(np.asarray(batched)[:16], looped, atol=1e-5)
+
+
+@pytest.mark.parametrize("pair", [(LEFT_LEG, RIGHT_LEG), (LEFT_ARM, RIGHT_ARM)], ids=["legs", "arms"])
+@pytest.mark.parametrize("ends", [False, True], ids=["two_bone_ik", "reach_with_end"])
+def test_limbs_solved_at_once_are_the_limbs_solved_one_after_the_other(pair, ends):
+    rng = np.random.default_rng(13)
+    quats, root = random_poses(rng, N)
+    _, P = fk(quats, root)
+    targets = jnp.asarray(np.stack([P[:, c[2]] for c in pair], 1) + rng.normal(0, 0.1, (N, 2, 3)), jnp.float32)
+    turns = jnp.asarray(quat_to_matrix_np(np.asarray(random_poses(rng, N)[0])[:, :2]), jnp.float32)
+
+    def one_by_one(q, r, t, e):
+        for k, chain in enumerate(pair):
+            q = reach_with_end(SMPL22, q, r, chain, t[k], e[k]) if ends else two_bone_ik(SMPL22, q, r, chain, t[k])
+        return q
+
+    at_once = jax.jit(jax.vmap(lambda q, r, t, e: two_bone_ik_limbs(SMPL22, q, r, pair, t, e if ends else None)))
+    np.testing.assert_allclose(np.asarray(at_once(quats, root, targets, turns)),
+                               np.asarray(jax.jit(jax.vmap(one_by_one))(quats, root, targets, turns)), atol=1e-5)
+
+
+def test_planting_legs_of_weight_zero_leaves_the_pose_bit_for_bit():
+    rng = np.random.default_rng(14)
+    quats, root = random_poses(rng, 8)
+    _, P = fk(quats, root)
+    goals = jnp.asarray(P[:, [LEFT_LEG[2], RIGHT_LEG[2]]] + 0.05, jnp.float32)
+    ends = jnp.broadcast_to(jnp.eye(3), (8, 2, 3, 3))
+    for weight, moved in (((0.0, 0.0), ()), ((0.0, 0.5), RIGHT_LEG), ((1.0, 0.0), LEFT_LEG)):
+        out = np.asarray(jax.jit(jax.vmap(lambda q, r, g, e: plant_legs(SMPL22, q, r, g, e, jnp.asarray(weight))))(
+            quats, root, goals, ends))
+        kept = np.setdiff1d(np.arange(22), moved)
+        assert (out[:, kept] == np.asarray(quats)[:, kept]).all()
+        assert not np.allclose(out[:, list(moved)], np.asarray(quats)[:, list(moved)]) or not moved
 
 
 def test_two_bone_on_real_frames():

@@ -341,3 +341,29 @@ def test_a_store_enabled_before_jax_is_imported_is_off_in_jax_once_disabled(tmp_
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
     assert out.returncode == 0 and "ok" in out.stdout, out.stderr[-2000:]
     assert not (tmp_path / "jax").exists() or not any((tmp_path / "jax").iterdir())
+
+
+def test_kernels_are_traced_in_the_turn_they_were_asked_for_and_a_turn_given_up_passes():
+    turns, order = kernels._Turns(), []
+    tickets = [turns.take() for _ in range(4)]
+
+    def trace(ticket):
+        with turns.turn(ticket):
+            order.append(ticket)
+
+    threads = [threading.Thread(target=trace, args=(t,)) for t in (tickets[3], tickets[1], tickets[0])]
+    for thread in threads:
+        thread.start()
+    time.sleep(0.2)
+    assert order == [tickets[0], tickets[1]]  # the third turn is not given up yet: the fourth waits
+    turns.done(tickets[2])
+    for thread in threads:
+        thread.join(timeout=5)
+    assert order == [tickets[0], tickets[1], tickets[3]]
+
+
+def test_kernels_compile_with_the_cpu_options_and_a_nested_call_without(store):
+    assert kernels.compiler_options() == kernels.COMPILER_OPTIONS  # this JAX's XLA on the CPU knows them
+    k = kernels.kernel("test.nested")(lambda x: x * 2.0)
+    outer = jax.jit(lambda x: k(x) + 1.0)  # a kernel inside another's trace is plain jit, with no options
+    assert float(outer(jnp.float32(1.0))) == 3.0 and float(k(jnp.float32(2.0))) == 4.0

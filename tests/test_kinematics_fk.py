@@ -25,6 +25,19 @@ def test_fk_matches_float64_reference(batch):
     np.testing.assert_allclose(np.asarray(R), R_ref, atol=2e-5)
 
 
+@pytest.mark.parametrize("joints", [(7, 10, 8, 11), (21,), (0, 15, 20, 20)])
+def test_fk_of_some_joints_is_their_rows_of_the_whole_tree(joints):
+    rng = np.random.default_rng(11)
+    q = rng.normal(size=(9, 22, 4))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    root = rng.normal(size=(9, 3))
+    R, P = jax.jit(forward_kinematics, static_argnums=(0, 3))(SMPL22, jnp.asarray(q, jnp.float32), jnp.asarray(root, jnp.float32), joints)
+    R_ref, P_ref = forward_kinematics_np(SMPL22, quat_to_matrix_np(q), root)
+    assert R.shape == (9, len(joints), 3, 3) and P.shape == (9, len(joints), 3)
+    np.testing.assert_allclose(np.asarray(P), P_ref[:, list(joints)], atol=2e-5)
+    np.testing.assert_allclose(np.asarray(R), R_ref[:, list(joints)], atol=2e-5)
+
+
 def test_fk_is_vmap_consistent():
     rng = np.random.default_rng(3)
     q = r.quat_normalize(jnp.asarray(rng.normal(size=(4, 22, 4)), jnp.float32))

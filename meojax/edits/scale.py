@@ -14,11 +14,13 @@ the smoothing normalises by the real frames it covers, so padding changes nothin
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 
 from .. import rotations as rot
-from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, limb_reach, reach_with_end
+from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, limb_reach, plant_legs
 from ..skeleton import SMPL22
 
 
@@ -74,15 +76,7 @@ def scale_path(quats, root, ankles, valid, factor, anchor, sigma):
     return root.at[:, 1].add(-lowered), ankles
 
 
-def plant_feet(quats, root, goals, feet, weight):
-    """One pose (22, 4) with each leg (left, right) solved so its ankle reaches `goals` (2, 3) and
-    its foot has the world rotation `feet` (2, 3, 3), blended in by `weight` (2,) in [0, 1] (0
-    leaves the leg bit for bit)."""
-    for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-        solved = reach_with_end(SMPL22, quats, root, chain, goals[k], feet[k])
-        quats = jnp.where(weight[k] > 0, rot.quat_slerp(quats, solved, weight[k]), quats)
-    return quats
-
-
-plant_feet_frames = jax.vmap(plant_feet)
-"""`plant_feet` over frames: (n, 22, 4), (n, 3), (n, 2, 3), (n, 2, 3, 3), (n, 2)."""
+plant_feet_frames = jax.vmap(functools.partial(plant_legs, SMPL22))
+"""`kinematics.plant_legs` over frames: each leg solved so its ankle reaches its goal and its foot
+has its world rotation, blended in by its weight (0 leaves the leg bit for bit); (n, 22, 4), (n, 3),
+(n, 2, 3), (n, 2, 3, 3), (n, 2)."""

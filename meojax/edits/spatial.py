@@ -22,7 +22,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import rotations as rot
-from ..kinematics import LEFT_ARM, LEFT_LEG, RIGHT_ARM, RIGHT_LEG, forward_kinematics, limb_reach, solve_ik, two_bone_ik
+from ..kinematics import (
+    LEFT_ARM,
+    LEFT_LEG,
+    RIGHT_ARM,
+    RIGHT_LEG,
+    forward_kinematics,
+    limb_reach,
+    solve_ik,
+    two_bone_ik,
+    two_bone_ik_limbs,
+)
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, MIRROR, SMPL22
 
 SK = SMPL22
@@ -132,9 +142,7 @@ def rotate_toward_limit(quats: jax.Array, joint, axis: jax.Array, limit: float, 
 
 def _keep_ankles(quats, root, ankles_world):
     """Re-solve both legs so the ankles go back to `ankles_world` (2, 3)."""
-    for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-        quats = two_bone_ik(SK, quats, root, chain, ankles_world[k])
-    return quats
+    return two_bone_ik_limbs(SK, quats, root, (LEFT_LEG, RIGHT_LEG), ankles_world)
 
 
 REACH_TOLERANCE_M = 0.01
@@ -153,37 +161,39 @@ def _reach_with_limb(quats, root, joint: int, target):
     reach. Returns (quats, root)."""
     chain = LIMB_CHAINS[joint]
     solved = two_bone_ik(SK, quats, root, chain, target)
-    _, P = forward_kinematics(SK, solved, root)
-    miss = jnp.linalg.norm(P[joint] - target)
     is_leg = joint in (_J["left_ankle"], _J["right_ankle"])
+    other = {_J["left_ankle"]: _J["right_ankle"], _J["right_ankle"]: _J["left_ankle"],
+             _J["left_wrist"]: _J["right_wrist"], _J["right_wrist"]: _J["left_wrist"]}[joint]
+    at = (joint, other, _J["left_ankle"], _J["right_ankle"], _J["pelvis"])
+    P = dict(zip(at, forward_kinematics(SK, solved, root, joints=at)[1]))
+    miss = jnp.linalg.norm(P[joint] - target)
     free_names = ("pelvis", "spine1", "spine2", "spine3")
     if is_leg:
         free_names += ("left_hip", "left_knee", "right_hip", "right_knee", "left_ankle", "right_ankle")
-        other = _J["right_ankle"] if joint == _J["left_ankle"] else _J["left_ankle"]
         targets = (jnp.array([joint, other]), jnp.stack([target, P[other]]), jnp.array([1.0, 4.0]))
     else:
         # both arms are free and the other hand is held where it is, so leaning toward one target
         # does not carry the other hand off its own (two hands edited at one frame)
         free_names += tuple(f"{side}_{b}" for side in ("left", "right") for b in ("collar", "shoulder", "elbow"))
-        other = _J["right_wrist"] if joint == _J["left_wrist"] else _J["left_wrist"]
-        held = jnp.array([other, _J["left_ankle"], _J["right_ankle"]])
-        targets = (jnp.concatenate([jnp.array([joint]), held]), jnp.concatenate([target[None], P[held]]), jnp.array([1.0, 1.0, 4.0, 4.0]))
+        held = (other, _J["left_ankle"], _J["right_ankle"])
+        targets = (jnp.array((joint,) + held), jnp.stack([target] + [P[j] for j in held]), jnp.array([1.0, 1.0, 4.0, 4.0]))
     free = jnp.zeros(SK.num_joints, bool).at[jnp.array([_J[n] for n in free_names])].set(True)
     cost = 1e-4
     if not is_leg:  # a hand reaching below the hips: the legs bend too, last (a crouch to the floor), the feet staying
         legs = jnp.zeros(SK.num_joints, bool).at[jnp.array([_J[f"{side}_{b}"] for side in ("left", "right") for b in ("hip", "knee")])].set(True)
-        free = free | (legs & (target[1] < P[_J["pelvis"], 1]))
+        free = free | (legs & (target[1] < P[_J["pelvis"]][1]))
         cost = jnp.where(legs, LEG_BEND_COST, 1e-4)
     helped, helped_root = solve_ik(SK, solved, root, targets, free_joints=free, move_root=True, iterations=20, regularization=cost)
     far = miss > REACH_TOLERANCE_M
     return jnp.where(far, helped, solved), jnp.where(far, helped_root, root)
 
 
-def _ankle_for_foot(P: jax.Array, joint: int, target: jax.Array) -> tuple[int, jax.Array]:
+def _ankle_for_foot(quats, root, joint: int, target: jax.Array) -> tuple[int, jax.Array]:
     """A foot (toe base) goal as its ankle's goal, moved by the same offset; other joints as given."""
     if joint in FOOT_TO_ANKLE:
         ankle = FOOT_TO_ANKLE[joint]
-        return ankle, P[ankle] + (target - P[joint])
+        P = forward_kinematics(SK, quats, root, joints=(ankle, joint))[1]
+        return ankle, P[0] + (target - P[1])
     return joint, target
 
 
@@ -195,8 +205,7 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     down, both legs re-solve so the feet keep their world positions (a crouch); moved up, it takes
     the feet with it (a jump).
     """
-    _, P = forward_kinematics(SK, quats, root)
-    joint, target = _ankle_for_foot(P, joint, target)
+    joint, target = _ankle_for_foot(quats, root, joint, target)
     if joint in LIMB_CHAINS:
         return _reach_with_limb(quats, root, joint, target)
     if joint == _J["head"]:
@@ -205,7 +214,7 @@ def move_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     if joint == _J["pelvis"]:
         # lowering the pelvis bends the legs: both feet keep their paths over the floor (a
         # crouch, a crouching walk); raising it takes the feet along (a jump)
-        ankles = jnp.stack([P[_J["left_ankle"]], P[_J["right_ankle"]]])
+        ankles = forward_kinematics(SK, quats, root, joints=(_J["left_ankle"], _J["right_ankle"]))[1]
         crouched = _keep_ankles(quats, target, ankles)
         return jnp.where(target[1] < root[1], crouched, quats), target
     raise ValueError(f"joint {SK.names[joint]} is not an effector")
@@ -219,14 +228,13 @@ def hold_effector(quats: jax.Array, root: jax.Array, joint: int, target: jax.Arr
     reaches, then two-bone IK puts it there. A foot moves its ankle by the same offset; the head
     and pelvis move as in `move_effector`, and the root translates the rest of the way. Returns
     (quats, root)."""
-    _, P = forward_kinematics(SK, quats, root)
-    joint, target = _ankle_for_foot(P, joint, target)
+    joint, target = _ankle_for_foot(quats, root, joint, target)
     if joint not in LIMB_CHAINS:  # the head, the pelvis: what the spine cannot take up, the whole body does
         quats, root = move_effector(quats, root, joint, target)
-        return quats, root + (target - forward_kinematics(SK, quats, root)[1][joint])
+        return quats, root + (target - forward_kinematics(SK, quats, root, joints=(joint,))[1][0])
     chain = LIMB_CHAINS[joint]
     reach = limb_reach(SK, chain)
-    to_target = target - P[chain[0]]
+    to_target = target - forward_kinematics(SK, quats, root, joints=chain[:1])[1][0]
     distance = jnp.linalg.norm(to_target)
     root = root + to_target / jnp.maximum(distance, 1e-9) * jnp.maximum(distance - reach, 0.0)
     return two_bone_ik(SK, quats, root, chain, target), root
@@ -250,8 +258,8 @@ def place_foot(quats: jax.Array, root: jax.Array, ankle: int, target: jax.Array,
 
 
 def _turn_foot(quats, root, ankle: int, rotation):
-    R, _ = forward_kinematics(SK, quats, root)
-    local = rot.matrix_to_quat(R[SK.parents[ankle]].T @ rotation)
+    R = forward_kinematics(SK, quats, root, joints=(SK.parents[ankle],))[0][0]
+    local = rot.matrix_to_quat(R.T @ rotation)
     local = jnp.where(jnp.dot(local, quats[ankle]) < 0, -local, local)  # the sign the pose had
     return quats.at[ankle].set(local.astype(quats.dtype)), root
 

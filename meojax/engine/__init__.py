@@ -34,7 +34,6 @@ from collections import defaultdict
 from collections.abc import Callable, Iterator
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from ..constraints import compile_program, resolve
@@ -160,7 +159,8 @@ def apply_batch(program: str | Program, motions, *, infill: str | Infiller = EDI
         out = Motion(np.where(keep[..., None], edited.root, source.root), np.where(keep[..., None, None], edited.rotations, source.rotations), fps)
 
     out_root, out_q = np.asarray(out.root), np.asarray(out.rotations)
-    return [_result(Motion(jnp.asarray(out_root[b, :T]), jnp.asarray(out_q[b, :T]), fps), plans[b], program,
+    # jax.device_put of fresh copies: jnp.asarray would compile a copy program per clip length
+    return [_result(Motion(jax.device_put(out_root[b, :T].copy()), jax.device_put(out_q[b, :T].copy()), fps), plans[b], program,
                     np.flatnonzero(edited.known[b, :T]), preserved[b]) for b, T in enumerate(lengths)]
 
 

@@ -39,10 +39,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import rotations as rot
 from ..constraints.plan import FixTarget, MirrorTarget, Plan, PlaceTarget, RotateTarget, ScaleTarget, TranslateTarget
 from ..kernels import kernel
-from ..kinematics import LEFT_LEG, RIGHT_LEG, forward_kinematics, limb_reach, reach_with_end, two_bone_ik
+from ..kinematics import LEFT_LEG, RIGHT_LEG, chain_values, forward_kinematics, limb_reach, plant_legs, two_bone_ik_limbs
 from ..motion import Motion
 from ..infill.contacts import ease_weights
 from ..skeleton import FOOT_CONTACT_HEIGHT, FOOT_CONTACT_MARGIN, FOOT_PLANTED_SPEED, JOINT_INDEX, SMPL22, foot_planted
@@ -60,6 +59,9 @@ LEG_JOINTS = ({J[n] for n in ("left_hip", "left_knee", "left_ankle", "left_foot"
 KNEES = (J["left_knee"], J["right_knee"])
 FEET = ((J["left_ankle"], J["left_foot"]), (J["right_ankle"], J["right_foot"]))
 """(ankle, toe base) of each foot, left then right."""
+LEGS = (LEFT_LEG, RIGHT_LEG)
+HIPS, ANKLES, TOES = tuple(c[0] for c in LEGS), tuple(a for a, _ in FEET), tuple(f for _, f in FEET)
+"""(left, right) joints of the legs, for `forward_kinematics(..., joints=...)`."""
 LIFTED_M = 0.01
 """A keyframe whose pelvis the program put this much above the source's is a lift (a jump): its
 feet leave the floor with it."""
@@ -233,28 +235,27 @@ def plant_pose(q, root, src_q, src_root, lock, bent):
     """One keyframe pose (`q` (22, 4), `root` (3,)) with its locked legs (`lock` (2,)) on the
     source pose's plants; `bent` (2,): the legs whose knee the program bent here (module
     docstring). Returns (q, root)."""
-    R_src, P_src = forward_kinematics(SMPL22, src_q, src_root)
-    _, P = forward_kinematics(SMPL22, q, root)
+    R_src, P_src = forward_kinematics(SMPL22, src_q, src_root, joints=ANKLES)
+    _, P = forward_kinematics(SMPL22, q, root, joints=HIPS + ANKLES)
+    hips, ankles = P[:2], P[2:]
     drops, needs, moved = [], [], []
     for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-        hip, ankle = chain[0], chain[2]
         reach = limb_reach(SMPL22, chain)
-        goal = P_src[ankle]
-        bend = jnp.minimum(jnp.linalg.norm(P[hip] - P[ankle]), reach)
-        drops.append(jnp.where(lock[k] & bent[k], _drop_to_reach(P[hip], goal, bend), -jnp.inf))
-        needs.append(jnp.where(lock[k], _drop_to_reach(P[hip], goal, reach), -jnp.inf))
-        moved.append(jnp.linalg.norm(P[ankle] - goal) > MOVED_M)
+        goal = P_src[k]
+        bend = jnp.minimum(jnp.linalg.norm(hips[k] - ankles[k]), reach)
+        drops.append(jnp.where(lock[k] & bent[k], _drop_to_reach(hips[k], goal, bend), -jnp.inf))
+        needs.append(jnp.where(lock[k], _drop_to_reach(hips[k], goal, reach), -jnp.inf))
+        moved.append(jnp.linalg.norm(ankles[k] - goal) > MOVED_M)
     any_bent = (lock & bent).any()
     drop = jnp.maximum(jnp.max(jnp.stack(drops)), jnp.max(jnp.stack(needs)))
     drop = jnp.where(any_bent, drop, jnp.maximum(drop, 0.0))
     lifted = root[1] > src_root[1] + LIFTED_M
     drop = jnp.where(lifted | ~jnp.isfinite(drop), 0.0, drop)
     new_root = root - jnp.array([0.0, 1.0, 0.0]) * drop
-    out = q
-    for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-        planted = reach_with_end(SMPL22, out, new_root, chain, P_src[chain[2]], R_src[chain[2]])
-        kept = two_bone_ik(SMPL22, out, new_root, chain, P[chain[2]])  # a free foot stays where the statements put it
-        out = jnp.where(lock[k] & ~lifted & (moved[k] | (drop != 0.0)), planted, jnp.where(drop != 0.0, kept, out))
+    planted = two_bone_ik_limbs(SMPL22, q, new_root, LEGS, P_src, R_src)
+    kept = two_bone_ik_limbs(SMPL22, q, new_root, LEGS, ankles)  # a free foot stays where the statements put it
+    to_plant = chain_values(SMPL22, LEGS, lock & ~lifted & (jnp.stack(moved) | (drop != 0.0)))
+    out = jnp.where(to_plant[:, None], planted, jnp.where(drop != 0.0, kept, q))
     return out, new_root
 
 
@@ -294,25 +295,20 @@ def feet_kernel(q, root, src_q, src_root, weight, free):
     reach = [limb_reach(SMPL22, c) for c in (LEFT_LEG, RIGHT_LEG)]
 
     def one(qq, rr, sq, sr, w, is_free):
-        R_src, P_src = forward_kinematics(SMPL22, sq, sr)
+        R_src, P_src = forward_kinematics(SMPL22, sq, sr, joints=ANKLES + TOES)
         # a locked leg out of reach (the pelvis moved away from the plant) lowers the pelvis just
         # enough, by the lock's weight: nothing moves where no foot is locked
-        _, P0 = forward_kinematics(SMPL22, qq, rr)
-        need = [w[k] * jnp.maximum(_drop_to_reach(P0[c[0]], P_src[c[2]], reach[k]), 0.0) for k, c in enumerate((LEFT_LEG, RIGHT_LEG))]
+        hips = forward_kinematics(SMPL22, qq, rr, joints=HIPS)[1]
+        need = [w[k] * jnp.maximum(_drop_to_reach(hips[k], P_src[k], reach[k]), 0.0) for k in range(2)]
         rr = rr - jnp.array([0.0, 1.0, 0.0]) * jnp.maximum(need[0], need[1])
-        for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
-            # the ankle back where it was, the foot turned as it was: the toe stays planted too
-            planted = reach_with_end(SMPL22, qq, rr, chain, P_src[chain[2]], R_src[chain[2]])
-            eased = rot.quat_slerp(qq, planted, w[k])
-            qq = jnp.where(w[k] > 0, eased, qq)  # frames left alone stay bit-identical
-        _, P = forward_kinematics(SMPL22, qq, rr)
-        for k, (a, f) in enumerate(FEET):
-            # the floor, lowered to the source's plant where the foot is locked to it
-            floor = FOOT_CONTACT_HEIGHT - w[k] * jnp.maximum(FOOT_CONTACT_HEIGHT - jnp.minimum(P_src[a, 1], P_src[f, 1]), 0.0)
-            deficit = floor - jnp.minimum(P[a, 1], P[f, 1])
-            lifted = two_bone_ik(SMPL22, qq, rr, (LEFT_LEG, RIGHT_LEG)[k], P[a] + jnp.array([0.0, 1.0, 0.0]) * deficit)
-            # lifted by exactly the deficit, from zero up: a threshold would pop the foot
-            qq = jnp.where(is_free & (deficit > 0.0), lifted, qq)
-        return qq, rr
+        # the ankles back where they were, the feet turned as they were: the toes stay planted too
+        qq = plant_legs(SMPL22, qq, rr, P_src[:2], R_src[:2], w)
+        P = forward_kinematics(SMPL22, qq, rr, joints=ANKLES + TOES)[1]
+        # the floor, lowered to the source's plant where the foot is locked to it
+        floor = FOOT_CONTACT_HEIGHT - w * jnp.maximum(FOOT_CONTACT_HEIGHT - jnp.minimum(P_src[:2, 1], P_src[2:, 1]), 0.0)
+        deficit = floor - jnp.minimum(P[:2, 1], P[2:, 1])
+        lifted = two_bone_ik_limbs(SMPL22, qq, rr, LEGS, P[:2] + jnp.array([0.0, 1.0, 0.0]) * deficit[:, None])
+        # lifted by exactly the deficit, from zero up: a threshold would pop the foot
+        return jnp.where(chain_values(SMPL22, LEGS, is_free & (deficit > 0.0))[:, None], lifted, qq), rr
 
     return jax.vmap(jax.vmap(one))(q, root, src_q, src_root, weight, free)

@@ -13,6 +13,9 @@ from .two_bone import LEFT_ARM as LEFT_ARM
 from .two_bone import LEFT_LEG as LEFT_LEG
 from .two_bone import RIGHT_ARM as RIGHT_ARM
 from .two_bone import RIGHT_LEG as RIGHT_LEG
+from .two_bone import chain_values as chain_values
 from .two_bone import limb_reach as limb_reach
+from .two_bone import plant_legs as plant_legs
 from .two_bone import reach_with_end as reach_with_end
 from .two_bone import two_bone_ik as two_bone_ik
+from .two_bone import two_bone_ik_limbs as two_bone_ik_limbs

@@ -20,23 +20,49 @@ def forward_kinematics_matrices(skeleton: Skeleton, R_local: jax.Array, root: ja
 
     The Python loop runs over the static tree only, so it unrolls once per skeleton under jit.
     """
+    world = _down_the_tree(skeleton, R_local, root, range(skeleton.num_joints))
+    return jnp.stack([world[j][0] for j in world], axis=-3), jnp.stack([world[j][1] for j in world], axis=-2)
+
+
+def forward_kinematics(skeleton: Skeleton, quats: Float[Array, "*frames joints 4"], root: Float[Array, "*frames 3"],
+                       joints=None) -> tuple[Float[Array, "*frames joints 3 3"], Float[Array, "*frames joints 3"]]:
+    """Quaternion form: quats (..., J, 4), root (..., 3) -> (R_world (..., J, 3, 3), positions (..., J, 3)).
+
+    joints: a static sequence of joint indices, to have only theirs (..., len(joints), ...),
+    computed from their paths to the root alone (a foot needs 5 of SMPL-22's 22 joints): the same
+    values as the whole tree's, for a kernel a fraction of the size.
+    """
+    if joints is None:
+        return forward_kinematics_matrices(skeleton, rot.quat_to_matrix(quats), root)
+    joints = [int(j) for j in joints]
+    needed = path_joints(skeleton, joints)
+    world = _down_the_tree(skeleton, rot.quat_to_matrix(quats[..., needed, :]), root, needed)
+    return jnp.stack([world[j][0] for j in joints], axis=-3), jnp.stack([world[j][1] for j in joints], axis=-2)
+
+
+def path_joints(skeleton: Skeleton, joints) -> list[int]:
+    """The joints on the paths from the root to each of `joints`, in the skeleton's order."""
+    needed = set()
+    for j in joints:
+        while j >= 0 and j not in needed:
+            needed.add(j)
+            j = skeleton.parents[j]
+    return sorted(needed)
+
+
+def _down_the_tree(skeleton: Skeleton, R_local, root, order) -> dict:
+    """{joint: (R_world, position)} of the joints in `order` (parents first), `R_local` (..., len(order),
+    3, 3) theirs in that order."""
     offsets = jnp.asarray(skeleton.offsets_array, R_local.dtype)
-    R_world = [None] * skeleton.num_joints
-    p_world = [None] * skeleton.num_joints
-    for j, parent in enumerate(skeleton.parents):
+    world = {}
+    for i, j in enumerate(order):
+        parent = skeleton.parents[j]
         if parent < 0:
-            R_world[j] = R_local[..., j, :, :]
-            p_world[j] = root
+            world[j] = (R_local[..., i, :, :], root)
         else:
-            R_world[j] = R_world[parent] @ R_local[..., j, :, :]
-            p_world[j] = p_world[parent] + jnp.einsum("...ij,j->...i", R_world[parent], offsets[j])
-    return jnp.stack(R_world, axis=-3), jnp.stack(p_world, axis=-2)
-
-
-def forward_kinematics(skeleton: Skeleton, quats: Float[Array, "*frames joints 4"], root: Float[Array, "*frames 3"]
-                       ) -> tuple[Float[Array, "*frames joints 3 3"], Float[Array, "*frames joints 3"]]:
-    """Quaternion form: quats (..., J, 4), root (..., 3) -> (R_world (..., J, 3, 3), positions (..., J, 3))."""
-    return forward_kinematics_matrices(skeleton, rot.quat_to_matrix(quats), root)
+            R_p, p_p = world[parent]
+            world[j] = (R_p @ R_local[..., i, :, :], p_p + jnp.einsum("...ij,j->...i", R_p, offsets[j]))
+    return world
 
 
 @jax.jit

@@ -17,13 +17,14 @@ so the result and its gradient are finite for any target, including the root joi
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .. import rotations as rot
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, Skeleton
-from .fk import forward_kinematics
 
 
 def _chain(*names: str) -> tuple[int, int, int]:
@@ -60,7 +61,7 @@ def _unit(v, fallback, min_norm=1e-6):
 
 def _reject(v, axis):
     """The part of v perpendicular to the unit vector `axis`."""
-    return v - jnp.dot(v, axis) * axis
+    return v - rot.vdot(v, axis) * axis
 
 
 def _any_perpendicular(x):
@@ -91,25 +92,31 @@ def hinge_axis(skeleton: Skeleton, joint: int) -> np.ndarray:
     return np.asarray(limit.axis if limit is not None else (1.0, 0.0, 0.0), np.float64)
 
 
-def _path_fk(skeleton: Skeleton, quats, root, joint: int):
-    """World rotations and positions of `joint` and its ancestors only: {index: (R (3, 3), p (3,))}.
+class _Limb(NamedTuple):
+    """A chain's static data as arrays (`_limb`), so that limbs whose paths from the root have one
+    length (both legs, both arms) are solved by one vmapped `_solve`."""
 
-    A limb needs its own path to the root, not the whole tree (a third of the work for an arm).
-    """
-    path = [joint]
+    path: np.ndarray
+    """(L,) the joints from the root down to the chain's end (its last three are the chain)."""
+    offsets: np.ndarray
+    """(L, 3) their offsets from their parents (the root's unused)."""
+    hinge: np.ndarray
+    """(3,) the middle joint's flexion axis in the upper joint's frame (`hinge_axis`)."""
+    lengths: np.ndarray
+    """(3,) l1 * l2, l1 ** 2 and 2 * l1 of the two bones (l1 the upper), each rounded once from
+    float64 as a Python constant would be."""
+
+
+def _limb(skeleton: Skeleton, chain) -> _Limb:
+    a, b, c = _check_chain(skeleton, chain)
+    path = [c]
     while skeleton.parents[path[-1]] >= 0:
         path.append(skeleton.parents[path[-1]])
-    offsets = skeleton.offsets_array
-    R_local = rot.quat_to_matrix(quats[jnp.asarray(path[::-1])])
-    world = {}
-    for i, j in enumerate(path[::-1]):
-        parent = skeleton.parents[j]
-        if parent < 0:
-            world[j] = (R_local[i], root)
-        else:
-            R_p, p_p = world[parent]
-            world[j] = (R_p @ R_local[i], p_p + R_p @ jnp.asarray(offsets[j], quats.dtype))
-    return world
+    path = np.array(path[::-1])
+    offsets = skeleton.offsets_array.astype(np.float64)
+    l1, l2 = float(np.linalg.norm(offsets[b])), float(np.linalg.norm(offsets[c]))
+    return _Limb(path, offsets[path].astype(np.float32), hinge_axis(skeleton, b).astype(np.float32),
+                 np.array([l1 * l2, l1**2, 2.0 * l1], np.float32))
 
 
 def _check_chain(skeleton: Skeleton, chain) -> tuple[int, int, int]:
@@ -157,27 +164,64 @@ def two_bone_ik(
     the same plane; a limb bent further against that axis is bent that way (retargeted motion
     often has a thigh or arm twisted off the axis the joint-limit table assumes) and keeps its side.
     """
-    a, b, c = _check_chain(skeleton, chain)
+    limb = _limb(skeleton, chain)
     dtype = quats.dtype
-    world = _path_fk(skeleton, quats, jnp.asarray(root, dtype), c)
-    target = jnp.asarray(target, dtype)
-    (R_a, pa), (R_b, pb), (_, pc) = world[a], world[b], world[c]
-    parent = skeleton.parents[a]
-    R_p = world[parent][0] if parent >= 0 else jnp.eye(3, dtype=dtype)
+    solved = _solve(quats[limb.path], jnp.asarray(root, dtype), *limb[1:], jnp.asarray(target, dtype),
+                    None if pole is None else jnp.asarray(pole, dtype), None, keep_end_orientation)
+    return _put(quats, (chain,), solved[None], keep_end_orientation)
 
-    offsets = skeleton.offsets_array
-    l1 = float(np.linalg.norm(offsets[b]))
-    l2 = float(np.linalg.norm(offsets[c]))
+
+def two_bone_ik_limbs(skeleton: Skeleton, quats: jax.Array, root: jax.Array, chains, targets: jax.Array,
+                      end_rotations: jax.Array | None = None) -> jax.Array:
+    """Several chains (static, sharing no joint, their paths from the root of one length: both
+    legs, both arms) each solved from the same pose `quats` as `two_bone_ik` solves it (or, with
+    `end_rotations` (n, 3, 3), as `reach_with_end` does), in one vmapped solve; `targets` (n, 3).
+    Returns the pose with every chain solved: what solving them one after the other gives, since
+    no chain lies on another's path."""
+    limbs = [_limb(skeleton, c) for c in chains]
+    if len({len(limb.path) for limb in limbs}) != 1:
+        raise ValueError("two_bone_ik_limbs solves chains whose paths from the root have one length")
+    dtype = quats.dtype
+    stacked = [np.stack(field) for field in zip(*limbs)]
+    ends = None if end_rotations is None else jnp.asarray(end_rotations, dtype)
+    solve = jax.vmap(lambda q, r, o, h, n, t, e: _solve(q, r, o, h, n, t, None, e, True),
+                     in_axes=(0, None, 0, 0, 0, 0, None if ends is None else 0))
+    solved = solve(quats[stacked[0]], jnp.asarray(root, dtype), *stacked[1:], jnp.asarray(targets, dtype), ends)
+    return _put(quats, chains, solved, True)
+
+
+def _put(quats, chains, solved, with_end: bool):
+    """`quats` with each chain's (upper, middle[, end]) local rotations from `solved` (n, 3, 4)."""
+    k = 3 if with_end else 2
+    joints = np.array([tuple(c)[:k] for c in chains]).reshape(-1)
+    return quats.at[joints].set(solved[:, :k].reshape(-1, 4).astype(quats.dtype))
+
+
+def _solve(path_quats, root, offsets, hinge_local, lengths, target, pole, end_rotation, keep_end_orientation: bool):
+    """One limb's solve on its path's local rotations (L, 4) (`_Limb` for the rest): the new local
+    rotations (3, 4) of its upper, middle and end joints (the end's as given unless
+    `keep_end_orientation`; turned to the world `end_rotation` under the middle joint when that
+    is given)."""
+    dtype = path_quats.dtype
+    R_local = rot.quat_to_matrix(path_quats)
+    world = [(R_local[0], root)]
+    for i in range(1, len(R_local)):
+        R_p, p_p = world[-1]
+        world.append((R_p @ R_local[i], p_p + rot.matvec(R_p, offsets[i].astype(dtype))))
+    (R_a, pa), (R_b, pb), (_, pc) = world[-3:]
+    R_p = world[-4][0] if len(world) > 3 else jnp.eye(3, dtype=dtype)
+    l1l2, l1_sq, two_l1 = lengths[0], lengths[1], lengths[2]
+
     u, v = pb - pa, pc - pb
     u_hat = _unit(u, jnp.array([1.0, 0.0, 0.0], dtype))
-    hinge = R_a @ jnp.asarray(hinge_axis(skeleton, b), dtype)
+    hinge = rot.matvec(R_a, hinge_local.astype(dtype))
 
     to_target = target - pa
     distance = _norm(to_target)
     # Bend-plane normal, oriented so that positive bend is the side the limb is bent to, but a
     # few degrees of hyperextension flip to flexion for a nearer target; from the hinge when straight.
-    bend = jnp.cross(u, v) / (l1 * l2)
-    hyperextended = (jnp.dot(bend, hinge) < 0) & (_norm(bend) < _HYPEREXTENDED)
+    bend = jnp.cross(u, v) / l1l2
+    hyperextended = (rot.vdot(bend, hinge) < 0) & (_norm(bend) < _HYPEREXTENDED)
     bend = jnp.where(hyperextended & (distance < _norm(pc - pa) - 1e-6), -bend, bend)
     straight = _norm(bend) < _STRAIGHT
     normal = jnp.where(straight, _reject(hinge, u_hat), bend)
@@ -186,14 +230,14 @@ def two_bone_ik(
     # 1. Middle joint: the in-plane angle from u to v that gives |end - upper| = the clamped distance.
     v_in = _reject(v, normal)
     r = jnp.maximum(_norm(v_in), 1e-9)
-    angle_old = jnp.arctan2(jnp.dot(jnp.cross(u, v_in), normal), jnp.dot(u, v_in))
+    angle_old = jnp.arctan2(rot.vdot(jnp.cross(u, v_in), normal), rot.vdot(u, v_in))
     # |u + v'|^2 = l1^2 + |v|^2 + 2 l1 r cos(angle)
-    cos_new = jnp.clip((distance**2 - l1**2 - jnp.dot(v, v)) / (2.0 * l1 * r), -1.0, 1.0)
+    cos_new = jnp.clip((distance**2 - l1_sq - rot.vdot(v, v)) / (two_l1 * r), -1.0, 1.0)
     angle_new = jnp.arctan2(_safe_sqrt(1.0 - cos_new**2), cos_new)
     turn_middle = rot.axis_angle_to_matrix(normal * (angle_new - angle_old))
 
     # 2. Whole limb about the upper joint: old (axis, normal) frame -> new (axis, normal) frame.
-    end = u + turn_middle @ v
+    end = u + rot.matvec(turn_middle, v)
     axis_old = _unit(end, u_hat)
     axis_new = _unit(to_target, _unit(pc - pa, u_hat))
     # Folded to zero length (equal bones): any axis reaches; keep the limb where it is.
@@ -202,7 +246,7 @@ def two_bone_ik(
         projected = _reject(normal, axis_new)
         # target along the old normal: the smallest rotation taking axis_old to axis_new maps the
         # normal to -/+ axis_old
-        swing = -jnp.sign(jnp.dot(normal, axis_new) + 1e-30) * axis_old
+        swing = -jnp.sign(rot.vdot(normal, axis_new) + 1e-30) * axis_old
         normal_new = _unit(projected, _unit(_reject(swing, axis_new), _any_perpendicular(axis_new)), 1e-4)
     else:
         toward = _reject(jnp.asarray(pole, dtype) - pa, axis_new)
@@ -214,11 +258,16 @@ def two_bone_ik(
         return R.T @ M @ R
 
     mul = lambda M, q: rot.quat_normalize(rot.quat_multiply(rot.matrix_to_quat(M), q))  # noqa: E731
-    out = quats.at[a].set(mul(conj(R_p, swing_limb), quats[a]))
-    out = out.at[b].set(mul(conj(R_a, turn_middle), quats[b]))
-    if keep_end_orientation:
-        out = out.at[c].set(mul(conj(R_b, (swing_limb @ turn_middle).T), quats[c]))
-    return out
+    new_a = mul(conj(R_p, swing_limb), path_quats[-3])
+    new_b = mul(conj(R_a, turn_middle), path_quats[-2])
+    if end_rotation is not None:  # the middle joint's new world rotation, as forward kinematics has it
+        R_middle = (R_p @ rot.quat_to_matrix(new_a)) @ rot.quat_to_matrix(new_b)
+        new_c = rot.matrix_to_quat(R_middle.T @ end_rotation)
+    elif keep_end_orientation:
+        new_c = mul(conj(R_b, (swing_limb @ turn_middle).T), path_quats[-1])
+    else:
+        new_c = path_quats[-1]
+    return jnp.stack([new_a, new_b, new_c])
 
 
 REACH_SLACK = 0.995
@@ -233,11 +282,28 @@ def limb_reach(skeleton: Skeleton, chain: tuple[int, int, int]) -> float:
     return REACH_SLACK * float(np.linalg.norm(offsets[chain[1]]) + np.linalg.norm(offsets[chain[2]]))
 
 
+def plant_legs(skeleton: Skeleton, quats: jax.Array, root: jax.Array, goals: jax.Array, ends: jax.Array,
+               weight: jax.Array, chains=(LEFT_LEG, RIGHT_LEG)) -> jax.Array:
+    """One pose (J, 4) with each leg (`chains`, left and right) solved so that its ankle reaches
+    `goals` (2, 3) and its foot has the world rotation `ends` (2, 3, 3) (`reach_with_end`, both in
+    one solve), blended in by `weight` (2,) in [0, 1]: a leg of weight 0, and every joint not in a
+    leg's chain, keeps its rotation bit for bit."""
+    solved = two_bone_ik_limbs(skeleton, quats, root, chains, goals, ends)
+    w = chain_values(skeleton, chains, weight)
+    return jnp.where(w[:, None] > 0, rot.quat_slerp(quats, solved, w), quats)
+
+
+def chain_values(skeleton: Skeleton, chains, values: jax.Array) -> jax.Array:
+    """(J,) each chain's value of `values` (n,) on its three joints, zero (False) elsewhere."""
+    index = np.zeros(skeleton.num_joints, np.int32)
+    for k, chain in enumerate(chains):
+        index[list(chain)] = k + 1
+    return jnp.concatenate([jnp.zeros((1,), values.dtype), values])[index]
+
+
 def reach_with_end(skeleton: Skeleton, quats: jax.Array, root: jax.Array, chain: tuple[int, int, int],
                    target: jax.Array, end_rotation: jax.Array) -> jax.Array:
     """`two_bone_ik` to `target`, then the end joint turned to the world rotation `end_rotation`
     (3, 3) under the middle joint's new world rotation: a planted foot's ankle back on its plant and
     the foot turned as it was, so the toe stays too."""
-    solved = two_bone_ik(skeleton, quats, root, chain, target)
-    R_middle = forward_kinematics(skeleton, solved, root)[0][chain[1]]
-    return solved.at[chain[2]].set(rot.matrix_to_quat(R_middle.T @ end_rotation))
+    return two_bone_ik_limbs(skeleton, quats, root, (chain,), jnp.asarray(target)[None], jnp.asarray(end_rotation)[None])
