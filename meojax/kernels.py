@@ -46,11 +46,12 @@ from pathlib import Path
 import numpy as np
 
 CACHE_MAX_BYTES = 1 << 30
-COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
-"""XLA options every kernel is compiled with on the CPU (`compiler_options`): XLA's loop emitters
-instead of its MLIR fusion emitters, which compile the engine's hundreds of small fusions in about
-two thirds of the time, the kernels running as fast (docs/results.md, "Start-up")."""
 """JAX's compilation cache beside the store is kept under this size (least recently used go)."""
+COMPILER_OPTIONS = {"xla_cpu_use_fusion_emitters": False}
+"""XLA options the kernels are compiled with on the CPU (`compiler_options`; a kernel may leave
+them out for some calls, `Kernel.options`): XLA's loop emitters instead of its MLIR fusion
+emitters, which compile the engine's hundreds of small fusions in a fraction of the time, the
+kernels running as fast (docs/results.md, "Start-up")."""
 log = logging.getLogger(__name__)
 _STORE: Path | None = None
 _CHOSEN = [False]
@@ -292,11 +293,14 @@ def _settle(future: Future, fn, *args) -> None:
 class Kernel:
     """A jitted function whose traced and lowered form can outlive the process (see the module
     docstring). Call it as the function itself; `static_argnames` as in `jax.jit`. `label(*args)`
-    says what it is for arguments shaped like `args` (leaves `jax.ShapeDtypeStruct`s)."""
+    says what it is for arguments shaped like `args` (leaves `jax.ShapeDtypeStruct`s);
+    `options(*args, **static)` whether that call compiles with `compiler_options()` (default:
+    every call)."""
 
-    def __init__(self, fn, name: str, static_argnames: tuple[str, ...] = (), label=None):
+    def __init__(self, fn, name: str, static_argnames: tuple[str, ...] = (), label=None, options=None):
 
         self.fn, self.name, self.static_argnames, self.label = fn, name, tuple(static_argnames), label
+        self.options = options
         # jax.jit tells calls apart by their arguments' pytree structure, but JAX compares the
         # structures of two field-less dataclasses of different types as equal (their hashes
         # differ), so two such infillers could share one compiled program when their hashes met in
@@ -326,10 +330,15 @@ class Kernel:
 
         # compiler options go to a top-level jit only, not to one called inside another's trace
         nested = any(isinstance(l, jax.core.Tracer) for l in jax.tree.leaves(args))
-        if nested not in self._jit:  # made at the first call: the options depend on the backend
-            self._jit[nested] = jax.jit(self._plain_fn, static_argnames=(*self.static_argnames, "_structure"),
-                                        compiler_options=None if nested else compiler_options())
-        return self._jit[nested](*args, _structure=str(jax.tree.structure(args)), **static)
+        options = None if nested else self._options(args, static)
+        key = options is not None
+        if key not in self._jit:  # made at the first call: the options depend on the backend
+            self._jit[key] = jax.jit(self._plain_fn, static_argnames=(*self.static_argnames, "_structure"),
+                                     compiler_options=options)
+        return self._jit[key](*args, _structure=str(jax.tree.structure(args)), **static)
+
+    def _options(self, args: tuple, static: dict) -> dict | None:
+        return compiler_options() if self.options is None or self.options(*args, **static) else None
 
     def prefetch(self, *args, **static) -> None:
         """Start loading (or exporting and compiling) the kernel for arguments shaped like
@@ -417,7 +426,7 @@ class Kernel:
                         pass
             t1 = time.perf_counter()
             lowered = jax.jit(exported.call).lower(*specs)
-        compiled = lowered.compile(compiler_options())
+        compiled = lowered.compile(self._options(jax.tree.unflatten(treedef, specs), static))
         _TIMINGS.append({"name": self.name, "what": what or f"the {self.name} kernel", "loaded": what is None,
                          "background": threading.current_thread().name.startswith("meojax-kernels"),
                          "trace_lower_s": round(t1 - t0, 3) if what is not None else 0.0,
@@ -425,6 +434,6 @@ class Kernel:
         return compiled
 
 
-def kernel(name: str, static_argnames: tuple[str, ...] = (), label=None):
+def kernel(name: str, static_argnames: tuple[str, ...] = (), label=None, options=None):
     """Decorator: `@kernel("engine.feet")` makes a `Kernel` of the function."""
-    return lambda fn: Kernel(fn, name, static_argnames, label)
+    return lambda fn: Kernel(fn, name, static_argnames, label, options)

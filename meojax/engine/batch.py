@@ -21,7 +21,7 @@ import numpy as np
 
 from ..errors import MeojaxError
 from ..infill import InfillProblem, Infiller, SplineInfill
-from ..infill.diffusion import from_name
+from ..infill.diffusion import DiffusionInfill, from_name
 from ..kernels import kernel
 from ..motion import Motion
 from ..skeleton import SMPL22
@@ -92,9 +92,12 @@ def batch_keys(key: np.ndarray, size: int) -> np.ndarray:
     return np.broadcast_to(key, (size,) + key.shape)
 
 
-@kernel("engine.infill", label=lambda infiller, problems, keys: f"the infill kernels for {problems.free.shape[1]}-frame clips")
+@kernel("engine.infill", label=lambda infiller, problems, keys: f"the infill kernels for {problems.free.shape[1]}-frame clips",
+        options=lambda infiller, problems, keys: not isinstance(infiller, DiffusionInfill))
 def run_infill(infiller, problems: InfillProblem, keys):
-    """(root, rotations) of `infiller` on a batch of problems (B, n, ...), one key per problem."""
+    """(root, rotations) of `infiller` on a batch of problems (B, n, ...), one key per problem.
+    The diffusion models compile with XLA's defaults (`kernels.COMPILER_OPTIONS` made the
+    transformer's edit of 300 frames slower, and its compile no faster)."""
     out = jax.vmap(infiller)(problems, keys)
     return out.root, out.rotations
 
