@@ -21,6 +21,9 @@ the store off). `enable(directory)` chooses another folder. Off, a kernel is pla
 While the store is on, JAX's persistent compilation cache is in its folder for every program the
 process compiles, not only meojax's.
 
+Kernels are traced one at a time, in the order they were asked for, each compiling while the next
+is traced (`_Turns`), and on the CPU they compile with `COMPILER_OPTIONS`.
+
 A kernel about to be traced and compiled is announced through `logging` (logger
 "meojax.kernels", level INFO) and the `on_compile` callback; `timings()` says how long each took.
 A store write is atomic (a temporary file renamed), and `abandon()` lets a process end at once
@@ -385,13 +388,13 @@ class Kernel:
     def _prepare(self, ticket, signature, specs, treedef, static):
         import jax
 
-        treedef_text, shapes, static_items = signature
-        text = "\n".join([self.name, str(treedef_text), repr(shapes), repr(static_items), jax.default_backend(),
-                          str(jax.config.jax_enable_x64)])
-        stem = f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:20]}"
-        store = _STORE
-        path = store / f"{stem}-{_source_fingerprint()}.jaxexport"
-        with _TURNS.turn(ticket):  # traced in turn, compiled side by side
+        with _TURNS.turn(ticket):  # traced in turn, compiled side by side (the turn ends whatever is raised)
+            treedef_text, shapes, static_items = signature
+            text = "\n".join([self.name, str(treedef_text), repr(shapes), repr(static_items), jax.default_backend(),
+                              str(jax.config.jax_enable_x64)])
+            stem = f"{self.name}-{hashlib.sha256(text.encode()).hexdigest()[:20]}"
+            store = _STORE
+            path = store / f"{stem}-{_source_fingerprint()}.jaxexport"
             exported, what, t0 = None, None, time.perf_counter()
             if path.exists():
                 try:
