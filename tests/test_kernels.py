@@ -363,7 +363,9 @@ def test_kernels_are_traced_in_the_turn_they_were_asked_for_and_a_turn_given_up_
 
 
 def test_kernels_compile_with_the_cpu_options_and_a_nested_call_without(store):
-    assert kernels.compiler_options() == kernels.COMPILER_OPTIONS  # this JAX's XLA on the CPU knows them
+    if kernels.compiler_options() is None:
+        pytest.skip("this JAX's XLA knows no xla_cpu_use_fusion_emitters: kernels compile with its defaults")
+    assert kernels.compiler_options() == kernels.COMPILER_OPTIONS
     k = kernels.kernel("test.nested")(lambda x: x * 2.0)
     outer = jax.jit(lambda x: k(x) + 1.0)  # a kernel inside another's trace is plain jit, with no options
     assert float(outer(jnp.float32(1.0))) == 3.0 and float(k(jnp.float32(2.0))) == 4.0
