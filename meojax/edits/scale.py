@@ -64,7 +64,7 @@ def scale_path(quats, root, ankles, valid, factor, anchor, sigma):
     enough, held over the step and smoothed by `sigma` frames, as a longer stride sits lower)."""
     horizontal = jnp.array([factor, 1.0, factor])
     root, ankles = anchor + (root - anchor) * horizontal, anchor + (ankles - anchor) * horizontal
-    hips = jax.vmap(lambda q, r: forward_kinematics(SMPL22, q, r)[1])(quats, root)[:, [LEFT_LEG[0], RIGHT_LEG[0]]]
+    hips = jax.vmap(lambda q, r: forward_kinematics(SMPL22, q, r, joints=(LEFT_LEG[0], RIGHT_LEG[0]))[1])(quats, root)
     reach = jnp.array([limb_reach(SMPL22, c) for c in (LEFT_LEG, RIGHT_LEG)])
     across = jnp.linalg.norm((hips - ankles)[..., [0, 2]], axis=-1)
     drop = (hips - ankles)[..., 1] - jnp.sqrt(jnp.maximum(reach**2 - across**2, 0.0))

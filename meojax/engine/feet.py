@@ -239,7 +239,7 @@ def plant_pose(q, root, src_q, src_root, lock, bent):
     _, P = forward_kinematics(SMPL22, q, root, joints=HIPS + ANKLES)
     hips, ankles = P[:2], P[2:]
     drops, needs, moved = [], [], []
-    for k, chain in enumerate((LEFT_LEG, RIGHT_LEG)):
+    for k, chain in enumerate(LEGS):
         reach = limb_reach(SMPL22, chain)
         goal = P_src[k]
         bend = jnp.minimum(jnp.linalg.norm(hips[k] - ankles[k]), reach)
@@ -292,7 +292,7 @@ def empty_args(size: int, n: int):
 
 @kernel("engine.feet", label=lambda q, *rest: f"the foot-contact kernel for {q.shape[1]}-frame clips")
 def feet_kernel(q, root, src_q, src_root, weight, free):
-    reach = [limb_reach(SMPL22, c) for c in (LEFT_LEG, RIGHT_LEG)]
+    reach = [limb_reach(SMPL22, c) for c in LEGS]
 
     def one(qq, rr, sq, sr, w, is_free):
         R_src, P_src = forward_kinematics(SMPL22, sq, sr, joints=ANKLES + TOES)

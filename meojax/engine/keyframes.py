@@ -363,7 +363,7 @@ def turn_kernel(q, root, axes, radians, *, joints, local=False):
 def scale_kernel(q, root, valid, joints, bounce, factor, sigma, planted, ankles, anchor, *, path):
     """One clip's range: the movement scaled (or, `path`, the path travelled), then the feet
     planted: where the source plants them, or on every frame where the scaled floor puts them."""
-    feet = jax.vmap(lambda qq, rr: forward_kinematics(SMPL22, qq, rr)[0])(q, root)[:, list(FEET_JOINTS)]
+    feet = jax.vmap(lambda qq, rr: forward_kinematics(SMPL22, qq, rr, joints=FEET_JOINTS)[0])(q, root)
     if path:
         root, goals = scale_path(q, root, ankles, valid, factor, anchor, sigma)
         weight = jnp.ones_like(planted)

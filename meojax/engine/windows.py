@@ -19,6 +19,7 @@ import dataclasses
 
 import numpy as np
 
+from ..kinematics.fk import path_joints
 from ..skeleton import JOINT_INDEX as J
 from ..skeleton import SMPL22
 
@@ -34,10 +35,7 @@ def limb_joints(joint: int) -> np.ndarray:
     """(22,) bool: what places `joint` relative to the pelvis and poses it: its ancestors from the
     pelvis, itself and its descendants (for an ankle: pelvis, hip, knee, ankle and foot)."""
     out = np.zeros(len(SMPL22.names), bool)
-    j = joint
-    while j >= 0:
-        out[j] = True
-        j = SMPL22.parents[j]
+    out[path_joints(SMPL22, [joint])] = True
     below = np.zeros_like(out)
     for child, parent in enumerate(SMPL22.parents):  # parents come before children
         below[child] = parent >= 0 and (parent == joint or below[parent])

@@ -25,6 +25,7 @@ import numpy as np
 
 from .. import rotations as rot
 from ..skeleton import JOINT_INDEX, JOINT_LIMITS, Skeleton
+from .fk import path_joints
 
 
 def _chain(*names: str) -> tuple[int, int, int]:
@@ -109,10 +110,7 @@ class _Limb(NamedTuple):
 
 def _limb(skeleton: Skeleton, chain) -> _Limb:
     a, b, c = _check_chain(skeleton, chain)
-    path = [c]
-    while skeleton.parents[path[-1]] >= 0:
-        path.append(skeleton.parents[path[-1]])
-    path = np.array(path[::-1])
+    path = np.array(path_joints(skeleton, [c]))  # parents first: the root down to the chain's end
     offsets = skeleton.offsets_array.astype(np.float64)
     l1, l2 = float(np.linalg.norm(offsets[b])), float(np.linalg.norm(offsets[c]))
     return _Limb(path, offsets[path].astype(np.float32), hinge_axis(skeleton, b).astype(np.float32),
