@@ -657,6 +657,35 @@ CASES = [
     ("walk", "once the left foot lands, have him drag the right toe along the floor instead of lifting it up",
      "let lands_left = when left_ankle lands; place right_ankle on ground at lands_left"),
     ("punch", "the non-kicking leg is moving around way too much, calm it down", "scale left_leg by 0.4x throughout"),
+    # a time without its article, "the crouch before the jump", "it" for the foot named before, one time said twice
+    ("jump", "on top of the leap raise both hands", TOP + "translate left_wrist up at top; translate right_wrist up at top"),
+    ("jump", "squat lower in the crouch before she jumps", TOP + "let crouch = when pelvis lowest before top; translate pelvis down at crouch"),
+    ("jump", "the crouch takes forever, speed it up", TOP + "let takeoff = when left_ankle lifts before top; speed faster from start to takeoff"),
+    ("walk", "raise the right foot higher after it leaves the ground",
+     "let lifts_right = when right_ankle lifts; let swing_right = when right_ankle highest after lifts_right; translate right_ankle up at swing_right"),
+    ("walk", "the right heel should come up closer to the butt after it pushes off",
+     "let lifts_right = when right_ankle lifts; let drive_right = when right_knee highest after lifts_right; rotate right_knee flex a_lot at drive_right"),
+    ("kick", "keep the head up the entire time through the kick", "turn head up throughout"),
+    # "the right one" in a comparison, "copy the left" with the limb named before, the walk covering more ground
+    ("walk", "the right leg should move just like the left one", "mirror right_leg throughout"),
+    ("walk", "make him walk farther in the same amount of time", "scale path throughout"),
+    ("walk", "open up his stride", "scale path throughout"),
+    # looks: "check over", the gaze on the floor, metres ahead are where to look
+    ("walk", "at the end have him check over his left shoulder", "turn neck left at end; turn head left at end; turn spine3 left slightly at end"),
+    ("walk", "his gaze stays on the floor the whole time", "turn head down throughout"),
+    ("walk", "eyes on the floor two metres ahead throughout", "turn head down throughout"),
+    # postures said as an animator would: listing, bending the body sideways, a slump, a hanging head
+    ("walk", "have him list to his right the whole time", "lean right throughout"),
+    ("walk", "he bends his body to the left at the end", "lean left at end"),
+    ("walk", "slouching, head hanging", "lean forward a_lot throughout; turn head down throughout"),
+    # sizes and groups: a bob flattened, arms flung wide, landing wider, a frozen hand, elbows tucked, the guard hand
+    ("walk", "he bounces too much, smooth that out", "scale pelvis by 0.4x throughout"),
+    ("kick", "fling both arms wide on the kick", KICK + "translate left_wrist outward a_lot at kick; translate right_wrist outward a_lot at kick"),
+    ("jump", "the right hand is frozen in place while she's in the air",
+     TOP + "let takeoff = when left_ankle lifts before top; let land = when left_ankle lands after top; fix right_wrist from takeoff to land"),
+    ("punch", "his elbows keep flaring out, tuck them in", "rotate left_shoulder adduct throughout; rotate right_shoulder adduct throughout"),
+    ("punch", "the left hand is dangling at the punch, get it up by his face", PUNCH + "place left_wrist in_front_of head slightly at punch"),
+    ("jump", "the landing is rushed, slow it down, three times slower", TOUCHDOWN + "speed slower by 3x from land to end"),
 ]
 
 

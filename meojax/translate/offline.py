@@ -85,7 +85,8 @@ class OfflineTranslator:
 _SIMILE = re.compile(r"(?:^|, )(?:(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b|like (?:a|an) (?:beat|pulse|heartbeat|drum|rhythm) in\b|"
                      r"the way (?:an? |the |someone|somebody|he|she|they|you)|"
                      r"so (?:that )?(?:both|he|she|they|it|the|his|her|you)\b)[^,]*|"
-                     r"(?:^|,)? so (?:that )?(?:it|he|she|they) (?:doesn't|does not|don't|do not|won't|isn't|is not|looks?|feels?|reads?)\b[^,]*")
+                     r"(?:^|,)? so (?:that )?(?:it|he|she|they) (?:doesn't|does not|don't|do not|won't|isn't|is not|looks?|feels?|reads?)\b[^,]*|"
+                     r" like (?:a |an |some )?(?:\w+ )?wings\b")
 """A clause that says why or how it should look ("..., like someone's chasing him", "the way a skater
 pulls in", "..., so both arms go together", "so it doesn't look stiff"), not what to do."""
 
@@ -94,12 +95,69 @@ _STOPPED = {"sliding": "slide", "skating": "skate", "slipping": "slip", "moving"
 """What "stop the foot sliding" lets it not do ("do not let the foot slide": a fix)."""
 
 
+def _limb_before(text: str, end: int) -> str:
+    """The limb a "left one" / "right one" at `end` stands for: the last one named before it, else the first after
+    it ("one" if none is named)."""
+    limbs = r"\b(arm|leg|hand|foot|knee|elbow|shoulder|wrist|ankle|hip)s?\b"
+    before = re.findall(limbs, text[:end])
+    after = re.findall(limbs, text[end:])
+    return (before[-1:] or after[:1] or ["one"])[0]
+
+
+def _foot_before(text: str, end: int) -> str | None:
+    """The foot an "it" at `end` stands for ("lift the left foot higher after it pushes off"): the last one named
+    before it (None when none is)."""
+    feet = re.findall(r"\b(left|right) (?:foot|leg|ankle|heel|toes?)\b", text[:end])
+    return f"the {feet[-1]} foot" if feet else None
+
+
+def _side_named(text: str) -> str:
+    """"left " or "right " when the text names one side only, else ""."""
+    sides = set(re.findall(r"\b(left|right)\b", text))
+    return f"{sides.pop()} " if len(sides) == 1 else ""
+
+
 def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
     t = re.sub(r"\b(?:teh|hte)\b", "the", t)  # short slips the spelling pass leaves alone
+    t = re.sub(r"\blike the (left|right) one\b", lambda m: f"like the {m.group(1)} {_limb_before(t, m.start())}", t)  # "the left arm ... like the right one"
+    t = re.sub(r"\b((?:copy|copies|match|matches|mirror|mirrors|follow|follows) (?:the |his |her )?(?:left|right))\b(?! (?:arm|leg|hand|foot|side|one)s?\b)",
+               lambda m: f"{m.group(1)} {_limb_before(t, m.start())}", t)  # "have the right arm copy the left"
     t = re.sub(r"\bsecs\b", "seconds", re.sub(r"\bsec\b", "second", t))  # "like half a sec"
-    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?eyes (?:on|to|at|up at) (?:the )?(?:sky|ceiling|heavens|stars|clouds)\b", "look up", t)
+    t = re.sub(r"\b(after|once|when|as soon as|as|before|until|till|the moment) (?:it|that foot|that leg|the foot)(?= (?:pushes off|lifts|leaves|comes (?:off|down|back down|up)|lands|touches down|plants|hits|strikes|takes off)\b)",
+               lambda m: f"{m.group(1)} {foot}" if (foot := _foot_before(t, m.start())) else m.group(0), t)  # "lift the left foot higher after it pushes off": that foot
+    t = re.sub(r"\b(crouch|squat|dip)(?: (?:right|just))? before (?:the |he |she |they |you |his |her )?(?:jump|jumps|leap|leaps|hop|hops|goes up|go up|springs?(?: up)?)\b",
+               r"\1", t)  # "the crouch before the jump": the crouch
+    t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)
+    t = re.sub(r"\bup (?:n|'n'|'n|&) down\b", "up and down", t)
+    t = re.sub(r"\b((?:left |right |both )?(?:hand|hands|wrist|wrists|fist|fists|foot|feet|head)) (?:freezes|freeze|froze|(?:is |are |stays? |stay )?frozen)(?: in (?:the )?(?:air|space|place))?\b",
+               r"keep \1 in place", t)  # "left hand freezes in the air": that part held still, not the whole motion paused
+    t = re.sub(r"(?:[,.] )?\b(twice|two times|2 times|three times|3 times) (slower|faster|quicker)\b",
+               lambda m: f" {m.group(1)} as {dict(slower='slow', faster='fast', quicker='quick')[m.group(2)]}", t)  # "..., twice slower": the amount of the clause before
+    t = re.sub(r"\b(?:that |the |his |her )?((?:left |right )?)heels? (?:should |needs? to |must |has to )?(?:flicks? |kicks? |comes? |goes |go |gets? )?(?:up )?"
+               r"(?:way |much |a lot |a bit |a little )?(?:closer |close |right )?(?:to|toward|towards|near|up to|into|at) (?:his |her |their |the )?(?:butt|bum|glutes?|backside|behind|seat)\b",
+               lambda m: f"bend the {m.group(1) or _side_named(t)}knee a lot", t)  # "that heel should flick up closer to his butt": the knee bends
+    if re.search(r"\b(?:bob|bobs|bobbing|bounce|bounces|bouncing|bouncy|up and down)\b", t):  # "he bobs up and down like crazy, flatten that out"
+        t = re.sub(r"\b(?:flatten|smooth|even|level)(?:s|ed)? (?:out )?(?:that|the|this|it|his|her)?(?: (?:bob|bobbing|bounce|bouncing|vertical motion|up and down))?(?: out)?\b",
+                   "less bounce", t)
+    t = re.sub(r"\b(?:list|lists|listing|keel|keels|keeling|tilt|tilts|tilting) (?:over )?(?:to|toward|towards) (?:his |her |their |the )?(left|right)\b", r"lean \1", t)  # "list over to her left"
+    t = re.sub(r"\bbend(?:s|ing)? (?:his |her |their |the )?(?:whole )?(?:body|torso|upper body|trunk|spine) (?:over )?(?:to|toward|towards) (?:his |her |their |the )?(left|right)(?: side)?\b",
+               r"lean \1", t)  # "she bend her body to her left side"
+    t = re.sub(r"\bbig and dramatic\b|\bdramatic(?:ally)? big\b", "a lot", t)
+    t = re.sub(r"\b(?:(?:his|her|the) )?head (?:is )?(?:hanging|hangs|hung|drooping|droops|dropped)(?: down)?\b|\bhang(?:s|ing)? (?:his |her |the )?head\b", "look down", t)  # "head hanging"
+    t = re.sub(r"\b(?:slumped|slumping|slumps|slump|slouched|slouching|slouch|slouches)(?: (?:over|forward))?\b(?! ?(?:to|toward|towards|onto|over to)\b)", "hunch over", t)  # "slumped over": the chest tipped forward
+    t = re.sub(r"\b(?:throw|throws|throwing|fling|flings|flinging|stick|sticks|sticking) (?:out )?(both |the |his |her )?arms (?:out )?wide\b",
+               r"\1arms out wide", t)  # "he throw both arms wide"
+    t = re.sub(r"\barms (?:out )?wide like an? (?:t|t-pose|airplane|aeroplane|plane|cross|scarecrow)\b", "arms out wide", t)
+    t = re.sub(r"\b(?:the )?feet (?:need to |needs to |should |have to |must )?land (?:a bit |a little |much |way )?wider(?: apart)?\b", "wider stance", t)  # "feet need to land wider"
+    t = re.sub(r"^(?:[\w-]+ ){1,3}style ?(?:[-:,]|\.) ?", "", t)  # "power walker style - both elbows bent tight": what it is for, then what to do  # "walk further in the same time": the timing is kept anyway
+    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?(?:eyes|gaze|eyeline|eye line)(?: (?:stays?|remains?|is|are|kept|fixed|glued))? (?:on|to|at|up at|toward|towards) (?:the )?(?:sky|ceiling|heavens|stars|clouds)\b", "look up", t)
+    t = re.sub(r"\b(?:check|checks|checking|peek|peeks|peeking) over\b", "look over", t)  # "check over his right shoulder"
+    t = re.sub(r"\b(look \w+|ground|floor) (?:a few |a couple of |some |a |one |two |three |four |five |\d+(?:\.\d+)? ?)(?:metres|meters|metre|meter|m|feet|foot|ft|steps|yards) (?:ahead|in front)(?: of (?:him|her|them|you|the feet))?\b",
+               r"\1", t)  # "eyes on the ground a few metres ahead": where the eyes go, not an amount  # "check over his right shoulder"
+    t = re.sub(r"\b(?:for |during )?the (?:whole|entire) (?:time|way) (?:during|through|throughout|in|of|for) (?:the |his |her |this |that )?(kick|punch|jump|walk|run|dance|spin|routine)\b",
+               r"for the whole \1", t)  # "chin up the whole time during the kick": one time, said twice
     t = re.sub(r"\b(?:tip|tilt|lean|throw)s? (?:the |his |her )?(?:torso|upper body|chest|body|shoulders) (?:forward )?into (the |that |his |her )?(punch|kick|jab)\b",
                r"lean into \1\2", t)  # "tip the torso into the punch"
     t = re.sub(r"\bstop (the |his |her )?((?:left |right )?(?:foot|feet|heel|heels|hand|hands|head|hips|pelvis)) (?:from )?(sliding|skating|slipping|moving|drifting|wandering)\b",
@@ -107,6 +165,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:swing|swings|move|moves) (?:exactly |just )?like (the (?:left|right) (?:arm|leg))(?: does| is doing)?\b", r"copy \1", t)  # "make the left arm swing like the right arm does"
     t = re.sub(r"\bcopy (?:what|whatever|exactly what) (the (?:left|right) (?:one|arm|leg))(?: does| is doing| do)?\b", r"copy \1", t)
     t = re.sub(r"\b(?:(?:the|his|her|both) )?(?:arms|hands) (?:stretched |spread |held )?out wide\b", "move both hands outward a lot", t)  # "arms out wide like an airplane": the hands far apart
+    t = re.sub(r"\b(put|get|bring|keep|hold) (?:it|that one|that hand)(?= up (?:by|to|at|near|in front of) (?:his|her|their|the) (?:face|chin|head)\b)",
+               lambda m: f"{m.group(1)} {hand[-1]}" if (hand := re.findall(r"\b(?:the |his |her )?(?:left|right|non[- ]?punching|guard|other) (?:hand|fist|arm)\b", t[:m.start()]))
+               else m.group(0), t)  # "non-punching hand is hanging there, get it up by his chin": that hand
     t = re.sub(r"\b(?:put|get|bring|keep|hold) (?:em|them) (?:both )?up (?:by|to|at|near|in front of) (?:his|her|their|the) (?:face|chin|head)\b",
                "put both hands in front of the head", t)  # "put em both up by his face": the hands, nothing else named
     t = re.sub(r"\b(push|extend|send|shoot|drive|throw)(\w*) (the |his |her |that )?(fist|punch|jab) (?:further|farther|more) out\b",
@@ -208,6 +269,8 @@ def _normalise(instruction: str) -> str:
                r"cartwheel|spin|flip|backflip|routine|combo|sequence)) up\b", r"speed up \1", t)
     t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
     t = re.sub(r"\bem\b", "them", t)
+    if re.search(r"\belbows\b", t) and not re.search(r"\b(?:arms|hands)\b", t):  # "elbows are flaring out, tuck em in": the elbows
+        t = re.sub(r"\b(?:tuck|pull|keep|bring|draw)(?:s|ed|ing)? them (?:in|close|closer|tight)\b", "tuck the elbows in", t)
     if re.search(r"\b(?:arms|hands|elbows)\b", t):  # "arms flailing on the kick, tuck em in tight": the hands in to the body
         t = re.sub(r"\b(?:tuck|pull|keep|bring|draw)(?:s|ed|ing)? (?:them|the arms|his arms|her arms|both arms|the hands|his hands|her hands)"
                    r" (?:in|close|closer|tight)(?: (?:tight|close|closer|to (?:the |his |her )?(?:body|sides|chest)))*\b", "put both hands towards the hips", t)
@@ -308,7 +371,7 @@ def _normalise(instruction: str) -> str:
                r"hip|left hip|right hip|shoulder|left shoulder|right shoulder|heart) with (?:his |her |their |the )?(left|right) hand\b",
                lambda m: f"put the {m.group(2)} hand on the {m.group(1)}", t)
     t = re.sub(r"\b(?:on|over) (?:his |her |their |the )?(?:heart|breastbone|sternum)\b", "on the chest", t)
-    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?eyes (?:on|to|at|down at) (?:the )?(?:ground|floor|feet)\b", "look down", t)
+    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?(?:eyes|gaze|eyeline|eye line)(?: (?:stays?|remains?|is|are|kept|fixed|glued))? (?:on|to|at|down at|toward|towards) (?:the )?(?:ground|floor|feet|shoes)\b", "look down", t)
     t = re.sub(r"\b(left|right) heel (?:strikes|hits|touches down|lands|comes down|plants)\b", r"\1 foot lands", t)
     t = re.sub(r"\b(?:the )?(left|right) (?:foot |heel )?(first|second|third|fourth|last|final) (?:plant|landing|touchdown|touch down|foot ?fall|heel strike)\b",
                r"the \2 time the \1 foot lands", t)  # "after the R foot's last plant"
@@ -1419,12 +1482,13 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(first|second|third|fourth|last|final) (?:push off|toe off|lift off|take off)\b|"
          rf"\b(?:the )?(first|second|third|fourth|last|final) time {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|takes off)\b",
          lambda m: _lift(p, m.group(1) or m.group(4), m.group(2) or m.group(3))),
-        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\bas (?:it|the (?:left |right )?(?:foot|leg)) (?:comes|swings|passes) (?:through|forward)\b",
-         swing),  # "more clearance on the swing", "lift it higher as it comes through"
+        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\bas (?:it|the (?:left |right )?(?:foot|leg)) (?:comes|swings|passes) (?:through|forward)\b|"
+         rf"\b(?:right |just )?after {foot} (?:foot )?(?:lifts(?: off)?|leaves the (?:ground|floor)|pushes off(?: the (?:ground|floor))?|comes off the (?:ground|floor)|takes off|toes off)\b",
+         swing),  # "lift the left foot higher after it pushes off": that foot's step  # "more clearance on the swing", "lift it higher as it comes through"
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
-        *([(r"\b(?:for |during |over |through )?the (?:whole|entire) kick\b",
-            lambda m: (ast.Throughout(), "kick", None))] if c.action == "kick" else []),  # a kick clip: all of it
+        *([(r"\b(?:for |during |over |through )?the (?:whole|entire) kick\b|\b(?:for|during|over|through|on|in) this (?:whole |entire )?kick\b",
+            lambda m: (ast.Throughout(), "kick", None))] if c.action == "kick" else []),  # a kick clip: all of it ("on this kick")
         (r"\bthe kick itself\b|\bjust the kick\b|\b(?:for |during |over |through )?the (?:whole|entire) kick\b",  # from the foot's lift to its landing after the kick
          lambda m: (ast.FromTo(p.moment(f"lifts_{c.kick_side}"), p.moment("kick_done")), "kick", None)),
         (r"\b(?:on|during|in|through) (?:the |his |her |your )?wind ?up\b|\b(?:on|during|in) the (?:chamber|preparation|anticipation)\b",
@@ -1435,6 +1499,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         *([(r"\b(once|after|when|as soon as) (?:he|she|they|you) (?:is |are |has |have )?(?:down|landed|back down|touched down|back on the (?:ground|floor))\b",
             lambda m: ((ast.FromTo(p.moment("land"), ast.End()) if m.group(1) in ("once", "after") else ast.At(p.moment("land"))), "land", None))]
           if c.action == "jump" else []),  # "widen the stance once she's down": the landing on
+        *([(r"\bwhile (?:he|she|they|you)(?: is| are|'s|'re)? (?:off the (?:ground|floor)|in the air|airborne|in flight|up there)\b",
+            lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None))] if c.action == "jump" else []),  # "while he's off the ground": the flight
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
         (r"\bfrom (?:the )?(?:touchdown|touch down|landing)(?: on(?:wards?)?| to the end)?\b|\bafter (?:the )?(?:touchdown|touch down)\b",  # "spread em wider from touchdown on"
          lambda m: (ast.FromTo(p.moment("land"), ast.End()), "land", None)),
@@ -1505,6 +1571,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:the whole time|the entire time|all the time|all along|always|the whole way through|the whole way|(?:on |for |with |during )?(?:every|each) (?:step|stride)|"
          r"throughout(?: the (?:whole |entire )?(?:motion|clip|thing|move|movement|animation))?|"
          r"(?:for|during|over|in) the (?:whole|entire) (?:motion|clip|thing|move|movement|animation)|"
+         r"(?:for|during|over|in|on|through(?:out)?) this (?:whole |entire )?(?:take|clip|shot|animation|one)|"
          r"(?:for|during) all of it|(?:through |for |during |over )?the whole thing|constantly|at all times|all through)\b",
          lambda m: (ast.Throughout(), None)),
         (r"\b(?:(?:for|during|in|over) )?the first half(?: of (?:the |it )?(?:motion|clip|dance|walk|run|move|animation))?\b|^first half\b",
@@ -1523,6 +1590,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:until|till|up to) (?:you |the |your |he |she |they )?{ev}\b",
          lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None)),
         (r"\b(?:at|on|near) the (?:very )?(?:top|peak|apex|height|highest point)(?: of (?:the |your |that )?(?:jump|leap|hop))?\b|"
+         r"\b(?:at|on|near) (?:top|peak|apex) of (?:the |your |that |his |her )?(?:jump|leap|hop)\b|"
          r"\b(?:in|at) (?:the )?(?:mid )?air\b|\bmid ?air\b|\bwhile (?:you are |in )?(?:the )?air(?:borne)?\b|\bairborne\b",
          lambda m: (lambda e: (ast.At(p.moment(e)), e))(  # a kick's top is the kick's, not a jump's
              "kick" if (c.action == "kick" or c.action is None and re.search(r"\bkick", p.request.instruction.lower()))
@@ -1539,7 +1607,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          r"\b(?:at|on|in) the (?:very )?first frame\b|\bto begin with\b|\b(?:the )?(?:first|starting|opening) (?:pose|frame|position)\b",
          lambda m: (ast.At(ast.Start()), None)),
         (r"\b(?:in|at|around|near|about) the middle(?: of (?:the |it |his |her )?(?:motion|clip|move|movement|animation|walk|run|dance|routine|thing))?\b|"
-         r"\bhalfway(?: through)?\b|\bmidway\b|"
+         r"\bhalfway(?: through)?\b|\bmidway\b|^(?:the )?middle of (?:the |it |his |her )?(?:motion|clip|move|movement|animation|walk|run|dance|routine|thing)\b|"
          r"\bmid (?:run|walk|dance|stride|step|motion|clip|routine|move|sequence|spin|turn)\b",
          lambda m: (ast.At(ast.Middle()), None)),
         (r"\b(?:land|landing|the landing)\b", lambda m: (ast.At(p.moment("land")), "land")),
@@ -2102,6 +2170,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
+                        r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |keep )?(?:doing|do) (?:two |their own )?(?:different|separate) things\b|"
                         r"(?:the |his |her )?(?:end |final |last |start |starting |first |opening )?pose (?:is|looks|feels|seems) .+$|"
                         r"(?:is|are|looks|feels|seems) .+$|"  # "end pose is stiff": the subject taken as the time, what is wrong left
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |keep )?(?:flailing|flapping|flopping|flying|waving|jerking)"
@@ -2112,21 +2181,22 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:sluggish|slow|rushed|floaty|draggy|sloppy|stiff|limp|dead|robotic|heavy|lazy|late|early|weak|flat|lifeless|"
                         r"boring|awkward|unnatural|wooden|off|wrong|bad|weird|fake|tiny|small|lame|meh|busy|much)$|"
                         r"(?:the |his |her )?(?:(?:left|right|other) )?(?:hand|hands|arm|arms|head|leg|legs) (?:is |are )?(?:just )?(?:kinda |kind of |sort of )?"
-                        r"(?:hanging|dangling|doing nothing|dead|dead weight|limp|floppy|flopping|lifeless)(?: there| around| down)?$|"
+                        r"(?:hanging|dangling|doing nothing|dead|dead weight|limp|floppy|flopping|lifeless)(?: there| around| down)?(?: (?:on|at|during|in|when|through) [\w ]+)?$|"
                         r"(?:the |his |her )?(?:kick|punch|jab|jump|foot|hand)\w* (?:is |only )?(?:like |barely |only |just )?(?:at |up to )?(?:knee|waist|hip|belly|chest|shoulder|head) (?:height|level|high)$|"
                         r"(?:the |his |her )?(?:head|hips|pelvis|body|torso|chest|shoulders?|arms?|hands?|legs?|feet|foot) (?:is |are |keeps? )?"
                         r"(?:bob|bobbing|bobs|wobble|wobbling|wobbles|wander|wanders|wandering|drift|drifts|drifting|sway|swaying|sways|jitter|jitters|jittering|"
                         r"shake|shaking|shakes|jerking|shift|shifts|shifting|flopping)"
                         r"(?: around| about| all over(?: the place)?| everywhere| too much| a lot| so much)*$|"
-                        r"(?:the |his |her )?(?:(?:left|right) )?(?:hand|arm|elbow|hands|arms|elbows|foot|feet|leg|legs|knee|knees) "
-                        r"(?:flaps?|flapping|flails?|flailing|sticks? out|sticking out|pokes? out|swings? out|hangs? out|keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
+                        r"(?:the |his |her )?(?:(?:left|right) )?(?:hand|arm|elbow|hands|arms|elbows|foot|feet|leg|legs|knee|knees) (?:are |is |keeps? )?"
+                        r"(?:flaps?|flapping|flails?|flailing|flares? out|flaring(?: out)?|flared out|winging out|sticks? out|sticking out|pokes? out|swings? out|hangs? out|"
+                        r"keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
 _ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:at |keep )?(?:the )?same (?:speed|pace|tempo|timing)$|^(?:do not|never) let (?:the |his |her |that |it\b)?(?:\w+ ){0,2}(?:drop|fall|sink|come down|go down)(?: right away| immediately| so (?:fast|soon|quickly)| too (?:fast|soon|early))?$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
-                    r"^(?:the |his |her |that |this )?\w+(?: one)? (?:is |are )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
+                    r"^(?:the |his |her |that |this )?\w+(?: \w+)?(?: one)? (?:is |are )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
                     r"^keep (?:the |his |her )?(?:walk|run|kick|punch|jump|dance|motion|clip|rest|timing|pace)(?: as (?:it )?is)?$|"
                     r"^(?:the |his |her )?\w+ (?:can|should|will|may) (?:stay|remain|be) (?:like|as|the way|how) (?:they|it|he|she) (?:are|is|were|was)$|"
                     r"^(?:the |his |her )?(?:legs|arms|feet|hands|head|rest|body|hips|torso) (?:stay|stays|remain|remains|untouched|unchanged|stay the same|"
@@ -2299,14 +2369,15 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
 
 _FASTER = (r"\b(?:faster|quicker|speed (?:it |this |that |things )?up|sped up|hurry|more quickly|quickly|fast|"
            r"quick(?! (?:glance|look|peek|check|turn|nod|shrug|flick|tap))|rapidly|double speed|"
-           r"double time|rush(?= (?:the |it\b|through|that|this|everything))|snappier|snappy|more snap|crisper|more pop|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow|sluggish|plodding|"
+           r"double time|rush(?= (?:the |it\b|through|that|this|everything))|snappier|snappy|more snap|crisper|more pop|brisker|briskly|tighten (?:it |this |that |things )?up|drags|dragging|draggy|too slow|sluggish|plodding|(?:takes|lasts|goes on) (?:forever|ages|an age|too long|way too long)|"
            r"floaty|too floaty)\b")
 _SLOWER = (r"\b(?:slower|slow (?:it |this |that |things )?down|stretch (?:(?:it|this|that|things|the (?:air ?time|hang ?time|moment|hold|pause|beat|timing|whole thing|ending|end|start|flight)) )?out(?! (?:the |his |her |your |their )?(?:strides?|steps?|arms?|legs?|hands?|body|torso|spine))|slow motion|more slowly|slowly|slow|half speed|leisurely|take your time|rushed|hurried|rushing|"
            r"(?:give|let) (?:it|this|that|them|him|her) (?:more )?(?:time|room|breathe)|take (?:more|its) time)\b")
 
 
 _TOO_FAST = re.compile(r"\b(?:(?:too|so|way too|a bit too|kinda too|much too) (?:fast|quick|rushed|hurried|snappy)|rushed|hurried|rushing)\b")
-_TOO_SLOW = re.compile(r"\b(?:(?:too|so|way too|a bit too|kinda too|much too) (?:slow|sluggish)|sluggish|drags|dragging|draggy|plodding)\b")
+_TOO_SLOW = re.compile(r"\b(?:(?:too|so|way too|a bit too|kinda too|much too) (?:slow|sluggish)|sluggish|drags|dragging|draggy|plodding|"
+                       r"(?:takes|lasts|goes on) (?:forever|ages|an age|too long|way too long))\b")
 """A complaint about the tempo says the other way: "the recoil is too fast" asks for it slower."""
 
 
@@ -2347,7 +2418,10 @@ def _speed(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     phase = re.search(r"\b(wind ?up|windup|anticipation|prep|preparation|chamber|recoil|follow ?through|retraction|recovery)\b", text)
     named = next((_PARTS[w][0] for w in _words(text) if w in _PARTS and _PARTS[w][0] in _ACTION_EVENT), None)
     action = named or p.ctx.action
-    if phase is not None and (when is None and action in _ACTION_EVENT
+    crouch = re.search(r"\b(?:crouch|squat|dip)\b", text) if p.ctx.action == "jump" and when is None else None
+    if crouch is not None:  # "the crouch drags, tighten it": the jump's crouch, from the start to the take-off
+        timing, where = ast.FromTo(ast.Start(), p.moment("takeoff")), f"'{crouch.group(0)}': the crouch, from the start to the take-off"
+    elif phase is not None and (when is None and action in _ACTION_EVENT
                               or when is not None and isinstance(when.timing, ast.At) and when.event is not None):
         event = when.event if when is not None else _ACTION_EVENT[action]
         moment = when.timing.moment if when is not None else p.moment(event)  # the movement before that moment, or after it
@@ -3279,8 +3353,8 @@ def _travel(text: str, p: _Program, when: _When | None, understood: list[str]) -
     """"longer strides", "cover more ground", "shorter steps", "jump further": `scale path`."""
     grow = re.search(r"\b(?:longer|bigger|wider|larger|long|big|huge|lengthen\w*|stretch(?:ed)? out(?: (?:the |your ))?) (?:strides?|steps?|paces?)\b|"
                      r"\b(?:strides?|steps?) (?:longer|bigger)\b|\bstretch(?:ed)? out (?:the |your |his |her )?strides?\b|"
-                     r"\b(?:lengthen\w*|extend\w*) (?:the |your |his |her |their )?(?:strides?|steps?)\b|\b(?:cover|covers|eat up|eats up|gain|gains) (?:more|a lot more) (?:ground|floor|distance|space)\b|"
-                     r"\b(?:travel|go|jump|leap|hop|move|step|carried|carry|carries|taken|thrown|roll|rolls|crawl|crawls|cartwheel|cartwheels) (?:further|farther)(?: forward)?\b|"
+                     r"\b(?:lengthen\w*|extend\w*|open\w* up) (?:the |your |his |her |their )?(?:strides?|steps?|gait)\b|\b(?:cover|covers|eat up|eats up|gain|gains) (?:more|a lot more) (?:ground|floor|distance|space)\b|"
+                     r"\b(?:travel\w*|go|goes|get|gets|jump\w*|leap\w*|hop|hops|move\w*|step|steps|walk\w*|run|runs|running|jog\w*|carried|carry|carries|taken|thrown|roll|rolls|crawl|crawls|cartwheel|cartwheels) (?:further|farther)(?: forward)?\b|"
                      r"\bmore (?:distance|ground)\b|\bstep (?:in |out )?(?:deeper|further|farther|longer|bigger)\b|"
                      r"\b(?:go|goes|travel\w*|jump\w*|carry|carried|move\w*|crawl\w*|roll\w*|cartwheel\w*|walk\w*|run\w*|step\w*|hop\w*|leap\w*) (?:twice|two times|three times|\d+ times|\d+(?:\.\d+)?x) as far\b|"
                      r"\b\d+(?:\.\d+)? ?% (?:further|farther)\b|"
