@@ -129,7 +129,7 @@ def _normalise(instruction: str) -> str:
                lambda m: f"{m.group(1)} {foot}" if (foot := _foot_before(t, m.start())) else m.group(0), t)  # "lift the left foot higher after it pushes off": that foot
     t = re.sub(r"\b(crouch|squat|dip)(?: (?:right|just))? before (?:the |he |she |they |you |his |her )?(?:jump|jumps|leap|leaps|hop|hops|goes up|go up|springs?(?: up)?)\b",
                r"\1", t)  # "the crouch before the jump": the crouch
-    t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)
+    t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)  # "walk further in the same time": the timing is kept anyway
     t = re.sub(r"\bup (?:n|'n'|'n|&) down\b", "up and down", t)
     t = re.sub(r"\b((?:left |right |both )?(?:hand|hands|wrist|wrists|fist|fists|foot|feet|head)) (?:freezes|freeze|froze|(?:is |are |stays? |stay )?frozen)(?: in (?:the )?(?:air|space|place))?\b",
                r"keep \1 in place", t)  # "left hand freezes in the air": that part held still, not the whole motion paused
@@ -151,11 +151,11 @@ def _normalise(instruction: str) -> str:
                r"\1arms out wide", t)  # "he throw both arms wide"
     t = re.sub(r"\barms (?:out )?wide like an? (?:t|t-pose|airplane|aeroplane|plane|cross|scarecrow)\b", "arms out wide", t)
     t = re.sub(r"\b(?:the )?feet (?:need to |needs to |should |have to |must )?land (?:a bit |a little |much |way )?wider(?: apart)?\b", "wider stance", t)  # "feet need to land wider"
-    t = re.sub(r"^(?:[\w-]+ ){1,3}style ?(?:[-:,]|\.) ?", "", t)  # "power walker style - both elbows bent tight": what it is for, then what to do  # "walk further in the same time": the timing is kept anyway
+    t = re.sub(r"^(?:[\w-]+ ){1,3}style ?(?:[-:,]|\.) ?", "", t)  # "power walker style - both elbows bent tight": what it is for, then what to do
     t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?(?:eyes|gaze|eyeline|eye line)(?: (?:stays?|remains?|is|are|kept|fixed|glued))? (?:on|to|at|up at|toward|towards) (?:the )?(?:sky|ceiling|heavens|stars|clouds)\b", "look up", t)
     t = re.sub(r"\b(?:check|checks|checking|peek|peeks|peeking) over\b", "look over", t)  # "check over his right shoulder"
     t = re.sub(r"\b(look \w+|ground|floor) (?:a few |a couple of |some |a |one |two |three |four |five |\d+(?:\.\d+)? ?)(?:metres|meters|metre|meter|m|feet|foot|ft|steps|yards) (?:ahead|in front)(?: of (?:him|her|them|you|the feet))?\b",
-               r"\1", t)  # "eyes on the ground a few metres ahead": where the eyes go, not an amount  # "check over his right shoulder"
+               r"\1", t)  # "eyes on the ground a few metres ahead": where the eyes go, not an amount
     t = re.sub(r"\b(?:for |during )?the (?:whole|entire) (?:time|way) (?:during|through|throughout|in|of|for) (?:the |his |her |this |that )?(kick|punch|jump|walk|run|dance|spin|routine)\b",
                r"for the whole \1", t)  # "chin up the whole time during the kick": one time, said twice
     t = re.sub(r"\b(?:tip|tilt|lean|throw)s? (?:the |his |her )?(?:torso|upper body|chest|body|shoulders) (?:forward )?into (the |that |his |her )?(punch|kick|jab)\b",
@@ -1484,7 +1484,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: _lift(p, m.group(1) or m.group(4), m.group(2) or m.group(3))),
         (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\bas (?:it|the (?:left |right )?(?:foot|leg)) (?:comes|swings|passes) (?:through|forward)\b|"
          rf"\b(?:right |just )?after {foot} (?:foot )?(?:lifts(?: off)?|leaves the (?:ground|floor)|pushes off(?: the (?:ground|floor))?|comes off the (?:ground|floor)|takes off|toes off)\b",
-         swing),  # "lift the left foot higher after it pushes off": that foot's step  # "more clearance on the swing", "lift it higher as it comes through"
+         swing),  # "more clearance on the swing", "lift it higher as it comes through", "after it pushes off": that foot's step
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
          lambda m: (ast.At(p.moment(f"lifts_{m.group(1)}")), f"lifts_{m.group(1)}", m.group(1))),
         *([(r"\b(?:for |during |over |through )?the (?:whole|entire) kick\b|\b(?:for|during|over|through|on|in) this (?:whole |entire )?kick\b",
