@@ -117,6 +117,10 @@ def _side_named(text: str) -> str:
     return f"{sides.pop()} " if len(sides) == 1 else ""
 
 
+_EYES_ON = r"\b(?:keep )?(?:his |her |their |the )?(?:eyes|gaze|eyeline|eye line)(?: (?:stays?|remains?|is|are|kept|fixed|glued))? "
+"""The eyes said to go somewhere ("his gaze stays", "eyes"), before the word that says where ("on", "up at")."""
+
+
 def _normalise(instruction: str) -> str:
     t = instruction.lower().replace("\u2019", "'").replace("\u2018", "'")
     t = re.sub(r"\bw/(?=\s)", "with", t)
@@ -152,7 +156,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\barms (?:out )?wide like an? (?:t|t-pose|airplane|aeroplane|plane|cross|scarecrow)\b", "arms out wide", t)
     t = re.sub(r"\b(?:the )?feet (?:need to |needs to |should |have to |must )?land (?:a bit |a little |much |way )?wider(?: apart)?\b", "wider stance", t)  # "feet need to land wider"
     t = re.sub(r"^(?:[\w-]+ ){1,3}style ?(?:[-:,]|\.) ?", "", t)  # "power walker style - both elbows bent tight": what it is for, then what to do
-    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?(?:eyes|gaze|eyeline|eye line)(?: (?:stays?|remains?|is|are|kept|fixed|glued))? (?:on|to|at|up at|toward|towards) (?:the )?(?:sky|ceiling|heavens|stars|clouds)\b", "look up", t)
+    t = re.sub(_EYES_ON + r"(?:on|to|at|up at|toward|towards) (?:the )?(?:sky|ceiling|heavens|stars|clouds)\b", "look up", t)
     t = re.sub(r"\b(?:check|checks|checking|peek|peeks|peeking) over\b", "look over", t)  # "check over his right shoulder"
     t = re.sub(r"\b(look \w+|ground|floor) (?:a few |a couple of |some |a |one |two |three |four |five |\d+(?:\.\d+)? ?)(?:metres|meters|metre|meter|m|feet|foot|ft|steps|yards) (?:ahead|in front)(?: of (?:him|her|them|you|the feet))?\b",
                r"\1", t)  # "eyes on the ground a few metres ahead": where the eyes go, not an amount
@@ -371,7 +375,7 @@ def _normalise(instruction: str) -> str:
                r"hip|left hip|right hip|shoulder|left shoulder|right shoulder|heart) with (?:his |her |their |the )?(left|right) hand\b",
                lambda m: f"put the {m.group(2)} hand on the {m.group(1)}", t)
     t = re.sub(r"\b(?:on|over) (?:his |her |their |the )?(?:heart|breastbone|sternum)\b", "on the chest", t)
-    t = re.sub(r"\b(?:keep )?(?:his |her |their |the )?(?:eyes|gaze|eyeline|eye line)(?: (?:stays?|remains?|is|are|kept|fixed|glued))? (?:on|to|at|down at|toward|towards) (?:the )?(?:ground|floor|feet|shoes)\b", "look down", t)
+    t = re.sub(_EYES_ON + r"(?:on|to|at|down at|toward|towards) (?:the )?(?:ground|floor|feet|shoes)\b", "look down", t)
     t = re.sub(r"\b(left|right) heel (?:strikes|hits|touches down|lands|comes down|plants)\b", r"\1 foot lands", t)
     t = re.sub(r"\b(?:the )?(left|right) (?:foot |heel )?(first|second|third|fourth|last|final) (?:plant|landing|touchdown|touch down|foot ?fall|heel strike)\b",
                r"the \2 time the \1 foot lands", t)  # "after the R foot's last plant"
