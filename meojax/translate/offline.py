@@ -107,7 +107,7 @@ def _limb_before(text: str, end: int) -> str:
 def _foot_before(text: str, end: int) -> str | None:
     """The foot an "it" at `end` stands for ("lift the left foot higher after it pushes off"): the last one named
     before it (None when none is)."""
-    feet = re.findall(r"\b(left|right) (?:foot|leg|ankle|heel|toes?)\b", text[:end])
+    feet = re.findall(r"\b(left|right) (?:foot|leg|ankle|heel|toes?|knee|hip|thigh|shin|calf)\b", text[:end])  # "her right knee ... as that leg swings"
     return f"the {feet[-1]} foot" if feet else None
 
 
@@ -129,10 +129,20 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b((?:copy|copies|match|matches|mirror|mirrors|follow|follows) (?:the |his |her )?(?:left|right))\b(?! (?:arm|leg|hand|foot|side|one)s?\b)",
                lambda m: f"{m.group(1)} {_limb_before(t, m.start())}", t)  # "have the right arm copy the left"
     t = re.sub(r"\bsecs\b", "seconds", re.sub(r"\bsec\b", "second", t))  # "like half a sec"
-    t = re.sub(r"\b(after|once|when|as soon as|as|before|until|till|the moment) (?:it|that foot|that leg|the foot)(?= (?:pushes off|lifts|leaves|comes (?:off|down|back down|up)|lands|touches down|plants|hits|strikes|takes off)\b)",
+    t = re.sub(r"\b(after|once|when|while|as soon as|as|before|until|till|the moment) (?:it|that foot|that leg|the foot|the leg)(?= (?:pushes off|lifts|leaves|comes (?:off|down|back down|up|through|thru|forward)|lands|touches down|plants|hits|strikes|takes off|"
+               r"swings|passes|is (?:on the (?:ground|floor)|planted|down))\b)",
                lambda m: f"{m.group(1)} {foot}" if (foot := _foot_before(t, m.start())) else m.group(0), t)  # "lift the left foot higher after it pushes off": that foot
     t = re.sub(r"\b(crouch|squat|dip)(?: (?:right|just))? before (?:the |he |she |they |you |his |her )?(?:jump|jumps|leap|leaps|hop|hops|goes up|go up|springs?(?: up)?)\b",
                r"\1", t)  # "the crouch before the jump": the crouch
+    t = re.sub(r"\b(when|as|once) it (?=(?:goes|comes|gets|drops) down\b)",
+               lambda m: f"{m.group(1)} the {limb[0]} {limb[1]} " if (limb := (re.findall(r"\b(left|right) (hand|arm|wrist)\b", t[:m.start()]) or [None])[-1]) else m.group(0), t)
+    t = re.sub(r"\bthe (left|right)\b(?= (?:should|needs? to|has to|must|stays?|keeps?)\b)",
+               lambda m: f"the {m.group(1)} {limb}" if (limb := _limb_before(t, m.start())) != "one" else m.group(0), t)  # "(the guard hand ...) the left should stay up": that limb
+    t = re.sub(r"\b(?:up )?(?:at|to|against) (?:the |his |her |their )?(?:cheek|cheeks|jaw|jawline|temple)\b", "by his chin", t)
+    t = re.sub(r"\bgive (?:it|that|(?:the |his |her )((?:left |right )?(?:knee|elbow|hip)))((?: (?:noticeably|a bit|a little|a lot|much|way|some|slightly))*) more (?:flexion|bend|flex)\b",
+               lambda m: f"bend the {m.group(1) or _side_named(t[:m.start()]) + _limb_before(t, m.start())}{m.group(2)} more", t)  # "give it noticeably more flexion": bend it  # "stay up at the cheek": a guard's hand by the face
+    t = re.sub(r"\b(same (?:kick|punch|jump|move|thing|motion|step)) ?,? but (?=(?:with|off|on|using|from) (?:the |his |her )?(?:other|left|right|opposite) (?:leg|foot|arm|hand|side)\b)",
+               r"\1 ", t)  # "same kick but off the other leg": one request, not a kept kick and a bare side
     t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)  # "walk further in the same time": the timing is kept anyway
     t = re.sub(r"\bup (?:n|'n'|'n|&) down\b", "up and down", t)
     t = re.sub(r"\b((?:left |right |both )?(?:hand|hands|wrist|wrists|fist|fists|foot|feet|head)) (?:freezes|freeze|froze|(?:is |are |stays? |stay )?frozen)(?: in (?:the )?(?:air|space|place))?\b",
@@ -145,6 +155,7 @@ def _normalise(instruction: str) -> str:
     if re.search(r"\b(?:bob|bobs|bobbing|bounce|bounces|bouncing|bouncy|up and down)\b", t):  # "he bobs up and down like crazy, flatten that out"
         t = re.sub(r"\b(?:flatten|smooth|even|level)(?:s|ed)? (?:out )?(?:that|the|this|it|his|her)?(?: (?:bob|bobbing|bounce|bouncing|vertical motion|up and down))?(?: out)?\b",
                    "less bounce", t)
+    t = re.sub(r"\b(bob|bobs|bobbing|bounce|bounces|bouncing|going|moving|jumping|hopping) up and down\b", r"\1", t)  # "he's bobbing up and down": one clause, not two
     t = re.sub(r"\b(?:list|lists|listing|keel|keels|keeling|tilt|tilts|tilting) (?:over )?(?:to|toward|towards) (?:his |her |their |the )?(left|right)\b", r"lean \1", t)  # "list over to her left"
     t = re.sub(r"\bbend(?:s|ing)? (?:his |her |their |the )?(?:whole )?(?:body|torso|upper body|trunk|spine) (?:over )?(?:to|toward|towards) (?:his |her |their |the )?(left|right)(?: side)?\b",
                r"lean \1", t)  # "she bend her body to her left side"
@@ -232,6 +243,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\blil\b", "little", t)
     t = re.sub(r"\bshld\b", "should", t)
     t = re.sub(r"\bthru\b", "through", t)
+    t = re.sub(r"\b(he|she)s\b", r"\1", t)  # "while hes walking": as "he's" is read
     t = re.sub(r"\bgotta\b", "has to", t)
     t = re.sub(r"\brn\b", "right now", t)
     t = re.sub(r"\bw\b(?= (?:the|his|her|my|your|a|both|bent|straight)\b)", "with", t)  # "w the other hand"
@@ -308,7 +320,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"'(s|re|ll|ve|d|m)\b", "", t)
     t = re.sub(r"\b(\w+) (is |are )?(too|so|way too) (slow|fast|quick) and (?:too |so |way too )?(low|high|short|small|big|wide)\b",
                lambda m: f"{m.group(1)} {m.group(2) or ''}{m.group(3)} {m.group(4)} and {m.group(1)} {_TOO[m.group(5)]}", t)  # "kick's too slow and too low": both, of the kick
-    t = re.sub(r"^(?:bro|dude|man|yo|ugh|lol|ok so|so)\b,? ", "", t)
+    t = re.sub(r"^(?:bro|dude|man|yo|ugh|lol|ok so|so|eh|hmm|um|uh|well)\b,? ", "", t)
     t = re.sub(r"\bi mean\b,? ?|\bfinally (?=up\b|on (?:his|her) feet\b)", "", t)  # "i mean once his right foot is planted", "once he is finally up"
     t = re.sub(r"\b(?:once|when|after) [^(),.]{3,40} \((?:in |for |over )?(?:about )?(?:the )?((?:last|first|final) (?:second|half second|\d+ seconds|two seconds|few seconds))"
                r"(?: or so)?\)", r"in the \1", t)  # "once he is up on his feet (last second or so)": the time said in the parenthesis
@@ -337,6 +349,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\blean(?:s|ing)? into (?:the |that |this |his |her )?(punch|kick|jab)\b", r"lean forward at the \1", t)
     t = re.sub(r"\s+[-\u2013\u2014]+\s+|\s*[\u2013\u2014]\s*", " , ", t)  # a dash between words parts clauses
     t = re.sub(r"(?<=\d)\.(?=\d)", "<dot>", t)
+    t = re.sub(r"\b(?:get|put|shift|move|bring|transfer)s? (?:the |his |her |their )?(?:body ?)?weight\b[^:,.;]*:\s*", "", t)  # "get the weight forward: tilt the torso": the aim, then how
     t = re.sub(r"[.!?;:]", ",", t)
     t = t.replace("<dot>", ".")
     t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)
@@ -680,10 +693,10 @@ class _Program:
                 joint = event.removeprefix("furthest_")
                 why = f"the moment the {joint.replace('_', ' ')} is furthest from the body"
                 m = _extremum(joint, "furthest_from_body")
-            elif event.startswith("highest_"):  # "when the right arm goes up": its end at its highest
-                joint = event.removeprefix("highest_")
-                why = f"the moment the {joint.replace('_', ' ')} is highest"
-                m = _extremum(joint, "highest")
+            elif event.startswith(("highest_", "lowest_")):  # "when the right arm goes up": its end at its highest
+                query, joint = event.split("_", 1)
+                why = f"the moment the {joint.replace('_', ' ')} is {query}"
+                m = _extremum(joint, query)
             elif event.startswith("swing_") and not next((f.lifts for f in c.feet if f.side == event.split("_")[1]), ()):
                 side = event.split("_")[1]  # a clip that starts with the foot in the air and never lifts it again
                 why = f"the {side} foot's step: the highest its ankle gets (it does not leave the floor within this clip)"
@@ -694,10 +707,9 @@ class _Program:
                 why = f"the {side} foot's step: the highest its ankle gets after it leaves the floor"
                 m = _extremum(f"{side}_ankle", "highest", ast.After(lift))
             elif event.startswith("drive_"):  # "the knee higher on the swing": the knee's own top, not the foot's
-                side = event.split("_")[1]
-                lifts = next((f.lifts for f in c.feet if f.side == side), ())
-                why = f"the {side} knee's drive: the highest it gets" + (" after the foot leaves the floor" if lifts else "")
-                m = _extremum(f"{side}_knee", "highest", ast.After(self.moment(f"lifts_{side}")) if lifts else None)
+                side = event.split("_")[1]  # (of all its swings: a knee is highest when its foot swings through)
+                why = f"the {side} knee's drive: the highest it gets"
+                m = _extremum(f"{side}_knee", "highest")
             else:
                 raise AssertionError(event)
             self.lets[event] = (why, ast.Let(event, m))
@@ -1412,6 +1424,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
     ev = _EVENT_PATTERN
     # the action the words name ("the kicking leg" too), else the motion's ("before it comes back": at its height)
     action_event = _action_event(text) or {"kick": "kick", "jump": "top"}.get(c.action or "", "punch")
+    said_action = _action_event(text) or _action_event(_normalise(p.request.instruction))  # the action the clause or the instruction names
     acting = {"kicking": c.kick_side, "standing": "left" if c.kick_side == "right" else "right"}
     text = re.sub(r"\b(kicking|standing) (foot|leg)\b", lambda m: f"{acting[m.group(1)]} {m.group(2)}", text)
     foot = r"(?:the |your |his |her )?(left|right)(?: foot| leg|'s? foot)?(?:'s)?"
@@ -1451,6 +1464,13 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1)}"), p.moment(f"lands_{m.group(1)}_after_lift")), None, m.group(1))),
         (r"\b(?:when|as|once|where) (?:the |your |his |her |that )?(punch|jab|strike|kick|hit|blow) (?:lands|hits|connects|makes contact)\b",
          lambda m: (ast.At(p.moment("kick" if m.group(1) == "kick" else "punch")), "kick" if m.group(1) == "kick" else "punch", None)),
+        (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist) (?:goes|comes|gets|reaches|drops)(?: (?:down|lowest|to its lowest|the lowest|to the (?:floor|ground)))+\b",
+         lambda m: (ast.At(p.moment(f"lowest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),  # "when the left hand goes down": its lowest
+        *([(r"\b(?:when|as|once) it (?:lands|hits|connects|makes contact)\b", lambda m: (ast.At(p.moment(action_event)), action_event, None))]
+          if said_action in ("kick", "punch") else []),  # "snappier punch, and lean into it more when it lands": the hit
+        *([(r"\b(?:(?:right|just) )?(?:at|on|upon|with|by) (?:the )?(?:(?:moment|point|instant|time) of )?(?:impact|contact)\b",
+            lambda m: (ast.At(p.moment(action_event)), action_event, None))]
+          if c.action in ("kick", "punch") or said_action in ("kick", "punch") else []),  # "tilt forward at impact": the hit
         (rf"\b(?:while|when|whenever|as long as) {foot} (?:foot )?(?:is |stays |are )?(?:planted|on the (?:ground|floor)|down|in contact)\b",
          lambda m: (ast.WhilePlanted(ast.Joint(f"{m.group(1)}_ankle")), None, m.group(1))),
         (rf"\b(?:on|for|at|during) {foot} (?:foot )?(?:next|second|first) step\b|\b(?:on|for|at|during) the next step of {foot}(?: foot)?\b",
@@ -1461,7 +1481,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          r"(?: again)? after (?:the |his |her |that )?(kick|punch|jump)\b",  # "as the right foot comes back down after the kick"
          lambda m: (ast.At(p.moment(f"lands_{m.group(1)}_after_{m.group(2)}")), f"lands_{m.group(1)}_after_{m.group(2)}", m.group(1))),
         (rf"\b(?:(?:(?:after|from|since) )?(?:the )?(first|second|third|fourth|next|last) time|(?:as )?soon as|(?:at )?the (?:very )?(?:moment|instant|second)|right when|just as|as|when|once|after) {foot} (?:foot )?(?:lands|touches down|hits the (?:ground|floor)|"
-         rf"comes (?:back )?down|touches (?:back )?down|plants|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
+         rf"comes (?:back )?down|touches (?:back )?down|plants|strikes|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
         (r"\b(?:when|as|once) (?:it(?: is)? (?:fully|completely) extended|the (?:punch|fist|arm|kick|leg|foot)(?: is)? (?:fully |all the way |completely )?(?:extended|out))\b",
@@ -1471,7 +1491,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\b(?:on|at|during|in|for) (?:the |his |her |that )?(?:big |full |long |high )?reach\b",  # "on the big reach": that arm's top
          lambda m: (ast.At(p.moment("highest_" + named_arm() + "_wrist")), None, None)),
         *([(r"\b(?:when|as|once|while) (?:the |his |her |your )?(?:kicking )?(?:foot|leg) (?:comes|goes|swings|gets|kicks) up\b",
-            lambda m: (ast.At(p.moment("kick")), "kick", None))] if c.action == "kick" else []),  # "as the foot comes up": the kicking foot's top
+            lambda m: (ast.At(p.moment("kick")), "kick", None))] if "kick" in (c.action, _action_event(text), said_action) else []),  # "as the foot comes up": the kicking foot's top
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
          r"(?: (?:up|highest|at its highest|to its highest|the highest|at the top))+\b",
          lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
@@ -1486,7 +1506,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(first|second|third|fourth|last|final) (?:push off|toe off|lift off|take off)\b|"
          rf"\b(?:the )?(first|second|third|fourth|last|final) time {foot} (?:foot )?(?:lifts|leaves the (?:ground|floor)|pushes off|takes off)\b",
          lambda m: _lift(p, m.group(1) or m.group(4), m.group(2) or m.group(3))),
-        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\bas (?:it|the (?:left |right )?(?:foot|leg)) (?:comes|swings|passes) (?:through|forward)\b|"
+        (r"\b(?:on|during|in|through) (?:the |its |his |her )?swing(?: phase| through)?\b|\b(?:as|when|while|once) (?:it|the (?:left |right )?(?:foot|leg)) (?:comes (?:through|forward)|(?:swings|passes)(?: (?:through|forwards?))?)\b|"
          rf"\b(?:right |just )?after {foot} (?:foot )?(?:lifts(?: off)?|leaves the (?:ground|floor)|pushes off(?: the (?:ground|floor))?|comes off the (?:ground|floor)|takes off|toes off)\b",
          swing),  # "more clearance on the swing", "lift it higher as it comes through", "after it pushes off": that foot's step
         (rf"\b(?:on|at|with|during) {foot} (?:foot )?(?:push off|toe off|lift off|take off)\b",
@@ -1503,6 +1523,9 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         *([(r"\b(once|after|when|as soon as) (?:he|she|they|you) (?:is |are |has |have )?(?:down|landed|back down|touched down|back on the (?:ground|floor))\b",
             lambda m: ((ast.FromTo(p.moment("land"), ast.End()) if m.group(1) in ("once", "after") else ast.At(p.moment("land"))), "land", None))]
           if c.action == "jump" else []),  # "widen the stance once she's down": the landing on
+        *([(r"\b(?:(?:right|just) )?(?:when|as|once|the moment|the instant|the second) (?:(?:his|her|their|the|both|your) feet (?:touch down|land|hit the (?:ground|floor)|come (?:back )?down|touch the (?:ground|floor))|"
+            r"(?:he|she|they|you) (?:touch(?:es)? down|lands?|hits? the (?:ground|floor))|(?:he|she|they) comes? (?:back )?down)\b",
+            lambda m: (ast.At(p.moment("land")), "land", None))] if c.action == "jump" else []),  # "right when his feet touch down": the landing
         *([(r"\bwhile (?:he|she|they|you)(?: is| are|'s|'re)? (?:off the (?:ground|floor)|in the air|airborne|in flight|up there)\b",
             lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None))] if c.action == "jump" else []),  # "while he's off the ground": the flight
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
@@ -1591,8 +1614,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: _after(p, _EVENT_WORDS[m.group(1)])),
         (rf"\b(?:right |just )?before (?:you |the |your |each |that |he |she |they )?{ev}\b",
          lambda m: _before(p, _EVENT_WORDS[m.group(1)], JUST_BEFORE_SECONDS if m.group(0).startswith(("right", "just")) else BEFORE_SECONDS)),
-        (rf"\b(?:until|till|up to) (?:you |the |your |he |she |they )?{ev}\b",
-         lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None)),
+        (rf"\b(?:until|till|up to) (?:you |the |your |he |she |they )?(?:(?:throws?|lands?|does|delivers?|fires?|lets? go of|hits?) (?:the |a |his |her |that |your )?)?{ev}\b",
+         lambda m: (ast.FromTo(ast.Start(), p.moment(_EVENT_WORDS[m.group(1)])), None)),  # "until he throws the punch"
         (r"\b(?:at|on|near) the (?:very )?(?:top|peak|apex|height|highest point)(?: of (?:the |your |that )?(?:jump|leap|hop))?\b|"
          r"\b(?:at|on|near) (?:top|peak|apex) of (?:the |your |that |his |her )?(?:jump|leap|hop)\b|"
          r"\b(?:in|at) (?:the )?(?:mid )?air\b|\bmid ?air\b|\bwhile (?:you are |in )?(?:the )?air(?:borne)?\b|\bairborne\b",
@@ -1601,7 +1624,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
              and re.search(r"\b(?:top|peak|apex|height|highest)\b", m.group(0)) and not re.search(r"\b(?:jump|leap|hop)", m.group(0)) else "top")),
         (rf"\b(?:at|on|near) the (?:very )?(?:top|peak|height|highest point|tip|end|extension) of (?:the |your |that )?{ev}\b",
          lambda m: (ast.At(p.moment(_EVENT_WORDS[m.group(1)])), _EVENT_WORDS[m.group(1)])),
-        (rf"\b(?:when|as|while|whenever|once) (?:you |the |your |he |she |they )?(?:are |do |do the |do your |throw |throw the |throw your )?{ev}\b|"
+        (rf"\b(?:when|as|while|whenever|once) (?:you |the |your |he |she |they )?(?:are |do |do the |do your |(?:throw|throws|chamber|chambers|fire|fires|deliver|delivers|"
+         rf"start|starts|begin|begins) (?:the |your |his |her |a |that )?)?{ev}\b|"
          rf"\b(?:during|at|on|with|in|for|at the moment of|at the time of) (?:the |your |that |each |every |this )?{ev}\b",
          lambda m: (ast.At(p.moment(_EVENT_WORDS[m.group(1) or m.group(2)])), _EVENT_WORDS[m.group(1) or m.group(2)])),
         (r"\b(?:at|in|by|toward|towards|near) the (?:very )?(?:end|finish)(?: of (?:the |it )?(?:motion|clip|move|movement|animation))?\b|"
@@ -2162,6 +2186,9 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"catching|wandering|wanders|barely|hardly|hangs there|doing nothing)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
                         r"(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees)(?:'s| is| are| looks?| seems?| feels?)? (?:\w+ ){0,2}too (?:straight|locked|stiff|rigid|bent)\b|"
                         r"(?:he|she|they) (?:is |are )?not \w+ing\b|"  # "he's not spotting the kick"
+                        r"(?:it|its|the|his|her)(?: (?:left|right))?(?: (?:foot|feet|toes?|heel|heels))? (?:is |are )?(?:kinda |kind of |sort of |just |still )?"
+                        r"(?:scuffs?|scuffing|scrapes|scraping|drags|dragging|clips|clipping|catches|catching|trips|tripping)\b.*$|"  # "its scuffing the floor"
+                        r"(?:he|she|they) (?:is |are )?(?:kind of |kinda |sort of |just |still |really |always )?(?!going\b|getting\b|trying\b|doing\b)\w+ing\b(?!.*\b(?:should|needs?|must|has to|instead|more|less|higher|lower)\b)|"  # "she's craning her neck up at the sky"
                         r"(?:the |his |her )?(?:left |right )?(?:arm|arms|leg|legs|hand|hands) (?:just )?(?:hangs?|dangles?|sits?) there\b|"
                         r"(?:the |his |her )?(?:left |right )?(?:arm|arms|leg|legs) (?:barely|hardly) (?:moves?|swings?|does anything)\b|"
                         r"(?:he|she|they|it) (?:is |are |was |looks |seems |feels )?(?:so |really |very |totally )?(?:exhausted|tired|nervous|scared|afraid|anxious|"
@@ -2170,7 +2197,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"(?:the |his |her |its |that |this )?(?!not\b|but\b|make\b|get\b|bring\b|keep\b)\w+(?: \w+)? (?:is |are |was |looks? |seems? |feels? |sits? |gets? |goes |comes )?"
                         r"(?:up |down |out |in )?(?:way |a bit |a little |kinda |kind of |just |much )?too (?:high|low|close|wide|narrow|short|long|bent|straight|small|big|early|late|upright)"
                         r"(?: (?:on|at|in|during|when|as) [\w ]+)?$|"
-                        r"(?:the |his |her |that |this )?\w+ reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty|quick|fast|rushed|short)\b|"
+                        r"(?:the |his |her |that |this )?\w+(?: \w+)? reads? (?:as )?(?:\w+ )?(?:tiny|small|weak|flat|stiff|big|wrong|off|fake|slow|floaty|quick|fast|rushed|short)\b|"
                         r"(?:the |his |her )?(?:knees|elbows|arms|legs|knee|elbow) (?:are|is|look|looks|feel|feels) (?:so |too |all )?(?:locked|stiff|rigid|straight)$|"
                         r"(?:the |his |her )?(?:(?:left|right|swing|other) )?(?:foot|feet|toes?) (?:barely|hardly|just|only just) (?:clears?|gets? over|lifts? off) (?:the )?(?:floor|ground)$|"
                         r"(?:the |his |her )?(?:arms|legs|hands|feet) (?:are |get |go )?(?:a bit |all )?out of sync\b|"
@@ -2276,7 +2303,9 @@ def _action_event(text: str) -> str | None:
 
 
 _UNREAD_TIME = re.compile(r"\b(?:before|after|during|while|until|till|whenever|as soon as|once (?:he|she|they|you|it|the|his|her)|take ?off|next step|"
-                          r"first step|second step|the way up|the way down)\b")
+                          r"first step|second step|the way up|the way down|(?:at|on|upon) (?:the )?(?:impact|contact)|"
+                          r"(?:when|as) (?:it|that|this|the|his|her|he|she|they|you)(?: \w+){0,3}? (?:swings?|comes?|passes|goes|lands?|touch(?:es)? down|hits?|"
+                          r"throws?|steps?|lifts?|leaves?|pushes off|plants?|strikes?|connects?|jumps?|kicks?|punch(?:es)?|turns?|spins?))\b")
 
 
 def _refuse_unread_time(text: str, p: _Program, understood: list[str]) -> None:
@@ -2769,7 +2798,8 @@ def _place(text: str, p: _Program, when: _When | None, understood: list[str]) ->
     other = re.search(r"\b(foot|hand|knee|wrist|elbow)\b.*\b(?:behind|in front of|beside|next to|above|below|against) (?:the |your |his |her )?(?:left|right|other)$", text)
     if other is not None:  # "the left foot tucked behind the right": the right one, the heel for a foot
         text = f"{text} {'ankle' if other.group(1) == 'foot' else other.group(1)}"
-    touch = re.search(r"\b(?:touch|slap|tap|hit|pat|scratch|rub)(?:es|s|ing)? (?:your |the )?(?:(left|right) )?(\w+)(?: with (?:your |the |both )?(.+))?$", text)
+    touch = re.search(r"\b(?:touch|slap|tap|hit|pat|scratch|rub)(?:es|s|ing)? (?:your |the )?(?:(?:top|back|side|front) of (?:your |his |her |their |the )?)?(?:(left|right) )?(\w+)"
+                      r"(?: with (?:your |the |both |his |her )?(.+))?$", text)  # "scratch the top of his head with his right hand"
     if touch and touch.group(2) in _TARGETS:
         target_side, target_word = touch.group(1), touch.group(2)
         if touch.group(3) is not None:
