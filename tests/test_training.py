@@ -239,3 +239,78 @@ def test_two_processes_train_as_one(tmp_path, base_run):
     w1, w2 = checkpoint.read_msgpack((one.export_to / "infill.msgpack").read_bytes()), \
         checkpoint.read_msgpack((tmp_path / "w2" / "infill.msgpack").read_bytes())
     jax.tree.map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6), w1, w2)
+
+
+def test_the_seeds_a_body_model_is_trained_on():
+    """`seed_motion`'s two kinds, on a real walk: each is the truth on the known frames; the
+    interpolation is the root's straight line and the joints' SLERP between the known frames
+    either side of a run (an oracle written apart); the displacement is smooth, zero with zero slope
+    where it leaves the known frames, and moves the free frames."""
+    from meojax import rotations as rot
+
+    m = _walk(frames=64)
+    t = np.arange(64)
+    known = jnp.asarray((t < 20) | (t >= 40) | (t == 30))
+    line = TR.interpolated(m, known)
+    moved = TR.displaced(m, known, jax.random.key(3))
+    for seed in (line, moved):
+        np.testing.assert_array_equal(np.asarray(seed.root)[np.asarray(known)], np.asarray(m.root)[np.asarray(known)])
+        np.testing.assert_allclose(np.asarray(seed.rotations)[np.asarray(known)], np.asarray(m.rotations)[np.asarray(known)], atol=1e-6)
+    for f, (a, b) in ((25, (19, 30)), (35, (30, 40))):
+        w = (f - a) / (b - a)
+        np.testing.assert_allclose(np.asarray(line.root[f]), np.asarray(m.root[a] * (1 - w) + m.root[b] * w), atol=1e-6)
+        qa, qb = np.asarray(m.rotations[a], np.float64), np.asarray(m.rotations[b], np.float64)
+        qb = np.where((qa * qb).sum(-1, keepdims=True) < 0, -qb, qb)
+        theta = np.arccos(np.clip((qa * qb).sum(-1, keepdims=True), -1, 1))
+        mid = np.where(theta < 1e-6, qa, (np.sin((1 - w) * theta) * qa + np.sin(w * theta) * qb) / np.maximum(np.sin(theta), 1e-12))
+        np.testing.assert_allclose(np.abs((np.asarray(line.rotations[f]) * mid).sum(-1)), 1.0, atol=1e-5)
+    off = np.linalg.norm(np.asarray(moved.root - m.root), axis=-1)
+    angle = np.asarray(rot.quat_angle(rot.quat_multiply(moved.rotations, rot.quat_conjugate(m.rotations))))
+    assert off.max() > 0.01 and angle.max() > 0.05  # it moves the free frames
+    for edge in (20, 29, 31, 39):  # next to a known frame: little off (zero slope there, the anchors 3 or more frames in)
+        assert off[edge] < 0.3 * off.max()
+    assert np.abs(np.diff(off, 2)).max() < 0.5 * off.max()  # smooth: no jump from frame to frame
+    pick = lambda p: TR.seed_motion(m, known, jax.random.key(5), TR.TrainConfig(displaced_prob=p))  # noqa: E731
+    np.testing.assert_array_equal(np.asarray(pick(0.0).root), np.asarray(line.root))
+    assert not np.array_equal(np.asarray(pick(1.0).root), np.asarray(line.root))
+
+
+def test_a_body_model_that_reads_the_seed(tmp_path, base_run):
+    """`body_seed_input`: a fine-tune from weights without it starts as those weights (the seed's
+    input weights zero: `widen_seed` computes what the model did, whatever the seed), learns to read
+    the seed, exports weights that load and sample, and a model is given the seed exactly when it
+    reads it."""
+    from meojax.infill.model import Denoiser
+
+    base = checkpoint.load(base_run.export_to)
+    seeded = base.body.__class__(**{**base.body.__dict__, "seed_input": True})
+    wide = TR.widen_seed(base.params["body"])
+    x = jax.random.normal(jax.random.key(0), (F.WINDOW, F.FEATURE_DIM))
+    mask = (jnp.arange(F.WINDOW) % 4 == 0)[:, None]
+    before = Denoiser(base.body).apply({"params": base.params["body"]}, x, jnp.int32(3), x * mask, mask)
+    after = Denoiser(seeded).apply({"params": wide}, x, jnp.int32(3), x * mask, mask, 7 * x)
+    np.testing.assert_allclose(np.asarray(after), np.asarray(before), atol=1e-5)  # (a wider matmul: rounding only)
+    with pytest.raises(ValueError, match="seed_input"):
+        Denoiser(seeded).apply({"params": wide}, x, jnp.int32(3), x * mask, mask)
+    with pytest.raises(ValueError, match="seed_input"):
+        Denoiser(base.body).apply({"params": base.params["body"]}, x, jnp.int32(3), x * mask, mask, x)
+    tune = RunConfig(**{**base_run.__dict__, "out": tmp_path / "seed", "export_to": tmp_path / "w", "steps": 4, "stop_after": 0,
+                        "warmup_steps": 1, "train_only": "body", "body_seed_input": True, "displaced_prob": 0.5,
+                        "init_from": str(base_run.export_to)})
+    run(tune)
+    out = checkpoint.load(tune.export_to)
+    assert out.body.seed_input and not out.root.seed_input
+    seed_rows = np.asarray(out.params["body"]["input_projection"]["kernel"])[3 * F.FEATURE_DIM:]
+    assert seed_rows.shape[0] == F.FEATURE_DIM and np.abs(seed_rows).max() > 0  # it learnt to read the seed
+    motion = D.DiffusionInfill.load(tune.export_to, steps=2)(_problem_of(_walk(frames=90)), jax.random.key(0))
+    assert np.isfinite(np.asarray(motion.root)).all()
+    # weights whose body reads the seed cannot be loaded as one that does not, and the other way round
+    checkpoint.save(tmp_path / "bad", out.params, out.normalizer, base.body, out.root, {"steps": 4})
+    with pytest.raises(MeojaxError, match="do not fit"):
+        checkpoint.load(tmp_path / "bad")
+
+
+def _problem_of(m):
+    from test_diffusion import _problem
+
+    return _problem(m)

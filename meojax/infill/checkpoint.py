@@ -94,10 +94,12 @@ def _check_shapes(path: Path, name: str, config: ModelConfig, params) -> None:
     blocks = [k for k in (params or {}) if k.startswith("block_")]
     expected = [f"block_{i}" for i in range(config.depth)]
     try:
-        width_in = params["input_projection"]["kernel"].shape[-1]
+        rows, width_in = params["input_projection"]["kernel"].shape
         width_out, features = params["output_projection"]["kernel"].shape
     except (KeyError, TypeError, ValueError):
         raise MeojaxError(f"{path}: the {name} model's parameters are missing or damaged") from None
-    if set(blocks) != set(expected) or width_in != config.width or (width_out, features) != (config.width, config.feature_dim):
+    inputs = (4 if config.seed_input else 3) * config.feature_dim  # [x_t, cond, mask] and the seed
+    if (set(blocks) != set(expected) or width_in != config.width or (width_out, features) != (config.width, config.feature_dim)
+            or rows != inputs):
         raise MeojaxError(f"{path}: the {name} model's parameters ({len(blocks)} blocks, width {width_in}) do not fit its config "
                           f"({config.depth} blocks, width {config.width}); export the weights again")

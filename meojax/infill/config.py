@@ -51,6 +51,9 @@ class ModelConfig:
     """Diffusion steps of the schedule the model is trained with (t in [0, num_steps))."""
     precondition: bool = False
     """Predict x_0 through the skip connection of `model`'s docstring (False: directly)."""
+    seed_input: bool = False
+    """Read the seed (the spline infill: an interpolation across a gap, the source displaced in
+    an edit) as a condition of its own, beside x_t, C and M (`model`'s docstring)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,6 +95,11 @@ class TrainConfig:
     """Chance that a window's mask is one in-betweening gap instead of keyframes: a single run of
     1..`max_gap` unknown frames between known past and future (LaFAN1's task)."""
     max_gap: int = 45
+    displaced_prob: float = 0.0
+    """For a body model that reads the seed (`ModelConfig.seed_input`): the chance that a window's
+    seed is the truth displaced by a smooth field that meets the known frames (what an edit's
+    seed is: real motion, its path slightly wrong); otherwise it is the interpolation across the
+    free frames (what an in-betweening seed is). See `training.seed_motion`."""
     position_weight: float = 0.0
     """Weight of the joint-position loss through forward kinematics (`geometric_loss`)."""
     foot_weight: float = 0.0
@@ -142,6 +150,11 @@ class RunConfig:
     body_depth: int = ModelConfig.depth
     body_precondition: bool = ModelConfig.precondition
     """Train the body model to predict through the skip connection (`ModelConfig.precondition`)."""
+    body_seed_input: bool = ModelConfig.seed_input
+    """Give the body model the seed as a condition of its own (`ModelConfig.seed_input`); a
+    fine-tune from a body model without it starts as that model (`training.widen_seed`)."""
+    displaced_prob: float = TrainConfig.displaced_prob
+    """Chance of a displaced-truth seed instead of an interpolated one (`TrainConfig`)."""
     root_width: int = ModelConfig.width
     root_depth: int = 2
     """The root model is shallower than the body model (`ModelConfig.depth`)."""

@@ -15,6 +15,12 @@ known entries x_0 is the clean input. As t goes to 0 the prediction becomes the 
 is, so the model cannot ignore x_t there, and F's target keeps unit scale at every step. The
 root model, one regression pass from x_t = 0 (`root_prediction`, as the training and the sampler
 both call it), is never preconditioned.
+
+With `ModelConfig.seed_input` the token also reads the seed S, the spline infill the sampler
+starts from and blends toward (paper 4.3.5): [input, C, M, S]. Through x_t alone the seed reaches
+the model noised and with a blend weight that falls to zero; as a condition it is there clean at
+every step, so a model trained on seeds that are real motion slightly off its path (an edit's
+seed, `training.seed_motion`) can keep the seed's own swing and bounce and change its path only.
 """
 
 from __future__ import annotations
@@ -82,12 +88,17 @@ class Denoiser(nn.Module):
     config: ModelConfig = ModelConfig()
 
     @nn.compact
-    def __call__(self, x_t: jax.Array, t: jax.Array, cond: jax.Array, mask: jax.Array, *, train: bool = False) -> jax.Array:
+    def __call__(self, x_t: jax.Array, t: jax.Array, cond: jax.Array, mask: jax.Array, seed: jax.Array | None = None, *,
+                 train: bool = False) -> jax.Array:
         """x_t, cond (..., T, D) with the known entries imputed (`impute`); t integer step (...);
-        mask (..., T, D) or (..., T, 1), 1 where known. Returns (..., T, D) predicted x_0."""
+        mask (..., T, D) or (..., T, 1), 1 where known; seed (..., T, D), the spline infill, for a
+        model with `seed_input` (and only for one). Returns (..., T, D) predicted x_0."""
         c = self.config
+        if (seed is None) == c.seed_input:
+            raise ValueError("a denoiser with seed_input takes the seed, and only such a denoiser does")
         mask = jnp.broadcast_to(mask, x_t.shape).astype(x_t.dtype)
-        h = nn.Dense(c.width, name="input_projection")(jnp.concatenate([x_t, cond, mask], axis=-1))
+        tokens = [x_t, cond, mask] + ([seed] if c.seed_input else [])
+        h = nn.Dense(c.width, name="input_projection")(jnp.concatenate(tokens, axis=-1))
         T = x_t.shape[-2]
         h = h + sinusoidal_embedding(jnp.arange(T), c.width)
         e = sinusoidal_embedding(t, c.width)
@@ -118,7 +129,7 @@ def init_params(config: ModelConfig, key: jax.Array):
     """The denoiser's initial parameters for one window of `config.window` frames."""
     T, D = config.window, config.feature_dim
     x = jnp.zeros((T, D))
-    return Denoiser(config).init(key, x, jnp.zeros((), jnp.int32), x, jnp.ones((T, D)))["params"]
+    return Denoiser(config).init(key, x, jnp.zeros((), jnp.int32), x, jnp.ones((T, D)), x if config.seed_input else None)["params"]
 
 
 def parameter_count(params) -> int:

@@ -200,7 +200,8 @@ def warp_to_known(pred: jax.Array, known: jax.Array, known_frames: jax.Array) ->
 def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, seed: jax.Array, key: jax.Array,
                 *, sampler: Sampler, normalizer: Normalizer | None = None) -> jax.Array:
     """Stage 2: a window (T, D) that equals `known` where `mask` (T, D) is set and is sampled by
-    DDIM elsewhere, blended toward `seed` (T, D; the spline infill) as in the module docstring."""
+    DDIM elsewhere, blended toward `seed` (T, D; the spline infill) as in the module docstring; a
+    model with `seed_input` also reads the seed at every step."""
     steps, eta, blend = sampler.steps, sampler.eta, sampler.blend
     model = Denoiser(config)
     alphas = cosine_schedule(config.num_steps)
@@ -213,8 +214,11 @@ def sample_body(params, config: ModelConfig, known: jax.Array, mask: jax.Array, 
         t, tp, k = inputs
         k_z, k_seed = jax.random.split(k)
         x_in, cond = impute(x, known, mask)
-        x0 = jnp.where(mask, known, _predict(lambda x, c, m: model.apply({"params": params}, x, t, c, m), (x_in, cond), mask,
-                                              normalizer if sampler.mirror else None))
+        if config.seed_input:  # the seed is a condition of its own (`model`'s docstring)
+            predict, inputs = (lambda x, c, s, m: model.apply({"params": params}, x, t, c, m, s)), (x_in, cond, seed)
+        else:
+            predict, inputs = (lambda x, c, m: model.apply({"params": params}, x, t, c, m)), (x_in, cond)
+        x0 = jnp.where(mask, known, _predict(predict, inputs, mask, normalizer if sampler.mirror else None))
         a_t = alphas[t]
         a_p = jnp.where(tp >= 0, alphas[jnp.maximum(tp, 0)], 1.0)
         eps = (x - jnp.sqrt(a_t) * x0) / jnp.sqrt(1.0 - a_t)

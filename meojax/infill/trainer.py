@@ -47,7 +47,7 @@ from .model import ModelConfig, parameter_count
 from .config import RunConfig as RunConfig
 from .config import add_arguments as add_arguments
 from .config import config_from_args as config_from_args
-from .training import MODELS, TrainConfig, init_state, make_train_step, raw_features, widen_root
+from .training import MODELS, TrainConfig, init_state, make_train_step, raw_features, widen_root, widen_seed
 
 
 LOSSES = ("body_loss", "root_loss", "body_smooth", "root_smooth", "body_geometry", "root_geometry")
@@ -212,7 +212,7 @@ def run(cfg: RunConfig, *, progress=None, bar: bool = False) -> None:
     ds = MotionDataset.open(cfg.dataset)
     if abs(ds.fps - FEATURE_FPS) > 1e-6:
         raise MeojaxError(f"the dataset is at {ds.fps:g} fps; the infiller trains at {FEATURE_FPS:g}")
-    body = ModelConfig(width=cfg.body_width, depth=cfg.body_depth, precondition=cfg.body_precondition)
+    body = ModelConfig(width=cfg.body_width, depth=cfg.body_depth, precondition=cfg.body_precondition, seed_input=cfg.body_seed_input)
     root = ModelConfig(width=cfg.root_width, depth=cfg.root_depth, feature_dim=ROOT_MODEL_DIM)
     if cfg.train_only not in ("", *MODELS):
         raise MeojaxError(f"--train-only {cfg.train_only!r}: use one of {', '.join(MODELS)}")
@@ -230,7 +230,7 @@ def run(cfg: RunConfig, *, progress=None, bar: bool = False) -> None:
         return TrainConfig(batch_size=cfg.batch_size, learning_rate=cfg.learning_rate, warmup_steps=cfg.warmup_steps,
                            total_steps=max(cfg.steps - base_step, 1), velocity_weight=cfg.velocity_weight,
                            acceleration_weight=cfg.acceleration_weight, gap_prob=cfg.gap_prob,
-                           position_weight=cfg.position_weight, foot_weight=cfg.foot_weight,
+                           position_weight=cfg.position_weight, foot_weight=cfg.foot_weight, displaced_prob=cfg.displaced_prob,
                            train_models=(cfg.train_only,) if cfg.train_only else MODELS)
 
     log = logger.info if devices.main else (lambda *_: None)
@@ -266,6 +266,9 @@ def run(cfg: RunConfig, *, progress=None, bar: bool = False) -> None:
         if params["root"]["output_projection"]["bias"].shape[0] == FEATURE_DIM:  # a root model without positions
             params, ema = ({**p, "root": widen_root(p["root"])} for p in (params, ema))
             log(f"{base_path}: its root model is widened to read and predict the root's position (training.widen_root)")
+        if body.seed_input and params["body"]["input_projection"]["kernel"].shape[0] == 3 * FEATURE_DIM:  # a body model without the seed
+            params, ema = ({**p, "body": widen_seed(p["body"])} for p in (params, ema))
+            log(f"{base_path}: its body model is widened to read the seed (training.widen_seed)")
         if shapes(params) != shapes(state.params):
             raise MeojaxError(f"--init-from {base_path}: its models have other shapes than this run's")
         train_cfg = make_config(base_step)

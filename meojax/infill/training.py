@@ -33,6 +33,14 @@ lose nothing; one that cannot trades x_0 accuracy for smoothness (the model card
 much). The metrics report the x_0 loss and the derivative terms apart (`*_loss`, `*_smooth`), so
 the x_0 losses stay comparable with runs without them. Both weights are 0 by default.
 
+A body model that reads the seed (`ModelConfig.seed_input`) is trained on both kinds of seed it
+meets (`seed_motion`): with probability `displaced_prob` the truth displaced by a smooth field that
+is zero on the known frames (an edit's seed: the source displaced toward its keyframes, real
+motion whose path is slightly wrong), otherwise the interpolation across the free frames (an
+in-betweening seed: the root's straight line and the joints' SLERP, nothing real in the gap). The
+target is the truth either way, so the model learns to keep a seed's real detail and to correct
+its path, and to write the motion anew where the seed has none.
+
 The geometric terms (`geometric_loss`, weights `position_weight` and `foot_weight`, 0 by
 default) decode the prediction and measure it in metres through forward kinematics: the joint
 positions (TST's position loss), and the ankles' and toes' velocities on the truth's planted
@@ -57,6 +65,7 @@ from ..skeleton import FOOT_JOINTS, SMPL22
 from .config import TrainConfig as TrainConfig
 from .features import FEATURE_DIM, FEATURE_FPS, ROOT_FEATURES, ROOT_MODEL_DIM, SLICES, Normalizer, encode, root_offset_target, with_root_position
 from .model import Denoiser, ModelConfig, cosine_schedule, impute, init_params, q_sample, root_prediction
+from .spline import hermite_displacement
 
 
 @jax.tree_util.register_dataclass
@@ -231,17 +240,97 @@ def geometric_loss(pred: jax.Array, x0: jax.Array, normalizer: Normalizer, confi
     return total
 
 
+DISPLACEMENT_ANCHORS = 3
+"""Bumps in a displaced seed's field, each peaking at a free frame of the window (`displaced`)."""
+DISPLACEMENT_ROOT = (0.10, 0.05, 0.10)
+"""Standard deviation (metres, x y z) of the pelvis's offset at each bump's peak."""
+DISPLACEMENT_ANGLE = 0.3
+"""Standard deviation (radians, per axis-angle component) of a displaced joint's offset..."""
+DISPLACED_JOINT_PROB = 0.3
+"""...and the chance that a joint is displaced by a bump (the pelvis's rotation included)."""
+
+
+def interpolated(motion: Motion, known_frames: jax.Array) -> Motion:
+    """`motion` on its `known_frames` (T,) and across every run of other frames the interpolation
+    between the known frames either side, the root's straight line and each joint's SLERP (the
+    frames before the first known frame and after the last hold it): an in-betweening seed, as
+    `inbetween.interpolate` builds the engine's."""
+    T = known_frames.shape[0]
+    t = jnp.arange(T)
+    prev = jax.lax.cummax(jnp.where(known_frames, t, -1), axis=0)
+    next_ = jax.lax.cummin(jnp.where(known_frames, t, T), axis=0, reverse=True)
+    a = jnp.where(prev >= 0, prev, next_).clip(0, T - 1)
+    b = jnp.where(next_ < T, next_, prev).clip(0, T - 1)
+    w = jnp.where(b > a, (t - a) / jnp.maximum(b - a, 1), 0.0).astype(motion.root.dtype)
+    root = motion.root[a] * (1 - w[:, None]) + motion.root[b] * w[:, None]
+    q = rot.quat_slerp(motion.rotations[a], motion.rotations[b], w[:, None])
+    return Motion(root, q, motion.fps)
+
+
+def displaced(motion: Motion, known_frames: jax.Array, key: jax.Array) -> Motion:
+    """`motion` displaced by a smooth random field that is zero, with zero slope, on its
+    `known_frames` (T,): the sum of `DISPLACEMENT_ANCHORS` bumps, each the cubic Hermite spline of
+    `spline` from zero at the known frames to an offset at one free frame (the pelvis moved and
+    some joints turned, `DISPLACEMENT_*`), as an edit's displacement is carried from its keyframe,
+    so the motion keeps its own detail and its path is off."""
+    k_pos, k_root, k_rot, k_joints = jax.random.split(key, 4)
+    T, J = motion.rotations.shape[:2]
+    K = DISPLACEMENT_ANCHORS
+    t = jnp.arange(T)
+    prev = jax.lax.cummax(jnp.where(known_frames, t, -T), axis=0)
+    next_ = jax.lax.cummin(jnp.where(known_frames, t, 2 * T), axis=0, reverse=True)
+    room = jnp.minimum(t - prev, next_ - t)  # frames to the nearest known frame: 0 on one
+    # anchors at least 3 frames from a known frame where a run has such frames (an edit's field
+    # takes its margin to rise), the nearest frames only by a small chance left for short runs
+    weight = jnp.where(room >= 3, room, 1e-3 * room).astype(jnp.float32)
+    pos = jax.random.choice(k_pos, T, (K,), p=weight / jnp.maximum(weight.sum(), 1e-6))
+    d_root = jax.random.normal(k_root, (K, 3)) * jnp.asarray(DISPLACEMENT_ROOT)
+    d_rot = jax.random.normal(k_rot, (K, J, 3)) * DISPLACEMENT_ANGLE * jax.random.bernoulli(k_joints, DISPLACED_JOINT_PROB, (K, J, 1))
+    values = jnp.concatenate([d_root, d_rot.reshape(K, -1)], axis=-1)
+
+    def bump(p, v):
+        at = (t == p) & ~known_frames[p]
+        return hermite_displacement(jnp.where(at[:, None], v, 0.0), known_frames | at, jnp.zeros(T, bool))
+
+    d = jax.vmap(bump)(pos, values).sum(0)
+    offsets = rot.axis_angle_to_quat(d[:, 3:].reshape(T, J, 3))
+    return Motion(motion.root + d[:, :3], rot.quat_multiply(offsets, motion.rotations), motion.fps)
+
+
+def seed_motion(motion: Motion, known_frames: jax.Array, key: jax.Array, config: TrainConfig) -> Motion:
+    """The seed of one training window (the module docstring): `displaced` with probability
+    `displaced_prob`, else `interpolated`."""
+    k_kind, k_field = jax.random.split(key)
+    moved, line = displaced(motion, known_frames, k_field), interpolated(motion, known_frames)
+    pick = jax.random.bernoulli(k_kind, config.displaced_prob)
+    return jax.tree.map(lambda a, b: jnp.where(pick, a, b), moved, line)
+
+
+def widen_seed(params: dict, feature_dim: int = FEATURE_DIM) -> dict:
+    """A body model's parameters without the seed input made into one with it
+    (`ModelConfig.seed_input`): the seed's input weights are zero, so it starts as the model it
+    was (as `widen_root` does for the root's positions)."""
+    kernel = params["input_projection"]["kernel"]  # rows: [x_t, cond, mask]
+    return {**params, "input_projection": {**params["input_projection"],
+                                           "kernel": jnp.concatenate([kernel, jnp.zeros((feature_dim, kernel.shape[1]), kernel.dtype)])}}
+
+
 def denoising_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, alphas_cumprod: jax.Array, config: TrainConfig,
-                   train: bool = True, normalizer: Normalizer | None = None):
+                   train: bool = True, normalizer: Normalizer | None = None, motion: Motion | None = None):
     """The body model's losses for one window x0 (T, D) of normalised features: (masked x_0 MSE,
-    smoothness terms, geometric terms; the last needs the `normalizer`)."""
+    smoothness terms, geometric terms; the last needs the `normalizer`). A model that reads the
+    seed needs the window as a `motion` too (its seed is made from it, `seed_motion`) and the
+    `normalizer`."""
     k_mask, k_t, k_noise, k_drop = jax.random.split(key, 4)
     T, D = x0.shape
     mask = random_mask(k_mask, config, T, D)
     t = jax.random.randint(k_t, (), 0, alphas_cumprod.shape[0])
     x_t = q_sample(x0, t, jax.random.normal(k_noise, x0.shape), alphas_cumprod)
     x_in, cond = impute(x_t, x0, mask)
-    pred = model.apply({"params": params}, x_in, t, cond, mask, train=train, rngs={"dropout": k_drop})
+    seed = None
+    if model.config.seed_input:  # (mask.all: the known frames, whether or not the root channels are known everywhere)
+        seed = normalizer.normalize(encode(seed_motion(motion, mask.all(-1), jax.random.fold_in(key, 7), config)))
+    pred = model.apply({"params": params}, x_in, t, cond, mask, seed, train=train, rngs={"dropout": k_drop})
     # under the true root path: the body's own error (the root model's term covers the path)
     body_only = mask | jnp.asarray(ROOT_FEATURES)[None, :]
     geometry = jnp.zeros((), x0.dtype) if normalizer is None else geometric_loss(jnp.where(body_only, x0, pred), x0, normalizer, config)
@@ -295,12 +384,16 @@ def root_loss(params, model: Denoiser, x0: jax.Array, key: jax.Array, config: Tr
             smoothness_loss(pred, x0, known_frames[:, None], config, channels), geometry)
 
 
-def raw_features(root: jax.Array, rotations: jax.Array, flip: jax.Array) -> jax.Array:
-    """Features of one raw window (T, 3), (T, 22, 4) at `FEATURE_FPS`, mirrored when `flip` (a
+def window_motion(root: jax.Array, rotations: jax.Array, flip: jax.Array) -> Motion:
+    """One raw window (T, 3), (T, 22, 4) at `FEATURE_FPS` as a motion, mirrored when `flip` (a
     traced bool)."""
     m = Motion(root, rotations, FEATURE_FPS)
-    m = jax.tree.map(lambda a, b: jnp.where(flip, b, a), m, mirror(m))
-    return encode(m)
+    return jax.tree.map(lambda a, b: jnp.where(flip, b, a), m, mirror(m))
+
+
+def raw_features(root: jax.Array, rotations: jax.Array, flip: jax.Array) -> jax.Array:
+    """Features of one raw window (`window_motion`)."""
+    return encode(window_motion(root, rotations, flip))
 
 
 def window_features(root: jax.Array, rotations: jax.Array, flip: jax.Array, normalizer: Normalizer) -> jax.Array:
@@ -316,31 +409,34 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
     optimizer = make_optimizer(config)
     alphas_cumprod = cosine_schedule(body.num_steps)
 
-    def losses(params, x0, key, train=True, which=MODELS):
+    def losses(params, windows, key, train=True, which=MODELS):
         """{"body_loss", "root_loss"}: x_0 losses; {"body_smooth", "root_smooth"}: the derivative
-        terms; {"body_geometry", "root_geometry"}: the geometric terms; of the models in `which`."""
+        terms; {"body_geometry", "root_geometry"}: the geometric terms; of the models in `which`,
+        on a batch of `windows` (`encode_batch`)."""
+        x0, motions = windows
         keys = jax.random.split(key, (x0.shape[0], 2))
-        one = {"body": lambda x, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train, normalizer),
-               "root": lambda x, k: root_loss(params["root"], models["root"], x, k, config, train, normalizer)}
+        one = {"body": lambda x, m, k: denoising_loss(params["body"], models["body"], x, k, alphas_cumprod, config, train, normalizer, m),
+               "root": lambda x, m, k: root_loss(params["root"], models["root"], x, k, config, train, normalizer)}
         out = {}
         for i, m in enumerate(MODELS):
             if m in which:
-                parts = jax.vmap(one[m])(x0, keys[:, i])
+                parts = jax.vmap(one[m])(x0, motions, keys[:, i])
                 out |= {f"{m}_{name}": jnp.mean(part) for name, part in zip(("loss", "smooth", "geometry"), parts)}
         return out
 
-    def total(params, x0, key):
-        l = losses(params, x0, key, which=config.train_models)
+    def total(params, windows, key):
+        l = losses(params, windows, key, which=config.train_models)
         return sum(l.values()), l
 
-    def encode_batch(root_w, rot_w, key):
-        flip = jax.random.bernoulli(key, config.mirror_prob, (root_w.shape[0],))
-        return jax.vmap(lambda r, q, f: window_features(r, q, f, normalizer))(root_w, rot_w, flip)
+    def encode_batch(root_w, rot_w, flip):
+        """(normalised features, motions) of a batch of raw windows, mirrored where `flip`."""
+        motions = jax.vmap(window_motion)(root_w, rot_w, flip)
+        return jax.vmap(lambda m: normalizer.normalize(encode(m)))(motions), motions
 
     def train_step(state: TrainState, root_w: jax.Array, rot_w: jax.Array, key: jax.Array):
         k_flip, k_loss = jax.random.split(key)
-        x0 = encode_batch(root_w, rot_w, k_flip)
-        grads, l = jax.grad(total, has_aux=True)(state.params, x0, k_loss)
+        windows = encode_batch(root_w, rot_w, jax.random.bernoulli(k_flip, config.mirror_prob, (root_w.shape[0],)))
+        grads, l = jax.grad(total, has_aux=True)(state.params, windows, k_loss)
         params, ema, opt_state, metrics = dict(state.params), dict(state.ema_params), dict(state.opt_state), dict(l)
         for m in config.train_models:
             updates, opt_state[m] = optimizer.update(grads[m], state.opt_state[m], state.params[m])
@@ -352,8 +448,7 @@ def make_train_step(config: TrainConfig, body: ModelConfig, root: ModelConfig, n
     def eval_losses(params, root_w, rot_w, key):
         """The losses of `params` on a batch of raw windows, unmirrored, with the masks, steps and
         noise drawn from `key` (fix it to compare checkpoints)."""
-        x0 = jax.vmap(lambda r, q: window_features(r, q, jnp.bool_(False), normalizer))(root_w, rot_w)
-        return losses(params, x0, key, train=False)
+        return losses(params, encode_batch(root_w, rot_w, jnp.zeros(root_w.shape[0], bool)), key, train=False)
 
     train_step.eval_losses = eval_losses
     return train_step
