@@ -1163,6 +1163,8 @@ def test_typed_shorthand_reads_as_words(typed, read):
     ("a backflip please", True),
     ("make the last frame match the first so it loops seamlessly", True),
     ("backflip at the end", True),
+    ("slap the floor at the bottom, a superhero landing but in reverse", False),  # a likeness, not the clip played backwards
+    ("play the last second in reverse", True),
 ])
 def test_a_motion_named_as_the_one_there_is_not_a_request_for_another(words, refused):
     from meojax.translate.declines import declined
@@ -1288,3 +1290,27 @@ def test_a_time_no_rule_reads_is_refused_not_dropped(clips):
     into an edit over the whole motion."""
     with pytest.raises(TranslationError, match="as the beat hits"):
         translate(clips, "walk", "raise the right arm as the beat hits")
+
+
+@pytest.mark.parametrize("clip, instruction, body", [
+    ("punch", "he needs to drive off the back leg: lean forward at the punch", "let punch = when right_wrist furthest_from_body; lean forward at punch"),
+    ("walk", "for the physio video, keep the left foot planted the whole time", "fix left_ankle throughout"),
+    ("walk", "a mirror image of the clip", "mirror body throughout"),
+    ("walk", "make the strides longer by 15%", "scale path by 1.15x throughout"),
+    ("walk", "increase the stride length but keep the tempo the same", "scale path throughout"),
+    ("walk", "sway the hips to her left the whole time", "lean left throughout"),
+    ("punch", "full elbow extension on the punch", "let punch = when right_wrist furthest_from_body; rotate right_elbow extend a_lot at punch"),
+    ("jump", "at the bottom of the dip, put the right hand on the floor", "let top = when pelvis highest; let crouch = when pelvis lowest before top; place right_wrist on ground at crouch"),
+    ("punch", "get from the start to the punch in half the time", "let punch = when right_wrist furthest_from_body; speed faster by 2x from start to punch"),
+    ("walk", "the left hand comes across and rests on the right hip at the end", "place left_wrist on right_hip at end"),
+    ("walk", "her arms should be in sync, the right arm copies the left", "mirror right_arm throughout"),
+    ("walk", "keep the left foot planted, rn it slides", "fix left_ankle throughout"),
+    ("walk", "she looks like shes skating on ice, keep her left foot planted", "fix left_ankle throughout"),
+])
+def test_aims_purposes_mirror_images_strides_and_likenesses_are_read_as_said(clips, clip, instruction, body):
+    """"he needs to X: Y" and "for the physio video, ..." say what for, then what; "a mirror image"
+    mirrors; a percentage after "longer" lengthens; "sway to her left" leans; "full elbow
+    extension" straightens; "the bottom of the dip" is the crouch; "in half the time" is twice as
+    fast; "comes across and rests on" places; "in sync" with the limb that copies said is that one;
+    "rn" is now, not a side; "looks like she's skating on ice" is a likeness, not the world."""
+    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction

@@ -42,7 +42,7 @@ DECLINES: tuple[Decline, ...] = (
             r"eyes? (?:closed|open|shut)|close (?:your |the )?eyes)\b",
             "the skeleton has no face: the head is one joint",
             "turn the head, or tip it up or down, e.g. 'look down' or 'chin up'"),
-    Decline(r"\b(?:play|run|do|show)\b[^,]*\b(?:backwards?|in reverse)\b|\bin reverse\b|\brewind\w*\b|"
+    Decline(r"\b(?:play|run|do|show)\b[^,]*\b(?:backwards?|in reverse)\b|(?<!but )\bin reverse\b|\brewind\w*\b|"  # ("a superhero landing but in reverse": a likeness)
             r"\breversed? (?:the )?(?:clip|motion|animation|it|order|whole thing)\b|\bplay (?:it|the (?:clip|motion|animation)) back\b",
             "a motion cannot be played backwards",
             "its speed can change ('slower', 'twice as fast'), or a pose can be held ('pause at the end')"),

@@ -82,7 +82,7 @@ class OfflineTranslator:
 # --------------------------------------------------------------------------- words
 
 
-_SIMILE = re.compile(r"(?:^|, )(?:(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b|like (?:a|an) (?:beat|pulse|heartbeat|drum|rhythm) in\b|"
+_SIMILE = re.compile(r"(?:^|, |\b(?:looks?|feels?|seems?) )(?:(?:like|as if|as though) (?:someone|somebody|something|he|she|they|it|you)\b|like (?:a|an) (?:beat|pulse|heartbeat|drum|rhythm) in\b|"
                      r"the way (?:an? |the |someone|somebody|he|she|they|you)|"
                      r"so (?:that )?(?:both|he|she|they|it|the|his|her|you)\b)[^,]*|"
                      r"(?:^|,)? so (?:that )?(?:it|he|she|they) (?:doesn't|does not|don't|do not|won't|isn't|is not|looks?|feels?|reads?)\b[^,]*|"
@@ -143,6 +143,15 @@ def _normalise(instruction: str) -> str:
                lambda m: f"bend the {m.group(1) or _side_named(t[:m.start()]) + _limb_before(t, m.start())}{m.group(2)} more", t)  # "give it noticeably more flexion": bend it  # "stay up at the cheek": a guard's hand by the face
     t = re.sub(r"\b(same (?:kick|punch|jump|move|thing|motion|step)) ?,? but (?=(?:with|off|on|using|from) (?:the |his |her )?(?:other|left|right|opposite) (?:leg|foot|arm|hand|side)\b)",
                r"\1 ", t)  # "same kick but off the other leg": one request, not a kept kick and a bare side
+    t = re.sub(r"\b(?:(?:i want|i need|give (?:him|her|it)|with|get) )?full ((?:left |right |punching |kicking )?)(elbow|knee) extension\b", r"straighten the \1\2 fully", t)  # "full elbow extension at impact"
+    t = re.sub(r"\b((?:the |his |her )?(?:left |right )?hand) comes? across (?:and |to )?(?:rests?|sits?|lands?|goes) (on|against|over|onto)\b", r"put \1 \2", t)  # "right hand comes across and rests on her left shoulder"
+    t = re.sub(r"\b(?:a |the )?(?:true |full |exact |proper |complete )?mirror image(?: of (?:the whole thing|it|everything|the (?:whole |entire )?(?:clip|motion|walk|run|thing)))?\b", "mirror the whole thing", t)
+    t = re.sub(r"\b(?:i need (?:this|it) )?as if (?:he|she|they)(?: had|'d|d)? (?:led|lead|started) (?:off )?with the other (?:foot|leg|side)\b", "mirror the whole thing", t)  # "as if he'd led with the other foot"
+    t = re.sub(r",? while (?:he|she|they) steps? (?:through|forward|across|over)? ?with the (?:left|right|other)(?: foot| leg| one)?\b", "", t)  # "(the right foot stays planted) while he steps through with the left": what the rest does
+    t = re.sub(r"\bincreas(?:e|es|ing) (?:her |his |the |their )?stride(?: length)?\b", "longer strides", t)
+    t = re.sub(r"\b(?:sway|sways|swaying) (?:the |his |her )?(?:whole )?(?:upper body|torso|body|trunk|hips)?(?: over)? (?:to|toward|towards) (?:his |her |their |the )?(left|right)(?: side)?\b", r"lean \1", t)
+    t = re.sub(r",? before (?:he|she|they) (?:carries|carry|goes|go|moves|move) on\b", "", t)  # "give it a freeze, ... before she carries on"
+    t = re.sub(r"\b(?:in|within) (?:about |roughly |around |like )?half the time\b", "twice as fast", t)  # "get to impact in half the time"
     t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)  # "walk further in the same time": the timing is kept anyway
     t = re.sub(r"\bup (?:n|'n'|'n|&) down\b", "up and down", t)
     t = re.sub(r"\b((?:left |right |both )?(?:hand|hands|wrist|wrists|fist|fists|foot|feet|head)) (?:freezes|freeze|froze|(?:is |are |stays? |stay )?frozen)(?: in (?:the )?(?:air|space|place))?\b",
@@ -245,7 +254,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bthru\b", "through", t)
     t = re.sub(r"\b(he|she)s\b", r"\1", t)  # "while hes walking": as "he's" is read
     t = re.sub(r"\bgotta\b", "has to", t)
-    t = re.sub(r"\brn\b", "right now", t)
+    t = re.sub(r"\brn\b", "now", t)  # (not "right now": a side)
     t = re.sub(r"\bw\b(?= (?:the|his|her|my|your|a|both|bent|straight)\b)", "with", t)  # "w the other hand"
     t = re.sub(r"\bcover(s|ed|ing)? up\b", r"cover\1", t)  # "cover up his face": the face, not up
     t = re.sub(r"\bsnap (it|that|the (?:punch|kick|jab|arm)) (?:out|up)\b", r"make \1 snappier", t)
@@ -283,6 +292,8 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:goes|go|going) for (?:the |a |his |her )?(kick|punch|jump)\b", r"\1s", t)  # "before he goes for the kick": before he kicks
     t = re.sub(r"\bspeed ((?:the |his |her |your |this |that )?(?:whole |entire )?(?:dance|walk|run|kick|punch|jump|motion|clip|thing|whole thing|move|getup|roll|crawl|"
                r"cartwheel|spin|flip|backflip|routine|combo|sequence)) up\b", r"speed up \1", t)
+    t = re.sub(r"\b(?:the |his |her )?(?:bottom|lowest point|deepest point) of (?:the |his |her )?dip\b", "the bottom of the crouch", t)  # a dip named as a moment
+    t = re.sub(r"\b(before|until|till) (?:he|she|they|you) (?:launches|launch|springs? up|explodes? up|leaves the (?:ground|floor))\b", r"\1 take off", t)  # "before he launches"
     t = re.sub(r"\b(?:dip|dips|dipping)\b(?! (?:the|his|her|your|its|that|this|both)\b)", "sink", t)  # "he should dip": the body, down
     t = re.sub(r"\bem\b", "them", t)
     if re.search(r"\belbows\b", t) and not re.search(r"\b(?:arms|hands)\b", t):  # "elbows are flaring out, tuck em in": the elbows
@@ -349,7 +360,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\blean(?:s|ing)? into (?:the |that |this |his |her )?(punch|kick|jab)\b", r"lean forward at the \1", t)
     t = re.sub(r"\s+[-\u2013\u2014]+\s+|\s*[\u2013\u2014]\s*", " , ", t)  # a dash between words parts clauses
     t = re.sub(r"(?<=\d)\.(?=\d)", "<dot>", t)
-    t = re.sub(r"\b(?:get|put|shift|move|bring|transfer)s? (?:the |his |her |their )?(?:body ?)?weight\b[^:,.;]*:\s*", "", t)  # "get the weight forward: tilt the torso": the aim, then how
+    t = re.sub(r"\b(?:get|put|shift|move|bring|transfer)s? (?:the |his |her |their )?(?:body ?)?weight\b[^:,.;]*:\s*|"
+               r"(?:^|(?<=[.!?] ))(?:(?:he|she|they|you) (?:needs? to|should|has to|must|have to)|i (?:need|want)) [^:,.;]*:\s*", "", t)  # "get the weight forward: tilt the torso", "she needs to absorb it: sink the hips": the aim, then how
+    t = re.sub(r"^for (?:the |a |my |our |this )?[\w -]{1,30}? (?:demo|comparison|shot|video|reel|scene|game|project|study|class|lesson|trailer|cutscene)\b,? ", "", t)  # "for the rehab demo ...": what it is for
     t = re.sub(r"[.!?;:]", ",", t)
     t = t.replace("<dot>", ".")
     t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)
@@ -724,11 +737,21 @@ class _Program:
         if all(statement != s for _, s in self.edits):
             self.edits.append((why, statement))
 
+    def _used_lets(self) -> list[tuple[str, ast.Let]]:
+        """The lets an edit needs, directly or through another let (a moment named on the way to
+        another reading, "land" before "land_low", is left out)."""
+        names = lambda text: set(re.findall(r"[a-z_][a-z0-9_]*", text))  # noqa: E731
+        used = set().union(*(names(s.to_text()) for _, s in self.edits))
+        for name, (_, let) in reversed(self.lets.items()):  # a let's own moments are defined before it
+            if name in used:
+                used |= names(let.moment.to_text())
+        return [entry for name, entry in self.lets.items() if name in used]
+
     def text(self) -> str:
         context = _oneline(self.request.context)
         lines = [f"# {context} \"{_oneline(self.request.instruction)}\"" if context else f"# \"{_oneline(self.request.instruction)}\""]
         lines += [f"# {self.load_why}", ast.Load(self.loaded).to_text()]
-        for why, statement in list(self.lets.values()) + self.edits:
+        for why, statement in self._used_lets() + self.edits:
             lines += [f"# {why}", statement.to_text()]
         lines += ["# the result is the next motion of the session", ast.Save(self.request.next_name).to_text()]
         return "\n".join(lines) + "\n"
@@ -1452,7 +1475,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         return ast.At(p.moment(event)), event, side
 
     contact_rules: list[tuple[str, Callable[[re.Match], tuple[ast.Timing, str | None, str | None]]]] = [
-        (r"\b(?:(?:in|into|at|during|on) )?(?:the )?(?:(?:deepest|lowest) (?:part|point) of|bottom of) (?:the |his |her )?(?:crouch|squat|dip)\b|"
+        (r"\b(?:(?:in|into|at|during|on) )?(?:the )?(?:(?:deepest|lowest) (?:part|point) of|bottom of) (?:the |his |her )?(?:crouch|squat|dip)(?: (?:right |just )?before (?:the |you |he |she |they )?take ?off)?\b|"
          r"\b(?:in|into|at|during) (?:the |his |her )?(?:crouch|squat)(?: (?:right |just )?before (?:the |you |he |she |they )?take ?off)?\b",
          lambda m: (ast.At(p.moment("crouch")), "crouch", None)),
         (rf"\bfrom (?:when |the moment |the time )?{foot} (?:foot )?(?:leaves the (?:ground|floor)|lifts(?: off)?|pushes off|comes off the (?:ground|floor)) "
@@ -1528,6 +1551,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
             lambda m: (ast.At(p.moment("land")), "land", None))] if c.action == "jump" else []),  # "right when his feet touch down": the landing
         *([(r"\bwhile (?:he|she|they|you)(?: is| are|'s|'re)? (?:off the (?:ground|floor)|in the air|airborne|in flight|up there)\b",
             lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None))] if c.action == "jump" else []),  # "while he's off the ground": the flight
+        (rf"\bfrom (?:the )?(?:start|beginning) (?:to|until|till|up to|through to) (?:the )?(?:(impact|contact|hit)|{_EVENT_PATTERN})\b",
+         lambda m: (ast.FromTo(ast.Start(), p.moment(action_event if m.group(1) else _EVENT_WORDS[m.group(2)])), None, None)),  # "from the start to impact"
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
         (r"\bfrom (?:the )?(?:touchdown|touch down|landing)(?: on(?:wards?)?| to the end)?\b|\bafter (?:the )?(?:touchdown|touch down)\b",  # "spread em wider from touchdown on"
          lambda m: (ast.FromTo(p.moment("land"), ast.End()), "land", None)),
@@ -2097,8 +2122,6 @@ def _fresh(text: str, request: TranslationRequest, ctx: _Context) -> _Program:
         _refuse_unread_time(rest, p, understood)
         if (when is not None and when.event == "land" and ctx.action == "jump" and isinstance(when.timing, ast.At)
                 and re.search(r"\b(?:sink|sinks|lower|bend|bends|crouch|squat|absorb|soft|softer|softly|deeper|dip)\b", rest)):
-            if not any("land" in s.to_text().split() for _, s in p.edits):  # the touchdown's name, unless an edit already uses it
-                p.lets.pop("land", None)
             when = _When(ast.At(p.moment("land_low")), when.said, "land", when.foot)  # the body settles after the touchdown
         if when is not None:
             understood.append(f"the time {_describe_timing(when)}")
@@ -2223,12 +2246,13 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:at |keep )?(?:the )?same (?:speed|pace|tempo|timing)$|^(?:do not|never) let (?:the |his |her |that |it\b)?(?:\w+ ){0,2}(?:drop|fall|sink|come down|go down)(?: right away| immediately| so (?:fast|soon|quickly)| too (?:fast|soon|early))?$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:at |keep )?(?:the )?same (?:speed|pace|tempo|timing)$|^(?:do not|never) let (?:the |his |her |that |it\b)?(?:\w+ ){0,2}(?:drop|fall|sink|come down|go down)(?: right away| immediately| so (?:fast|soon|quickly)| too (?:fast|soon|early))?$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now| now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
                     r"^(?:the |his |her |that |this )?\w+(?: \w+)?(?: one)? (?:is |are )?(?:fine|good|ok|okay|great|perfect)(?: as (?:it )?is)?$|"
-                    r"^keep (?:the |his |her )?(?:walk|run|kick|punch|jump|dance|motion|clip|rest|timing|pace)(?: as (?:it )?is)?$|"
+                    r"^keep (?:the |his |her )?(?:walk|run|kick|punch|jump|dance|motion|clip|rest|timing|pace|cadence|tempo|rhythm|speed|step rate)"
+                    r"(?: (?:exactly |just )?(?:as (?:it )?is|where it is|the same|unchanged|constant))?$|"
                     r"^(?:the |his |her )?\w+ (?:can|should|will|may) (?:stay|remain|be) (?:like|as|the way|how) (?:they|it|he|she) (?:are|is|were|was)$|"
                     r"^(?:the |his |her )?(?:legs|arms|feet|hands|head|rest|body|hips|torso) (?:stay|stays|remain|remains|untouched|unchanged|stay the same|"
                     r"stay as (?:they|it) (?:are|is))$|"
@@ -2619,6 +2643,8 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     elif said:
         follower = said[0]
         why = f"the {follower} {kind} as said"
+    elif re.search(rf"\b(?:left|right) {kind}s? (?:copy|copies|mirror|mirrors|match|matches|follow|follows)\b", _normalise(p.request.instruction)):
+        return True  # "i want them in sync - have the left arm copy the right": the other clause says which one follows
     else:  # "the other arm", "synchronise your arms": the limb that does not lead follows
         follower = "left" if acting == "right" else "right"
         why = f"the {follower} {kind}, the one that does not lead (the {acting} {kind} does the action)"
@@ -3376,9 +3402,9 @@ def _percent(before: str, part: float) -> str:
     before = re.split(r"[,.;]", before)[-1]
     if re.search(r"\b(?:to|at)(?: (?:like|about|around|roughly|maybe|~))? $", before):
         return f"{part:g}x"
-    if re.search(r"\b(?:down|less|reduce\w*|cut|trim\w*|smaller|shrink\w*|lower|back off|dial\w*|decrease\w*|drop)\b", before):
+    if re.search(r"\b(?:down|less|reduce\w*|cut|trim\w*|smaller|shrink\w*|lower|back off|dial\w*|decrease\w*|drop|shorter|narrower)\b", before):
         return f"{1 - part:g}x"
-    if re.search(r"\b(?:up|more|increase\w*|boost\w*|bigger|extra|further|farther)\b", before):
+    if re.search(r"\b(?:up|more|increase\w*|boost\w*|bigger|extra|further|farther|longer|larger|wider)\b", before):
         return f"{1 + part:g}x"
     return f"{part:g}x"
 
