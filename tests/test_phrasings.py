@@ -75,7 +75,7 @@ def test_the_fresh_file_has_its_own_balanced_half_run_apart_from_all():
                                            ("masked", "m-"), ("unread", "r-"), ("untold", "t-"), ("unsaid", "d-"),
                                            ("unheard", "n-"), ("unspoken", "k-"),
                                            ("unvoiced", "w-"), ("unwritten", "x-"), ("unsung", "y-"), ("unbidden", "z-"), ("unasked", "a-"),
-                                           ("unprompted", "c-")])
+                                           ("unprompted", "c-"), ("unscripted", "e-")])
 def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
     """phrasings_blind.toml ... phrasings_hidden.toml: the third to the seventh writers' halves, loaded
     with the others and run on their own (`--half blind` ...)."""
@@ -89,7 +89,7 @@ def test_each_blind_file_is_a_balanced_half_of_its_own(half, prefix):
     cases = ph.load_cases()
     assert len({c.id for c in cases}) == len(cases)
     assert ph.select(cases, half) == own
-    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten", "unsung", "unbidden", "unasked", "unprompted"}
+    assert half in ph.HALVES and not {c.half for c in ph.select(cases, "all")} & {"blind", "fresh", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten", "unsung", "unbidden", "unasked", "unprompted", "unscripted"}
 
 
 def test_eval_takes_each_half():

@@ -7,7 +7,7 @@ Prints one table (a column per engine, the sources' own figures and the paper's 
 whole clips, then the changed stretches alone against real windows of their lengths) and a line
 per pair on stderr as it runs.
 
-    meojax eval --task phrasings [--llm offline|anthropic] [--half dev|held_out|fresh|blind|unseen|sealed|veiled|hidden|masked|unread|untold|unsaid|unheard|unspoken|unvoiced|unwritten|unsung|unbidden|unasked|unprompted|all] [--infill spline] [--json out.json]
+    meojax eval --task phrasings [--llm offline|anthropic] [--half dev|held_out|fresh|blind|unseen|sealed|veiled|hidden|masked|unread|untold|unsaid|unheard|unspoken|unvoiced|unwritten|unsung|unbidden|unasked|unprompted|unscripted|all] [--infill spline] [--json out.json]
 
 runs the phrasings benchmark (`meojax.evaluation.phrasings`): instructions as animators type them,
 translated and edited, each judged on the edited motion; a table per kind and level, the totals per
@@ -21,8 +21,8 @@ second one written without sight of the translator or the other cases (phrasings
 (phrasings_unsaid.toml), and `unheard` an eleventh (phrasings_unheard.toml), and `unspoken` a twelfth
 (phrasings_unspoken.toml), and `unvoiced` a thirteenth (phrasings_unvoiced.toml), and `unwritten` a fourteenth
 (phrasings_unwritten.toml), `unsung` a fifteenth (phrasings_unsung.toml), `unbidden` a sixteenth
-(phrasings_unbidden.toml), `unasked` a seventeenth (phrasings_unasked.toml) and `unprompted` an eighteenth
-(phrasings_unprompted.toml), each run on its own.
+(phrasings_unbidden.toml), `unasked` a seventeenth (phrasings_unasked.toml), `unprompted` an eighteenth
+(phrasings_unprompted.toml) and `unscripted` a nineteenth (phrasings_unscripted.toml), each run on its own.
 
     meojax eval --task transitions [--infill spline diffusion] [--clips N] [--limit N] [--json out.json]
 
@@ -51,9 +51,9 @@ def add_eval_parser(subparsers):
                         "phrasings: instructions in words, translated, edited and judged on the motion; "
                         "transitions: edits of extremes against real windows of the same event")
     p.add_argument("--llm", choices=("offline", "anthropic"), default="offline", help="phrasings: the translator")
-    p.add_argument("--half", choices=("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten", "unsung", "unbidden", "unasked", "unprompted", "all"), default="all",
-                   help="phrasings: which half of the cases (all: dev and held_out; fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, unsaid, unheard, unspoken, unvoiced, unwritten, unsung, unbidden, unasked, unprompted: the blind halves, each on its own)")
-    p.add_argument("--cases", help="phrasings: a cases file instead of the shipped ones (meojax/evaluation/phrasings.toml, phrasings_fresh.toml, phrasings_blind.toml, phrasings_unseen.toml, phrasings_sealed.toml, phrasings_veiled.toml, phrasings_hidden.toml, phrasings_masked.toml, phrasings_unread.toml, phrasings_untold.toml, phrasings_unsaid.toml, phrasings_unheard.toml, phrasings_unspoken.toml, phrasings_unvoiced.toml, phrasings_unwritten.toml, phrasings_unsung.toml, phrasings_unbidden.toml, phrasings_unasked.toml and phrasings_unprompted.toml)")
+    p.add_argument("--half", choices=("dev", "held_out", "fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid", "unheard", "unspoken", "unvoiced", "unwritten", "unsung", "unbidden", "unasked", "unprompted", "unscripted", "all"), default="all",
+                   help="phrasings: which half of the cases (all: dev and held_out; fresh, blind, unseen, sealed, veiled, hidden, masked, unread, untold, unsaid, unheard, unspoken, unvoiced, unwritten, unsung, unbidden, unasked, unprompted, unscripted: the blind halves, each on its own)")
+    p.add_argument("--cases", help="phrasings: a cases file instead of the shipped ones (meojax/evaluation/phrasings.toml, phrasings_fresh.toml, phrasings_blind.toml, phrasings_unseen.toml, phrasings_sealed.toml, phrasings_veiled.toml, phrasings_hidden.toml, phrasings_masked.toml, phrasings_unread.toml, phrasings_untold.toml, phrasings_unsaid.toml, phrasings_unheard.toml, phrasings_unspoken.toml, phrasings_unvoiced.toml, phrasings_unwritten.toml, phrasings_unsung.toml, phrasings_unbidden.toml, phrasings_unasked.toml, phrasings_unprompted.toml and phrasings_unscripted.toml)")
     p.add_argument("--clips", nargs="+", metavar="PATH", help="inbetween: clips, folders or globs to cut windows from (default: the dataset's validation split); "
                         "transitions: N, the first N validation clips")
     p.add_argument("--benchmark", default="experiments/benchmark", help="folder of .meo pairs with `# source:` headers")

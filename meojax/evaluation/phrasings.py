@@ -5,7 +5,7 @@ The cases are data, `phrasings.toml` beside this module (halves ``dev`` and ``he
 `BLIND_HALVES`, each in a file of its own, `phrasings_<half>.toml`, and each run on its own (``half =
 "all"`` means dev and held_out): ``fresh`` (written after the translator was tuned on the other two),
 ``blind`` (written without reading the translator, the other cases or their results), and sixteen more
-written blind the same way, ``unseen`` to ``unprompted``, each of 84 cases, 3 plain and 3 hard per kind
+written blind the same way, ``unseen`` to ``unscripted``, each of 84 cases, 3 plain and 3 hard per kind
 (from the sixth on, without sight of their tests either); all read together by `load_cases`. Each
 names a DeepMimic clip, optional `context` and earlier instructions of the same conversation
 (`before`), the instruction, whether an edit or a refusal is `expect`ed, and `checks` on the motion. A
@@ -109,7 +109,8 @@ log = logging.getLogger(__name__)
 CASES_FILE = Path(__file__).with_name("phrasings.toml")
 """The dev and held_out halves."""
 BLIND_HALVES = ("fresh", "blind", "unseen", "sealed", "veiled", "hidden", "masked", "unread", "untold", "unsaid",
-                "unheard", "unspoken", "unvoiced", "unwritten", "unsung", "unbidden", "unasked", "unprompted")
+                "unheard", "unspoken", "unvoiced", "unwritten", "unsung", "unbidden", "unasked", "unprompted",
+                "unscripted")
 """The halves written after the rules, in order, each in its file (`half_file`) and run on its own: fresh
 after the translator was tuned on dev and held_out, the rest blind, each by a writer who saw neither the
 translators, nor the other halves, nor their results (84 cases, 3 plain and 3 hard per kind)."""
@@ -177,7 +178,7 @@ class Case:
     half: str
     """``dev``, ``held_out``, ``fresh``, ``blind``, ``unseen``, ``sealed``, ``veiled``, ``hidden``, ``masked``,
     ``unread``, ``untold``, ``unsaid``, ``unheard``, ``unspoken``, ``unvoiced``, ``unwritten``, ``unsung``,
-    ``unbidden``, ``unasked`` or ``unprompted``."""
+    ``unbidden``, ``unasked``, ``unprompted`` or ``unscripted``."""
     clip: str
     """The source, as `meojax.load` names it ("deepmimic:kick")."""
     instruction: str
