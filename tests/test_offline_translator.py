@@ -1314,3 +1314,26 @@ def test_aims_purposes_mirror_images_strides_and_likenesses_are_read_as_said(cli
     fast; "comes across and rests on" places; "in sync" with the limb that copies said is that one;
     "rn" is now, not a side; "looks like she's skating on ice" is a likeness, not the world."""
     assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
+
+
+@pytest.mark.parametrize("clip, instruction, body", [
+    ("walk", "turn the upper body 20 degrees to the right for the first half", "turn spine2 right by 10deg from start to middle; turn spine3 right by 10deg from start to middle"),
+    ("walk", "rotate his torso to the left in the second half, not just the head", "turn spine2 left from middle to end; turn spine3 left from middle to end"),
+    ("walk", "swing the arms more, like 40% more range through the shoulders", "scale arms by 1.4x throughout"),
+    ("walk", "settle the right arm down, half the movement it has now", "scale right_arm by 0.5x throughout"),
+    ("jump", "the part where she is off the ground should go twice as fast", "let top = when pelvis highest; let takeoff = when left_ankle lifts before top; let land = when left_ankle lands after top; speed faster by 2x from takeoff to land"),
+    ("walk", "his left hand is flapping about, calm the left arm down", "scale left_arm by 0.6x throughout"),
+    ("kick", "kick looks lazy, needs to go a lot higher", "let kick = when right_ankle highest; translate right_ankle up a_lot at kick"),
+    ("punch", "the cross needs to be faster", "let punch = when right_wrist furthest_from_body; speed faster from start to punch"),
+    ("kick", "whip the head around and look over the left shoulder after the kick", "let kick = when right_ankle highest; turn neck left from kick + 5 to end; turn head left from kick + 5 to end; turn spine3 left slightly from kick + 5 to end"),
+    ("jump", "the jump feels heavy af, more height", "let top = when pelvis highest; translate pelvis up at top"),
+    ("jump", "takeoff and landing can stay as they are, the top of the jump higher", "let top = when pelvis highest; translate pelvis up at top"),
+])
+def test_torso_turns_ranges_of_motion_flight_and_chat_asides_are_read_as_said(clips, clip, instruction, body):
+    """A torso turn in degrees is shared by the two chest joints; "rotate the torso", "not just the
+    head"; "40% more range through the shoulders" is the arm swing 1.4x; "half the movement it has
+    now"; "the part where she is off the ground" is the flight; a guard or free hand flapping about
+    says what is wrong; "kick looks lazy, needs to go ..." takes the kick; a cross is a punch;
+    "whip the head around and look over ..." is the look; "af" is an aside; "takeoff and landing
+    can stay as they are" keeps both."""
+    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction

@@ -151,7 +151,16 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bincreas(?:e|es|ing) (?:her |his |the |their )?stride(?: length)?\b", "longer strides", t)
     t = re.sub(r"\b(?:sway|sways|swaying) (?:the |his |her )?(?:whole )?(?:upper body|torso|body|trunk|hips)?(?: over)? (?:to|toward|towards) (?:his |her |their |the )?(left|right)(?: side)?\b", r"lean \1", t)
     t = re.sub(r",? before (?:he|she|they) (?:carries|carry|goes|go|moves|move) on\b", "", t)  # "give it a freeze, ... before she carries on"
-    t = re.sub(r"\b(?:in|within) (?:about |roughly |around |like )?half the time\b", "twice as fast", t)  # "get to impact in half the time"
+    t = re.sub(r"\b(?:in|within) (?:about |roughly |around |like )?half the time\b", "twice as fast", t)
+    t = re.sub(r"\b(?:calm|settle|tone)s? (?:the |his |her )?((?:left |right )?(?:arm|arms|leg|legs)) down ,? (?:to )?half (?:the|its|his|her) (?:movement|motion|swing)"
+               r"(?: (?:it|he|she|they) (?:has|have|has got)(?: now)?)?\b", r"the \1 movement half as big", t)  # "settle the left arm down, half the movement it has now"
+    t = re.sub(r"\bsettle(s)? (the |his |her )?((?:left |right )?(?:arm|arms|leg|legs|hand|hands|head|body)) down\b", r"calm\1 \2\3 down", t)  # settle: calm
+    t = re.sub(r"\brotat(?:e|es|ing) (?:the |his |her |their )?(?:whole |entire )?(torso|upper body|chest|trunk|shoulders)\b", r"turn the \1", t)
+    t = re.sub(r"(?:,? (?:the )?(?:whole )?(?:upper body|torso|chest))?,? not (?:just|only) (?:the |his |her )?(?:head|arms?|hands?|legs?|hips?)\b", "", t)  # "..., the upper body, not just the head": what it is not
+    t = re.sub(r"\bwhip(?:s|ping)? (?:his |her |the )?head (?:round|around)(?: (?:and|to))? (?=(?:check|look|glance|peek)\b)", "", t)  # "whip his head round and check over ...": the look says where
+    t = re.sub(r"^(?:the |his |her )?(kick|punch|jump|jab)(?: \w+){1,3} ?, (?:and |it |that )?(?:needs?|has) to (?:go|be|get) ", r"\1 ", t)  # "kick looks weak lol, needs to go way higher"
+    t = re.sub(r"\b(\w+) and (?:the )?(\w+) (can|should|will|may) (stay|remain|be) (as|like|the way|how) (?:they|both) (?:are|were)\b", r"\1 \3 \4 \5 it is , \2 \3 \4 \5 it is", t)  # "takeoff and landing can stay as they are"
+    t = re.sub(r"\btoo (stiff|rigid|stiff|slow|fast|high|low) and (upright|stiff|rigid|slow|fast)\b", r"too \1 and too \2", t)  # "get to impact in half the time"
     t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)  # "walk further in the same time": the timing is kept anyway
     t = re.sub(r"\bup (?:n|'n'|'n|&) down\b", "up and down", t)
     t = re.sub(r"\b((?:left |right |both )?(?:hand|hands|wrist|wrists|fist|fists|foot|feet|head)) (?:freezes|freeze|froze|(?:is |are |stays? |stay )?frozen)(?: in (?:the )?(?:air|space|place))?\b",
@@ -255,6 +264,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(he|she)s\b", r"\1", t)  # "while hes walking": as "he's" is read
     t = re.sub(r"\bgotta\b", "has to", t)
     t = re.sub(r"\brn\b", "now", t)  # (not "right now": a side)
+    t = re.sub(r" \b(?:af|tbh|imo|lmao|lmfao|fr)\b", "", t)  # "feels floaty af": chat intensifiers and asides
     t = re.sub(r"\bw\b(?= (?:the|his|her|my|your|a|both|bent|straight)\b)", "with", t)  # "w the other hand"
     t = re.sub(r"\bcover(s|ed|ing)? up\b", r"cover\1", t)  # "cover up his face": the face, not up
     t = re.sub(r"\bsnap (it|that|the (?:punch|kick|jab|arm)) (?:out|up)\b", r"make \1 snappier", t)
@@ -319,6 +329,9 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(twice|two times|three times|2x|3x) (slower|faster|quicker)\b",
                lambda m: f"{m.group(1)} as {'slow' if m.group(2) == 'slower' else 'fast'}", t)  # "twice slower": twice as slow
     t = re.sub(r"\bhalf as much (ground |distance |travel )?again\b", r"50% more \1", t)  # "half as much ground again as now": 1.5x
+    t = re.sub(r"\b(?:i want |give (?:him|her|them) )?(?:(?:something|about|roughly|around|like|maybe) )*(\d+) ?(?:percent|per cent|%) more (?:range(?: of motion)?|movement|motion|swing) "
+               r"(?:through|in|at|of|from) (?:the |his |her |both )?(shoulders|arms|hips|legs)(?: on (?:each|both) sides?)?\b",
+               lambda m: f"make the {'arms' if m.group(2) in ('shoulders', 'arms') else 'legs'} swing {m.group(1)}% bigger", t)  # "50% more range through the shoulders"
     t = re.sub(r"\b(\d+(?:\.\d+)?) ?(?:percent|per cent|%)(?! (?:faster|slower|quicker|more|less|bigger|smaller|further|farther|longer|shorter))",
                lambda m: _percent(t[: m.start()], float(m.group(1)) / 100), t)
     t = re.sub(r"\bsink (?:him |her |them |it )?(?:down )?into (?:his |her |their |the |your )?(?:legs|knees|hips)\b", "sink lower", t)
@@ -408,7 +421,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:when|as|once) (?:the |his |her |your )?(left|right) (?:foot |heel )?(?:lands|touches down|hits the (?:ground|floor)|comes (?:back )?down|plants) "
                r"(?:for )?the (first|second|third|fourth|last|final) time\b", r"the \2 time the \1 foot lands", t)  # "when the right foot lands for the second time"
     t = re.sub(r"\bby the time\b", "when", t)  # "by the time his right foot comes down, ..."
-    t = re.sub(r"\b(?:(?:his|her|the|their) )?((?:left |right )?(?:arm|arms|leg|legs|foot|feet|hand|hands)) (?:is |are |keeps? |keep )?"
+    t = re.sub(r"\b(?:(?:his|her|the|their) )?(?:guard |lead |rear |free |other )?((?:left |right )?(?:arm|arms|leg|legs|foot|feet|hand|hands)) (?:is |are |keeps? |keep )?"
                r"(?:flopping|flapping|flailing|flinging|waving|flying|jerking|thrashing|whipping|swinging) (?:around|about|everywhere|all over(?: the place)?)"
                r"(?: like (?:a |an )?\w+(?: \w+)?)?", r"the \1 moving too much", t)  # "his left arm is flopping around like a noodle"
     t = re.sub(r"\b(?:he|she|they|he is|she is|they are) (?:flopping|flapping|flailing|flinging|waving|throwing|whipping|swinging) (?:his|her|their|the) "
@@ -597,7 +610,7 @@ _ACTION_EVENT = {"kick": "kick", "punch": "punch", "jump": "top"}
 _EVENT_WORDS = {
     "kick": "kick", "kicks": "kick", "kicking": "kick", "kicked": "kick",
     "punch": "punch", "punches": "punch", "punching": "punch", "punched": "punch", "jab": "punch",
-    "strike": "punch",
+    "strike": "punch", "cross": "punch", "hook": "punch", "uppercut": "punch", "roundhouse": "kick",
     "jump": "top", "jumps": "top", "jumping": "top", "jumped": "top", "leap": "top", "hop": "top",
     "land": "land", "lands": "land", "landing": "land", "landed": "land",
     "step": "step", "steps": "step", "stepping": "step",
@@ -733,6 +746,12 @@ class _Program:
             for i, (_, s) in enumerate(self.edits):
                 if isinstance(s, ast.Pause) and s.timing == statement.timing:
                     self.edits[i] = (f"{why}; the same hold said again (not `{s.to_text()}` as well)", statement)
+                    return
+        if isinstance(statement, ast.Scale):  # "pump both arms harder, 50% more range through the shoulders": one size, said twice
+            for i, (_, s) in enumerate(self.edits):
+                if isinstance(s, ast.Scale) and (s.part, s.timing) == (statement.part, statement.timing) and (s.amount is None) != (statement.amount is None):
+                    if s.amount is None:  # the size said replaces the one left unsaid
+                        self.edits[i] = (f"{why}; the same scaling said again (not `{s.to_text()}` as well)", statement)
                     return
         if all(statement != s for _, s in self.edits):
             self.edits.append((why, statement))
@@ -1556,7 +1575,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
         (r"\bfrom (?:the )?take ?off(?: on(?:wards?)?| to the end)?\b", lambda m: (ast.FromTo(p.moment("takeoff"), ast.End()), "takeoff", None)),
         (r"\bfrom (?:the )?(?:touchdown|touch down|landing)(?: on(?:wards?)?| to the end)?\b|\bafter (?:the )?(?:touchdown|touch down)\b",  # "spread em wider from touchdown on"
          lambda m: (ast.FromTo(p.moment("land"), ast.End()), "land", None)),
-        (r"\b(?:(?:during|in|over|through|for|across) )?(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?|airborne(?: bit| part| phase| section| stretch| portion)?)\b",
+        (r"\b(?:(?:during|in|over|through|for|across) )?(?:the |his |her )?(?:air ?time|time in the air|flight(?: phase)?|airborne(?: bit| part| phase| section| stretch| portion)?)\b|"
+         r"\b(?:the )?(?:bit|part|section|stretch|portion|moment|phase) (?:where|when|that) (?:he|she|they|you)(?: is| are)? (?:actually |really )?(?:in the air|airborne|off the (?:ground|floor))\b",
          lambda m: (ast.FromTo(p.moment("takeoff"), p.moment("land")), None, None)),
         (r"\bwhile (?:the |his |her |that )?(?:(left|right) )?(?:foot|leg) (?:is )?(?:off the (?:floor|ground)|in the air|up)(?: (?:in|during|for) the kick)?\b",
          lambda m: (ast.FromTo(p.moment(f"lifts_{m.group(1) or c.kick_side}"), p.moment(f"lands_{m.group(1) or c.kick_side}_after_lift")), None, None)),
@@ -3178,6 +3198,8 @@ def _look(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
             return False
         s = side[0]
         timing, where = _default_moment(p, when, posture=True)
+        if isinstance(amount, ast.ExactAmount) and amount.unit == "deg":  # "30 degrees": the chest's turn, shared by the two joints
+            amount = ast.ExactAmount(amount.value / 2, "deg")
         for j in ("spine2", "spine3"):
             p.add(f"'{torso.group(0)}' to the {s}: turn {j} toward the character's own {s} (half the turn each), {where}",
                   ast.Turn(ast.Joint(j), ast.Direction(s), amount, timing))
@@ -3322,7 +3344,7 @@ def _size(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
     if overall is not None or (factor is not None and not _DIRECTION_PATTERN.search(text)):
         more = more or bool(re.search(r"\bgo for it\b", text)) or (factor is not None and factor[0] > 1)
         less = less or (factor is not None and factor[0] < 1)
-    swing = re.search(r"\b(?:arm ?swings?|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the |those |his |her )?arms|arms? pump\w*|"
+    swing = re.search(r"\b(?:arm ?swings?|swing of the arms|swing (?:your |the )?arms|arms swing|pump (?:your |the |those |his |her |both |(?:his |her )?both )?arms|arms? pump\w*|"
                       r"arm movements?|(?:movements?|motions?|gestures?) (?:with|of) (?:the |your )?arms|arms\b.* their (?:movements?|motions?|swings?)|"
                       r"(?:left|right) arm\b.*\bswing|arms\b.*\b(?:less|more|smaller|bigger) swing)\b", text)
     if swing is None and not _DIRECTION_PATTERN.search(text):  # "swing the left arm a lot more": its swing
