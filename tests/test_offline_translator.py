@@ -1337,3 +1337,25 @@ def test_torso_turns_ranges_of_motion_flight_and_chat_asides_are_read_as_said(cl
     "whip the head around and look over ..." is the look; "af" is an aside; "takeoff and landing
     can stay as they are" keeps both."""
     assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
+
+
+# --------------------------------------------------------------------------- the unscripted half, after its blind run
+
+
+@pytest.mark.parametrize("clip, instruction, body", [
+    ("walk", "more bend in the right knee when that leg swings, rn it looks like a stilt", "let drive_right = when right_knee highest; rotate right_knee flex at drive_right"),
+    ("punch", "his left arm snaps fully straight and stays like that. could the left elbow keep a slight bend the whole time?", "rotate left_elbow flex slightly throughout"),
+    ("walk", "her right foot kinda ice-skates on the floor, keep it planted", "fix right_ankle throughout"),
+    ("kick", "Flip it. The left leg throws the kick.", "mirror body throughout"),
+    ("jump", "push the squash on the landing", "let top = when pelvis highest; let land_low = when pelvis lowest after top; translate pelvis down at land_low"),
+    ("punch", "More power behind it. Step in a bit deeper on the punch.", "scale path slightly throughout"),
+    ("kick", "Fighting guard. Both hands up by the face, the whole kick.", "place left_wrist in_front_of head slightly throughout; place right_wrist in_front_of head slightly throughout"),
+    ("kick", "hold it a beat at the top before the retract", "let kick = when right_ankle highest; pause at kick for 15 frames"),
+])
+def test_peg_legs_locked_arms_skating_feet_southpaws_and_squash_are_read_as_said(clips, clip, instruction, body):
+    """"rn it looks like a stilt" and "snaps fully straight and stays like that" say how it is;
+    "could the elbow keep a slight bend" bends it; a foot that ice-skates slides (no ice to decline);
+    "flip it" mirrors, "the left leg throws the kick" is that kick on the other side; "push the
+    squash" sinks the landing; "more power behind it" is an aside and "step in deeper" a longer
+    step; a fighting guard is the guard; "at the top before the retract" is the top."""
+    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction

@@ -161,6 +161,19 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"^(?:the |his |her )?(kick|punch|jump|jab)(?: \w+){1,3} ?, (?:and |it |that )?(?:needs?|has) to (?:go|be|get) ", r"\1 ", t)  # "kick looks weak lol, needs to go way higher"
     t = re.sub(r"\b(\w+) and (?:the )?(\w+) (can|should|will|may) (stay|remain|be) (as|like|the way|how) (?:they|both) (?:are|were)\b", r"\1 \3 \4 \5 it is , \2 \3 \4 \5 it is", t)  # "takeoff and landing can stay as they are"
     t = re.sub(r"\btoo (stiff|rigid|stiff|slow|fast|high|low) and (upright|stiff|rigid|slow|fast)\b", r"too \1 and too \2", t)  # "get to impact in half the time"
+    t = re.sub(r",? and stays? (?:like that|that way)\b", "", t)  # "(his arm locks dead straight) and stays like that": how it is
+    t = re.sub(r"\b(?:right now|rn|now) (?=(?:it|he|she|they) (?:looks?|feels?|seems?)\b)", "", t)  # "..., rn it looks like a peg leg": how it is
+    t = re.sub(r"\b(?:could |can |should )?(?:the |his |her )?((?:left |right )?(?:elbow|knee|arm|leg)) (?:keep|have|hold|get)s? (?:a |some )?(slight|small|little|bit of a|soft|big|deep) bend(?: in it)?\b",
+               lambda m: f"bend the {m.group(1)} {'a lot' if m.group(2) in ('big', 'deep') else 'slightly'}", t)  # "could the elbow keep a slight bend"
+    t = re.sub(r"\bsame (kick|punch|jab|jump|move|thing|motion)\s*,?\s*(?:just |but )?(?:with )?the other (arm|leg|hand|foot|side) doing it\b", r"same \1 with the other \2", t)
+    t = re.sub(r"^flip it(?= ,|$)", "mirror the whole thing", t)
+    t = re.sub(r"\b(?:the )?(left|right) (leg|arm|foot|hand) (?:throws|does|takes|leads|fires) the (kick|punch|jab)\b", r"the same \3 with the \1 \2", t)  # "left leg throws the kick"
+    t = re.sub(r"^(?:sorry|oops|ah|argh)?,? ?(?:my (?:mistake|bad)|i was wrong|i got it wrong)\b ?[,:.]? ?", "", t)  # "sorry, my mistake: i meant his left"
+    t = re.sub(r"\b(at (?:the )?(?:top|peak|height|full extension|apex))\s*,?\s*before (?:the |it |he |she )?(?:retract|retracts|recovery|recovers|pull ?back|pulls (?:it )?back|return|returns|comes back)\b", r"\1", t)
+    t = re.sub(r"\bice[- ]?skat(?:es|ing|e)\b", "slides", t)  # "his left foot kinda ice-skates around": it slides
+    t = re.sub(r"\b(?:push|more|bigger|deeper|sell) (?:the |that |his |her )?squash\b|\bcompress(?:es)? (?:deeper|lower|more)\b", "sink lower", t)  # "push the squash on the landing"
+    t = re.sub(r",? before (?:he|she|they) (?:stands?|gets?|comes?|pops?) (?:back )?up\b", "", t)  # "(compress deeper) before he stands back up"
+    t = re.sub(r"\bstep (?:in |forward )?(a lot |much |way |a bit |a little )?(?:deeper|further|farther|longer)\b", r"\1longer strides", t)  # "step in a lot deeper on the punch"
     t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)  # "walk further in the same time": the timing is kept anyway
     t = re.sub(r"\bup (?:n|'n'|'n|&) down\b", "up and down", t)
     t = re.sub(r"\b((?:left |right |both )?(?:hand|hands|wrist|wrists|fist|fists|foot|feet|head)) (?:freezes|freeze|froze|(?:is |are |stays? |stay )?frozen)(?: in (?:the )?(?:air|space|place))?\b",
@@ -375,7 +388,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"(?<=\d)\.(?=\d)", "<dot>", t)
     t = re.sub(r"\b(?:get|put|shift|move|bring|transfer)s? (?:the |his |her |their )?(?:body ?)?weight\b[^:,.;]*:\s*|"
                r"(?:^|(?<=[.!?] ))(?:(?:he|she|they|you) (?:needs? to|should|has to|must|have to)|i (?:need|want)) [^:,.;]*:\s*", "", t)  # "get the weight forward: tilt the torso", "she needs to absorb it: sink the hips": the aim, then how
-    t = re.sub(r"^for (?:the |a |my |our |this )?[\w -]{1,30}? (?:demo|comparison|shot|video|reel|scene|game|project|study|class|lesson|trailer|cutscene)\b,? ", "", t)  # "for the rehab demo ...": what it is for
+    t = re.sub(r"^for (?:the |a |my |our |this )?[\w -]{1,30}? (?:demo|comparison|shot|video|reel|scene|game|project|study|class|lesson|trailer|cutscene|sprint|fight scene)\b,? ", "", t)  # "for the rehab demo ...": what it is for
     t = re.sub(r"[.!?;:]", ",", t)
     t = t.replace("<dot>", ".")
     t = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", t)
@@ -1526,7 +1539,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          rf"comes (?:back )?down|touches (?:back )?down|plants|strikes|returns to the (?:ground|floor)|(?:is )?(?:back )?(?:down|on the (?:ground|floor)|planted))\b|"
          rf"\b(?:on|at|with) {foot} (?:foot |heel )?(?:heel |foot )?(?:strike|landing|touchdown|contact|plant)\b",
          lambda m: _landing(p, m.group(2) or m.group(3), m.group(1))),
-        (r"\b(?:when|as|once) (?:it(?: is)? (?:fully|completely) extended|the (?:punch|fist|arm|kick|leg|foot)(?: is)? (?:fully |all the way |completely )?(?:extended|out))\b",
+        (r"\b(?:when|as|once|while) (?:it(?: is)? (?:fully|completely) extended|the (?:punch|fist|arm|kick|leg|foot)(?: is)? (?:fully |all the way |completely )?(?:extended|out))\b",
          lambda m: (ast.At(p.moment(action_event)), action_event, None)),  # "when it's fully extended": the action's height
         (r"\b(?:at|on|in|through) (?:the |his |her |its )?(?:full|max|maximum|peak) extension\b",  # "at full extension": the action's height
          lambda m: (ast.At(p.moment(action_event)), action_event, None)),
@@ -2229,6 +2242,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"catching|wandering|wanders|barely|hardly|hangs there|doing nothing)\b)|(?:feels?|looks?|seems?) (?:\w+ )?(?:rushed|off|wrong|weird|stiff|limp|dead|robotic|sloppy|floaty|slow|heavy)$|"
                         r"(?:the |his |her )?(?:left |right )?(?:elbow|elbows|knee|knees)(?:'s| is| are| looks?| seems?| feels?)? (?:\w+ ){0,2}too (?:straight|locked|stiff|rigid|bent)\b|"
                         r"(?:he|she|they) (?:is |are )?not \w+ing\b|"  # "he's not spotting the kick"
+                        r"(?:the |his |her )?(?:(?:left|right) )?(?:arm|leg|elbow|knee)s? (?:locks?|snaps?|goes) (?:out )?(?:dead |fully |completely |bone )?straight\b.*$|"  # "his right arm locks dead straight"
                         r"(?:it|its|the|his|her)(?: (?:left|right))?(?: (?:foot|feet|toes?|heel|heels))? (?:is |are )?(?:kinda |kind of |sort of |just |still )?"
                         r"(?:scuffs?|scuffing|scrapes|scraping|drags|dragging|clips|clipping|catches|catching|trips|tripping)\b.*$|"  # "its scuffing the floor"
                         r"(?:he|she|they) (?:is |are )?(?:kind of |kinda |sort of |just |still |really |always )?(?!going\b|getting\b|trying\b|doing\b)\w+ing\b(?!.*\b(?:should|needs?|must|has to|instead|more|less|higher|lower)\b)|"  # "she's craning her neck up at the sky"
@@ -2266,7 +2280,7 @@ _COMPLAINT = re.compile(r"^(?:(?:he|she|they|it|its|this|that|there) (?!should|n
                         r"keeps? (?:coming|flying|popping) (?:out|up|off))\b.*$)")
 """A clause that says what is wrong with the motion ("he's dropping his eyes", "he's too upright", "it
 looks limp"), beside one that says what to do about it; "that kick needs to be higher" is a request."""
-_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:at |keep )?(?:the )?same (?:speed|pace|tempo|timing)$|^(?:do not|never) let (?:the |his |her |that |it\b)?(?:\w+ ){0,2}(?:drop|fall|sink|come down|go down)(?: right away| immediately| so (?:fast|soon|quickly)| too (?:fast|soon|early))?$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers )?guard|defen[cs]e|hands up)$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now| now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
+_ASIDE = re.compile(r"^(?:not|rather than|instead of) (?:the |his |her |your |at |in )?\w+$|^(?:at |keep )?(?:the )?same (?:speed|pace|tempo|timing)$|^(?:do not|never) let (?:the |his |her |that |it\b)?(?:\w+ ){0,2}(?:drop|fall|sink|come down|go down)(?: right away| immediately| so (?:fast|soon|quickly)| too (?:fast|soon|early))?$|^(?:make it |do )?(?:a )?double (?:kick|punch)$|^(?:(?:a |like a |in a )?(?:boxer |boxing |boxers |fighter |fighters |fighting )?guard|defen[cs]e|hands up)$|^more (?:drive|power|oomph|commitment|intent|snap)(?: (?:into|behind) (?:it|that|the \w+))?$|^(?:keep )?(?:his |her |the )?eyes on (?:the |his |her )?(?:target|opponent|prize|enemy)$|^(?:like )?(?:a |an )?(?:proper |real |actual )?(?:long jump|high jump)$|^(?:he |she |they )?(?:walks?|runs?|moves?|looks?|dances?) like (?:a |an )?(?:robot|zombie|statue|stick|puppet|plank)$|^(?:he|she|they) (?:is |are )?all (?:arm|arms|leg|legs)(?: right now| now)?$|^(?:fix|do) (?:both|them both|the two)$|^(?:the )?rest (?:stays?|is|can stay|should stay|remains?|plays?) (?:at )?(?:normal|regular|the same|as is|fine|untouched)(?: speed| pace| tempo)?$|^(?:put|get|throw) (?:his|her|their|your) (?:body )?weight (?:behind|into) (?:it|that|the \w+)$|^(?:the |his |her )?(?:left |right )?(?:foot|leg) is (?:his |her |the )?(?:pivot|plant|base|standing)(?: foot| leg)?\b.*$|^bro$|^(?:and )?(?:no|without) (?:push ?off|pushing off|toe ?off|lift ?off|lifting)$|^(?:do not|without) (?:rush|hurry|speed up|slow down|change|touch|move|"
                     r"mess with|alter|lose|break|ruin)\w*(?: (?:the |his |her |your |its |that |this )?\w+(?: \w+)?)?(?: (?:after|before) (?:it|that|this))?(?: though)?$|^(?:leave|keep) (?:the |that |this |it |everything |the rest|what |whatever )"
                     r"(?:\w+ ){0,3}(?:alone|as (?:it )?is|untouched|unchanged|the same)$|^(?:keep|love|like) (?:that|this|it)$|"
                     r"^(?:more |right |about |roughly )?(?:at |to |about |around |up to )?(?:face|head|chin|eye|shoulder|chest|waist|hip|knee) (?:height|level)$|"
