@@ -551,7 +551,7 @@ CASES = [
      "translate pelvis down throughout; speed faster from middle to end"),
     ("walk", "keep the left foot on the floor the whole time", "place left_ankle on ground throughout"),  # in the air at frame 0
     ("walk", "neither foot should slide, keep em both planted the whole time", "fix left_ankle throughout; fix right_ankle throughout"),
-    ("walk", "He's still hunched over at the end. Have him stand up straighter.", "rotate knees extend slightly at end; lean backward slightly at end"),
+    ("walk", "He's still hunched over at the end. Have him stand up straighter.", "lean backward slightly at end"),  # out of a hunch: the back, not the knees
     ("walk", "left arm swing looks limp, crank up the elbow bend on that side", "rotate left_elbow flex throughout"),
     ("walk", "legs do way too much in the 2nd half, shrink that down", "scale legs by 0.4x from middle to end"),
     ("walk", "she wanders off sideways too much, halve the drift", "scale path by 0.5x throughout"),
@@ -1359,3 +1359,21 @@ def test_peg_legs_locked_arms_skating_feet_southpaws_and_squash_are_read_as_said
     squash" sinks the landing; "more power behind it" is an aside and "step in deeper" a longer
     step; a fighting guard is the guard; "at the top before the retract" is the top."""
     assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
+
+
+@pytest.mark.parametrize("clip, instruction, body", [
+    ("walk", "he's slouching the whole walk, can he stand up straighter", "lean backward slightly throughout"),
+    ("punch", "Nail the moment: get to the punch quicker, then let it breathe", "let punch = when right_wrist furthest_from_body; speed faster from start to punch; pause at punch + 5 for 30 frames"),
+    ("walk", "in the middle of the walk he gets nervous and touches his head with his right hand, then lets it drop again", "place right_wrist on head at middle"),
+])
+def test_slouches_acting_beats_and_breathing_holds_are_read_as_said(clips, clip, instruction, body):
+    """"he's slouching ..., can he stand up straighter": how he is, then the back straightened (not
+    the knees); "then let it breathe" holds the pose; an acting beat's why ("he gets nervous and")
+    and "then lets it drop again" are not edits of their own."""
+    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
+
+
+def test_i_meant_at_the_end_not_the_start_moves_the_last_edit(clips):
+    history = (turn("turn his head to the left at the start", "turn head left at start", "motion_0", "motion_1"),)
+    got = translate(clips, "walk", "no wait, i meant at the end, not the start", history, names(2))
+    assert meaning(got, names(2)) == meaning(expected("turn head left at end", "motion_0", "motion_2"), names(2))

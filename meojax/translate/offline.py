@@ -174,6 +174,13 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\b(?:push|more|bigger|deeper|sell) (?:the |that |his |her )?squash\b|\bcompress(?:es)? (?:deeper|lower|more)\b", "sink lower", t)  # "push the squash on the landing"
     t = re.sub(r",? before (?:he|she|they) (?:stands?|gets?|comes?|pops?) (?:back )?up\b", "", t)  # "(compress deeper) before he stands back up"
     t = re.sub(r"\bstep (?:in |forward )?(a lot |much |way |a bit |a little )?(?:deeper|further|farther|longer)\b", r"\1longer strides", t)  # "step in a lot deeper on the punch"
+    t = re.sub(r"^(?:(?:no+|nah|wait|oops|sorry)\s*,?\s*)*i meant (at the (?:end|start|beginning|middle))(?:\s*,?\s*not (?:at )?the (?:start|end|beginning|middle))?(?:\s*,?\s*(?:my bad|sorry|oops))?$",
+               r"\1 instead", t)  # "noo wait i meant at the END not the start, my bad": the last edit at that time
+    t = re.sub(r"\bsplit the difference\b", "half as much", t)
+    t = re.sub(r"\blet (?:it|that) (?:breathe|sit)\b", "pause", t)  # "then let it breathe at full extension"
+    t = re.sub(r"^(?:sell|land|nail|punch up) (?:the |that )?(?:hit|impact|moment|beat|pose)\s*:\s*", "", t)  # "sell the hit: ...": the aim, then how
+    t = re.sub(r"\b(?:he|she|they) gets? (?:all )?(?:self[- ]?conscious|nervous|tired|bored|excited|angry|sad|scared|shy|embarrassed|awkward) and ", "", t)  # an acting beat's why
+    t = re.sub(r",? (?:and )?then (?:lets? it (?:drop|fall)|drops? it|puts? it (?:down|back))(?: (?:down|back))?(?: again| to (?:his|her) side)?\b", "", t)  # "(rubs his neck) then lets it drop again": the edit ends anyway
     t = re.sub(r"\b(?:in|within|over) (?:the )?same (?:amount of )?time\b", "", t)  # "walk further in the same time": the timing is kept anyway
     t = re.sub(r"\bup (?:n|'n'|'n|&) down\b", "up and down", t)
     t = re.sub(r"\b((?:left |right |both )?(?:hand|hands|wrist|wrists|fist|fists|foot|feet|head)) (?:freezes|freeze|froze|(?:is |are |stays? |stay )?frozen)(?: in (?:the )?(?:air|space|place))?\b",
@@ -192,6 +199,8 @@ def _normalise(instruction: str) -> str:
                r"lean \1", t)  # "she bend her body to her left side"
     t = re.sub(r"\bbig and dramatic\b|\bdramatic(?:ally)? big\b", "a lot", t)
     t = re.sub(r"\b(?:(?:his|her|the) )?head (?:is )?(?:hanging|hangs|hung|drooping|droops|dropped)(?: down)?\b|\bhang(?:s|ing)? (?:his |her |the )?head\b", "look down", t)  # "head hanging"
+    t = re.sub(r"\b(he|she|they)(?:'s|'re| is| are)? (?:kinda |kind of |a bit |really |so |all )?(?:slouching|slumping|hunching|slouched|slumped|hunched)(?: over| forward)?\b",
+               r"\1 is too hunched", t)  # "he's slouching the whole walk": how he is, not a way to go
     t = re.sub(r"\b(?:slumped|slumping|slumps|slump|slouched|slouching|slouch|slouches)(?: (?:over|forward))?\b(?! ?(?:to|toward|towards|onto|over to)\b)", "hunch over", t)  # "slumped over": the chest tipped forward
     t = re.sub(r"\b(?:throw|throws|throwing|fling|flings|flinging|stick|sticks|sticking) (?:out )?(both |the |his |her )?arms (?:out )?wide\b",
                r"\1arms out wide", t)  # "he throw both arms wide"
@@ -1547,6 +1556,8 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
          lambda m: (ast.At(p.moment("highest_" + named_arm() + "_wrist")), None, None)),
         *([(r"\b(?:when|as|once|while) (?:the |his |her |your )?(?:kicking )?(?:foot|leg) (?:comes|goes|swings|gets|kicks) up\b",
             lambda m: (ast.At(p.moment("kick")), "kick", None))] if "kick" in (c.action, _action_event(text), said_action) else []),  # "as the foot comes up": the kicking foot's top
+        (r"\b(?:the )?(?:bit|part|moment|section|stretch) (?:where|when) (?:he|she|they|you) (?:throws?|raises?|puts?|lifts?|swings?|brings?|shoots?) (?:the |his |her |their |your )?(left|right) (arm|hand)s? up\b",
+         lambda m: (ast.FromTo(ast.Shifted(p.moment(f"highest_{m.group(1)}_wrist"), 0, -AROUND_SECONDS), p.moment(f"highest_{m.group(1)}_wrist")), None, None)),  # the raise: up to its top
         (r"\b(?:when|as|once|where) (?:the |your |his |her )?(left|right) (arm|hand|wrist|foot|leg|ankle|knee) (?:goes|comes|gets|is|reaches|swings|peaks)"
          r"(?: (?:up|highest|at its highest|to its highest|the highest|at the top))+\b",
          lambda m: (ast.At(p.moment(f"highest_{m.group(1)}_{_LIMB_END[m.group(2)]}")), None, None)),
@@ -3271,8 +3282,9 @@ def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         amount = amount or ast.NamedAmount("slightly")
         amount_said = amount_said or "standing tall: a small lean back from the hips up"
         timing, where = _default_moment(p, when, posture=True)
-        p.add(f"'{said}': the knees straighten a little, so the body rises over the planted feet, {where}",
-              ast.Rotate(ast.Group("knees"), ast.Direction("extend"), ast.NamedAmount("slightly"), timing))
+        if not re.search(r"\b(?:hunch\w*|slouch\w*|stoop\w*|slump\w*)\b", _normalise(p.request.instruction)):  # out of a hunch: the back alone
+            p.add(f"'{said}': the knees straighten a little, so the body rises over the planted feet, {where}",
+                  ast.Rotate(ast.Group("knees"), ast.Direction("extend"), ast.NamedAmount("slightly"), timing))
     elif re.search(r"\b(?:back|backward|backwards|away)\b", text):
         direction = "backward"
     elif side := re.findall(r"\b(left|right)\b", text):
