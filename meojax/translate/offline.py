@@ -138,9 +138,9 @@ def _normalise(instruction: str) -> str:
                lambda m: f"{m.group(1)} the {limb[0]} {limb[1]} " if (limb := (re.findall(r"\b(left|right) (hand|arm|wrist)\b", t[:m.start()]) or [None])[-1]) else m.group(0), t)
     t = re.sub(r"\bthe (left|right)\b(?= (?:should|needs? to|has to|must|stays?|keeps?)\b)",
                lambda m: f"the {m.group(1)} {limb}" if (limb := _limb_before(t, m.start())) != "one" else m.group(0), t)  # "(the guard hand ...) the left should stay up": that limb
-    t = re.sub(r"\b(?:up )?(?:at|to|against) (?:the |his |her |their )?(?:cheek|cheeks|jaw|jawline|temple)\b", "by his chin", t)
+    t = re.sub(r"\b(?:up )?(?:at|to|against) (?:the |his |her |their )?(?:cheek|cheeks|jaw|jawline|temple)\b", "by his chin", t)  # "stay up at the cheek": a guard's hand by the face
     t = re.sub(r"\bgive (?:it|that|(?:the |his |her )((?:left |right )?(?:knee|elbow|hip)))((?: (?:noticeably|a bit|a little|a lot|much|way|some|slightly))*) more (?:flexion|bend|flex)\b",
-               lambda m: f"bend the {m.group(1) or _side_named(t[:m.start()]) + _limb_before(t, m.start())}{m.group(2)} more", t)  # "give it noticeably more flexion": bend it  # "stay up at the cheek": a guard's hand by the face
+               lambda m: f"bend the {m.group(1) or _side_named(t[:m.start()]) + _limb_before(t, m.start())}{m.group(2)} more", t)  # "give it noticeably more flexion": bend it
     t = re.sub(r"\b(same (?:kick|punch|jump|move|thing|motion|step)) ?,? but (?=(?:with|off|on|using|from) (?:the |his |her )?(?:other|left|right|opposite) (?:leg|foot|arm|hand|side)\b)",
                r"\1 ", t)  # "same kick but off the other leg": one request, not a kept kick and a bare side
     t = re.sub(r"\b(?:(?:i want|i need|give (?:him|her|it)|with|get) )?full ((?:left |right |punching |kicking )?)(elbow|knee) extension\b", r"straighten the \1\2 fully", t)  # "full elbow extension at impact"
@@ -151,7 +151,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bincreas(?:e|es|ing) (?:her |his |the |their )?stride(?: length)?\b", "longer strides", t)
     t = re.sub(r"\b(?:sway|sways|swaying) (?:the |his |her )?(?:whole )?(?:upper body|torso|body|trunk|hips)?(?: over)? (?:to|toward|towards) (?:his |her |their |the )?(left|right)(?: side)?\b", r"lean \1", t)
     t = re.sub(r",? before (?:he|she|they) (?:carries|carry|goes|go|moves|move) on\b", "", t)  # "give it a freeze, ... before she carries on"
-    t = re.sub(r"\b(?:in|within) (?:about |roughly |around |like )?half the time\b", "twice as fast", t)
+    t = re.sub(r"\b(?:in|within) (?:about |roughly |around |like )?half the time\b", "twice as fast", t)  # "get to impact in half the time"
     t = re.sub(r"\b(?:calm|settle|tone)s? (?:the |his |her )?((?:left |right )?(?:arm|arms|leg|legs)) down ,? (?:to )?half (?:the|its|his|her) (?:movement|motion|swing)"
                r"(?: (?:it|he|she|they) (?:has|have|has got)(?: now)?)?\b", r"the \1 movement half as big", t)  # "settle the left arm down, half the movement it has now"
     t = re.sub(r"\bsettle(s)? (the |his |her )?((?:left |right )?(?:arm|arms|leg|legs|hand|hands|head|body)) down\b", r"calm\1 \2\3 down", t)  # settle: calm
@@ -160,7 +160,7 @@ def _normalise(instruction: str) -> str:
     t = re.sub(r"\bwhip(?:s|ping)? (?:his |her |the )?head (?:round|around)(?: (?:and|to))? (?=(?:check|look|glance|peek)\b)", "", t)  # "whip his head round and check over ...": the look says where
     t = re.sub(r"^(?:the |his |her )?(kick|punch|jump|jab)(?: \w+){1,3} ?, (?:and |it |that )?(?:needs?|has) to (?:go|be|get) ", r"\1 ", t)  # "kick looks weak lol, needs to go way higher"
     t = re.sub(r"\b(\w+) and (?:the )?(\w+) (can|should|will|may) (stay|remain|be) (as|like|the way|how) (?:they|both) (?:are|were)\b", r"\1 \3 \4 \5 it is , \2 \3 \4 \5 it is", t)  # "takeoff and landing can stay as they are"
-    t = re.sub(r"\btoo (stiff|rigid|stiff|slow|fast|high|low) and (upright|stiff|rigid|slow|fast)\b", r"too \1 and too \2", t)  # "get to impact in half the time"
+    t = re.sub(r"\btoo (stiff|rigid|slow|fast|high|low) and (upright|stiff|rigid|slow|fast)\b", r"too \1 and too \2", t)  # "too stiff and upright": two things wrong
     t = re.sub(r",? and stays? (?:like that|that way)\b", "", t)  # "(his arm locks dead straight) and stays like that": how it is
     t = re.sub(r"\b(?:right now|rn|now) (?=(?:it|he|she|they) (?:looks?|feels?|seems?)\b)", "", t)  # "..., rn it looks like a peg leg": how it is
     t = re.sub(r"\b(?:could |can |should )?(?:the |his |her )?((?:left |right )?(?:elbow|knee|arm|leg)) (?:keep|have|hold|get)s? (?:a |some )?(slight|small|little|bit of a|soft|big|deep) bend(?: in it)?\b",
