@@ -686,6 +686,63 @@ CASES = [
     ("punch", "his elbows keep flaring out, tuck them in", "rotate left_shoulder adduct throughout; rotate right_shoulder adduct throughout"),
     ("punch", "the left hand is dangling at the punch, get it up by his face", PUNCH + "place left_wrist in_front_of head slightly at punch"),
     ("jump", "the landing is rushed, slow it down, three times slower", TOUCHDOWN + "speed slower by 3x from land to end"),
+    # the unprompted half, tuned on: a leg's swing, impact, a jump's touchdown, what a clause describes, an aim before a colon
+    ("walk", "bend her left knee more as that leg swings", "let drive_left = when left_knee highest; rotate left_knee flex at drive_left"),
+    ("walk", "its catching the ground, raise the right foot more when it swings",  # what is wrong, then the foot's own swing
+     "let lifts_right = when right_ankle lifts; let swing_right = when right_ankle highest after lifts_right; translate right_ankle up at swing_right"),
+    ("punch", "lean forward on impact", PUNCH + "lean forward at punch"),
+    ("punch", "keep the right foot planted until he throws the punch", PUNCH + "fix right_ankle from start to punch"),
+    ("jump", "hold still for a second the moment her feet touch down",
+     TOP + "let land = when left_ankle lands after top; pause at land for 60 frames"),
+    ("jump", "raise both arms as she comes down",
+     TOP + "let land = when left_ankle lands after top; translate left_wrist up at land; translate right_wrist up at land"),
+    ("walk", "turn the head to the right while shes walking", "turn head right throughout"),
+    ("kick", "same kick but with the other leg please", "mirror body throughout"),
+    ("punch", "she's leaning way back. lean forward at the punch", PUNCH + "lean forward at punch"),  # how it is, then what to do
+    ("punch", "put the weight over the front foot: lean forward at the punch", PUNCH + "lean forward at punch"),  # the aim, then how
+    ("walk", "touch the top of her head with the left hand at the end", "place left_wrist on head at end"),
+    ("punch", "the left hand should stay up at his jaw the whole time", "place left_wrist beside head slightly throughout"),
+    ("walk", "the right knee reads stiff, give it a bit more bend", "rotate right_knee flex slightly throughout"),
+    ("punch", "he bobs up and down too much, keep the head still", "fix head throughout"),
+    # aims and purposes, a mirror image, percentages of a stride, sway, full extension, the dip, half the time, likenesses
+    ("punch", "he needs to drive off the back leg: lean forward at the punch", PUNCH + "lean forward at punch"),
+    ("walk", "for the physio video, keep the left foot planted the whole time", "fix left_ankle throughout"),
+    ("walk", "a mirror image of the clip", "mirror body throughout"),
+    ("walk", "make the strides longer by 15%", "scale path by 1.15x throughout"),
+    ("walk", "increase the stride length but keep the tempo the same", "scale path throughout"),
+    ("walk", "sway the hips to her left the whole time", "lean left throughout"),
+    ("punch", "full elbow extension on the punch", PUNCH + "rotate right_elbow extend a_lot at punch"),
+    ("jump", "at the bottom of the dip, put the right hand on the floor", TOP + "let crouch = when pelvis lowest before top; place right_wrist on ground at crouch"),
+    ("punch", "get from the start to the punch in half the time", PUNCH + "speed faster by 2x from start to punch"),
+    ("walk", "the left hand comes across and rests on the right hip at the end", "place left_wrist on right_hip at end"),
+    ("walk", "her arms should be in sync, the right arm copies the left", "mirror right_arm throughout"),
+    ("walk", "keep the left foot planted, rn it slides", "fix left_ankle throughout"),
+    ("walk", "she looks like shes skating on ice, keep her left foot planted", "fix left_ankle throughout"),
+    # a torso turn in degrees shared by the chest joints, range through the shoulders, the flight, chat asides
+    ("walk", "turn the upper body 20 degrees to the right for the first half", "turn spine2 right by 10deg from start to middle; turn spine3 right by 10deg from start to middle"),
+    ("walk", "rotate his torso to the left in the second half, not just the head", "turn spine2 left from middle to end; turn spine3 left from middle to end"),
+    ("walk", "swing the arms more, like 40% more range through the shoulders", "scale arms by 1.4x throughout"),
+    ("walk", "settle the right arm down, half the movement it has now", "scale right_arm by 0.5x throughout"),
+    ("jump", "the part where she is off the ground should go twice as fast", TOP + "let takeoff = when left_ankle lifts before top; let land = when left_ankle lands after top; speed faster by 2x from takeoff to land"),
+    ("walk", "his left hand is flapping about, calm the left arm down", "scale left_arm by 0.6x throughout"),
+    ("kick", "kick looks lazy, needs to go a lot higher", KICK + "translate right_ankle up a_lot at kick"),
+    ("punch", "the cross needs to be faster", PUNCH + "speed faster from start to punch"),
+    ("kick", "whip the head around and look over the left shoulder after the kick", KICK + "turn neck left from kick + 5 to end; turn head left from kick + 5 to end; turn spine3 left slightly from kick + 5 to end"),
+    ("jump", "the jump feels heavy af, more height", TOP + "translate pelvis up at top"),
+    ("jump", "takeoff and landing can stay as they are, the top of the jump higher", TOP + "translate pelvis up at top"),
+    # the unscripted half, after its blind run: a peg leg, an arm locked straight, a skating foot, 'flip it', the squash
+    ("walk", "more bend in the right knee when that leg swings, rn it looks like a stilt", "let drive_right = when right_knee highest; rotate right_knee flex at drive_right"),
+    ("punch", "his left arm snaps fully straight and stays like that. could the left elbow keep a slight bend the whole time?", "rotate left_elbow flex slightly throughout"),
+    ("walk", "her right foot kinda ice-skates on the floor, keep it planted", "fix right_ankle throughout"),
+    ("kick", "Flip it. The left leg throws the kick.", "mirror body throughout"),
+    ("jump", "push the squash on the landing", TOP + "let land_low = when pelvis lowest after top; translate pelvis down at land_low"),
+    ("punch", "More power behind it. Step in a bit deeper on the punch.", "scale path slightly throughout"),
+    ("kick", "Fighting guard. Both hands up by the face, the whole kick.", "place left_wrist in_front_of head slightly throughout; place right_wrist in_front_of head slightly throughout"),
+    ("kick", "hold it a beat at the top before the retract", KICK + "pause at kick for 15 frames"),
+    # a slouch as how he is, then the back straightened (not the knees); 'let it breathe'; an acting beat's why
+    ("walk", "he's slouching the whole walk, can he stand up straighter", "lean backward slightly throughout"),
+    ("punch", "Nail the moment: get to the punch quicker, then let it breathe", PUNCH + "speed faster from start to punch; pause at punch + 5 for 30 frames"),
+    ("walk", "in the middle of the walk he gets nervous and touches his head with his right hand, then lets it drop again", "place right_wrist on head at middle"),
 ]
 
 
@@ -1258,33 +1315,6 @@ def test_a_complaint_of_being_upright_is_not_read_as_standing_taller(clips):
 # --------------------------------------------------------------------------- the unprompted half, tuned on
 
 
-@pytest.mark.parametrize("clip, instruction, body", [
-    ("walk", "bend her left knee more as that leg swings", "let drive_left = when left_knee highest; rotate left_knee flex at drive_left"),
-    ("walk", "its catching the ground, raise the right foot more when it swings",  # what is wrong, then the foot's own swing
-     "let lifts_right = when right_ankle lifts; let swing_right = when right_ankle highest after lifts_right; translate right_ankle up at swing_right"),
-    ("punch", "lean forward on impact", PUNCH + "lean forward at punch"),
-    ("punch", "keep the right foot planted until he throws the punch", PUNCH + "fix right_ankle from start to punch"),
-    ("jump", "hold still for a second the moment her feet touch down",
-     "let top = when pelvis highest; let land = when left_ankle lands after top; pause at land for 60 frames"),
-    ("jump", "raise both arms as she comes down",
-     "let top = when pelvis highest; let land = when left_ankle lands after top; translate left_wrist up at land; translate right_wrist up at land"),
-    ("walk", "turn the head to the right while shes walking", "turn head right throughout"),
-    ("kick", "same kick but with the other leg please", "mirror body throughout"),
-    ("punch", "she's leaning way back. lean forward at the punch", PUNCH + "lean forward at punch"),  # how it is, then what to do
-    ("punch", "put the weight over the front foot: lean forward at the punch", PUNCH + "lean forward at punch"),  # the aim, then how
-    ("walk", "touch the top of her head with the left hand at the end", "place left_wrist on head at end"),
-    ("punch", "the left hand should stay up at his jaw the whole time", "place left_wrist beside head slightly throughout"),
-    ("walk", "the right knee reads stiff, give it a bit more bend", "rotate right_knee flex slightly throughout"),
-    ("punch", "he bobs up and down too much, keep the head still", "fix head throughout"),
-])
-def test_swings_impacts_touchdowns_and_what_is_described_are_read_as_said(clips, clip, instruction, body):
-    """"as that leg swings": the leg named before; "on impact": the hit; "until he throws the punch";
-    "her feet touch down", "as she comes down": a jump's landing; "she's leaning way back" and
-    "its catching the ground" say how it is now; "X: Y" after a weight shift says how; "give it
-    more bend" bends it; "the top of her head" is the head; "at his jaw" is by the face."""
-    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
-
-
 def test_a_time_no_rule_reads_is_refused_not_dropped(clips):
     """"as the beat hits" is a time meojax has no moment for: refused with the words, not made
     into an edit over the whole motion."""
@@ -1292,85 +1322,7 @@ def test_a_time_no_rule_reads_is_refused_not_dropped(clips):
         translate(clips, "walk", "raise the right arm as the beat hits")
 
 
-@pytest.mark.parametrize("clip, instruction, body", [
-    ("punch", "he needs to drive off the back leg: lean forward at the punch", "let punch = when right_wrist furthest_from_body; lean forward at punch"),
-    ("walk", "for the physio video, keep the left foot planted the whole time", "fix left_ankle throughout"),
-    ("walk", "a mirror image of the clip", "mirror body throughout"),
-    ("walk", "make the strides longer by 15%", "scale path by 1.15x throughout"),
-    ("walk", "increase the stride length but keep the tempo the same", "scale path throughout"),
-    ("walk", "sway the hips to her left the whole time", "lean left throughout"),
-    ("punch", "full elbow extension on the punch", "let punch = when right_wrist furthest_from_body; rotate right_elbow extend a_lot at punch"),
-    ("jump", "at the bottom of the dip, put the right hand on the floor", "let top = when pelvis highest; let crouch = when pelvis lowest before top; place right_wrist on ground at crouch"),
-    ("punch", "get from the start to the punch in half the time", "let punch = when right_wrist furthest_from_body; speed faster by 2x from start to punch"),
-    ("walk", "the left hand comes across and rests on the right hip at the end", "place left_wrist on right_hip at end"),
-    ("walk", "her arms should be in sync, the right arm copies the left", "mirror right_arm throughout"),
-    ("walk", "keep the left foot planted, rn it slides", "fix left_ankle throughout"),
-    ("walk", "she looks like shes skating on ice, keep her left foot planted", "fix left_ankle throughout"),
-])
-def test_aims_purposes_mirror_images_strides_and_likenesses_are_read_as_said(clips, clip, instruction, body):
-    """"he needs to X: Y" and "for the physio video, ..." say what for, then what; "a mirror image"
-    mirrors; a percentage after "longer" lengthens; "sway to her left" leans; "full elbow
-    extension" straightens; "the bottom of the dip" is the crouch; "in half the time" is twice as
-    fast; "comes across and rests on" places; "in sync" with the limb that copies said is that one;
-    "rn" is now, not a side; "looks like she's skating on ice" is a likeness, not the world."""
-    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
-
-
-@pytest.mark.parametrize("clip, instruction, body", [
-    ("walk", "turn the upper body 20 degrees to the right for the first half", "turn spine2 right by 10deg from start to middle; turn spine3 right by 10deg from start to middle"),
-    ("walk", "rotate his torso to the left in the second half, not just the head", "turn spine2 left from middle to end; turn spine3 left from middle to end"),
-    ("walk", "swing the arms more, like 40% more range through the shoulders", "scale arms by 1.4x throughout"),
-    ("walk", "settle the right arm down, half the movement it has now", "scale right_arm by 0.5x throughout"),
-    ("jump", "the part where she is off the ground should go twice as fast", "let top = when pelvis highest; let takeoff = when left_ankle lifts before top; let land = when left_ankle lands after top; speed faster by 2x from takeoff to land"),
-    ("walk", "his left hand is flapping about, calm the left arm down", "scale left_arm by 0.6x throughout"),
-    ("kick", "kick looks lazy, needs to go a lot higher", "let kick = when right_ankle highest; translate right_ankle up a_lot at kick"),
-    ("punch", "the cross needs to be faster", "let punch = when right_wrist furthest_from_body; speed faster from start to punch"),
-    ("kick", "whip the head around and look over the left shoulder after the kick", "let kick = when right_ankle highest; turn neck left from kick + 5 to end; turn head left from kick + 5 to end; turn spine3 left slightly from kick + 5 to end"),
-    ("jump", "the jump feels heavy af, more height", "let top = when pelvis highest; translate pelvis up at top"),
-    ("jump", "takeoff and landing can stay as they are, the top of the jump higher", "let top = when pelvis highest; translate pelvis up at top"),
-])
-def test_torso_turns_ranges_of_motion_flight_and_chat_asides_are_read_as_said(clips, clip, instruction, body):
-    """A torso turn in degrees is shared by the two chest joints; "rotate the torso", "not just the
-    head"; "40% more range through the shoulders" is the arm swing 1.4x; "half the movement it has
-    now"; "the part where she is off the ground" is the flight; a guard or free hand flapping about
-    says what is wrong; "kick looks lazy, needs to go ..." takes the kick; a cross is a punch;
-    "whip the head around and look over ..." is the look; "af" is an aside; "takeoff and landing
-    can stay as they are" keeps both."""
-    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
-
-
 # --------------------------------------------------------------------------- the unscripted half, after its blind run
-
-
-@pytest.mark.parametrize("clip, instruction, body", [
-    ("walk", "more bend in the right knee when that leg swings, rn it looks like a stilt", "let drive_right = when right_knee highest; rotate right_knee flex at drive_right"),
-    ("punch", "his left arm snaps fully straight and stays like that. could the left elbow keep a slight bend the whole time?", "rotate left_elbow flex slightly throughout"),
-    ("walk", "her right foot kinda ice-skates on the floor, keep it planted", "fix right_ankle throughout"),
-    ("kick", "Flip it. The left leg throws the kick.", "mirror body throughout"),
-    ("jump", "push the squash on the landing", "let top = when pelvis highest; let land_low = when pelvis lowest after top; translate pelvis down at land_low"),
-    ("punch", "More power behind it. Step in a bit deeper on the punch.", "scale path slightly throughout"),
-    ("kick", "Fighting guard. Both hands up by the face, the whole kick.", "place left_wrist in_front_of head slightly throughout; place right_wrist in_front_of head slightly throughout"),
-    ("kick", "hold it a beat at the top before the retract", "let kick = when right_ankle highest; pause at kick for 15 frames"),
-])
-def test_peg_legs_locked_arms_skating_feet_southpaws_and_squash_are_read_as_said(clips, clip, instruction, body):
-    """"rn it looks like a stilt" and "snaps fully straight and stays like that" say how it is;
-    "could the elbow keep a slight bend" bends it; a foot that ice-skates slides (no ice to decline);
-    "flip it" mirrors, "the left leg throws the kick" is that kick on the other side; "push the
-    squash" sinks the landing; "more power behind it" is an aside and "step in deeper" a longer
-    step; a fighting guard is the guard; "at the top before the retract" is the top."""
-    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
-
-
-@pytest.mark.parametrize("clip, instruction, body", [
-    ("walk", "he's slouching the whole walk, can he stand up straighter", "lean backward slightly throughout"),
-    ("punch", "Nail the moment: get to the punch quicker, then let it breathe", "let punch = when right_wrist furthest_from_body; speed faster from start to punch; pause at punch + 5 for 30 frames"),
-    ("walk", "in the middle of the walk he gets nervous and touches his head with his right hand, then lets it drop again", "place right_wrist on head at middle"),
-])
-def test_slouches_acting_beats_and_breathing_holds_are_read_as_said(clips, clip, instruction, body):
-    """"he's slouching ..., can he stand up straighter": how he is, then the back straightened (not
-    the knees); "then let it breathe" holds the pose; an acting beat's why ("he gets nervous and")
-    and "then lets it drop again" are not edits of their own."""
-    assert meaning(translate(clips, clip, instruction)) == meaning(expected(body)), instruction
 
 
 def test_i_meant_at_the_end_not_the_start_moves_the_last_edit(clips):
