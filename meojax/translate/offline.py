@@ -656,6 +656,11 @@ class _Program:
         """The range a moment begins, where the words named one ("on the second step": from that step's
         landing to the next step's), for the statements that need a range (`_as_range`)."""
 
+    @functools.cached_property
+    def words(self) -> str:
+        """The whole instruction, normalised (`_normalise`), for a clause that reads what another said."""
+        return _normalise(self.request.instruction)
+
     def moment(self, event: str) -> ast.NamedMoment:
         """The named moment of an event, defining it (and what it depends on) on first use."""
         if event not in self.lets:
@@ -1488,7 +1493,7 @@ def _extract_timing(text: str, p: _Program) -> tuple[_When | None, str]:
     ev = _EVENT_PATTERN
     # the action the words name ("the kicking leg" too), else the motion's ("before it comes back": at its height)
     action_event = _action_event(text) or {"kick": "kick", "jump": "top"}.get(c.action or "", "punch")
-    said_action = _action_event(text) or _action_event(_normalise(p.request.instruction))  # the action the clause or the instruction names
+    said_action = _action_event(text) or _action_event(p.words)  # the action the clause or the instruction names
     acting = {"kicking": c.kick_side, "standing": "left" if c.kick_side == "right" else "right"}
     text = re.sub(r"\b(kicking|standing) (foot|leg)\b", lambda m: f"{acting[m.group(1)]} {m.group(2)}", text)
     foot = r"(?:the |your |his |her )?(left|right)(?: foot| leg|'s? foot)?(?:'s)?"
@@ -2429,7 +2434,7 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
               r"\b(?:for )?a (second|moment|beat|while|bit|split second|half second)\b(?!(?: ,)? (?:maybe |about |roughly |like |say )?(?:half a|a quarter|a third))|\bfor (second|moment|beat|while|bit)\b|"
               r"\b(?:for |maybe |about |roughly |like |say )?(half a second|a quarter of a second|"
               r"a third of a second|a quarter second|a third second)\b")
-    m, whole = re.search(length, text), re.search(length, _normalise(p.request.instruction))
+    m, whole = re.search(length, text), re.search(length, p.words)
     if whole is not None and (m is None or m.group(3) and whole.group(5)):
         m = whole  # "give him a little hesitation ..., a beat, maybe a third of a second": the length said in a clause of its own
     if m and m.group(1):
@@ -2446,7 +2451,7 @@ def _pause(text: str, p: _Program, when: _When | None, understood: list[str]) ->
         brief = re.search(r"\b(?:briefly|a little|a bit|shortly|quickly|for a moment)\b", text)
         frames, said = (c.seconds(0.5), brief.group(0)) if brief else (c.seconds(1), "")
     if when is None:  # the action another clause names ("let the punch land and hang there a beat"), else the motion's
-        event = _action_event(_normalise(p.request.instruction)) or _ACTION_EVENT.get(c.action or "")
+        event = _action_event(p.words) or _ACTION_EVENT.get(c.action or "")
         if event is not None:
             timing, where = ast.At(p.moment(event)), f"no time was said: at the {event if event != 'top' else 'top of the jump'}, the height of the motion"
         else:
@@ -2688,7 +2693,7 @@ def _mirror(text: str, p: _Program, when: _When | None, understood: list[str]) -
     elif said:
         follower = said[0]
         why = f"the {follower} {kind} as said"
-    elif re.search(rf"\b(?:left|right) {kind}s? (?:copy|copies|mirror|mirrors|match|matches|follow|follows)\b", _normalise(p.request.instruction)):
+    elif re.search(rf"\b(?:left|right) {kind}s? (?:copy|copies|mirror|mirrors|match|matches|follow|follows)\b", p.words):
         return True  # "i want them in sync - have the left arm copy the right": the other clause says which one follows
     else:  # "the other arm", "synchronise your arms": the limb that does not lead follows
         follower = "left" if acting == "right" else "right"
@@ -2758,10 +2763,7 @@ def _fix(text: str, p: _Program, when: _When | None, understood: list[str]) -> b
                       f"(from frame {a}); {why_side}", ast.Fix(ast.Joint(j), stretch))
             continue
         p.add(f"'{m.group(0)}': keep {j} where it is in the world over {where}; {why_side}", ast.Fix(ast.Joint(j), timing))
-    if all("risen" not in statement.to_text().split() for _, statement in p.edits):  # the feet's own landings took its place
-        p.lets.pop("risen", None)
-        p.lets.pop("body_lowest", None)
-    return True
+    return True  # (a "risen" the feet's own landings took the place of is left out with the unused lets: `_used_lets`)
 
 
 def _held_for(text: str, moment: ast.Point) -> tuple[ast.Shifted, str] | None:
@@ -3282,7 +3284,7 @@ def _lean(text: str, p: _Program, when: _When | None, understood: list[str]) -> 
         amount = amount or ast.NamedAmount("slightly")
         amount_said = amount_said or "standing tall: a small lean back from the hips up"
         timing, where = _default_moment(p, when, posture=True)
-        if not re.search(r"\b(?:hunch\w*|slouch\w*|stoop\w*|slump\w*)\b", _normalise(p.request.instruction)):  # out of a hunch: the back alone
+        if not re.search(r"\b(?:hunch\w*|slouch\w*|stoop\w*|slump\w*)\b", p.words):  # out of a hunch: the back alone
             p.add(f"'{said}': the knees straighten a little, so the body rises over the planted feet, {where}",
                   ast.Rotate(ast.Group("knees"), ast.Direction("extend"), ast.NamedAmount("slightly"), timing))
     elif re.search(r"\b(?:back|backward|backwards|away)\b", text):
